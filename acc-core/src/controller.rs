@@ -1,0 +1,1 @@
+//! Controllers (filled by later issues).

@@ -1,0 +1,65 @@
+//! The `no_std` heart of the ACC curriculum-RL project.
+//!
+//! Everything that must give the same bits on a workstation and on a Cortex-M lives here:
+//!
+//! * [`dynamics`]: the fixed-step car-following plant (SPEC 4), an environment over a borrowed
+//!   lead-speed profile;
+//! * [`reward`]: the reward and its distance-error term (SPEC 5);
+//! * [`profile`]: the three lead-speed levels from a seed, chunking, the test sequence and the
+//!   profile CSV format (SPEC 2, 3);
+//! * [`metrics`]: streaming accumulators for every key of SPEC 9;
+//! * [`policy`]: a fixed-size f32 MLP, the deterministic actor;
+//! * [`quant`]: its integer-only twin (int8 weights, int32 accumulators, integer tanh);
+//! * [`controller`]: sensor validation and the classical IDM / constant-time-headway baselines;
+//! * [`model`]: the versioned, CRC-checked, postcard-encoded model file.
+//!
+//! Nothing here allocates on the control path, does IO or depends on a training framework.
+//! Transcendental functions come from [`libm`], never from `std`.
+//!
+//! # Example
+//!
+//! Roll a toy proportional controller over the test sequence and read the safe-zone share:
+//!
+//! ```
+//! use acc_core::{dynamics::Env, metrics::SegmentedMetrics, profile::{self, TestSequence}};
+//!
+//! let test = TestSequence::generate(0);
+//! let (mut env, mut obs) = Env::reset(test.as_slice()).unwrap();
+//! let mut metrics = SegmentedMetrics::new();
+//! loop {
+//!     let [v, v_lead, d] = obs;
+//!     let u = 0.5 * (v_lead - v) + 0.1 * (d - 17.5);
+//!     let step = env.step(u).unwrap();
+//!     metrics.push(step.record);
+//!     obs = step.observation;
+//!     if step.truncated {
+//!         break;
+//!     }
+//! }
+//! let overall = metrics.overall().finish();
+//! assert_eq!(overall.steps, 3 * profile::PROFILE_LEN as u64);
+//! assert!(overall.safe_zone_pct > 90.0);
+//! ```
+#![cfg_attr(not(test), no_std)]
+#![forbid(unsafe_code)]
+#![deny(missing_docs)]
+
+#[cfg(feature = "alloc")]
+extern crate alloc;
+
+pub mod controller;
+pub mod dynamics;
+mod error;
+pub mod metrics;
+pub mod model;
+pub mod policy;
+pub mod profile;
+pub mod quant;
+pub mod reward;
+
+pub use error::{CsvErrorKind, Error};
+
+/// The actor's observation width: `[v, v_lead, d]`.
+pub const OBS_DIM: usize = 3;
+/// The actor's output width: one acceleration.
+pub const ACT_DIM: usize = 1;

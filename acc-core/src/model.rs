@@ -1,0 +1,321 @@
+//! The model file: a versioned, checksummed container for a policy's weights (SPEC 8).
+//!
+//! ```text
+//! offset  size  field
+//! 0       4     magic "ACCP"
+//! 4       2     format version, u16 little-endian (this reader: 1)
+//! 6       4     payload length L, u32 little-endian
+//! 10      L     payload: postcard(Header), then the tensors, each as postcard bytes
+//!               (LEB128 length, then the raw little-endian values)
+//! 10+L    4     CRC-32/ISO-HDLC (the zlib / PNG CRC) of bytes [0, 10+L), u32 little-endian
+//! ```
+//!
+//! The [`Header`] records the number format, the four layer widths, the output scale and the
+//! training metadata (schedule, seeds, steps, the resolved config as TOML text).
+//!
+//! * f32 tensors: `W1[H1][IN]`, `b1[H1]`, `W2[H2][H1]`, `b2[H2]`, `W3[OUT][H2]`, `b3[OUT]`.
+//! * int8 tensors: see [`crate::quant`].
+//!
+//! Reading checks, in order: length, magic, version, payload length, CRC, payload decoding,
+//! number format, shapes, tensor sizes and trailing payload. Every failure is an [`Error`]
+//! variant, never a panic; the CRC makes every single-bit flip detectable.
+
+use core::fmt;
+
+use serde::{Deserialize, Serialize};
+
+use crate::Error;
+
+/// The first four bytes of every model file.
+pub const MAGIC: [u8; 4] = *b"ACCP";
+/// The format version this crate writes and reads.
+pub const FORMAT_VERSION: u16 = 1;
+/// Bytes before the payload: magic, version, payload length.
+pub const PREFIX_LEN: usize = 10;
+/// Bytes of the trailing checksum.
+pub const CRC_LEN: usize = 4;
+
+const CRC: crc::Crc<u32> = crc::Crc::<u32>::new(&crc::CRC_32_ISO_HDLC);
+
+/// The number format of a model file's weights.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum NumberFormat {
+    /// IEEE-754 single precision throughout.
+    F32,
+    /// Integer-only: int8 weights, int32 biases, int16 activations (see [`crate::quant`]).
+    Q8,
+}
+
+impl fmt::Display for NumberFormat {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            NumberFormat::F32 => "f32",
+            NumberFormat::Q8 => "int8 (quantised)",
+        })
+    }
+}
+
+/// Layer widths `input → hidden1 → hidden2 → output`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Shape {
+    /// Observation width.
+    pub input: u32,
+    /// First hidden layer width.
+    pub hidden1: u32,
+    /// Second hidden layer width.
+    pub hidden2: u32,
+    /// Action width.
+    pub output: u32,
+}
+
+impl Shape {
+    /// A shape from `usize` widths (saturating at `u32::MAX`).
+    pub const fn new(input: usize, hidden1: usize, hidden2: usize, output: usize) -> Self {
+        const fn w(x: usize) -> u32 {
+            if x > u32::MAX as usize { u32::MAX } else { x as u32 }
+        }
+        Shape { input: w(input), hidden1: w(hidden1), hidden2: w(hidden2), output: w(output) }
+    }
+}
+
+impl fmt::Display for Shape {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}→{}→{}→{}", self.input, self.hidden1, self.hidden2, self.output)
+    }
+}
+
+/// Training metadata carried by a model file. Strings borrow from the file's bytes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub struct Metadata<'a> {
+    /// The training schedule (`curriculum`, `anti`, `baseline`, `mixed`, a phase list...).
+    pub schedule: &'a str,
+    /// The training seed.
+    pub seed: u64,
+    /// The profile seed of the training profiles (or 0 when profiles came from CSV files).
+    pub profile_seed: u64,
+    /// Environment steps trained.
+    pub steps: u64,
+    /// The fully resolved training configuration, as TOML text (may be empty).
+    pub config: &'a str,
+}
+
+/// Everything in a model file but the tensors.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Header<'a> {
+    /// The weights' number format.
+    pub number_format: NumberFormat,
+    /// The layer widths.
+    pub shape: Shape,
+    /// The output scale of `action_scale · tanh` (m/s²).
+    pub action_scale: f32,
+    /// Training metadata.
+    #[serde(borrow)]
+    pub metadata: Metadata<'a>,
+}
+
+impl Header<'_> {
+    /// Checks the number format and the shapes against what a reader was built for.
+    pub fn expect(&self, format: NumberFormat, shape: Shape) -> Result<(), Error> {
+        if self.number_format != format {
+            return Err(Error::WrongNumberFormat { found: self.number_format, expected: format });
+        }
+        if self.shape != shape {
+            return Err(Error::ShapeMismatch { found: self.shape, expected: shape });
+        }
+        Ok(())
+    }
+}
+
+/// Checks the container (length, magic, version, CRC) and decodes the header; the tensors
+/// follow in the returned [`Blobs`].
+pub fn parse(bytes: &[u8]) -> Result<(Header<'_>, Blobs<'_>), Error> {
+    let magic = bytes.get(0..4).ok_or(Error::Truncated)?;
+    if magic != MAGIC {
+        return Err(Error::BadMagic);
+    }
+    let version = u16::from_le_bytes(array(bytes, 4).ok_or(Error::Truncated)?);
+    if version != FORMAT_VERSION {
+        return Err(Error::UnsupportedVersion(version));
+    }
+    let len = u32::from_le_bytes(array(bytes, 6).ok_or(Error::Truncated)?) as usize;
+    let body_end = PREFIX_LEN.checked_add(len).ok_or(Error::Truncated)?;
+    let total = body_end.checked_add(CRC_LEN).ok_or(Error::Truncated)?;
+    if bytes.len() < total {
+        return Err(Error::Truncated);
+    }
+    if bytes.len() > total {
+        return Err(Error::TrailingBytes(bytes.len() - total));
+    }
+    let stored = u32::from_le_bytes(array(bytes, body_end).ok_or(Error::Truncated)?);
+    let body = bytes.get(..body_end).ok_or(Error::Truncated)?;
+    let computed = CRC.checksum(body);
+    if stored != computed {
+        return Err(Error::BadCrc { stored, computed });
+    }
+    let payload = body.get(PREFIX_LEN..).ok_or(Error::Truncated)?;
+    let (header, rest): (Header<'_>, _) = postcard::take_from_bytes(payload).map_err(|_| Error::Malformed)?;
+    Ok((header, Blobs { rest }))
+}
+
+/// Reads only the header of a model file (after the container checks).
+pub fn read_header(bytes: &[u8]) -> Result<Header<'_>, Error> {
+    parse(bytes).map(|(h, _)| h)
+}
+
+fn array<const N: usize>(bytes: &[u8], at: usize) -> Option<[u8; N]> {
+    bytes.get(at..at.checked_add(N)?)?.try_into().ok()
+}
+
+/// The tensors of a model file, read in order.
+#[derive(Debug, Clone)]
+pub struct Blobs<'a> {
+    rest: &'a [u8],
+}
+
+impl<'a> Blobs<'a> {
+    /// The next tensor's raw bytes, which must be exactly `len` long.
+    pub fn next(&mut self, len: usize) -> Result<&'a [u8], Error> {
+        let (blob, rest): (&'a [u8], _) = postcard::take_from_bytes(self.rest).map_err(|_| Error::Malformed)?;
+        if blob.len() != len {
+            return Err(Error::Malformed);
+        }
+        self.rest = rest;
+        Ok(blob)
+    }
+
+    /// Fills `out` from the next tensor of little-endian `f32`s.
+    pub fn read_f32(&mut self, out: &mut [f32]) -> Result<(), Error> {
+        let blob = self.next(out.len() * 4)?;
+        for (o, c) in out.iter_mut().zip(blob.chunks_exact(4)) {
+            *o = f32::from_le_bytes([c[0], c[1], c[2], c[3]]);
+        }
+        Ok(())
+    }
+
+    /// Fills `out` from the next tensor of little-endian `i32`s.
+    pub fn read_i32(&mut self, out: &mut [i32]) -> Result<(), Error> {
+        let blob = self.next(out.len() * 4)?;
+        for (o, c) in out.iter_mut().zip(blob.chunks_exact(4)) {
+            *o = i32::from_le_bytes([c[0], c[1], c[2], c[3]]);
+        }
+        Ok(())
+    }
+
+    /// Fills `out` from the next tensor of `i8`s.
+    pub fn read_i8(&mut self, out: &mut [i8]) -> Result<(), Error> {
+        let blob = self.next(out.len())?;
+        for (o, &b) in out.iter_mut().zip(blob) {
+            *o = i8::from_le_bytes([b]);
+        }
+        Ok(())
+    }
+
+    /// Checks that no payload bytes are left.
+    pub fn finish(self) -> Result<(), Error> {
+        if self.rest.is_empty() { Ok(()) } else { Err(Error::Malformed) }
+    }
+}
+
+/// Writes a model file into a caller's buffer. Past the buffer's end it keeps counting, so
+/// [`Writer::finish`] can say how many bytes were needed.
+#[derive(Debug)]
+pub struct Writer<'b> {
+    buf: &'b mut [u8],
+    pos: usize,
+}
+
+impl<'b> Writer<'b> {
+    /// Starts a file: prefix and header.
+    pub fn begin(buf: &'b mut [u8], header: &Header<'_>) -> Result<Self, Error> {
+        let mut w = Writer { buf, pos: 0 };
+        w.put(&MAGIC);
+        w.put(&FORMAT_VERSION.to_le_bytes());
+        w.put(&[0; 4]);
+        let size = postcard::experimental::serialized_size(header).map_err(|_| Error::Malformed)?;
+        match w.buf.get_mut(w.pos..w.pos + size) {
+            Some(dst) => {
+                postcard::to_slice(header, dst).map_err(|_| Error::Malformed)?;
+            }
+            None => {}
+        }
+        w.pos += size;
+        Ok(w)
+    }
+
+    fn put(&mut self, bytes: &[u8]) {
+        if let Some(dst) = self.buf.get_mut(self.pos..self.pos + bytes.len()) {
+            dst.copy_from_slice(bytes);
+        }
+        self.pos += bytes.len();
+    }
+
+    fn put_len(&mut self, mut n: usize) {
+        // postcard's varint: LEB128, seven bits a byte, low bits first.
+        loop {
+            let byte = (n & 0x7f) as u8;
+            n >>= 7;
+            if n == 0 {
+                self.put(&[byte]);
+                break;
+            }
+            self.put(&[byte | 0x80]);
+        }
+    }
+
+    /// Appends a tensor of raw bytes.
+    pub fn blob(&mut self, bytes: &[u8]) {
+        self.put_len(bytes.len());
+        self.put(bytes);
+    }
+
+    /// Appends a tensor of `f32`s, little-endian.
+    pub fn blob_f32(&mut self, values: &[f32]) {
+        self.put_len(values.len() * 4);
+        for v in values {
+            self.put(&v.to_le_bytes());
+        }
+    }
+
+    /// Appends a tensor of `i32`s, little-endian.
+    pub fn blob_i32(&mut self, values: &[i32]) {
+        self.put_len(values.len() * 4);
+        for v in values {
+            self.put(&v.to_le_bytes());
+        }
+    }
+
+    /// Appends a tensor of `i8`s.
+    pub fn blob_i8(&mut self, values: &[i8]) {
+        self.put_len(values.len());
+        for v in values {
+            self.put(&v.to_le_bytes());
+        }
+    }
+
+    /// Writes the payload length and the CRC; returns the file's length.
+    pub fn finish(mut self) -> Result<usize, Error> {
+        let needed = self.pos + CRC_LEN;
+        if needed > self.buf.len() {
+            return Err(Error::BufferTooSmall { needed });
+        }
+        let len = u32::try_from(self.pos - PREFIX_LEN).map_err(|_| Error::BufferTooSmall { needed })?;
+        self.buf[6..PREFIX_LEN].copy_from_slice(&len.to_le_bytes());
+        let crc = CRC.checksum(&self.buf[..self.pos]);
+        self.put(&crc.to_le_bytes());
+        Ok(needed)
+    }
+}
+
+/// Runs an encoder twice, once to size the buffer and once to fill it.
+#[cfg(feature = "alloc")]
+pub fn encode_to_vec(encode: impl Fn(&mut [u8]) -> Result<usize, Error>) -> Result<alloc::vec::Vec<u8>, Error> {
+    let needed = match encode(&mut []) {
+        Err(Error::BufferTooSmall { needed }) => needed,
+        Ok(n) => n,
+        Err(e) => return Err(e),
+    };
+    let mut buf = alloc::vec![0u8; needed];
+    let n = encode(&mut buf)?;
+    buf.truncate(n);
+    Ok(buf)
+}

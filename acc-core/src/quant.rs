@@ -1,0 +1,1 @@
+//! Integer-only policy (filled by the firmware issue).
