@@ -16,7 +16,10 @@ pub struct Dense<const I: usize, const O: usize> {
 impl<const I: usize, const O: usize> Dense<I, O> {
     /// All-zero weights and biases.
     pub const fn zeroed() -> Self {
-        Dense { weight: [[0.0; I]; O], bias: [0.0; O] }
+        Dense {
+            weight: [[0.0; I]; O],
+            bias: [0.0; O],
+        }
     }
 
     /// `y = W x + b`, summing each row from input 0 upwards.
@@ -33,7 +36,11 @@ impl<const I: usize, const O: usize> Dense<I, O> {
 
     /// Whether every weight and bias is finite.
     pub fn is_finite(&self) -> bool {
-        self.weight.iter().flatten().chain(&self.bias).all(|w| w.is_finite())
+        self.weight
+            .iter()
+            .flatten()
+            .chain(&self.bias)
+            .all(|w| w.is_finite())
     }
 }
 
@@ -55,7 +62,10 @@ pub struct Mlp<const IN: usize, const H1: usize, const H2: usize, const OUT: usi
 pub type PaperActor = Mlp<3, 256, 256, 1>;
 
 impl<const IN: usize, const H1: usize, const H2: usize, const OUT: usize> Mlp<IN, H1, H2, OUT> {
-    const NONEMPTY: () = assert!(IN > 0 && H1 > 0 && H2 > 0 && OUT > 0, "every layer needs a width");
+    const NONEMPTY: () = assert!(
+        IN > 0 && H1 > 0 && H2 > 0 && OUT > 0,
+        "every layer needs a width"
+    );
 
     /// The shapes of this policy type, as recorded in model files.
     pub const SHAPE: model::Shape = model::Shape::new(IN, H1, H2, OUT);
@@ -63,7 +73,12 @@ impl<const IN: usize, const H1: usize, const H2: usize, const OUT: usize> Mlp<IN
     /// All-zero weights with the given output scale.
     pub const fn zeroed(action_scale: f32) -> Self {
         let () = Self::NONEMPTY;
-        Mlp { l1: Dense::zeroed(), l2: Dense::zeroed(), l3: Dense::zeroed(), action_scale }
+        Mlp {
+            l1: Dense::zeroed(),
+            l2: Dense::zeroed(),
+            l3: Dense::zeroed(),
+            action_scale,
+        }
     }
 
     /// The pre-tanh mean of the action distribution.
@@ -86,12 +101,23 @@ impl<const IN: usize, const H1: usize, const H2: usize, const OUT: usize> Mlp<IN
 
     /// Whether every parameter is finite.
     pub fn is_finite(&self) -> bool {
-        self.l1.is_finite() && self.l2.is_finite() && self.l3.is_finite() && self.action_scale.is_finite()
+        self.l1.is_finite()
+            && self.l2.is_finite()
+            && self.l3.is_finite()
+            && self.action_scale.is_finite()
     }
 
     /// Encodes this policy as an f32 model file into `buf`, returning the bytes written.
     pub fn encode(&self, meta: &model::Metadata<'_>, buf: &mut [u8]) -> Result<usize, Error> {
-        let mut w = model::Writer::begin(buf, &model::Header { number_format: model::NumberFormat::F32, shape: Self::SHAPE, action_scale: self.action_scale, metadata: *meta })?;
+        let mut w = model::Writer::begin(
+            buf,
+            &model::Header {
+                number_format: model::NumberFormat::F32,
+                shape: Self::SHAPE,
+                action_scale: self.action_scale,
+                metadata: *meta,
+            },
+        )?;
         w.blob_f32(self.l1.weight.as_flattened());
         w.blob_f32(&self.l1.bias);
         w.blob_f32(self.l2.weight.as_flattened());
@@ -139,7 +165,7 @@ mod owned {
     use alloc::{boxed::Box, vec::Vec};
 
     use super::{Dense, Mlp};
-    use crate::{Error, model::Shape};
+    use crate::{Error, model, model::Shape};
 
     /// A layer's activation in the JSON interop format.
     #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -179,19 +205,29 @@ mod owned {
         d.bias.copy_from_slice(&l.bias);
     }
 
-    fn layer_of<const I: usize, const O: usize>(d: &Dense<I, O>, activation: Activation) -> LayerWeights {
-        LayerWeights { weight: d.weight.iter().map(|r| r.to_vec()).collect(), bias: d.bias.to_vec(), activation }
+    fn layer_of<const I: usize, const O: usize>(
+        d: &Dense<I, O>,
+        activation: Activation,
+    ) -> LayerWeights {
+        LayerWeights {
+            weight: d.weight.iter().map(|r| r.to_vec()).collect(),
+            bias: d.bias.to_vec(),
+            activation,
+        }
     }
 
     impl Weights {
         /// The shapes these weights describe, or `None` when they are not a three-layer MLP
         /// (wrong layer count, ragged rows, a bias of the wrong length, inputs that do not chain).
         pub fn shape(&self) -> Option<Shape> {
-            let [a, b, c] = self.layers.as_slice() else { return None };
+            let [a, b, c] = self.layers.as_slice() else {
+                return None;
+            };
             let dims = |l: &LayerWeights| {
                 let o = l.weight.len();
                 let i = l.weight.first().map_or(0, Vec::len);
-                (o > 0 && i > 0 && l.bias.len() == o && l.weight.iter().all(|r| r.len() == i)).then_some((i, o))
+                (o > 0 && i > 0 && l.bias.len() == o && l.weight.iter().all(|r| r.len() == i))
+                    .then_some((i, o))
             };
             let ((i1, o1), (i2, o2), (i3, o3)) = (dims(a)?, dims(b)?, dims(c)?);
             (o1 == i2 && o2 == i3).then(|| Shape::new(i1, o1, o2, o3))
@@ -199,7 +235,9 @@ mod owned {
 
         /// Converts into a fixed-size policy, checking shapes, activations (relu, relu, tanh)
         /// and that every number is finite.
-        pub fn to_mlp<const IN: usize, const H1: usize, const H2: usize, const OUT: usize>(&self) -> Result<Box<Mlp<IN, H1, H2, OUT>>, Error> {
+        pub fn to_mlp<const IN: usize, const H1: usize, const H2: usize, const OUT: usize>(
+            &self,
+        ) -> Result<Box<Mlp<IN, H1, H2, OUT>>, Error> {
             let expected = Mlp::<IN, H1, H2, OUT>::SHAPE;
             let found = self.shape().ok_or(Error::Malformed)?;
             if found != expected {
@@ -219,10 +257,101 @@ mod owned {
             Ok(m)
         }
 
+        /// Encodes these weights as an f32 model file, whatever their shapes (the same bytes as
+        /// [`Mlp::to_model_bytes`] of the fixed-size policy they convert to).
+        pub fn to_model_bytes(&self, meta: &model::Metadata<'_>) -> Result<Vec<u8>, Error> {
+            let shape = self.shape().ok_or(Error::Malformed)?;
+            if !self.layers.iter().all(|l| {
+                l.weight
+                    .iter()
+                    .flatten()
+                    .chain(&l.bias)
+                    .all(|w| w.is_finite())
+            }) || !self.action_scale.is_finite()
+            {
+                return Err(Error::BadWeights);
+            }
+            let header = model::Header {
+                number_format: model::NumberFormat::F32,
+                shape,
+                action_scale: self.action_scale,
+                metadata: *meta,
+            };
+            let flat: Vec<(Vec<f32>, &[f32])> = self
+                .layers
+                .iter()
+                .map(|l| (l.weight.concat(), l.bias.as_slice()))
+                .collect();
+            model::encode_to_vec(|buf| {
+                let mut w = model::Writer::begin(buf, &header)?;
+                for (weight, bias) in &flat {
+                    w.blob_f32(weight);
+                    w.blob_f32(bias);
+                }
+                w.finish()
+            })
+        }
+
+        /// Decodes an f32 model file of any shape into owned weights and its header.
+        pub fn from_model_bytes(bytes: &[u8]) -> Result<(Self, model::Header<'_>), Error> {
+            let (header, mut blobs) = model::parse(bytes)?;
+            if header.number_format != model::NumberFormat::F32 {
+                return Err(Error::WrongNumberFormat {
+                    found: header.number_format,
+                    expected: model::NumberFormat::F32,
+                });
+            }
+            let s = header.shape;
+            let dims = [
+                (s.input, s.hidden1),
+                (s.hidden1, s.hidden2),
+                (s.hidden2, s.output),
+            ];
+            let acts = [Activation::Relu, Activation::Relu, Activation::Tanh];
+            let mut layers = Vec::with_capacity(3);
+            for ((i, o), activation) in dims.into_iter().zip(acts) {
+                let (i, o) = (i as usize, o as usize);
+                // A shape can claim more weights than the payload holds: check before allocating.
+                let n = i
+                    .checked_mul(o)
+                    .filter(|&n| n.saturating_mul(4) <= bytes.len())
+                    .ok_or(Error::Malformed)?;
+                let mut flat = alloc::vec![0.0f32; n];
+                blobs.read_f32(&mut flat)?;
+                let mut bias = alloc::vec![0.0f32; o];
+                blobs.read_f32(&mut bias)?;
+                let weight = if i == 0 {
+                    Vec::new()
+                } else {
+                    flat.chunks(i).map(<[f32]>::to_vec).collect()
+                };
+                layers.push(LayerWeights {
+                    weight,
+                    bias,
+                    activation,
+                });
+            }
+            blobs.finish()?;
+            let w = Weights {
+                layers,
+                action_scale: header.action_scale,
+            };
+            if w.shape() != Some(s) {
+                return Err(Error::Malformed);
+            }
+            Ok((w, header))
+        }
+
         /// The weights of a fixed-size policy.
-        pub fn from_mlp<const IN: usize, const H1: usize, const H2: usize, const OUT: usize>(m: &Mlp<IN, H1, H2, OUT>) -> Self {
+        pub fn from_mlp<const IN: usize, const H1: usize, const H2: usize, const OUT: usize>(
+            m: &Mlp<IN, H1, H2, OUT>,
+        ) -> Self {
             Weights {
-                layers: alloc::vec![layer_of(&m.l1, Activation::Relu), layer_of(&m.l2, Activation::Relu), layer_of(&m.l3, Activation::Tanh)],
+                layers: alloc::vec![
+                    layer_of(&m.l1, Activation::Relu),
+                    layer_of(&m.l2, Activation::Relu),
+                    layer_of(&m.l3, Activation::Tanh)
+                ],
                 action_scale: m.action_scale,
             }
         }

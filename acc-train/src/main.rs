@@ -1,1 +1,318 @@
-fn main() {}
+//! `acc-train`: train SAC policies for adaptive cruise control, export and import weights,
+//! measure training speed, and run the whole paper protocol.
+
+use std::{io::IsTerminal, path::PathBuf, process::ExitCode, time::Instant};
+
+use acc_train::{
+    config::TrainConfig,
+    sac::SacConfig,
+    train::{self, Mode, Progress},
+};
+use anyhow::{Context, Result, bail};
+use burn::tensor::Device;
+use clap::{Args, Parser, Subcommand};
+
+#[derive(Parser)]
+#[command(
+    name = "acc-train",
+    version,
+    about = "Train Soft Actor-Critic ACC policies under curriculum, anti-curriculum and baseline schedules"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Train one policy into a run directory (policy.accp, config.toml, training_log.csv, checkpoints/).
+    Train(TrainArgs),
+    /// Write a run's actor as JSON (`{"layers": [{"weight": [[out][in]], "bias", "activation"}], "action_scale"}`).
+    Export {
+        /// The run directory (or give --model).
+        #[arg(long, required_unless_present = "model")]
+        run: Option<PathBuf>,
+        /// A model file instead of a run directory.
+        #[arg(long, conflicts_with = "run")]
+        model: Option<PathBuf>,
+        /// Output format (only `json`).
+        #[arg(long, default_value = "json", value_parser = ["json"])]
+        format: String,
+        /// Output file (default: stdout).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+    /// Turn a weights JSON file (e.g. an actor trained with PyTorch) into a model file.
+    Import {
+        /// The JSON file.
+        #[arg(long)]
+        json: PathBuf,
+        /// The model file to write.
+        #[arg(long)]
+        out: PathBuf,
+        /// Schedule recorded in the model's metadata.
+        #[arg(long, default_value = "imported")]
+        schedule: String,
+    },
+    /// Measure training throughput (environment step + one SAC update) at several network sizes.
+    Bench {
+        /// Timed steps per size (after a warm-up of the same length).
+        #[arg(long, default_value_t = 300)]
+        steps: u64,
+        /// Hidden widths to measure (actor and critics alike).
+        #[arg(long, value_delimiter = ',', default_value = "256,64")]
+        sizes: Vec<usize>,
+    },
+}
+
+#[derive(Args)]
+struct TrainArgs {
+    /// curriculum | anti | baseline | mixed | a phase list such as easy:0.2,medium:0.3,difficult:0.5
+    #[arg(long)]
+    schedule: Option<String>,
+    /// Seed of the run (weights, exploration, minibatches, chunk draws).
+    #[arg(long)]
+    seed: Option<u64>,
+    /// Environment steps [default: 100000].
+    #[arg(long)]
+    steps: Option<u64>,
+    /// The run directory.
+    #[arg(long, required_unless_present = "resume")]
+    out: Option<PathBuf>,
+    /// A TOML configuration file; command-line options override it.
+    #[arg(long)]
+    config: Option<PathBuf>,
+    /// A directory of profile_easy.csv, profile_medium.csv, profile_difficult.csv.
+    #[arg(long)]
+    profiles: Option<PathBuf>,
+    /// Seed of the generated profiles [default: 0].
+    #[arg(long)]
+    profile_seed: Option<u64>,
+    /// Steps between checkpoints [default: 10000].
+    #[arg(long)]
+    checkpoint_every: Option<u64>,
+    /// Continue the run in --out (or the directory given here) from its last checkpoint.
+    #[arg(long, num_args = 0..=1, value_name = "DIR", conflicts_with = "force")]
+    resume: Option<Option<PathBuf>>,
+    /// Remove an existing run in --out and start over.
+    #[arg(long)]
+    force: bool,
+    /// Actor hidden widths, e.g. 256,256.
+    #[arg(long, value_delimiter = ',', num_args = 2)]
+    actor_hidden: Option<Vec<usize>>,
+    /// Critic hidden widths, e.g. 256,256.
+    #[arg(long, value_delimiter = ',', num_args = 2)]
+    critic_hidden: Option<Vec<usize>>,
+    /// Adam learning rate [default: 3e-4].
+    #[arg(long)]
+    learning_rate: Option<f64>,
+    /// Minibatch size [default: 256].
+    #[arg(long)]
+    batch_size: Option<usize>,
+    /// Replay capacity [default: 200000].
+    #[arg(long)]
+    buffer_size: Option<usize>,
+    /// Polyak coefficient [default: 0.005].
+    #[arg(long)]
+    tau: Option<f32>,
+    /// Discount [default: 0.99].
+    #[arg(long)]
+    gamma: Option<f32>,
+    /// Random steps before learning [default: 100].
+    #[arg(long)]
+    learning_starts: Option<u64>,
+    /// Gradient steps per environment step [default: 1].
+    #[arg(long)]
+    gradient_steps: Option<usize>,
+    /// Entropy target [default: -1].
+    #[arg(long, allow_hyphen_values = true)]
+    target_entropy: Option<f32>,
+    /// No progress bar.
+    #[arg(long, short)]
+    quiet: bool,
+}
+
+impl TrainArgs {
+    fn resolve(&self) -> Result<TrainConfig> {
+        let mut c = match &self.config {
+            Some(p) => TrainConfig::from_toml_file(p)?,
+            None => TrainConfig::default(),
+        };
+        macro_rules! set {
+            ($($field:ident).+ = $v:expr) => { if let Some(v) = $v { c.$($field).+ = v; } };
+        }
+        set!(schedule = self.schedule.clone());
+        set!(seed = self.seed);
+        set!(steps = self.steps);
+        set!(profile_seed = self.profile_seed);
+        set!(checkpoint_every = self.checkpoint_every);
+        set!(sac.learning_rate = self.learning_rate);
+        set!(sac.batch_size = self.batch_size);
+        set!(sac.buffer_size = self.buffer_size);
+        set!(sac.tau = self.tau);
+        set!(sac.gamma = self.gamma);
+        set!(sac.learning_starts = self.learning_starts);
+        set!(sac.gradient_steps = self.gradient_steps);
+        set!(sac.target_entropy = self.target_entropy);
+        if let Some(h) = &self.actor_hidden {
+            (c.sac.actor_hidden1, c.sac.actor_hidden2) = (h[0], h[1]);
+        }
+        if let Some(h) = &self.critic_hidden {
+            (c.sac.critic_hidden1, c.sac.critic_hidden2) = (h[0], h[1]);
+        }
+        if let Some(p) = &self.profiles {
+            if !p.is_dir() {
+                bail!("profile directory {} does not exist", p.display());
+            }
+            c.profiles_dir = Some(p.display().to_string());
+        }
+        c.validate()?;
+        Ok(c)
+    }
+}
+
+/// The training device, chosen once: burn's pure-Rust CPU backend with autodiff.
+fn device() -> Device {
+    Device::flex().autodiff()
+}
+
+fn run(cli: Cli) -> Result<()> {
+    match cli.command {
+        Command::Train(args) => {
+            let (dir, mode) = match (&args.resume, &args.out) {
+                (Some(Some(d)), _) => (d.clone(), Mode::Resume),
+                (Some(None), Some(d)) => (d.clone(), Mode::Resume),
+                (Some(None), None) => {
+                    bail!("--resume needs a run directory (--resume DIR or --out DIR)")
+                }
+                (None, Some(d)) => (d.clone(), if args.force { Mode::Force } else { Mode::New }),
+                (None, None) => bail!("--out is required"),
+            };
+            let cfg = if mode == Mode::Resume {
+                TrainConfig::default()
+            } else {
+                args.resolve()?
+            };
+            let quiet = args.quiet || !std::io::stderr().is_terminal();
+            let mut progress = Progress::new(cfg.steps, quiet);
+            let start = Instant::now();
+            let out = train::train(&dir, &cfg, mode, &device(), &mut progress)?;
+            progress.bar.finish_and_clear();
+            let steps = out.log.last().map_or(0, |r| r.step) - out.resumed_from;
+            eprintln!(
+                "trained {steps} steps in {:.1} s ({:.0} steps/s); wrote {}",
+                start.elapsed().as_secs_f64(),
+                steps as f64 / start.elapsed().as_secs_f64(),
+                dir.join(train::files_of::POLICY).display()
+            );
+        }
+        Command::Export {
+            run,
+            model,
+            format: _,
+            out,
+        } => {
+            let path = model.unwrap_or_else(|| {
+                run.expect("clap requires --run or --model")
+                    .join(train::files_of::POLICY)
+            });
+            let bytes = acc_eval::files::read(&path)?;
+            let (weights, _) = acc_core::policy::Weights::from_model_bytes(&bytes)
+                .with_context(|| format!("{}", path.display()))?;
+            let json = serde_json::to_string_pretty(&weights)?;
+            match out {
+                Some(o) => acc_eval::files::write_atomic(&o, json.as_bytes())?,
+                None => println!("{json}"),
+            }
+        }
+        Command::Import {
+            json,
+            out,
+            schedule,
+        } => {
+            let meta = acc_core::model::Metadata {
+                schedule: &schedule,
+                ..Default::default()
+            };
+            let bytes = acc_train::export::import_json(&json, &meta)?;
+            acc_eval::files::write_atomic(&out, &bytes)?;
+            eprintln!("wrote {}", out.display());
+        }
+        Command::Bench { steps, sizes } => bench(steps, &sizes)?,
+    }
+    Ok(())
+}
+
+/// Steps/s of the training loop at each hidden width, single thread, in this process.
+fn bench(steps: u64, sizes: &[usize]) -> Result<()> {
+    println!("training throughput (env step + one SAC update, batch 256), burn flex CPU, 1 thread");
+    println!(
+        "{:>8} {:>10} {:>12} {:>14}",
+        "hidden", "steps", "steps/s", "ms/step"
+    );
+    for &h in sizes {
+        let dir = tempdir()?;
+        let mut cfg = TrainConfig {
+            steps: 2 * steps + 100,
+            checkpoint_every: u64::MAX / 2,
+            ..TrainConfig::default()
+        };
+        cfg.sac = SacConfig::new()
+            .with_actor_hidden1(h)
+            .with_actor_hidden2(h)
+            .with_critic_hidden1(h)
+            .with_critic_hidden2(h);
+        struct Timer {
+            warm: u64,
+            started: Option<Instant>,
+        }
+        impl train::Observer for Timer {
+            fn on_step(&mut self, step: u64) {
+                if step == self.warm {
+                    self.started = Some(Instant::now());
+                }
+            }
+        }
+        let mut t = Timer {
+            warm: steps + 100,
+            started: None,
+        };
+        train::train(&dir, &cfg, Mode::Force, &device(), &mut t)?;
+        let secs = t
+            .started
+            .map(|s| s.elapsed().as_secs_f64())
+            .unwrap_or(f64::NAN);
+        println!(
+            "{:>8} {:>10} {:>12.1} {:>14.2}",
+            format!("{h}x{h}"),
+            steps,
+            steps as f64 / secs,
+            1e3 * secs / steps as f64
+        );
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+    Ok(())
+}
+
+fn tempdir() -> Result<PathBuf> {
+    let d = std::env::temp_dir().join(format!("acc-train-bench-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    Ok(d)
+}
+
+fn main() -> ExitCode {
+    let cli = match Cli::try_parse() {
+        Ok(c) => c,
+        Err(e) => {
+            let _ = e.print();
+            return ExitCode::from(if e.use_stderr() { 2 } else { 0 });
+        }
+    };
+    match run(cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::from(2)
+        }
+    }
+}

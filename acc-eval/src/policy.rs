@@ -1,0 +1,82 @@
+//! Float policies of any shape this build supports, read from model files.
+//!
+//! acc-core's [`Mlp`] has its widths in its type, as firmware wants. The host reads files whose
+//! widths it learns at run time, so it dispatches over the list of shapes compiled in here.
+
+use std::path::Path;
+
+use acc_core::{model, policy::Mlp};
+
+use crate::{Error, Result, files};
+
+macro_rules! host_policy {
+    ($($variant:ident => ($h1:literal, $h2:literal)),* $(,)?) => {
+        /// A float actor of one of the supported shapes.
+        #[derive(Debug, Clone)]
+        pub enum HostPolicy {
+            $(
+                #[doc = concat!("`3 → ", stringify!($h1), " → ", stringify!($h2), " → 1`.")]
+                $variant(Box<Mlp<3, $h1, $h2, 1>>),
+            )*
+        }
+
+        /// The hidden widths `(H1, H2)` this build can load.
+        pub const SUPPORTED: &[(usize, usize)] = &[$(($h1, $h2)),*];
+
+        impl HostPolicy {
+            /// Decodes an f32 model file whose shape is one of [`SUPPORTED`].
+            pub fn decode(path: &Path, bytes: &[u8]) -> Result<Self> {
+                let header = model::read_header(bytes).map_err(|source| Error::Model { path: path.to_path_buf(), source })?;
+                header.expect(model::NumberFormat::F32, header.shape).map_err(|source| Error::Model { path: path.to_path_buf(), source })?;
+                let s = header.shape;
+                $(
+                    if s == Mlp::<3, $h1, $h2, 1>::SHAPE {
+                        let mut m = Box::new(Mlp::<3, $h1, $h2, 1>::zeroed(0.0));
+                        m.decode_into(bytes).map_err(|source| Error::Model { path: path.to_path_buf(), source })?;
+                        return Ok(HostPolicy::$variant(m));
+                    }
+                )*
+                Err(Error::UnsupportedShape { path: path.to_path_buf(), shape: s, supported: supported_list() })
+            }
+
+            /// The deterministic action `action_scale · tanh(mean)` (m/s²).
+            pub fn act(&self, obs: [f32; 3]) -> f32 {
+                match self {
+                    $(HostPolicy::$variant(m) => m.forward(&obs)[0],)*
+                }
+            }
+
+            /// The layer widths.
+            pub fn shape(&self) -> model::Shape {
+                match self {
+                    $(HostPolicy::$variant(_) => Mlp::<3, $h1, $h2, 1>::SHAPE,)*
+                }
+            }
+        }
+    };
+}
+
+host_policy! {
+    H256 => (256, 256),
+    H128 => (128, 128),
+    H64 => (64, 64),
+    H32 => (32, 32),
+    H16 => (16, 16),
+    H8 => (8, 8),
+}
+
+/// The supported shapes as text, for error messages.
+pub fn supported_list() -> String {
+    SUPPORTED
+        .iter()
+        .map(|(a, b)| format!("3→{a}→{b}→1"))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+impl HostPolicy {
+    /// Reads and decodes a model file.
+    pub fn load(path: &Path) -> Result<Self> {
+        Self::decode(path, &files::read(path)?)
+    }
+}

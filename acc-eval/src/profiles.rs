@@ -1,0 +1,122 @@
+//! The three level profiles of an experiment: generated from a profile seed, or read from a
+//! directory holding `profile_easy.csv`, `profile_medium.csv` and `profile_difficult.csv`.
+
+use std::path::Path;
+
+use acc_core::profile::{self, Level};
+
+use crate::{Error, Result, files};
+
+/// The three level profiles of one experiment.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LevelProfiles {
+    /// Indexed by [`Level::index`].
+    pub levels: [Vec<f32>; 3],
+    /// Where they came from, for reports: `seed N` or the directory.
+    pub source: String,
+}
+
+/// The file name of a level's profile CSV (the paper's names).
+pub fn file_name(level: Level) -> String {
+    format!("profile_{}.csv", level.name())
+}
+
+impl LevelProfiles {
+    /// The profiles of profile seed `seed` (SPEC 2).
+    pub fn generate(seed: u64) -> Self {
+        LevelProfiles {
+            levels: Level::ALL.map(|l| profile::generate(l, seed).to_vec()),
+            source: format!("seed {seed}"),
+        }
+    }
+
+    /// Reads the three CSVs of `dir`. Errors name the file and the line.
+    pub fn load_dir(dir: &Path) -> Result<Self> {
+        let mut levels: [Vec<f32>; 3] = Default::default();
+        for level in Level::ALL {
+            let path = dir.join(file_name(level));
+            let bytes = files::read(&path)?;
+            let text = String::from_utf8(bytes).map_err(|_| Error::Profile {
+                path: path.clone(),
+                source: acc_core::Error::Csv {
+                    line: 1,
+                    kind: acc_core::CsvErrorKind::NotANumber,
+                },
+            })?;
+            let lines = text.lines().count();
+            let mut buf = vec![0.0f32; lines];
+            let n = profile::parse_csv(&text, &mut buf).map_err(|source| Error::Profile {
+                path: path.clone(),
+                source,
+            })?;
+            buf.truncate(n);
+            levels[level.index()] = buf;
+        }
+        Ok(LevelProfiles {
+            levels,
+            source: dir.display().to_string(),
+        })
+    }
+
+    /// Generated from `seed`, or read from `dir` when given.
+    pub fn from_args(dir: Option<&Path>, seed: u64) -> Result<Self> {
+        match dir {
+            Some(d) => Self::load_dir(d),
+            None => Ok(Self::generate(seed)),
+        }
+    }
+
+    /// The profile of one level.
+    pub fn level(&self, level: Level) -> &[f32] {
+        &self.levels[level.index()]
+    }
+
+    /// The test sequence: easy ‖ medium ‖ difficult.
+    pub fn test_sequence(&self) -> Vec<f32> {
+        self.levels.concat()
+    }
+
+    /// The lengths of the three segments of the test sequence.
+    pub fn lengths(&self) -> [usize; 3] {
+        [
+            self.levels[0].len(),
+            self.levels[1].len(),
+            self.levels[2].len(),
+        ]
+    }
+
+    /// Writes the three CSVs into `dir` (atomically each).
+    pub fn write_dir(&self, dir: &Path) -> Result<()> {
+        files::create_dir(dir)?;
+        for level in Level::ALL {
+            let mut text = String::new();
+            profile::write_csv(&mut text, self.level(level))
+                .expect("writing to a String cannot fail");
+            files::write_atomic(&dir.join(file_name(level)), text.as_bytes())?;
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn dir_round_trip_and_errors_name_the_file() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = LevelProfiles::generate(4);
+        p.write_dir(dir.path()).unwrap();
+        let back = LevelProfiles::load_dir(dir.path()).unwrap();
+        assert_eq!(back.levels, p.levels);
+        std::fs::write(dir.path().join("profile_medium.csv"), "speed\n1\nabc\n").unwrap();
+        let msg = LevelProfiles::load_dir(dir.path()).unwrap_err().to_string();
+        assert!(
+            msg.contains("profile_medium.csv") && msg.contains("line 3"),
+            "{msg}"
+        );
+        std::fs::remove_file(dir.path().join("profile_easy.csv")).unwrap();
+        let msg = LevelProfiles::load_dir(dir.path()).unwrap_err().to_string();
+        assert!(msg.contains("profile_easy.csv"), "{msg}");
+    }
+}

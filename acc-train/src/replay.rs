@@ -1,0 +1,184 @@
+//! The replay buffer: flat, preallocated arrays, sampled uniformly with the run's generator.
+
+use rand_chacha::ChaCha8Rng;
+use rand_core::Rng;
+use serde::{Deserialize, Serialize};
+
+/// The standard-normal noise source of a run (Box–Muller over ChaCha8, as acc-core's profiles).
+pub type Normal = NormalF32;
+
+/// `f32` standard-normal samples from [`acc_core::profile::Gaussian`].
+#[derive(Debug, Clone)]
+pub struct NormalF32(pub acc_core::profile::Gaussian<ChaCha8Rng>);
+
+impl NormalF32 {
+    /// A sampler over `rng`.
+    pub fn new(rng: ChaCha8Rng) -> Self {
+        NormalF32(acc_core::profile::Gaussian::new(rng))
+    }
+
+    /// The next sample, rounded to `f32`.
+    pub fn sample(&mut self) -> f32 {
+        self.0.sample() as f32
+    }
+
+    /// A uniform `f32` in `[0, 1)` with 24 bits of resolution.
+    pub fn uniform(&mut self) -> f32 {
+        (self.0.rng().next_u64() >> 40) as f32 * (1.0 / (1u32 << 24) as f32)
+    }
+
+    /// A uniform index in `0..n` (Lemire's multiply-shift; `n > 0`).
+    pub fn index(&mut self, n: usize) -> usize {
+        ((self.0.rng().next_u64() as u128 * n as u128) >> 64) as usize
+    }
+}
+
+/// A minibatch, row-major.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Batch {
+    /// `[n, 3]` observations.
+    pub obs: Vec<f32>,
+    /// `[n, 1]` actions in `[-1, 1]`.
+    pub actions: Vec<f32>,
+    /// `[n, 1]` rewards.
+    pub rewards: Vec<f32>,
+    /// `[n, 3]` next observations.
+    pub next_obs: Vec<f32>,
+    /// `[n, 1]`: 1 where the transition ended in a terminal state (never, in this task).
+    pub terminated: Vec<f32>,
+}
+
+impl Batch {
+    /// Transitions in the batch.
+    pub fn len(&self) -> usize {
+        self.rewards.len()
+    }
+
+    /// Whether the batch is empty.
+    pub fn is_empty(&self) -> bool {
+        self.rewards.is_empty()
+    }
+}
+
+/// A ring buffer of transitions.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ReplayBuffer {
+    capacity: usize,
+    len: usize,
+    next: usize,
+    obs: Vec<f32>,
+    actions: Vec<f32>,
+    rewards: Vec<f32>,
+    next_obs: Vec<f32>,
+    terminated: Vec<u8>,
+    truncated: Vec<u8>,
+}
+
+impl ReplayBuffer {
+    /// An empty buffer with room for `capacity` transitions, allocated up front.
+    pub fn new(capacity: usize) -> Self {
+        ReplayBuffer {
+            capacity,
+            len: 0,
+            next: 0,
+            obs: vec![0.0; 3 * capacity],
+            actions: vec![0.0; capacity],
+            rewards: vec![0.0; capacity],
+            next_obs: vec![0.0; 3 * capacity],
+            terminated: vec![0; capacity],
+            truncated: vec![0; capacity],
+        }
+    }
+
+    /// The capacity in transitions.
+    pub fn capacity(&self) -> usize {
+        self.capacity
+    }
+
+    /// Transitions stored.
+    pub fn len(&self) -> usize {
+        self.len
+    }
+
+    /// Whether nothing is stored yet.
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+
+    /// Stores one transition, overwriting the oldest when full. `terminated` and `truncated`
+    /// are kept apart: only `terminated` stops bootstrapping.
+    pub fn push(
+        &mut self,
+        obs: [f32; 3],
+        action: f32,
+        reward: f32,
+        next_obs: [f32; 3],
+        terminated: bool,
+        truncated: bool,
+    ) {
+        let i = self.next;
+        self.obs[3 * i..3 * i + 3].copy_from_slice(&obs);
+        self.actions[i] = action;
+        self.rewards[i] = reward;
+        self.next_obs[3 * i..3 * i + 3].copy_from_slice(&next_obs);
+        self.terminated[i] = u8::from(terminated);
+        self.truncated[i] = u8::from(truncated);
+        self.next = (i + 1) % self.capacity;
+        self.len = (self.len + 1).min(self.capacity);
+    }
+
+    /// Fills `batch` with `n` transitions drawn uniformly with replacement.
+    ///
+    /// # Panics
+    /// If the buffer is empty.
+    pub fn sample_into(&self, n: usize, rng: &mut NormalF32, batch: &mut Batch) {
+        assert!(self.len > 0, "sampling from an empty replay buffer");
+        for v in [
+            &mut batch.obs,
+            &mut batch.actions,
+            &mut batch.rewards,
+            &mut batch.next_obs,
+            &mut batch.terminated,
+        ] {
+            v.clear();
+        }
+        for _ in 0..n {
+            let i = rng.index(self.len);
+            batch.obs.extend_from_slice(&self.obs[3 * i..3 * i + 3]);
+            batch.actions.push(self.actions[i]);
+            batch.rewards.push(self.rewards[i]);
+            batch
+                .next_obs
+                .extend_from_slice(&self.next_obs[3 * i..3 * i + 3]);
+            batch.terminated.push(f32::from(self.terminated[i]));
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand_core::SeedableRng;
+
+    #[test]
+    fn ring_and_sampling() {
+        let mut b = ReplayBuffer::new(3);
+        for k in 0..5 {
+            let x = k as f32;
+            b.push([x; 3], x, -x, [x + 1.0; 3], false, k == 4);
+        }
+        assert_eq!(b.len(), 3);
+        let mut rng = NormalF32::new(ChaCha8Rng::seed_from_u64(0));
+        let mut batch = Batch::default();
+        b.sample_into(64, &mut rng, &mut batch);
+        assert_eq!(batch.len(), 64);
+        // only the three newest transitions (2, 3, 4) remain
+        assert!(batch.actions.iter().all(|&a| (2.0..=4.0).contains(&a)));
+        for i in 0..64 {
+            assert_eq!(batch.rewards[i], -batch.actions[i]);
+            assert_eq!(batch.next_obs[3 * i], batch.obs[3 * i] + 1.0);
+            assert_eq!(batch.terminated[i], 0.0);
+        }
+        assert_eq!(b.truncated.iter().filter(|&&t| t == 1).count(), 1);
+    }
+}

@@ -1,0 +1,473 @@
+//! The training loop: episodes drawn by the schedule, one SAC gradient step per environment
+//! step, a log row per episode, checkpoints at episode boundaries, and the exported actor.
+
+use std::path::{Path, PathBuf};
+
+use acc_core::{
+    dynamics::Env,
+    model::Metadata,
+    profile::{self, Level},
+};
+use acc_eval::{files, profiles::LevelProfiles};
+use burn::tensor::Device;
+use indicatif::ProgressBar;
+use rand_chacha::ChaCha8Rng;
+use rand_core::{Rng, SeedableRng};
+use serde::{Deserialize, Serialize};
+
+use crate::{
+    Error, Result,
+    checkpoint::{self, Checkpoint},
+    config::TrainConfig,
+    export,
+    replay::{Batch, NormalF32, ReplayBuffer},
+    sac::{Sac, UpdateStats},
+};
+
+/// Files of a run directory.
+pub mod files_of {
+    /// The exported actor (f32 model file).
+    pub const POLICY: &str = "policy.accp";
+    /// The resolved configuration.
+    pub const CONFIG: &str = "config.toml";
+    /// One row per episode.
+    pub const LOG: &str = "training_log.csv";
+}
+
+/// One row of `training_log.csv`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct LogRow {
+    /// Global step at the episode's end.
+    pub step: u64,
+    /// 0-based episode number.
+    pub episode: u64,
+    /// The episode's level.
+    pub level: Level,
+    /// Sum of the episode's rewards.
+    pub episode_return: f64,
+    /// Mean step reward of the episode.
+    pub mean_reward: f64,
+    /// Mean critic loss over the episode's gradient steps (empty before learning starts).
+    pub critic_loss: Option<f64>,
+    /// Mean actor loss.
+    pub actor_loss: Option<f64>,
+    /// Mean entropy coefficient.
+    pub ent_coef: Option<f64>,
+}
+
+/// How an existing run directory is treated.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Mode {
+    /// The directory must not exist (or be empty).
+    New,
+    /// Remove the run's files and start over.
+    Force,
+    /// Continue from the newest usable checkpoint, with the run's own `config.toml`.
+    Resume,
+}
+
+/// Stream numbers of the run's ChaCha8 generators (all seeded from the run seed).
+mod stream {
+    pub const INIT: u64 = 0;
+    pub const ENV: u64 = 1;
+    pub const ACT: u64 = 2;
+    pub const UPDATE: u64 = 3;
+}
+
+fn rng(seed: u64, stream: u64) -> ChaCha8Rng {
+    let mut r = ChaCha8Rng::seed_from_u64(seed);
+    r.set_stream(stream);
+    r
+}
+
+/// What a finished run produced.
+#[derive(Debug)]
+pub struct Outcome {
+    /// The run directory.
+    pub dir: PathBuf,
+    /// The exported policy's bytes (also in `policy.accp`).
+    pub policy: Vec<u8>,
+    /// The training log.
+    pub log: Vec<LogRow>,
+    /// The step this invocation started from (0, or the checkpoint's step on resume).
+    pub resumed_from: u64,
+}
+
+/// Prepares `dir` for `mode` and returns the configuration to run (on resume: the run's own).
+pub fn prepare(dir: &Path, cfg: &TrainConfig, mode: Mode) -> Result<TrainConfig> {
+    let config_path = dir.join(files_of::CONFIG);
+    let non_empty = std::fs::read_dir(dir)
+        .map(|mut d| d.next().is_some())
+        .unwrap_or(false);
+    match mode {
+        Mode::Resume => {
+            if !config_path.exists() {
+                return Err(Error::NoCheckpoint(dir.into()));
+            }
+            let cfg = TrainConfig::from_toml_file(&config_path)?;
+            cfg.validate()?;
+            Ok(cfg)
+        }
+        Mode::New | Mode::Force => {
+            cfg.validate()?;
+            if non_empty {
+                if mode == Mode::New {
+                    return Err(Error::RunExists(dir.into()));
+                }
+                for f in [files_of::POLICY, files_of::CONFIG, files_of::LOG] {
+                    let _ = std::fs::remove_file(dir.join(f));
+                }
+                let _ = std::fs::remove_dir_all(checkpoint::dir(dir));
+            }
+            files::create_dir(dir)?;
+            files::write_atomic(&config_path, cfg.to_toml().as_bytes())?;
+            Ok(cfg.clone())
+        }
+    }
+}
+
+/// The run's profiles: from its profile directory, or generated from its profile seed.
+pub fn profiles_for(cfg: &TrainConfig) -> Result<LevelProfiles> {
+    Ok(LevelProfiles::from_args(
+        cfg.profiles_dir.as_deref().map(Path::new),
+        cfg.profile_seed,
+    )?)
+}
+
+/// Everything that evolves during a run.
+struct State {
+    step: u64,
+    episode: u64,
+    sac: Sac,
+    env_rng: ChaCha8Rng,
+    act_rng: NormalF32,
+    update_rng: NormalF32,
+    buffer: ReplayBuffer,
+    log: Vec<LogRow>,
+}
+
+impl State {
+    fn fresh(cfg: &TrainConfig, device: &Device) -> Self {
+        let sac = cfg.sac.init(device, &mut rng(cfg.seed, stream::INIT));
+        State {
+            step: 0,
+            episode: 0,
+            sac,
+            env_rng: rng(cfg.seed, stream::ENV),
+            act_rng: NormalF32::new(rng(cfg.seed, stream::ACT)),
+            update_rng: NormalF32::new(rng(cfg.seed, stream::UPDATE)),
+            buffer: ReplayBuffer::new(cfg.sac.buffer_size),
+            log: Vec::new(),
+        }
+    }
+
+    fn to_checkpoint(&self, cfg: &TrainConfig) -> Result<Checkpoint> {
+        let opt = |o: &burn::optim::ModuleOptimizer| {
+            o.into_bytes()
+                .map(checkpoint::bytes_vec)
+                .map_err(|e| Error::Record(format!("{e:?}")))
+        };
+        Ok(Checkpoint {
+            step: self.step,
+            episode: self.episode,
+            config_toml: cfg.to_toml(),
+            actor: checkpoint::params_of(&self.sac.actor),
+            critic: checkpoint::params_of(&self.sac.critic),
+            critic_target: checkpoint::params_of(&self.sac.critic_target),
+            ent: checkpoint::params_of(&self.sac.ent),
+            actor_opt: opt(&self.sac.actor_opt)?,
+            critic_opt: opt(&self.sac.critic_opt)?,
+            ent_opt: opt(&self.sac.ent_opt)?,
+            env_rng: self.env_rng.clone(),
+            act_rng: self.act_rng.0.clone().into_parts(),
+            update_rng: self.update_rng.0.clone().into_parts(),
+            buffer: self.buffer.clone(),
+            log: self.log.clone(),
+        })
+    }
+
+    fn from_checkpoint(
+        cfg: &TrainConfig,
+        device: &Device,
+        ck: Checkpoint,
+        path: &Path,
+    ) -> Result<Self> {
+        let bad = |message: String| Error::BadCheckpoint {
+            path: path.into(),
+            message,
+        };
+        if TrainConfig::from_toml(&ck.config_toml).ok().as_ref() != Some(cfg) {
+            return Err(bad(
+                "its configuration differs from the run's config.toml".into()
+            ));
+        }
+        let mut s = State::fresh(cfg, device);
+        let sac = &mut s.sac;
+        sac.actor = checkpoint::load_params(sac.actor.clone(), &ck.actor).map_err(&bad)?;
+        sac.critic = checkpoint::load_params(sac.critic.clone(), &ck.critic).map_err(&bad)?;
+        sac.critic_target =
+            checkpoint::load_params(sac.critic_target.clone(), &ck.critic_target).map_err(&bad)?;
+        sac.ent = checkpoint::load_params(sac.ent.clone(), &ck.ent).map_err(&bad)?;
+        let opt = |o: burn::optim::ModuleOptimizer, b: Vec<u8>| {
+            o.from_bytes(checkpoint::vec_bytes(b))
+                .map_err(|e| bad(format!("optimiser state: {e:?}")))
+        };
+        sac.actor_opt = opt(sac.actor_opt.clone(), ck.actor_opt)?;
+        sac.critic_opt = opt(sac.critic_opt.clone(), ck.critic_opt)?;
+        sac.ent_opt = opt(sac.ent_opt.clone(), ck.ent_opt)?;
+        if ck.buffer.capacity() != cfg.sac.buffer_size {
+            return Err(bad(
+                "replay buffer capacity differs from the configuration".into()
+            ));
+        }
+        s.step = ck.step;
+        s.episode = ck.episode;
+        s.env_rng = ck.env_rng;
+        s.act_rng = NormalF32(acc_core::profile::Gaussian::from_parts(
+            ck.act_rng.0,
+            ck.act_rng.1,
+        ));
+        s.update_rng = NormalF32(acc_core::profile::Gaussian::from_parts(
+            ck.update_rng.0,
+            ck.update_rng.1,
+        ));
+        s.buffer = ck.buffer;
+        s.log = ck.log;
+        Ok(s)
+    }
+}
+
+/// Hooks the loop calls; a progress bar in the binary, nothing in tests.
+pub trait Observer {
+    /// After every environment step.
+    fn on_step(&mut self, _step: u64) {}
+    /// After every episode.
+    fn on_episode(&mut self, _row: &LogRow) {}
+    /// When the schedule moves to another level (deterministic schedules only).
+    fn on_phase(&mut self, _step: u64, _level: Level) {}
+    /// After a checkpoint is written, and for warnings.
+    fn message(&mut self, _text: &str) {}
+}
+
+/// An observer that does nothing.
+#[derive(Debug, Default)]
+pub struct Silent;
+impl Observer for Silent {}
+
+/// A progress bar: step, steps/s, ETA, level, recent episode return.
+#[derive(Debug)]
+pub struct Progress {
+    /// The bar (hidden when stderr is not a terminal).
+    pub bar: ProgressBar,
+    recent: std::collections::VecDeque<f64>,
+    level: Option<Level>,
+}
+
+impl Progress {
+    /// A bar for `total` steps.
+    pub fn new(total: u64, quiet: bool) -> Self {
+        let bar = if quiet {
+            ProgressBar::hidden()
+        } else {
+            ProgressBar::new(total)
+        };
+        bar.set_style(
+            indicatif::ProgressStyle::with_template(
+                "{elapsed_precise} [{bar:30}] {pos}/{len} steps  {per_sec}  ETA {eta}  {msg}",
+            )
+            .expect("static template")
+            .progress_chars("=> "),
+        );
+        Progress {
+            bar,
+            recent: Default::default(),
+            level: None,
+        }
+    }
+}
+
+impl Observer for Progress {
+    fn on_step(&mut self, step: u64) {
+        if step % 50 == 0 {
+            self.bar.set_position(step);
+        }
+    }
+    fn on_episode(&mut self, row: &LogRow) {
+        self.recent.push_back(row.episode_return);
+        if self.recent.len() > 10 {
+            self.recent.pop_front();
+        }
+        let mean = self.recent.iter().sum::<f64>() / self.recent.len() as f64;
+        self.level = Some(row.level);
+        self.bar.set_position(row.step);
+        self.bar
+            .set_message(format!("level {}  return(10 ep) {mean:.1}", row.level));
+    }
+    fn on_phase(&mut self, step: u64, level: Level) {
+        self.bar.println(format!("step {step}: phase -> {level}"));
+    }
+    fn message(&mut self, text: &str) {
+        self.bar.println(text);
+    }
+}
+
+/// Trains `cfg` into `dir`. With [`Mode::Resume`], `cfg` is replaced by the run's own.
+pub fn train(
+    dir: &Path,
+    cfg: &TrainConfig,
+    mode: Mode,
+    device: &Device,
+    obs: &mut dyn Observer,
+) -> Result<Outcome> {
+    let cfg = prepare(dir, cfg, mode)?;
+    let schedule = cfg.schedule()?;
+    let profiles = profiles_for(&cfg)?;
+    let mut s = match mode {
+        Mode::Resume => match checkpoint::load_latest(dir, |w| obs.message(w))? {
+            Some(ck) => {
+                let path = checkpoint::list(dir).into_iter().next().unwrap_or_default();
+                obs.message(&format!("resuming from step {}", ck.step));
+                State::from_checkpoint(&cfg, device, ck, &path)?
+            }
+            None => {
+                obs.message("no checkpoint yet: starting from step 0");
+                State::fresh(&cfg, device)
+            }
+        },
+        _ => State::fresh(&cfg, device),
+    };
+    let resumed_from = s.step;
+    let total = cfg.steps;
+    let scale = cfg.sac.action_scale;
+    let mut batch = Batch::default();
+    let mut next_checkpoint = (s.step / cfg.checkpoint_every + 1) * cfg.checkpoint_every;
+    let mut last_level = s.log.last().map(|r| r.level);
+
+    while s.step < total {
+        // Reset: the schedule names the level, a chunk of it is drawn uniformly.
+        let uniform = if schedule.is_random() {
+            (s.env_rng.next_u64() >> 11) as f64 / (1u64 << 53) as f64
+        } else {
+            0.0
+        };
+        let level = schedule.level_at(s.step, total, uniform);
+        if !schedule.is_random() && last_level != Some(level) {
+            obs.on_phase(s.step, level);
+        }
+        last_level = Some(level);
+        let lead_profile = profiles.level(level);
+        let n_chunks = profile::chunk_count(lead_profile.len());
+        let idx = ((s.env_rng.next_u64() as u128 * n_chunks as u128) >> 64) as usize;
+        let lead = profile::chunk(lead_profile, idx).ok_or(acc_core::Error::EmptyProfile)?;
+        let (mut env, mut o) = Env::reset(lead)?;
+
+        let (mut ret, mut n, mut updates) = (0.0f64, 0u64, 0u64);
+        let mut sums = [0.0f64; 3];
+        loop {
+            let a_unit = if s.step < cfg.sac.learning_starts {
+                2.0 * s.act_rng.uniform() - 1.0
+            } else {
+                s.sac.act(o, s.act_rng.sample())
+            };
+            let st = env.step(scale * a_unit)?;
+            s.buffer
+                .push(o, a_unit, st.reward, st.observation, false, st.truncated);
+            o = st.observation;
+            s.step += 1;
+            ret += st.reward as f64;
+            n += 1;
+            if s.step > cfg.sac.learning_starts {
+                for _ in 0..cfg.sac.gradient_steps {
+                    s.buffer
+                        .sample_into(cfg.sac.batch_size, &mut s.update_rng, &mut batch);
+                    let UpdateStats {
+                        critic_loss,
+                        actor_loss,
+                        ent_coef,
+                        ..
+                    } = s.sac.update(&batch, &mut s.update_rng);
+                    sums[0] += critic_loss as f64;
+                    sums[1] += actor_loss as f64;
+                    sums[2] += ent_coef as f64;
+                    updates += 1;
+                }
+            }
+            obs.on_step(s.step);
+            if st.truncated || s.step >= total {
+                break;
+            }
+        }
+        let mean = |x: f64| (updates > 0).then(|| x / updates as f64);
+        let row = LogRow {
+            step: s.step,
+            episode: s.episode,
+            level,
+            episode_return: ret,
+            mean_reward: ret / n as f64,
+            critic_loss: mean(sums[0]),
+            actor_loss: mean(sums[1]),
+            ent_coef: mean(sums[2]),
+        };
+        obs.on_episode(&row);
+        s.log.push(row);
+        s.episode += 1;
+
+        if s.step >= next_checkpoint && s.step < total {
+            let path = checkpoint::save(dir, &s.to_checkpoint(&cfg)?)?;
+            write_log(dir, &s.log)?;
+            obs.message(&format!("checkpoint {}", path.display()));
+            next_checkpoint = (s.step / cfg.checkpoint_every + 1) * cfg.checkpoint_every;
+        }
+    }
+
+    let weights = export::actor_weights(&s.sac.actor, scale);
+    let config_toml = cfg.to_toml();
+    let schedule_name = schedule.to_string();
+    let meta = Metadata {
+        schedule: &schedule_name,
+        seed: cfg.seed,
+        profile_seed: cfg.profile_seed,
+        steps: s.step,
+        config: &config_toml,
+    };
+    let policy = weights.to_model_bytes(&meta)?;
+    write_log(dir, &s.log)?;
+    files::write_atomic(&dir.join(files_of::POLICY), &policy)?;
+    Ok(Outcome {
+        dir: dir.into(),
+        policy,
+        log: s.log,
+        resumed_from,
+    })
+}
+
+/// Writes `training_log.csv` atomically.
+pub fn write_log(dir: &Path, log: &[LogRow]) -> Result<()> {
+    let mut w = csv::Writer::from_writer(Vec::new());
+    for row in log {
+        w.serialize(row).map_err(|e| Error::Record(e.to_string()))?;
+    }
+    let bytes = w.into_inner().map_err(|e| Error::Record(e.to_string()))?;
+    files::write_atomic(&dir.join(files_of::LOG), &bytes)?;
+    Ok(())
+}
+
+/// Reads a run's `training_log.csv`.
+pub fn read_log(dir: &Path) -> Result<Vec<LogRow>> {
+    let path = dir.join(files_of::LOG);
+    let mut r = csv::Reader::from_path(&path).map_err(|e| acc_eval::Error::Csv {
+        path: path.clone(),
+        message: e.to_string(),
+    })?;
+    r.deserialize()
+        .map(|row| {
+            row.map_err(|e| {
+                acc_eval::Error::Csv {
+                    path: path.clone(),
+                    message: e.to_string(),
+                }
+                .into()
+            })
+        })
+        .collect()
+}
