@@ -68,13 +68,7 @@ impl<'a> Env<'a> {
     /// the environment and the first observation `[v, v_L[0], d]`.
     pub fn reset(lead: &'a [f32]) -> Result<(Self, Observation), Error> {
         let &v0 = lead.first().ok_or(Error::EmptyProfile)?;
-        let env = Env {
-            lead,
-            v: v0,
-            d: INITIAL_GAP,
-            a_prev: 0.0,
-            k: 0,
-        };
+        let env = Env { lead, v: v0, d: INITIAL_GAP, a_prev: 0.0, k: 0 };
         Ok((env, [v0, v0, INITIAL_GAP]))
     }
 
@@ -91,20 +85,8 @@ impl<'a> Env<'a> {
         self.d += (v_lead - self.v) * DT;
         let r = reward::reward(self.v, v_lead, self.d, jerk, a);
         self.k += 1;
-        let record = StepRecord {
-            v: self.v,
-            v_lead,
-            d: self.d,
-            a,
-            jerk,
-            reward: r,
-        };
-        Ok(Step {
-            observation: [self.v, v_lead, self.d],
-            reward: r,
-            record,
-            truncated: self.k == self.lead.len(),
-        })
+        let record = StepRecord { v: self.v, v_lead, d: self.d, a, jerk, reward: r };
+        Ok(Step { observation: [self.v, v_lead, self.d], reward: r, record, truncated: self.k == self.lead.len() })
     }
 
     /// Steps taken in this episode.
@@ -124,11 +106,7 @@ impl<'a> Env<'a> {
 
     /// The current observation `[v, v_L[k-1], d]` (at reset, `[v, v_L[0], d]`).
     pub fn observation(&self) -> Observation {
-        let v_lead = self
-            .lead
-            .get(self.k.saturating_sub(1))
-            .copied()
-            .unwrap_or(self.v);
+        let v_lead = self.lead.get(self.k.saturating_sub(1)).copied().unwrap_or(self.v);
         [self.v, v_lead, self.d]
     }
 }
@@ -144,24 +122,11 @@ mod tests {
         assert_eq!(obs, [10.0, 10.0, 17.5]);
         let s = env.step(1.0).unwrap();
         // a = 1, jerk = 1, v = 11, d = 17.5 + (10 - 11)
-        assert_eq!(
-            s.record,
-            StepRecord {
-                v: 11.0,
-                v_lead: 10.0,
-                d: 16.5,
-                a: 1.0,
-                jerk: 1.0,
-                reward: s.reward
-            }
-        );
+        assert_eq!(s.record, StepRecord { v: 11.0, v_lead: 10.0, d: 16.5, a: 1.0, jerk: 1.0, reward: s.reward });
         assert_eq!(s.observation, [11.0, 10.0, 16.5]);
         assert!(!s.truncated);
         let s = env.step(-5.0).unwrap();
-        assert_eq!(
-            (s.record.a, s.record.jerk, s.record.v, s.record.d),
-            (-2.0, -3.0, 9.0, 18.5)
-        );
+        assert_eq!((s.record.a, s.record.jerk, s.record.v, s.record.d), (-2.0, -3.0, 9.0, 18.5));
         let s = env.step(0.0).unwrap();
         assert!(s.truncated);
         assert_eq!(env.step(0.0), Err(Error::EpisodeOver));

@@ -101,27 +101,23 @@ impl fmt::Display for Error {
                 "model file format version {v} is not supported (this reader knows version {})",
                 crate::model::FORMAT_VERSION
             ),
-            Error::BadCrc { stored, computed } => write!(
-                f,
-                "model file is corrupt: CRC-32 stored {stored:#010x}, computed {computed:#010x}"
-            ),
+            Error::BadCrc { stored, computed } => {
+                write!(f, "model file is corrupt: CRC-32 stored {stored:#010x}, computed {computed:#010x}")
+            }
             Error::TrailingBytes(n) => {
                 write!(f, "model file has {n} trailing bytes after its checksum")
             }
             Error::Malformed => f.write_str("model file payload is malformed"),
-            Error::ShapeMismatch { found, expected } => write!(
-                f,
-                "model shapes {found} do not match the policy this reader was built for, {expected}"
-            ),
+            Error::ShapeMismatch { found, expected } => {
+                write!(f, "model shapes {found} do not match the policy this reader was built for, {expected}")
+            }
             Error::WrongNumberFormat { found, expected } => {
                 write!(f, "model file holds {found} weights, expected {expected}")
             }
             Error::BufferTooSmall { needed } => {
                 write!(f, "output buffer too small: {needed} bytes needed")
             }
-            Error::BadWeights => {
-                f.write_str("a weight or scale is non-finite or not representable")
-            }
+            Error::BadWeights => f.write_str("a weight or scale is non-finite or not representable"),
         }
     }
 }
@@ -133,10 +129,9 @@ impl fmt::Display for CsvErrorKind {
             CsvErrorKind::NotANumber => f.write_str("not a number"),
             CsvErrorKind::NonFinite => f.write_str("speed is NaN or infinite"),
             CsvErrorKind::Negative => f.write_str("speed is negative"),
-            CsvErrorKind::TooShort { found, needed } => write!(
-                f,
-                "only {found} samples, at least {needed} needed (one chunk)"
-            ),
+            CsvErrorKind::TooShort { found, needed } => {
+                write!(f, "only {found} samples, at least {needed} needed (one chunk)")
+            }
             CsvErrorKind::TooLong { capacity } => write!(f, "more than {capacity} samples"),
         }
     }

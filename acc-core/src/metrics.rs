@@ -180,12 +180,7 @@ pub enum Segment {
 
 impl Segment {
     /// The four segments in report order.
-    pub const ALL: [Segment; 4] = [
-        Segment::Easy,
-        Segment::Medium,
-        Segment::Difficult,
-        Segment::Overall,
-    ];
+    pub const ALL: [Segment; 4] = [Segment::Easy, Segment::Medium, Segment::Difficult, Segment::Overall];
 
     /// The key used in `metrics.json` and `trajectory.csv`.
     pub const fn name(self) -> &'static str {
@@ -230,11 +225,7 @@ impl SegmentedMetrics {
         let e0 = lengths[0] as u64;
         let e1 = e0 + lengths[1] as u64;
         let e2 = e1 + lengths[2] as u64;
-        SegmentedMetrics {
-            ends: [e0, e1, e2],
-            k: 0,
-            segments: [Accumulator::new(); 4],
-        }
+        SegmentedMetrics { ends: [e0, e1, e2], k: 0, segments: [Accumulator::new(); 4] }
     }
 
     /// The segment that step `k` (0-based) falls into.
@@ -289,14 +280,7 @@ mod tests {
     use super::*;
 
     fn rec(v: f32, v_lead: f32, d: f32, jerk: f32, reward: f32) -> StepRecord {
-        StepRecord {
-            v,
-            v_lead,
-            d,
-            a: 0.0,
-            jerk,
-            reward,
-        }
+        StepRecord { v, v_lead, d, a: 0.0, jerk, reward }
     }
 
     fn close(a: f64, b: f64) {
@@ -362,10 +346,7 @@ mod tests {
             *s = m.push(rec(k as f32, 0.0, 10.0, 0.0, -(k as f32)));
         }
         use Segment::*;
-        assert_eq!(
-            segs,
-            [Easy, Easy, Medium, Medium, Medium, Difficult, Difficult]
-        );
+        assert_eq!(segs, [Easy, Easy, Medium, Medium, Medium, Difficult, Difficult]);
         assert_eq!(m.segment(Easy).steps(), 2);
         assert_eq!(m.segment(Medium).steps(), 3);
         assert_eq!(m.segment(Difficult).steps(), 2);

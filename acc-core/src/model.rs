@@ -72,28 +72,15 @@ impl Shape {
     /// A shape from `usize` widths (saturating at `u32::MAX`).
     pub const fn new(input: usize, hidden1: usize, hidden2: usize, output: usize) -> Self {
         const fn w(x: usize) -> u32 {
-            if x > u32::MAX as usize {
-                u32::MAX
-            } else {
-                x as u32
-            }
+            if x > u32::MAX as usize { u32::MAX } else { x as u32 }
         }
-        Shape {
-            input: w(input),
-            hidden1: w(hidden1),
-            hidden2: w(hidden2),
-            output: w(output),
-        }
+        Shape { input: w(input), hidden1: w(hidden1), hidden2: w(hidden2), output: w(output) }
     }
 }
 
 impl fmt::Display for Shape {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(
-            f,
-            "{}→{}→{}→{}",
-            self.input, self.hidden1, self.hidden2, self.output
-        )
+        write!(f, "{}→{}→{}→{}", self.input, self.hidden1, self.hidden2, self.output)
     }
 }
 
@@ -130,16 +117,10 @@ impl Header<'_> {
     /// Checks the number format and the shapes against what a reader was built for.
     pub fn expect(&self, format: NumberFormat, shape: Shape) -> Result<(), Error> {
         if self.number_format != format {
-            return Err(Error::WrongNumberFormat {
-                found: self.number_format,
-                expected: format,
-            });
+            return Err(Error::WrongNumberFormat { found: self.number_format, expected: format });
         }
         if self.shape != shape {
-            return Err(Error::ShapeMismatch {
-                found: self.shape,
-                expected: shape,
-            });
+            return Err(Error::ShapeMismatch { found: self.shape, expected: shape });
         }
         Ok(())
     }
@@ -172,8 +153,7 @@ pub fn parse(bytes: &[u8]) -> Result<(Header<'_>, Blobs<'_>), Error> {
         return Err(Error::BadCrc { stored, computed });
     }
     let payload = body.get(PREFIX_LEN..).ok_or(Error::Truncated)?;
-    let (header, rest): (Header<'_>, _) =
-        postcard::take_from_bytes(payload).map_err(|_| Error::Malformed)?;
+    let (header, rest): (Header<'_>, _) = postcard::take_from_bytes(payload).map_err(|_| Error::Malformed)?;
     Ok((header, Blobs { rest }))
 }
 
@@ -195,8 +175,7 @@ pub struct Blobs<'a> {
 impl<'a> Blobs<'a> {
     /// The next tensor's raw bytes, which must be exactly `len` long.
     pub fn next(&mut self, len: usize) -> Result<&'a [u8], Error> {
-        let (blob, rest): (&'a [u8], _) =
-            postcard::take_from_bytes(self.rest).map_err(|_| Error::Malformed)?;
+        let (blob, rest): (&'a [u8], _) = postcard::take_from_bytes(self.rest).map_err(|_| Error::Malformed)?;
         if blob.len() != len {
             return Err(Error::Malformed);
         }
@@ -233,11 +212,7 @@ impl<'a> Blobs<'a> {
 
     /// Checks that no payload bytes are left.
     pub fn finish(self) -> Result<(), Error> {
-        if self.rest.is_empty() {
-            Ok(())
-        } else {
-            Err(Error::Malformed)
-        }
+        if self.rest.is_empty() { Ok(()) } else { Err(Error::Malformed) }
     }
 }
 
@@ -323,8 +298,7 @@ impl<'b> Writer<'b> {
         if needed > self.buf.len() {
             return Err(Error::BufferTooSmall { needed });
         }
-        let len =
-            u32::try_from(self.pos - PREFIX_LEN).map_err(|_| Error::BufferTooSmall { needed })?;
+        let len = u32::try_from(self.pos - PREFIX_LEN).map_err(|_| Error::BufferTooSmall { needed })?;
         self.buf[6..PREFIX_LEN].copy_from_slice(&len.to_le_bytes());
         let crc = CRC.checksum(&self.buf[..self.pos]);
         self.put(&crc.to_le_bytes());
@@ -334,9 +308,7 @@ impl<'b> Writer<'b> {
 
 /// Runs an encoder twice, once to size the buffer and once to fill it.
 #[cfg(feature = "alloc")]
-pub fn encode_to_vec(
-    encode: impl Fn(&mut [u8]) -> Result<usize, Error>,
-) -> Result<alloc::vec::Vec<u8>, Error> {
+pub fn encode_to_vec(encode: impl Fn(&mut [u8]) -> Result<usize, Error>) -> Result<alloc::vec::Vec<u8>, Error> {
     let needed = match encode(&mut []) {
         Err(Error::BufferTooSmall { needed }) => needed,
         Ok(n) => n,

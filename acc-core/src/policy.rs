@@ -16,10 +16,7 @@ pub struct Dense<const I: usize, const O: usize> {
 impl<const I: usize, const O: usize> Dense<I, O> {
     /// All-zero weights and biases.
     pub const fn zeroed() -> Self {
-        Dense {
-            weight: [[0.0; I]; O],
-            bias: [0.0; O],
-        }
+        Dense { weight: [[0.0; I]; O], bias: [0.0; O] }
     }
 
     /// `y = W x + b`, summing each row from input 0 upwards.
@@ -36,11 +33,7 @@ impl<const I: usize, const O: usize> Dense<I, O> {
 
     /// Whether every weight and bias is finite.
     pub fn is_finite(&self) -> bool {
-        self.weight
-            .iter()
-            .flatten()
-            .chain(&self.bias)
-            .all(|w| w.is_finite())
+        self.weight.iter().flatten().chain(&self.bias).all(|w| w.is_finite())
     }
 }
 
@@ -62,10 +55,7 @@ pub struct Mlp<const IN: usize, const H1: usize, const H2: usize, const OUT: usi
 pub type PaperActor = Mlp<3, 256, 256, 1>;
 
 impl<const IN: usize, const H1: usize, const H2: usize, const OUT: usize> Mlp<IN, H1, H2, OUT> {
-    const NONEMPTY: () = assert!(
-        IN > 0 && H1 > 0 && H2 > 0 && OUT > 0,
-        "every layer needs a width"
-    );
+    const NONEMPTY: () = assert!(IN > 0 && H1 > 0 && H2 > 0 && OUT > 0, "every layer needs a width");
 
     /// The shapes of this policy type, as recorded in model files.
     pub const SHAPE: model::Shape = model::Shape::new(IN, H1, H2, OUT);
@@ -73,12 +63,7 @@ impl<const IN: usize, const H1: usize, const H2: usize, const OUT: usize> Mlp<IN
     /// All-zero weights with the given output scale.
     pub const fn zeroed(action_scale: f32) -> Self {
         let () = Self::NONEMPTY;
-        Mlp {
-            l1: Dense::zeroed(),
-            l2: Dense::zeroed(),
-            l3: Dense::zeroed(),
-            action_scale,
-        }
+        Mlp { l1: Dense::zeroed(), l2: Dense::zeroed(), l3: Dense::zeroed(), action_scale }
     }
 
     /// The pre-tanh mean of the action distribution.
@@ -101,10 +86,7 @@ impl<const IN: usize, const H1: usize, const H2: usize, const OUT: usize> Mlp<IN
 
     /// Whether every parameter is finite.
     pub fn is_finite(&self) -> bool {
-        self.l1.is_finite()
-            && self.l2.is_finite()
-            && self.l3.is_finite()
-            && self.action_scale.is_finite()
+        self.l1.is_finite() && self.l2.is_finite() && self.l3.is_finite() && self.action_scale.is_finite()
     }
 
     /// Encodes this policy as an f32 model file into `buf`, returning the bytes written.
@@ -205,15 +187,8 @@ mod owned {
         d.bias.copy_from_slice(&l.bias);
     }
 
-    fn layer_of<const I: usize, const O: usize>(
-        d: &Dense<I, O>,
-        activation: Activation,
-    ) -> LayerWeights {
-        LayerWeights {
-            weight: d.weight.iter().map(|r| r.to_vec()).collect(),
-            bias: d.bias.to_vec(),
-            activation,
-        }
+    fn layer_of<const I: usize, const O: usize>(d: &Dense<I, O>, activation: Activation) -> LayerWeights {
+        LayerWeights { weight: d.weight.iter().map(|r| r.to_vec()).collect(), bias: d.bias.to_vec(), activation }
     }
 
     impl Weights {
@@ -226,8 +201,7 @@ mod owned {
             let dims = |l: &LayerWeights| {
                 let o = l.weight.len();
                 let i = l.weight.first().map_or(0, Vec::len);
-                (o > 0 && i > 0 && l.bias.len() == o && l.weight.iter().all(|r| r.len() == i))
-                    .then_some((i, o))
+                (o > 0 && i > 0 && l.bias.len() == o && l.weight.iter().all(|r| r.len() == i)).then_some((i, o))
             };
             let ((i1, o1), (i2, o2), (i3, o3)) = (dims(a)?, dims(b)?, dims(c)?);
             (o1 == i2 && o2 == i3).then(|| Shape::new(i1, o1, o2, o3))
@@ -261,13 +235,8 @@ mod owned {
         /// [`Mlp::to_model_bytes`] of the fixed-size policy they convert to).
         pub fn to_model_bytes(&self, meta: &model::Metadata<'_>) -> Result<Vec<u8>, Error> {
             let shape = self.shape().ok_or(Error::Malformed)?;
-            if !self.layers.iter().all(|l| {
-                l.weight
-                    .iter()
-                    .flatten()
-                    .chain(&l.bias)
-                    .all(|w| w.is_finite())
-            }) || !self.action_scale.is_finite()
+            if !self.layers.iter().all(|l| l.weight.iter().flatten().chain(&l.bias).all(|w| w.is_finite()))
+                || !self.action_scale.is_finite()
             {
                 return Err(Error::BadWeights);
             }
@@ -277,11 +246,8 @@ mod owned {
                 action_scale: self.action_scale,
                 metadata: *meta,
             };
-            let flat: Vec<(Vec<f32>, &[f32])> = self
-                .layers
-                .iter()
-                .map(|l| (l.weight.concat(), l.bias.as_slice()))
-                .collect();
+            let flat: Vec<(Vec<f32>, &[f32])> =
+                self.layers.iter().map(|l| (l.weight.concat(), l.bias.as_slice())).collect();
             model::encode_to_vec(|buf| {
                 let mut w = model::Writer::begin(buf, &header)?;
                 for (weight, bias) in &flat {
@@ -302,40 +268,22 @@ mod owned {
                 });
             }
             let s = header.shape;
-            let dims = [
-                (s.input, s.hidden1),
-                (s.hidden1, s.hidden2),
-                (s.hidden2, s.output),
-            ];
+            let dims = [(s.input, s.hidden1), (s.hidden1, s.hidden2), (s.hidden2, s.output)];
             let acts = [Activation::Relu, Activation::Relu, Activation::Tanh];
             let mut layers = Vec::with_capacity(3);
             for ((i, o), activation) in dims.into_iter().zip(acts) {
                 let (i, o) = (i as usize, o as usize);
                 // A shape can claim more weights than the payload holds: check before allocating.
-                let n = i
-                    .checked_mul(o)
-                    .filter(|&n| n.saturating_mul(4) <= bytes.len())
-                    .ok_or(Error::Malformed)?;
+                let n = i.checked_mul(o).filter(|&n| n.saturating_mul(4) <= bytes.len()).ok_or(Error::Malformed)?;
                 let mut flat = alloc::vec![0.0f32; n];
                 blobs.read_f32(&mut flat)?;
                 let mut bias = alloc::vec![0.0f32; o];
                 blobs.read_f32(&mut bias)?;
-                let weight = if i == 0 {
-                    Vec::new()
-                } else {
-                    flat.chunks(i).map(<[f32]>::to_vec).collect()
-                };
-                layers.push(LayerWeights {
-                    weight,
-                    bias,
-                    activation,
-                });
+                let weight = if i == 0 { Vec::new() } else { flat.chunks(i).map(<[f32]>::to_vec).collect() };
+                layers.push(LayerWeights { weight, bias, activation });
             }
             blobs.finish()?;
-            let w = Weights {
-                layers,
-                action_scale: header.action_scale,
-            };
+            let w = Weights { layers, action_scale: header.action_scale };
             if w.shape() != Some(s) {
                 return Err(Error::Malformed);
             }

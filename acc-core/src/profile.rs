@@ -27,9 +27,7 @@ pub const CHUNK: usize = 100;
 pub const TEST_LEN: usize = 3 * PROFILE_LEN;
 
 /// A difficulty level.
-#[derive(
-    Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, serde::Serialize, serde::Deserialize,
-)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Level {
     /// `10 + 0.2·sin(0.01·t) + N(0, 0.1²)`
@@ -172,10 +170,7 @@ impl TestSequence {
     /// The test sequence of profile seed `seed`.
     pub fn generate(seed: u64) -> Self {
         let mut samples = [0.0; TEST_LEN];
-        for (level, out) in Level::ALL
-            .into_iter()
-            .zip(samples.chunks_exact_mut(PROFILE_LEN))
-        {
+        for (level, out) in Level::ALL.into_iter().zip(samples.chunks_exact_mut(PROFILE_LEN)) {
             generate_into(level, seed, out);
         }
         TestSequence { samples }
@@ -216,9 +211,7 @@ pub fn parse_csv(text: &str, out: &mut [f32]) -> Result<usize, Error> {
         if field.is_empty() {
             continue;
         }
-        let value: f32 = field
-            .parse()
-            .map_err(|_| csv(line, CsvErrorKind::NotANumber))?;
+        let value: f32 = field.parse().map_err(|_| csv(line, CsvErrorKind::NotANumber))?;
         if !value.is_finite() {
             return Err(csv(line, CsvErrorKind::NonFinite));
         }
@@ -226,20 +219,12 @@ pub fn parse_csv(text: &str, out: &mut [f32]) -> Result<usize, Error> {
             return Err(csv(line, CsvErrorKind::Negative));
         }
         let capacity = out.len();
-        let slot = out
-            .get_mut(n)
-            .ok_or(csv(line, CsvErrorKind::TooLong { capacity }))?;
+        let slot = out.get_mut(n).ok_or(csv(line, CsvErrorKind::TooLong { capacity }))?;
         *slot = value;
         n += 1;
     }
     if n < CHUNK {
-        return Err(csv(
-            last_line,
-            CsvErrorKind::TooShort {
-                found: n,
-                needed: CHUNK,
-            },
-        ));
+        return Err(csv(last_line, CsvErrorKind::TooShort { found: n, needed: CHUNK }));
     }
     Ok(n)
 }
@@ -275,10 +260,7 @@ mod tests {
             assert!(a.iter().zip(&c).any(|(x, y)| x != y));
         }
         // the levels use different streams
-        assert_ne!(
-            generate(Level::Easy, 0)[0] - 10.0,
-            generate(Level::Medium, 0)[0] - 10.0
-        );
+        assert_ne!(generate(Level::Easy, 0)[0] - 10.0, generate(Level::Medium, 0)[0] - 10.0);
     }
 
     #[test]
@@ -295,17 +277,11 @@ mod tests {
                 let (expected_mean, _) = stats(&sine);
                 let (mean, _) = stats(&p);
                 let se = sigma / (PROFILE_LEN as f64).sqrt();
-                assert!(
-                    (mean - expected_mean).abs() < 4.0 * se,
-                    "{level} seed {seed}: mean {mean} vs {expected_mean}"
-                );
+                assert!((mean - expected_mean).abs() < 4.0 * se, "{level} seed {seed}: mean {mean} vs {expected_mean}");
                 let residual: [f32; PROFILE_LEN] = core::array::from_fn(|t| p[t] - sine[t]);
                 let (rmean, rsd) = stats(&residual);
                 assert!(rmean.abs() < 4.0 * se, "{level}: residual mean {rmean}");
-                assert!(
-                    (rsd / sigma - 1.0).abs() < 0.1,
-                    "{level} seed {seed}: residual sd {rsd} vs {sigma}"
-                );
+                assert!((rsd / sigma - 1.0).abs() < 0.1, "{level} seed {seed}: residual sd {rsd} vs {sigma}");
             }
         }
     }
@@ -344,91 +320,32 @@ mod tests {
     #[test]
     fn csv_errors_name_the_line() {
         let mut buf = [0.0f32; 200];
-        let body: String = (0..150)
-            .map(|i| format!("{}\n", 10.0 + i as f32 * 0.01))
-            .collect();
+        let body: String = (0..150).map(|i| format!("{}\n", 10.0 + i as f32 * 0.01)).collect();
         let err = |text: &str, buf: &mut [f32]| parse_csv(text, buf).unwrap_err();
-        assert_eq!(
-            err(&body, &mut buf),
-            Error::Csv {
-                line: 1,
-                kind: CsvErrorKind::MissingHeader
-            }
-        );
-        assert_eq!(
-            err("", &mut buf),
-            Error::Csv {
-                line: 1,
-                kind: CsvErrorKind::MissingHeader
-            }
-        );
-        assert_eq!(
-            err(&format!("time\n{body}"), &mut buf),
-            Error::Csv {
-                line: 1,
-                kind: CsvErrorKind::MissingHeader
-            }
-        );
+        assert_eq!(err(&body, &mut buf), Error::Csv { line: 1, kind: CsvErrorKind::MissingHeader });
+        assert_eq!(err("", &mut buf), Error::Csv { line: 1, kind: CsvErrorKind::MissingHeader });
+        assert_eq!(err(&format!("time\n{body}"), &mut buf), Error::Csv { line: 1, kind: CsvErrorKind::MissingHeader });
         let mut bad = format!("speed\n{body}");
         bad = bad.replacen("10.03", "ten", 1);
-        assert_eq!(
-            err(&bad, &mut buf),
-            Error::Csv {
-                line: 5,
-                kind: CsvErrorKind::NotANumber
-            }
-        );
+        assert_eq!(err(&bad, &mut buf), Error::Csv { line: 5, kind: CsvErrorKind::NotANumber });
         let nan = format!("speed\n10\nNaN\n{body}");
-        assert_eq!(
-            err(&nan, &mut buf),
-            Error::Csv {
-                line: 3,
-                kind: CsvErrorKind::NonFinite
-            }
-        );
+        assert_eq!(err(&nan, &mut buf), Error::Csv { line: 3, kind: CsvErrorKind::NonFinite });
         let inf = format!("speed\n10\n11\ninf\n{body}");
-        assert_eq!(
-            err(&inf, &mut buf),
-            Error::Csv {
-                line: 4,
-                kind: CsvErrorKind::NonFinite
-            }
-        );
+        assert_eq!(err(&inf, &mut buf), Error::Csv { line: 4, kind: CsvErrorKind::NonFinite });
         let neg = format!("speed\n{body}-0.5\n");
-        assert_eq!(
-            err(&neg, &mut buf),
-            Error::Csv {
-                line: 152,
-                kind: CsvErrorKind::Negative
-            }
-        );
+        assert_eq!(err(&neg, &mut buf), Error::Csv { line: 152, kind: CsvErrorKind::Negative });
         let short = "speed\n1\n2\n3\n";
         assert_eq!(
             err(short, &mut buf),
-            Error::Csv {
-                line: 4,
-                kind: CsvErrorKind::TooShort {
-                    found: 3,
-                    needed: CHUNK
-                }
-            }
+            Error::Csv { line: 4, kind: CsvErrorKind::TooShort { found: 3, needed: CHUNK } }
         );
         let mut tiny = [0.0f32; 120];
         assert_eq!(
             err(&format!("speed\n{body}"), &mut tiny),
-            Error::Csv {
-                line: 122,
-                kind: CsvErrorKind::TooLong { capacity: 120 }
-            }
+            Error::Csv { line: 122, kind: CsvErrorKind::TooLong { capacity: 120 } }
         );
         let two_cols = format!("speed\n10,11\n{body}");
-        assert_eq!(
-            err(&two_cols, &mut buf),
-            Error::Csv {
-                line: 2,
-                kind: CsvErrorKind::NotANumber
-            }
-        );
+        assert_eq!(err(&two_cols, &mut buf), Error::Csv { line: 2, kind: CsvErrorKind::NotANumber });
     }
 
     #[test]

@@ -45,10 +45,7 @@ pub fn in_safe_zone(d: f32) -> bool {
 /// The step reward for ego speed `v`, lead speed `v_lead`, gap `d`, `jerk` and acceleration `a`.
 #[inline]
 pub fn reward(v: f32, v_lead: f32, d: f32, jerk: f32, a: f32) -> f32 {
-    -(libm::fabsf(v - v_lead)
-        + W_DISTANCE * distance_error(d)
-        + W_JERK * libm::fabsf(jerk)
-        + W_ACCEL * libm::fabsf(a))
+    -(libm::fabsf(v - v_lead) + W_DISTANCE * distance_error(d) + W_JERK * libm::fabsf(jerk) + W_ACCEL * libm::fabsf(a))
 }
 
 #[cfg(test)]

@@ -37,9 +37,7 @@ pub enum Error {
         source: acc_core::Error,
     },
     /// A model's shapes are not among those this build supports.
-    #[error(
-        "{path}: model shapes {shape} are not supported by this build (supported: {supported})"
-    )]
+    #[error("{path}: model shapes {shape} are not supported by this build (supported: {supported})")]
     UnsupportedShape {
         /// The file.
         path: PathBuf,

@@ -67,11 +67,7 @@ host_policy! {
 
 /// The supported shapes as text, for error messages.
 pub fn supported_list() -> String {
-    SUPPORTED
-        .iter()
-        .map(|(a, b)| format!("3→{a}→{b}→1"))
-        .collect::<Vec<_>>()
-        .join(", ")
+    SUPPORTED.iter().map(|(a, b)| format!("3→{a}→{b}→1")).collect::<Vec<_>>().join(", ")
 }
 
 impl HostPolicy {

@@ -38,24 +38,16 @@ impl LevelProfiles {
             let bytes = files::read(&path)?;
             let text = String::from_utf8(bytes).map_err(|_| Error::Profile {
                 path: path.clone(),
-                source: acc_core::Error::Csv {
-                    line: 1,
-                    kind: acc_core::CsvErrorKind::NotANumber,
-                },
+                source: acc_core::Error::Csv { line: 1, kind: acc_core::CsvErrorKind::NotANumber },
             })?;
             let lines = text.lines().count();
             let mut buf = vec![0.0f32; lines];
-            let n = profile::parse_csv(&text, &mut buf).map_err(|source| Error::Profile {
-                path: path.clone(),
-                source,
-            })?;
+            let n =
+                profile::parse_csv(&text, &mut buf).map_err(|source| Error::Profile { path: path.clone(), source })?;
             buf.truncate(n);
             levels[level.index()] = buf;
         }
-        Ok(LevelProfiles {
-            levels,
-            source: dir.display().to_string(),
-        })
+        Ok(LevelProfiles { levels, source: dir.display().to_string() })
     }
 
     /// Generated from `seed`, or read from `dir` when given.
@@ -78,11 +70,7 @@ impl LevelProfiles {
 
     /// The lengths of the three segments of the test sequence.
     pub fn lengths(&self) -> [usize; 3] {
-        [
-            self.levels[0].len(),
-            self.levels[1].len(),
-            self.levels[2].len(),
-        ]
+        [self.levels[0].len(), self.levels[1].len(), self.levels[2].len()]
     }
 
     /// Writes the three CSVs into `dir` (atomically each).
@@ -90,8 +78,7 @@ impl LevelProfiles {
         files::create_dir(dir)?;
         for level in Level::ALL {
             let mut text = String::new();
-            profile::write_csv(&mut text, self.level(level))
-                .expect("writing to a String cannot fail");
+            profile::write_csv(&mut text, self.level(level)).expect("writing to a String cannot fail");
             files::write_atomic(&dir.join(file_name(level)), text.as_bytes())?;
         }
         Ok(())
@@ -111,10 +98,7 @@ mod tests {
         assert_eq!(back.levels, p.levels);
         std::fs::write(dir.path().join("profile_medium.csv"), "speed\n1\nabc\n").unwrap();
         let msg = LevelProfiles::load_dir(dir.path()).unwrap_err().to_string();
-        assert!(
-            msg.contains("profile_medium.csv") && msg.contains("line 3"),
-            "{msg}"
-        );
+        assert!(msg.contains("profile_medium.csv") && msg.contains("line 3"), "{msg}");
         std::fs::remove_file(dir.path().join("profile_easy.csv")).unwrap();
         let msg = LevelProfiles::load_dir(dir.path()).unwrap_err().to_string();
         assert!(msg.contains("profile_easy.csv"), "{msg}");

@@ -29,13 +29,8 @@ impl Rollout {
 
 /// Runs `controller` (observation → acceleration in m/s²) in closed loop over `lead`, whose
 /// segments have the given lengths.
-pub fn run(
-    lead: &[f32],
-    lengths: [usize; 3],
-    mut controller: impl FnMut(Observation) -> f32,
-) -> Result<Rollout> {
-    let (mut env, mut obs) =
-        Env::reset(lead).map_err(|source| Error::Rollout { step: 0, source })?;
+pub fn run(lead: &[f32], lengths: [usize; 3], mut controller: impl FnMut(Observation) -> f32) -> Result<Rollout> {
+    let (mut env, mut obs) = Env::reset(lead).map_err(|source| Error::Rollout { step: 0, source })?;
     let n = lead.len();
     let mut out = Rollout {
         records: Vec::with_capacity(n),
@@ -45,10 +40,7 @@ pub fn run(
     };
     loop {
         let u = controller(obs);
-        let step = env.step(u).map_err(|source| Error::Rollout {
-            step: out.records.len(),
-            source,
-        })?;
+        let step = env.step(u).map_err(|source| Error::Rollout { step: out.records.len(), source })?;
         out.observations.push(obs);
         out.segments.push(out.metrics.push(step.record));
         out.records.push(step.record);

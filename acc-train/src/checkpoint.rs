@@ -68,14 +68,7 @@ pub fn params_of<M: Module>(m: &M) -> Vec<Vec<f32>> {
     struct Collect(Vec<Vec<f32>>);
     impl ModuleVisitor for Collect {
         fn visit_float<const D: usize>(&mut self, p: &Param<Tensor<D>>) {
-            self.0.push(
-                p.val()
-                    .inner()
-                    .into_data()
-                    .convert::<f32>()
-                    .try_to_vec::<f32>()
-                    .expect("f32 data"),
-            );
+            self.0.push(p.val().inner().into_data().convert::<f32>().try_to_vec::<f32>().expect("f32 data"));
         }
     }
     let mut c = Collect(Vec::new());
@@ -93,40 +86,27 @@ pub fn load_params<M: Module>(m: M, values: &[Vec<f32>]) -> std::result::Result<
     impl ModuleMapper for Load<'_> {
         fn map_float<const D: usize>(&mut self, p: Param<Tensor<D>>) -> Param<Tensor<D>> {
             let Some(v) = self.values.next() else {
-                self.error
-                    .get_or_insert_with(|| "fewer parameters than the network".into());
+                self.error.get_or_insert_with(|| "fewer parameters than the network".into());
                 return p;
             };
             p.map(|t| {
                 let shape = t.shape();
                 if shape.num_elements() != v.len() {
                     self.error.get_or_insert_with(|| {
-                        format!(
-                            "parameter of {} values where {} expected",
-                            v.len(),
-                            shape.num_elements()
-                        )
+                        format!("parameter of {} values where {} expected", v.len(), shape.num_elements())
                     });
                     return t;
                 }
                 let device = t.device();
                 let fresh = Tensor::from_data(TensorData::new(v.clone(), shape), &device);
-                if t.is_require_grad() {
-                    fresh.require_grad()
-                } else {
-                    fresh
-                }
+                if t.is_require_grad() { fresh.require_grad() } else { fresh }
             })
         }
     }
-    let mut l = Load {
-        values: values.iter(),
-        error: None,
-    };
+    let mut l = Load { values: values.iter(), error: None };
     let m = m.map(&mut l);
     if l.values.next().is_some() {
-        l.error
-            .get_or_insert_with(|| "more parameters than the network".into());
+        l.error.get_or_insert_with(|| "more parameters than the network".into());
     }
     match l.error {
         Some(e) => Err(e),
@@ -180,9 +160,7 @@ pub fn list(run: &Path) -> Vec<PathBuf> {
         .flatten()
         .map(|e| e.path())
         .filter(|p| {
-            p.file_name()
-                .and_then(|n| n.to_str())
-                .is_some_and(|n| n.starts_with("ckpt-") && n.ends_with(".bin"))
+            p.file_name().and_then(|n| n.to_str()).is_some_and(|n| n.starts_with("ckpt-") && n.ends_with(".bin"))
         })
         .collect();
     files.sort();
@@ -193,10 +171,7 @@ pub fn list(run: &Path) -> Vec<PathBuf> {
 /// Reads and verifies one checkpoint file.
 pub fn load(path: &Path) -> Result<Checkpoint> {
     let bytes = acc_eval::files::read(path)?;
-    let bad = |message: &str| Error::BadCheckpoint {
-        path: path.into(),
-        message: message.into(),
-    };
+    let bad = |message: &str| Error::BadCheckpoint { path: path.into(), message: message.into() };
     if bytes.len() < 12 || &bytes[..4] != MAGIC {
         return Err(bad("not a checkpoint (too short or wrong magic)"));
     }

@@ -45,14 +45,9 @@ impl Default for TrainConfig {
 impl TrainConfig {
     /// Reads a TOML file; missing keys keep their defaults.
     pub fn from_toml_file(path: &Path) -> Result<Self> {
-        let text = std::fs::read_to_string(path).map_err(|e| Error::ConfigFile {
-            path: path.into(),
-            message: e.to_string(),
-        })?;
-        Self::from_toml(&text).map_err(|message| Error::ConfigFile {
-            path: path.into(),
-            message,
-        })
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| Error::ConfigFile { path: path.into(), message: e.to_string() })?;
+        Self::from_toml(&text).map_err(|message| Error::ConfigFile { path: path.into(), message })
     }
 
     /// Parses TOML text over the defaults.
@@ -81,9 +76,7 @@ impl TrainConfig {
             return Err(Error::BadConfig("steps must be at least 1".into()));
         }
         if self.checkpoint_every == 0 {
-            return Err(Error::BadConfig(
-                "checkpoint_every must be at least 1".into(),
-            ));
+            return Err(Error::BadConfig("checkpoint_every must be at least 1".into()));
         }
         self.sac.validate()
     }
@@ -114,45 +107,17 @@ mod tests {
         let c = TrainConfig::default();
         assert_eq!(TrainConfig::from_toml(&c.to_toml()).unwrap(), c);
         let partial = TrainConfig::from_toml("seed = 3\n[sac]\nbatch_size = 64\n").unwrap();
-        assert_eq!(
-            (
-                partial.seed,
-                partial.sac.batch_size,
-                partial.sac.learning_rate
-            ),
-            (3, 64, 3e-4)
-        );
-        assert!(
-            TrainConfig::from_toml("sedd = 3")
-                .unwrap_err()
-                .contains("sedd")
-        );
+        assert_eq!((partial.seed, partial.sac.batch_size, partial.sac.learning_rate), (3, 64, 3e-4));
+        assert!(TrainConfig::from_toml("sedd = 3").unwrap_err().contains("sedd"));
         assert!(TrainConfig::from_toml("seed = \"x\"").is_err());
     }
 
     #[test]
     fn defaults_are_the_papers() {
         let s = SacConfig::new();
-        assert_eq!(
-            (
-                s.actor_hidden1,
-                s.actor_hidden2,
-                s.critic_hidden1,
-                s.critic_hidden2
-            ),
-            (256, 256, 256, 256)
-        );
-        assert_eq!(
-            (s.learning_rate, s.batch_size, s.buffer_size, s.tau, s.gamma),
-            (3e-4, 256, 200_000, 0.005, 0.99)
-        );
-        assert_eq!(
-            (s.learning_starts, s.init_log_ent_coef, s.target_entropy),
-            (100, 0.0, -1.0)
-        );
-        assert_eq!(
-            (s.log_std_min, s.log_std_max, s.action_scale),
-            (-20.0, 2.0, 2.0)
-        );
+        assert_eq!((s.actor_hidden1, s.actor_hidden2, s.critic_hidden1, s.critic_hidden2), (256, 256, 256, 256));
+        assert_eq!((s.learning_rate, s.batch_size, s.buffer_size, s.tau, s.gamma), (3e-4, 256, 200_000, 0.005, 0.99));
+        assert_eq!((s.learning_starts, s.init_log_ent_coef, s.target_entropy), (100, 0.0, -1.0));
+        assert_eq!((s.log_std_min, s.log_std_max, s.action_scale), (-20.0, 2.0, 2.0));
     }
 }

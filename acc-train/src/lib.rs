@@ -34,9 +34,7 @@ pub enum Error {
         message: String,
     },
     /// The run directory exists and neither `--resume` nor `--force` was given.
-    #[error(
-        "run directory {0} already exists: pass --resume to continue it or --force to start over"
-    )]
+    #[error("run directory {0} already exists: pass --resume to continue it or --force to start over")]
     RunExists(PathBuf),
     /// `--resume` found no usable checkpoint.
     #[error("no usable checkpoint in {0}")]

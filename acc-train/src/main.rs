@@ -188,11 +188,7 @@ fn run(cli: Cli) -> Result<()> {
                 (None, Some(d)) => (d.clone(), if args.force { Mode::Force } else { Mode::New }),
                 (None, None) => bail!("--out is required"),
             };
-            let cfg = if mode == Mode::Resume {
-                TrainConfig::default()
-            } else {
-                args.resolve()?
-            };
+            let cfg = if mode == Mode::Resume { TrainConfig::default() } else { args.resolve()? };
             let quiet = args.quiet || !std::io::stderr().is_terminal();
             let mut progress = Progress::new(cfg.steps, quiet);
             let start = Instant::now();
@@ -206,34 +202,20 @@ fn run(cli: Cli) -> Result<()> {
                 dir.join(train::files_of::POLICY).display()
             );
         }
-        Command::Export {
-            run,
-            model,
-            format: _,
-            out,
-        } => {
-            let path = model.unwrap_or_else(|| {
-                run.expect("clap requires --run or --model")
-                    .join(train::files_of::POLICY)
-            });
+        Command::Export { run, model, format: _, out } => {
+            let path =
+                model.unwrap_or_else(|| run.expect("clap requires --run or --model").join(train::files_of::POLICY));
             let bytes = acc_eval::files::read(&path)?;
-            let (weights, _) = acc_core::policy::Weights::from_model_bytes(&bytes)
-                .with_context(|| format!("{}", path.display()))?;
+            let (weights, _) =
+                acc_core::policy::Weights::from_model_bytes(&bytes).with_context(|| format!("{}", path.display()))?;
             let json = serde_json::to_string_pretty(&weights)?;
             match out {
                 Some(o) => acc_eval::files::write_atomic(&o, json.as_bytes())?,
                 None => println!("{json}"),
             }
         }
-        Command::Import {
-            json,
-            out,
-            schedule,
-        } => {
-            let meta = acc_core::model::Metadata {
-                schedule: &schedule,
-                ..Default::default()
-            };
+        Command::Import { json, out, schedule } => {
+            let meta = acc_core::model::Metadata { schedule: &schedule, ..Default::default() };
             let bytes = acc_train::export::import_json(&json, &meta)?;
             acc_eval::files::write_atomic(&out, &bytes)?;
             eprintln!("wrote {}", out.display());
@@ -246,22 +228,12 @@ fn run(cli: Cli) -> Result<()> {
 /// Steps/s of the training loop at each hidden width, single thread, in this process.
 fn bench(steps: u64, sizes: &[usize]) -> Result<()> {
     println!("training throughput (env step + one SAC update, batch 256), burn flex CPU, 1 thread");
-    println!(
-        "{:>8} {:>10} {:>12} {:>14}",
-        "hidden", "steps", "steps/s", "ms/step"
-    );
+    println!("{:>8} {:>10} {:>12} {:>14}", "hidden", "steps", "steps/s", "ms/step");
     for &h in sizes {
         let dir = tempdir()?;
-        let mut cfg = TrainConfig {
-            steps: 2 * steps + 100,
-            checkpoint_every: u64::MAX / 2,
-            ..TrainConfig::default()
-        };
-        cfg.sac = SacConfig::new()
-            .with_actor_hidden1(h)
-            .with_actor_hidden2(h)
-            .with_critic_hidden1(h)
-            .with_critic_hidden2(h);
+        let mut cfg = TrainConfig { steps: 2 * steps + 100, checkpoint_every: u64::MAX / 2, ..TrainConfig::default() };
+        cfg.sac =
+            SacConfig::new().with_actor_hidden1(h).with_actor_hidden2(h).with_critic_hidden1(h).with_critic_hidden2(h);
         struct Timer {
             warm: u64,
             started: Option<Instant>,
@@ -273,15 +245,9 @@ fn bench(steps: u64, sizes: &[usize]) -> Result<()> {
                 }
             }
         }
-        let mut t = Timer {
-            warm: steps + 100,
-            started: None,
-        };
+        let mut t = Timer { warm: steps + 100, started: None };
         train::train(&dir, &cfg, Mode::Force, &device(), &mut t)?;
-        let secs = t
-            .started
-            .map(|s| s.elapsed().as_secs_f64())
-            .unwrap_or(f64::NAN);
+        let secs = t.started.map(|s| s.elapsed().as_secs_f64()).unwrap_or(f64::NAN);
         println!(
             "{:>8} {:>10} {:>12.1} {:>14.2}",
             format!("{h}x{h}"),

@@ -133,13 +133,7 @@ impl ReplayBuffer {
     /// If the buffer is empty.
     pub fn sample_into(&self, n: usize, rng: &mut NormalF32, batch: &mut Batch) {
         assert!(self.len > 0, "sampling from an empty replay buffer");
-        for v in [
-            &mut batch.obs,
-            &mut batch.actions,
-            &mut batch.rewards,
-            &mut batch.next_obs,
-            &mut batch.terminated,
-        ] {
+        for v in [&mut batch.obs, &mut batch.actions, &mut batch.rewards, &mut batch.next_obs, &mut batch.terminated] {
             v.clear();
         }
         for _ in 0..n {
@@ -147,9 +141,7 @@ impl ReplayBuffer {
             batch.obs.extend_from_slice(&self.obs[3 * i..3 * i + 3]);
             batch.actions.push(self.actions[i]);
             batch.rewards.push(self.rewards[i]);
-            batch
-                .next_obs
-                .extend_from_slice(&self.next_obs[3 * i..3 * i + 3]);
+            batch.next_obs.extend_from_slice(&self.next_obs[3 * i..3 * i + 3]);
             batch.terminated.push(f32::from(self.terminated[i]));
         }
     }

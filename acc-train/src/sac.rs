@@ -85,14 +85,7 @@ impl SacConfig {
     /// Checks the settings a run cannot work with.
     pub fn validate(&self) -> Result<(), Error> {
         let bad = |m: &str| Err(Error::BadConfig(m.to_string()));
-        if [
-            self.actor_hidden1,
-            self.actor_hidden2,
-            self.critic_hidden1,
-            self.critic_hidden2,
-        ]
-        .contains(&0)
-        {
+        if [self.actor_hidden1, self.actor_hidden2, self.critic_hidden1, self.critic_hidden2].contains(&0) {
             return bad("hidden layer widths must be at least 1");
         }
         if self.batch_size == 0 || self.buffer_size < self.batch_size {
@@ -120,8 +113,7 @@ impl SacConfig {
         let ent = EntCoef {
             log_ent_coef: Param::initialized(
                 ids.next(),
-                Tensor::from_data(TensorData::new(vec![self.init_log_ent_coef], [1]), device)
-                    .require_grad(),
+                Tensor::from_data(TensorData::new(vec![self.init_log_ent_coef], [1]), device).require_grad(),
             ),
         };
         let adam = AdamConfig::new().with_epsilon(self.adam_epsilon);
@@ -152,19 +144,9 @@ impl IdGen {
 
 /// A linear layer initialised as PyTorch does (`U(-1/√in, 1/√in)` for weights and biases),
 /// from the run's generator. burn's layout: `weight[in][out]`.
-fn linear(
-    d_in: usize,
-    d_out: usize,
-    device: &Device,
-    rng: &mut ChaCha8Rng,
-    ids: &mut IdGen,
-) -> Linear {
+fn linear(d_in: usize, d_out: usize, device: &Device, rng: &mut ChaCha8Rng, ids: &mut IdGen) -> Linear {
     let bound = 1.0 / (d_in as f32).sqrt();
-    let mut uniform = |n: usize| -> Vec<f32> {
-        (0..n)
-            .map(|_| (2.0 * unit_f32(rng) - 1.0) * bound)
-            .collect()
-    };
+    let mut uniform = |n: usize| -> Vec<f32> { (0..n).map(|_| (2.0 * unit_f32(rng) - 1.0) * bound).collect() };
     let w = uniform(d_in * d_out);
     let b = uniform(d_out);
     Linear {
@@ -208,28 +190,16 @@ impl Actor {
     }
 
     /// Mean and clamped log-std of the pre-tanh Gaussian, each `[batch, 1]`.
-    pub fn forward(
-        &self,
-        obs: Tensor<2>,
-        log_std_min: f32,
-        log_std_max: f32,
-    ) -> (Tensor<2>, Tensor<2>) {
+    pub fn forward(&self, obs: Tensor<2>, log_std_min: f32, log_std_max: f32) -> (Tensor<2>, Tensor<2>) {
         let h = relu(self.l2.forward(relu(self.l1.forward(obs))));
-        (
-            self.mean.forward(h.clone()),
-            self.log_std.forward(h).clamp(log_std_min, log_std_max),
-        )
+        (self.mean.forward(h.clone()), self.log_std.forward(h).clamp(log_std_min, log_std_max))
     }
 }
 
 /// Reparameterised sample of the tanh-squashed Gaussian: with `u = mean + std·ε`, the action
 /// `a = tanh(u)` in `[-1, 1]` and its log-probability
 /// `log N(u; mean, std) - log(1 - a² + 1e-6)` (stable-baselines3's correction), each `[batch, 1]`.
-pub fn squashed_sample(
-    mean: Tensor<2>,
-    log_std: Tensor<2>,
-    eps: Tensor<2>,
-) -> (Tensor<2>, Tensor<2>) {
+pub fn squashed_sample(mean: Tensor<2>, log_std: Tensor<2>, eps: Tensor<2>) -> (Tensor<2>, Tensor<2>) {
     let u = mean + log_std.clone().exp() * eps.clone();
     let a = u.tanh();
     let gauss = eps.powi_scalar(2).mul_scalar(-0.5) - log_std - HALF_LN_2PI;
@@ -251,13 +221,7 @@ pub struct Critic {
 impl Critic {
     fn new(c: &SacConfig, device: &Device, rng: &mut ChaCha8Rng, ids: &mut IdGen) -> Self {
         Critic {
-            l1: linear(
-                acc_core::OBS_DIM + acc_core::ACT_DIM,
-                c.critic_hidden1,
-                device,
-                rng,
-                ids,
-            ),
+            l1: linear(acc_core::OBS_DIM + acc_core::ACT_DIM, c.critic_hidden1, device, rng, ids),
             l2: linear(c.critic_hidden1, c.critic_hidden2, device, rng, ids),
             out: linear(c.critic_hidden2, 1, device, rng, ids),
         }
@@ -265,8 +229,7 @@ impl Critic {
 
     /// `Q(x)` for `x = [obs, a]`, `[batch, 1]`.
     pub fn forward(&self, x: Tensor<2>) -> Tensor<2> {
-        self.out
-            .forward(relu(self.l2.forward(relu(self.l1.forward(x)))))
+        self.out.forward(relu(self.l2.forward(relu(self.l1.forward(x)))))
     }
 }
 
@@ -281,10 +244,7 @@ pub struct TwinCritic {
 
 impl TwinCritic {
     fn new(c: &SacConfig, device: &Device, rng: &mut ChaCha8Rng, ids: &mut IdGen) -> Self {
-        TwinCritic {
-            q1: Critic::new(c, device, rng, ids),
-            q2: Critic::new(c, device, rng, ids),
-        }
+        TwinCritic { q1: Critic::new(c, device, rng, ids), q2: Critic::new(c, device, rng, ids) }
     }
 
     /// Both values for observations `obs` and unit actions `a`.
@@ -344,10 +304,7 @@ pub struct Sac {
 
 impl std::fmt::Debug for Sac {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("Sac")
-            .field("config", &self.config)
-            .field("device", &self.device)
-            .finish_non_exhaustive()
+        f.debug_struct("Sac").field("config", &self.config).field("device", &self.device).finish_non_exhaustive()
     }
 }
 
@@ -369,11 +326,8 @@ impl Sac {
     pub fn act(&self, obs: [f32; 3], eps: f32) -> f32 {
         let inner = self.device.clone().inner();
         let actor = self.actor.valid();
-        let (mean, log_std) = actor.forward(
-            host_tensor(&obs, 1, 3, &inner),
-            self.config.log_std_min,
-            self.config.log_std_max,
-        );
+        let (mean, log_std) =
+            actor.forward(host_tensor(&obs, 1, 3, &inner), self.config.log_std_min, self.config.log_std_max);
         let (a, _) = squashed_sample(mean, log_std, host_tensor(&[eps], 1, 1, &inner));
         a.into_scalar::<f32>()
     }
@@ -396,12 +350,7 @@ impl Sac {
         let dev = &self.device;
         let inner = dev.clone().inner();
         let noise = |rng: &mut crate::replay::Normal, device: &Device| {
-            host_tensor(
-                &(0..n).map(|_| rng.sample()).collect::<Vec<_>>(),
-                n,
-                1,
-                device,
-            )
+            host_tensor(&(0..n).map(|_| rng.sample()).collect::<Vec<_>>(), n, 1, device)
         };
         let obs = host_tensor(&batch.obs, n, 3, dev);
         let actions = host_tensor(&batch.actions, n, 1, dev);
@@ -411,46 +360,31 @@ impl Sac {
         //    Truncation (the chunk's time limit) is not termination: the target bootstraps through it.
         let target_q = {
             let next_obs = host_tensor(&batch.next_obs, n, 3, &inner);
-            let (mean, log_std) =
-                self.actor
-                    .valid()
-                    .forward(next_obs.clone(), c.log_std_min, c.log_std_max);
+            let (mean, log_std) = self.actor.valid().forward(next_obs.clone(), c.log_std_min, c.log_std_max);
             let (next_a, next_log_pi) = squashed_sample(mean, log_std, noise(rng, &inner));
-            let min_q_next =
-                self.critic_target.min_q(next_obs, next_a) - next_log_pi.mul_scalar(ent_coef);
-            let not_done = host_tensor(&batch.terminated, n, 1, &inner).neg() + 1.0;
-            host_tensor(&batch.rewards, n, 1, &inner) + not_done * min_q_next.mul_scalar(c.gamma)
+            let min_q_next = self.critic_target.min_q(next_obs, next_a);
+            let rewards = host_tensor(&batch.rewards, n, 1, &inner);
+            let terminated = host_tensor(&batch.terminated, n, 1, &inner);
+            soft_target(rewards, terminated, min_q_next, next_log_pi, ent_coef, c.gamma)
         };
 
         // 2. Critic loss: ½ Σ_i MSE(Q_i(s, a), y).
         let (q1, q2) = self.critic.forward(obs.clone(), actions);
-        let critic_loss = ((q1 - target_q.clone()).powi_scalar(2).mean()
-            + (q2 - target_q).powi_scalar(2).mean())
-        .mul_scalar(0.5);
+        let critic_loss = critic_loss(q1, q2, target_q);
         let grads = GradientsParams::from_grads(critic_loss.backward(), &self.critic);
-        self.critic = self
-            .critic_opt
-            .step(c.learning_rate, self.critic.clone(), grads);
+        self.critic = self.critic_opt.step(c.learning_rate, self.critic.clone(), grads);
 
         // 3. Actor loss: mean(α log π(ã|s) - min Q(s, ã)), ã reparameterised. The critics are
         //    frozen here: the gradient reaches ã, not their weights.
-        let (mean, log_std) = self
-            .actor
-            .forward(obs.clone(), c.log_std_min, c.log_std_max);
+        let (mean, log_std) = self.actor.forward(obs.clone(), c.log_std_min, c.log_std_max);
         let (a_pi, log_pi) = squashed_sample(mean, log_std, noise(rng, dev));
         let min_q_pi = self.critic.clone().no_grad().min_q(obs, a_pi);
         let actor_loss = (log_pi.clone().mul_scalar(ent_coef) - min_q_pi).mean();
         let grads = GradientsParams::from_grads(actor_loss.backward(), &self.actor);
-        self.actor = self
-            .actor_opt
-            .step(c.learning_rate, self.actor.clone(), grads);
+        self.actor = self.actor_opt.step(c.learning_rate, self.actor.clone(), grads);
 
         // 4. Entropy coefficient: -mean(log α · (log π + target_entropy)), log π detached.
-        let log_pi = log_pi.inner().detach();
-        let log_alpha = self.ent.log_ent_coef.val();
-        let ent_coef_loss = (log_alpha.unsqueeze_dim::<2>(0) * (log_pi + c.target_entropy))
-            .mean()
-            .neg();
+        let ent_coef_loss = ent_coef_loss(self.ent.log_ent_coef.val(), log_pi.inner(), c.target_entropy);
         let grads = GradientsParams::from_grads(ent_coef_loss.backward(), &self.ent);
         self.ent = self.ent_opt.step(c.learning_rate, self.ent.clone(), grads);
 
@@ -464,6 +398,30 @@ impl Sac {
             ent_coef_loss: scalar(ent_coef_loss.inner()),
         }
     }
+}
+
+/// The soft TD target `y = r + γ (1 - terminated) (min Q' - α log π')`, `[batch, 1]`.
+pub fn soft_target(
+    rewards: Tensor<2>,
+    terminated: Tensor<2>,
+    min_q_next: Tensor<2>,
+    next_log_pi: Tensor<2>,
+    ent_coef: f32,
+    gamma: f32,
+) -> Tensor<2> {
+    let soft_q = min_q_next - next_log_pi.mul_scalar(ent_coef);
+    rewards + (terminated.neg() + 1.0) * soft_q.mul_scalar(gamma)
+}
+
+/// `½ (MSE(Q1, y) + MSE(Q2, y))`, stable-baselines3's critic loss.
+pub fn critic_loss(q1: Tensor<2>, q2: Tensor<2>, target: Tensor<2>) -> Tensor<1> {
+    ((q1 - target.clone()).powi_scalar(2).mean() + (q2 - target).powi_scalar(2).mean()).mul_scalar(0.5)
+}
+
+/// `-mean(log α · (log π + target_entropy))` with `log π` treated as a constant; its gradient
+/// with respect to `log α` is `-mean(log π + target_entropy)`.
+pub fn ent_coef_loss(log_ent_coef: Tensor<1>, log_pi: Tensor<2>, target_entropy: f32) -> Tensor<1> {
+    (log_ent_coef.unsqueeze_dim::<2>(0) * (log_pi.detach() + target_entropy)).mean().neg()
 }
 
 fn polyak_linear(target: Linear, online: &Linear, tau: f32) -> Linear {
@@ -490,8 +448,120 @@ fn polyak_critic(target: Critic, online: &Critic, tau: f32) -> Critic {
 
 /// `θ' ← τ θ + (1 - τ) θ'` for every parameter of the twin critics.
 pub fn polyak(target: TwinCritic, online: &TwinCritic, tau: f32) -> TwinCritic {
-    TwinCritic {
-        q1: polyak_critic(target.q1, &online.q1, tau),
-        q2: polyak_critic(target.q2, &online.q2, tau),
+    TwinCritic { q1: polyak_critic(target.q1, &online.q1, tau), q2: polyak_critic(target.q2, &online.q2, tau) }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::checkpoint::params_of;
+    use rand_core::SeedableRng;
+
+    fn device() -> Device {
+        Device::flex().autodiff()
+    }
+
+    fn t2(v: &[f32], device: &Device) -> Tensor<2> {
+        host_tensor(v, v.len(), 1, device)
+    }
+
+    fn vals<const D: usize>(t: Tensor<D>) -> Vec<f32> {
+        t.inner().into_data().convert::<f32>().try_to_vec::<f32>().unwrap()
+    }
+
+    fn close(a: f32, b: f64, tol: f64) {
+        assert!(((a as f64) - b).abs() < tol, "{a} vs {b}");
+    }
+
+    #[test]
+    fn tanh_gaussian_log_probability_by_hand() {
+        let d = device();
+        let (mean, log_std, eps) = ([0.5f32, -1.0, 0.0], [-1.0f32, 0.3, -20.0], [0.3f32, -2.0, 1.0]);
+        let (a, logp) = squashed_sample(t2(&mean, &d), t2(&log_std, &d), t2(&eps, &d));
+        let (a, logp) = (vals(a), vals(logp));
+        for i in 0..3 {
+            let (m, ls, e) = (mean[i] as f64, log_std[i] as f64, eps[i] as f64);
+            let u = m + ls.exp() * e;
+            let act = u.tanh();
+            let expected = -0.5 * e * e - ls - 0.5 * (2.0 * std::f64::consts::PI).ln() - (1.0 - act * act + 1e-6).ln();
+            close(a[i], act, 1e-6);
+            close(logp[i], expected, 1e-4);
+        }
+    }
+
+    #[test]
+    fn soft_target_bootstraps_unless_terminated() {
+        let d = device();
+        let y = vals(soft_target(
+            t2(&[1.0, 1.0], &d),
+            t2(&[0.0, 1.0], &d),
+            t2(&[10.0, 10.0], &d),
+            t2(&[-2.0, -2.0], &d),
+            0.5,
+            0.9,
+        ));
+        // not terminated: 1 + 0.9 (10 + 0.5·2) = 10.9; terminated: 1
+        close(y[0], 10.9, 1e-5);
+        close(y[1], 1.0, 1e-6);
+        let l = vals(critic_loss(t2(&[1.0, 2.0], &d), t2(&[0.0, 0.0], &d), t2(&[0.0, 1.0], &d)));
+        // ½ ((1 + 1)/2 + (0 + 1)/2) = 0.75
+        close(l[0], 0.75, 1e-6);
+    }
+
+    #[test]
+    fn ent_coef_loss_value_and_gradient_by_hand() {
+        let d = device();
+        let log_alpha = Tensor::<1>::from_data(TensorData::new(vec![0.2f32], [1]), &d).require_grad();
+        let log_pi = t2(&[-0.5, 1.5, 0.0], &d);
+        let loss = ent_coef_loss(log_alpha.clone(), log_pi, -1.0);
+        // mean(log π + target) = (-1.5 + 0.5 - 1) / 3 = -2/3; loss = -0.2 · (-2/3); d/dlog α = 2/3
+        close(vals(loss.clone())[0], 0.2 * 2.0 / 3.0, 1e-6);
+        let grads = loss.backward();
+        close(vals(log_alpha.grad(&grads).unwrap())[0], 2.0 / 3.0, 1e-6);
+    }
+
+    #[test]
+    fn ent_coef_adam_step_by_hand() {
+        // Adam's first step moves a parameter by -lr · g / (|g| + ε) ≈ -lr · sign(g).
+        let d = device();
+        let cfg =
+            SacConfig::new().with_critic_hidden1(2).with_critic_hidden2(2).with_actor_hidden1(2).with_actor_hidden2(2);
+        let mut sac = cfg.init(&d, &mut ChaCha8Rng::seed_from_u64(0));
+        let loss = ent_coef_loss(sac.ent.log_ent_coef.val(), t2(&[0.5, 0.5], &d), -1.0);
+        // gradient = -mean(0.5 - 1) = 0.5 > 0, so log α goes down by lr
+        let grads = GradientsParams::from_grads(loss.backward(), &sac.ent);
+        sac.ent = sac.ent_opt.step(cfg.learning_rate, sac.ent.clone(), grads);
+        close(vals(sac.ent.log_ent_coef.val())[0], -3e-4, 1e-8);
+    }
+
+    #[test]
+    fn polyak_by_hand() {
+        let d = device();
+        let cfg =
+            SacConfig::new().with_critic_hidden1(3).with_critic_hidden2(2).with_actor_hidden1(2).with_actor_hidden2(2);
+        let a = cfg.init(&d, &mut ChaCha8Rng::seed_from_u64(1));
+        let b = cfg.init(&d, &mut ChaCha8Rng::seed_from_u64(2));
+        let mixed = polyak(a.critic.valid(), &b.critic.valid(), 0.25);
+        let (pa, pb, pm) = (params_of(&a.critic), params_of(&b.critic), params_of(&mixed));
+        assert_eq!(pm.len(), 12);
+        for ((x, y), m) in pa.iter().zip(&pb).zip(&pm) {
+            for ((x, y), m) in x.iter().zip(y).zip(m) {
+                close(*m, 0.75 * *x as f64 + 0.25 * *y as f64, 1e-6);
+            }
+        }
+    }
+
+    #[test]
+    fn actor_loss_leaves_critic_weights_without_gradient() {
+        let d = device();
+        let cfg =
+            SacConfig::new().with_critic_hidden1(4).with_critic_hidden2(4).with_actor_hidden1(4).with_actor_hidden2(4);
+        let sac = cfg.init(&d, &mut ChaCha8Rng::seed_from_u64(3));
+        let obs = host_tensor(&[10.0, 10.0, 17.5, 9.0, 11.0, 20.0], 2, 3, &d);
+        let (mean, log_std) = sac.actor.forward(obs.clone(), -20.0, 2.0);
+        let (a, _) = squashed_sample(mean, log_std, t2(&[0.1, -0.1], &d));
+        let loss = sac.critic.clone().no_grad().min_q(obs, a).mean().neg();
+        let grads = loss.backward();
+        assert_eq!(GradientsParams::from_grads(grads, &sac.critic).len(), 0, "critic weights got gradients");
     }
 }

@@ -97,31 +97,24 @@ impl FromStr for Schedule {
         }
         let mut phases = Vec::new();
         for part in s.split(',') {
-            let (level, fraction) = part.split_once(':').ok_or_else(|| {
-                Error::BadSchedule(format!("phase `{part}` is not LEVEL:FRACTION"))
-            })?;
+            let (level, fraction) = part
+                .split_once(':')
+                .ok_or_else(|| Error::BadSchedule(format!("phase `{part}` is not LEVEL:FRACTION")))?;
             let level = Level::from_name(level.trim()).ok_or_else(|| {
-                Error::BadSchedule(format!(
-                    "unknown level `{level}` in phase `{part}` (easy, medium or difficult)"
-                ))
+                Error::BadSchedule(format!("unknown level `{level}` in phase `{part}` (easy, medium or difficult)"))
             })?;
-            let fraction: f64 = fraction.trim().parse().map_err(|_| {
-                Error::BadSchedule(format!(
-                    "fraction `{fraction}` in phase `{part}` is not a number"
-                ))
-            })?;
+            let fraction: f64 = fraction
+                .trim()
+                .parse()
+                .map_err(|_| Error::BadSchedule(format!("fraction `{fraction}` in phase `{part}` is not a number")))?;
             if !(fraction > 0.0 && fraction <= 1.0) {
-                return Err(Error::BadSchedule(format!(
-                    "fraction {fraction} in phase `{part}` is not in (0, 1]"
-                )));
+                return Err(Error::BadSchedule(format!("fraction {fraction} in phase `{part}` is not in (0, 1]")));
             }
             phases.push(Phase { level, fraction });
         }
         let sum: f64 = phases.iter().map(|p| p.fraction).sum();
         if (sum - 1.0).abs() > 1e-6 {
-            return Err(Error::BadSchedule(format!(
-                "phase fractions sum to {sum}, not 1"
-            )));
+            return Err(Error::BadSchedule(format!("phase fractions sum to {sum}, not 1")));
         }
         Ok(Schedule::Phases(phases))
     }

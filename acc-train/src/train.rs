@@ -96,9 +96,7 @@ pub struct Outcome {
 /// Prepares `dir` for `mode` and returns the configuration to run (on resume: the run's own).
 pub fn prepare(dir: &Path, cfg: &TrainConfig, mode: Mode) -> Result<TrainConfig> {
     let config_path = dir.join(files_of::CONFIG);
-    let non_empty = std::fs::read_dir(dir)
-        .map(|mut d| d.next().is_some())
-        .unwrap_or(false);
+    let non_empty = std::fs::read_dir(dir).map(|mut d| d.next().is_some()).unwrap_or(false);
     match mode {
         Mode::Resume => {
             if !config_path.exists() {
@@ -128,10 +126,7 @@ pub fn prepare(dir: &Path, cfg: &TrainConfig, mode: Mode) -> Result<TrainConfig>
 
 /// The run's profiles: from its profile directory, or generated from its profile seed.
 pub fn profiles_for(cfg: &TrainConfig) -> Result<LevelProfiles> {
-    Ok(LevelProfiles::from_args(
-        cfg.profiles_dir.as_deref().map(Path::new),
-        cfg.profile_seed,
-    )?)
+    Ok(LevelProfiles::from_args(cfg.profiles_dir.as_deref().map(Path::new), cfg.profile_seed)?)
 }
 
 /// Everything that evolves during a run.
@@ -163,9 +158,7 @@ impl State {
 
     fn to_checkpoint(&self, cfg: &TrainConfig) -> Result<Checkpoint> {
         let opt = |o: &burn::optim::ModuleOptimizer| {
-            o.into_bytes()
-                .map(checkpoint::bytes_vec)
-                .map_err(|e| Error::Record(format!("{e:?}")))
+            o.into_bytes().map(checkpoint::bytes_vec).map_err(|e| Error::Record(format!("{e:?}")))
         };
         Ok(Checkpoint {
             step: self.step,
@@ -186,51 +179,31 @@ impl State {
         })
     }
 
-    fn from_checkpoint(
-        cfg: &TrainConfig,
-        device: &Device,
-        ck: Checkpoint,
-        path: &Path,
-    ) -> Result<Self> {
-        let bad = |message: String| Error::BadCheckpoint {
-            path: path.into(),
-            message,
-        };
+    fn from_checkpoint(cfg: &TrainConfig, device: &Device, ck: Checkpoint, path: &Path) -> Result<Self> {
+        let bad = |message: String| Error::BadCheckpoint { path: path.into(), message };
         if TrainConfig::from_toml(&ck.config_toml).ok().as_ref() != Some(cfg) {
-            return Err(bad(
-                "its configuration differs from the run's config.toml".into()
-            ));
+            return Err(bad("its configuration differs from the run's config.toml".into()));
         }
         let mut s = State::fresh(cfg, device);
         let sac = &mut s.sac;
         sac.actor = checkpoint::load_params(sac.actor.clone(), &ck.actor).map_err(&bad)?;
         sac.critic = checkpoint::load_params(sac.critic.clone(), &ck.critic).map_err(&bad)?;
-        sac.critic_target =
-            checkpoint::load_params(sac.critic_target.clone(), &ck.critic_target).map_err(&bad)?;
+        sac.critic_target = checkpoint::load_params(sac.critic_target.clone(), &ck.critic_target).map_err(&bad)?;
         sac.ent = checkpoint::load_params(sac.ent.clone(), &ck.ent).map_err(&bad)?;
         let opt = |o: burn::optim::ModuleOptimizer, b: Vec<u8>| {
-            o.from_bytes(checkpoint::vec_bytes(b))
-                .map_err(|e| bad(format!("optimiser state: {e:?}")))
+            o.from_bytes(checkpoint::vec_bytes(b)).map_err(|e| bad(format!("optimiser state: {e:?}")))
         };
         sac.actor_opt = opt(sac.actor_opt.clone(), ck.actor_opt)?;
         sac.critic_opt = opt(sac.critic_opt.clone(), ck.critic_opt)?;
         sac.ent_opt = opt(sac.ent_opt.clone(), ck.ent_opt)?;
         if ck.buffer.capacity() != cfg.sac.buffer_size {
-            return Err(bad(
-                "replay buffer capacity differs from the configuration".into()
-            ));
+            return Err(bad("replay buffer capacity differs from the configuration".into()));
         }
         s.step = ck.step;
         s.episode = ck.episode;
         s.env_rng = ck.env_rng;
-        s.act_rng = NormalF32(acc_core::profile::Gaussian::from_parts(
-            ck.act_rng.0,
-            ck.act_rng.1,
-        ));
-        s.update_rng = NormalF32(acc_core::profile::Gaussian::from_parts(
-            ck.update_rng.0,
-            ck.update_rng.1,
-        ));
+        s.act_rng = NormalF32(acc_core::profile::Gaussian::from_parts(ck.act_rng.0, ck.act_rng.1));
+        s.update_rng = NormalF32(acc_core::profile::Gaussian::from_parts(ck.update_rng.0, ck.update_rng.1));
         s.buffer = ck.buffer;
         s.log = ck.log;
         Ok(s)
@@ -266,11 +239,7 @@ pub struct Progress {
 impl Progress {
     /// A bar for `total` steps.
     pub fn new(total: u64, quiet: bool) -> Self {
-        let bar = if quiet {
-            ProgressBar::hidden()
-        } else {
-            ProgressBar::new(total)
-        };
+        let bar = if quiet { ProgressBar::hidden() } else { ProgressBar::new(total) };
         bar.set_style(
             indicatif::ProgressStyle::with_template(
                 "{elapsed_precise} [{bar:30}] {pos}/{len} steps  {per_sec}  ETA {eta}  {msg}",
@@ -278,11 +247,7 @@ impl Progress {
             .expect("static template")
             .progress_chars("=> "),
         );
-        Progress {
-            bar,
-            recent: Default::default(),
-            level: None,
-        }
+        Progress { bar, recent: Default::default(), level: None }
     }
 }
 
@@ -300,8 +265,7 @@ impl Observer for Progress {
         let mean = self.recent.iter().sum::<f64>() / self.recent.len() as f64;
         self.level = Some(row.level);
         self.bar.set_position(row.step);
-        self.bar
-            .set_message(format!("level {}  return(10 ep) {mean:.1}", row.level));
+        self.bar.set_message(format!("level {}  return(10 ep) {mean:.1}", row.level));
     }
     fn on_phase(&mut self, step: u64, level: Level) {
         self.bar.println(format!("step {step}: phase -> {level}"));
@@ -312,13 +276,7 @@ impl Observer for Progress {
 }
 
 /// Trains `cfg` into `dir`. With [`Mode::Resume`], `cfg` is replaced by the run's own.
-pub fn train(
-    dir: &Path,
-    cfg: &TrainConfig,
-    mode: Mode,
-    device: &Device,
-    obs: &mut dyn Observer,
-) -> Result<Outcome> {
+pub fn train(dir: &Path, cfg: &TrainConfig, mode: Mode, device: &Device, obs: &mut dyn Observer) -> Result<Outcome> {
     let cfg = prepare(dir, cfg, mode)?;
     let schedule = cfg.schedule()?;
     let profiles = profiles_for(&cfg)?;
@@ -345,11 +303,8 @@ pub fn train(
 
     while s.step < total {
         // Reset: the schedule names the level, a chunk of it is drawn uniformly.
-        let uniform = if schedule.is_random() {
-            (s.env_rng.next_u64() >> 11) as f64 / (1u64 << 53) as f64
-        } else {
-            0.0
-        };
+        let uniform =
+            if schedule.is_random() { (s.env_rng.next_u64() >> 11) as f64 / (1u64 << 53) as f64 } else { 0.0 };
         let level = schedule.level_at(s.step, total, uniform);
         if !schedule.is_random() && last_level != Some(level) {
             obs.on_phase(s.step, level);
@@ -370,22 +325,15 @@ pub fn train(
                 s.sac.act(o, s.act_rng.sample())
             };
             let st = env.step(scale * a_unit)?;
-            s.buffer
-                .push(o, a_unit, st.reward, st.observation, false, st.truncated);
+            s.buffer.push(o, a_unit, st.reward, st.observation, false, st.truncated);
             o = st.observation;
             s.step += 1;
             ret += st.reward as f64;
             n += 1;
             if s.step > cfg.sac.learning_starts {
                 for _ in 0..cfg.sac.gradient_steps {
-                    s.buffer
-                        .sample_into(cfg.sac.batch_size, &mut s.update_rng, &mut batch);
-                    let UpdateStats {
-                        critic_loss,
-                        actor_loss,
-                        ent_coef,
-                        ..
-                    } = s.sac.update(&batch, &mut s.update_rng);
+                    s.buffer.sample_into(cfg.sac.batch_size, &mut s.update_rng, &mut batch);
+                    let UpdateStats { critic_loss, actor_loss, ent_coef, .. } = s.sac.update(&batch, &mut s.update_rng);
                     sums[0] += critic_loss as f64;
                     sums[1] += actor_loss as f64;
                     sums[2] += ent_coef as f64;
@@ -433,12 +381,7 @@ pub fn train(
     let policy = weights.to_model_bytes(&meta)?;
     write_log(dir, &s.log)?;
     files::write_atomic(&dir.join(files_of::POLICY), &policy)?;
-    Ok(Outcome {
-        dir: dir.into(),
-        policy,
-        log: s.log,
-        resumed_from,
-    })
+    Ok(Outcome { dir: dir.into(), policy, log: s.log, resumed_from })
 }
 
 /// Writes `training_log.csv` atomically.
@@ -455,19 +398,9 @@ pub fn write_log(dir: &Path, log: &[LogRow]) -> Result<()> {
 /// Reads a run's `training_log.csv`.
 pub fn read_log(dir: &Path) -> Result<Vec<LogRow>> {
     let path = dir.join(files_of::LOG);
-    let mut r = csv::Reader::from_path(&path).map_err(|e| acc_eval::Error::Csv {
-        path: path.clone(),
-        message: e.to_string(),
-    })?;
+    let mut r = csv::Reader::from_path(&path)
+        .map_err(|e| acc_eval::Error::Csv { path: path.clone(), message: e.to_string() })?;
     r.deserialize()
-        .map(|row| {
-            row.map_err(|e| {
-                acc_eval::Error::Csv {
-                    path: path.clone(),
-                    message: e.to_string(),
-                }
-                .into()
-            })
-        })
+        .map(|row| row.map_err(|e| acc_eval::Error::Csv { path: path.clone(), message: e.to_string() }.into()))
         .collect()
 }
