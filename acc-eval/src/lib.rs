@@ -75,4 +75,6 @@ pub enum Error {
 /// `Result` with this crate's [`Error`].
 pub type Result<T, E = Error> = std::result::Result<T, E>;
 
+pub mod compare;
+pub mod report;
 pub mod rollout;

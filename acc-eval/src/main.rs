@@ -1,0 +1,120 @@
+//! `acc-eval`: evaluate a policy or a classical controller on the test sequence, and compare runs.
+
+use std::{path::PathBuf, process::ExitCode};
+
+use acc_core::controller::{Cth, Idm};
+use acc_eval::{compare, files, policy::HostPolicy, profiles::LevelProfiles, report, rollout};
+use anyhow::{Result, bail};
+use clap::{Parser, Subcommand, ValueEnum};
+
+#[derive(Parser)]
+#[command(
+    name = "acc-eval",
+    version,
+    about = "Evaluate ACC policies on the easy‖medium‖difficult test sequence and compare runs"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum Controller {
+    /// Intelligent Driver Model.
+    Idm,
+    /// Constant-time-headway linear controller.
+    Cth,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run one policy (or a classical controller) on the test sequence: trajectory.csv, metrics.json, metrics.md.
+    Run {
+        /// An f32 model file (policy.accp).
+        #[arg(long, required_unless_present = "controller", conflicts_with = "controller")]
+        model: Option<PathBuf>,
+        /// Evaluate a classical controller instead of a model.
+        #[arg(long, value_enum)]
+        controller: Option<Controller>,
+        /// Output directory.
+        #[arg(long)]
+        out: PathBuf,
+        /// Directory of profile_easy.csv, profile_medium.csv, profile_difficult.csv for the test.
+        #[arg(long)]
+        profiles: Option<PathBuf>,
+        /// Seed of generated test profiles (held-out evaluation: use another seed than training).
+        #[arg(long, default_value_t = 0)]
+        profile_seed: u64,
+    },
+    /// Tables across run directories (each holding eval/metrics.json), one column per schedule.
+    Compare {
+        /// Run directories.
+        #[arg(required = true)]
+        runs: Vec<PathBuf>,
+        /// Output directory (comparison.md).
+        #[arg(long)]
+        out: PathBuf,
+    },
+}
+
+fn run(cli: Cli) -> Result<()> {
+    match cli.command {
+        Command::Run { model, controller, out, profiles, profile_seed } => {
+            let profiles = LevelProfiles::from_args(profiles.as_deref(), profile_seed)?;
+            let lead = profiles.test_sequence();
+            let (title, rollout) = match (model, controller) {
+                (Some(path), _) => {
+                    let policy = HostPolicy::load(&path)?;
+                    (
+                        format!("{} ({})", path.display(), policy.shape()),
+                        rollout::run(&lead, profiles.lengths(), |o| policy.act(o))?,
+                    )
+                }
+                (None, Some(Controller::Idm)) => {
+                    let c = Idm::default();
+                    ("IDM (defaults)".into(), rollout::run(&lead, profiles.lengths(), |o| c.accel(o))?)
+                }
+                (None, Some(Controller::Cth)) => {
+                    let c = Cth::default();
+                    ("CTH (defaults)".into(), rollout::run(&lead, profiles.lengths(), |o| c.accel(o))?)
+                }
+                (None, None) => bail!("give --model or --controller"),
+            };
+            let m = report::write_eval(&out, &format!("{title} on profiles {}", profiles.source), &rollout)?;
+            let o = &m.overall;
+            println!(
+                "overall: safe zone {:.2}%  collisions {}  MAE {:.3} m/s  avg reward {:.3}  -> {}",
+                o.safe_zone_pct,
+                o.collisions,
+                o.mae,
+                o.avg_reward,
+                out.display()
+            );
+        }
+        Command::Compare { runs, out } => {
+            let results = runs.iter().map(|d| compare::read_run(d)).collect::<Result<Vec<_>, _>>()?;
+            files::create_dir(&out)?;
+            let md = format!("# Comparison of {} runs\n\n{}", results.len(), compare::tables_md(&results));
+            files::write_atomic(&out.join("comparison.md"), md.as_bytes())?;
+            println!("{}", out.join("comparison.md").display());
+        }
+    }
+    Ok(())
+}
+
+fn main() -> ExitCode {
+    let cli = match Cli::try_parse() {
+        Ok(c) => c,
+        Err(e) => {
+            let _ = e.print();
+            return ExitCode::from(if e.use_stderr() { 2 } else { 0 });
+        }
+    };
+    match run(cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::from(2)
+        }
+    }
+}
