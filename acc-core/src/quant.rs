@@ -1,1 +1,0 @@
-//! Integer-only policy (filled by the firmware issue).

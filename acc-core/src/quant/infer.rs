@@ -1,0 +1,180 @@
+//! Integer-only inference: the code that runs on the ECU. No float type appears in this file
+//! (a test reads it and checks), so it runs unchanged on a Cortex-M0 without FPU.
+//!
+//! Number formats:
+//!
+//! * sensor inputs: `i32` in mm/s and mm;
+//! * activations: `i16`, symmetric, one scale per tensor (per input feature for the input);
+//! * weights: `i8`, symmetric, one scale per output channel; biases: `i32` at the accumulator's
+//!   scale; accumulators: `i32`;
+//! * requantisation: `y = (x · M + 2^(s-1)) >> s` with a 31-bit multiplier `M` and shift `s`, in
+//!   `i64` (the rounding rule: **round half toward +∞**, the arithmetic shift floors), then
+//!   saturation to the target range;
+//! * the pre-tanh mean in Q3.12 (`i32`, 1.0 = 4096), the integer tanh in Q15, the action in mm/s².
+
+/// One requantisation step `x · M / 2^s`, rounded half toward +∞.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Requant {
+    /// The multiplier `M`, in `[2^30, 2^31)` (or 0 for a zero scale).
+    pub multiplier: i32,
+    /// The right shift `s`, in `1..=62`.
+    pub shift: u8,
+}
+
+impl Requant {
+    /// `(x · M + 2^(s-1)) >> s`. `|x · M| < 2^62` and the rounding term `≤ 2^61`, so the `i64`
+    /// arithmetic cannot overflow; shifts outside `1..=62` are treated as 62.
+    #[inline]
+    pub fn apply(self, x: i32) -> i64 {
+        let s = if self.shift == 0 || self.shift > 62 { 62 } else { self.shift as u32 };
+        let prod = x as i64 * self.multiplier as i64;
+        (prod + (1i64 << (s - 1))) >> s
+    }
+
+    /// [`Requant::apply`] saturated to `[lo, hi]`.
+    #[inline]
+    pub fn apply_clamped(self, x: i32, lo: i32, hi: i32) -> i32 {
+        let y = self.apply(x);
+        if y < lo as i64 {
+            lo
+        } else if y > hi as i64 {
+            hi
+        } else {
+            y as i32
+        }
+    }
+}
+
+/// Largest activation magnitude.
+pub const ACT_MAX: i32 = i16::MAX as i32;
+/// Largest bias magnitude a quantiser may emit: with `i16` activations and `i8` weights a layer
+/// of up to [`MAX_WIDTH`] inputs keeps its accumulator inside `i32`.
+pub const BIAS_MAX: i32 = 1 << 30;
+/// The widest layer input whose `i32` accumulator cannot overflow:
+/// `MAX_WIDTH · 127 · 32767 + 2^30 ≤ i32::MAX`.
+pub const MAX_WIDTH: usize = 258;
+
+/// `tanh` input format: Q3.12.
+pub const TANH_IN_FRAC_BITS: u32 = 12;
+/// `tanh` output format: Q15 (32767 ≈ 1).
+pub const TANH_ONE: i32 = 1 << 15;
+
+/// `round(32768 · tanh(k / 32))` for `k = 0..=256`, capped at 32767.
+#[rustfmt::skip]
+pub(crate) const TANH_Q15: [i16; 257] = [
+    0, 1024, 2045, 3063, 4075, 5079, 6073, 7056, 8025, 8980, 9919, 10840, 11743, 12625, 13486, 14326,
+    15143, 15936, 16706, 17452, 18173, 18870, 19542, 20189, 20813, 21411, 21986, 22538, 23066, 23571, 24054, 24516,
+    24956, 25376, 25776, 26157, 26519, 26864, 27191, 27502, 27797, 28076, 28341, 28592, 28830, 29055, 29268, 29470,
+    29660, 29840, 30010, 30170, 30322, 30465, 30600, 30727, 30847, 30960, 31067, 31167, 31262, 31351, 31435, 31515,
+    31589, 31659, 31726, 31788, 31846, 31901, 31953, 32002, 32048, 32091, 32132, 32170, 32206, 32240, 32271, 32301,
+    32329, 32356, 32381, 32404, 32426, 32447, 32466, 32484, 32501, 32517, 32532, 32547, 32560, 32573, 32584, 32596,
+    32606, 32616, 32625, 32634, 32642, 32649, 32657, 32663, 32670, 32676, 32681, 32686, 32691, 32696, 32700, 32704,
+    32708, 32712, 32715, 32718, 32721, 32724, 32727, 32729, 32732, 32734, 32736, 32738, 32740, 32741, 32743, 32745,
+    32746, 32747, 32749, 32750, 32751, 32752, 32753, 32754, 32755, 32755, 32756, 32757, 32758, 32758, 32759, 32759,
+    32760, 32760, 32761, 32761, 32762, 32762, 32762, 32763, 32763, 32763, 32764, 32764, 32764, 32764, 32765, 32765,
+    32765, 32765, 32765, 32766, 32766, 32766, 32766, 32766, 32766, 32766, 32766, 32767, 32767, 32767, 32767, 32767,
+    32767, 32767, 32767, 32767, 32767, 32767, 32767, 32767, 32767, 32767, 32767, 32767, 32767, 32767, 32767, 32767,
+    32767, 32767, 32767, 32767, 32767, 32767, 32767, 32767, 32767, 32767, 32767, 32767, 32767, 32767, 32767, 32767,
+    32767, 32767, 32767, 32767, 32767, 32767, 32767, 32767, 32767, 32767, 32767, 32767, 32767, 32767, 32767, 32767,
+    32767, 32767, 32767, 32767, 32767, 32767, 32767, 32767, 32767, 32767, 32767, 32767, 32767, 32767, 32767, 32767,
+    32767, 32767, 32767, 32767, 32767, 32767, 32767, 32767, 32767, 32767, 32767, 32767, 32767, 32767, 32767, 32767,
+    32767,
+];
+
+/// Integer `tanh`: Q3.12 in, Q15 out, by linear interpolation in [`TANH_Q15`] (step 1/32 on
+/// `[0, 8)`, odd symmetry, saturated at ±32767 from |x| ≥ 8). Error against the real `tanh`:
+/// at most `3·10⁻⁴` (interpolation `≤ h²/8 · max|tanh''| = 9.4·10⁻⁵`, table and arithmetic
+/// rounding `≤ 4.6·10⁻⁵`, plus the Q3.12 input's own resolution); a test sweeps every input.
+#[inline]
+pub fn tanh_q15(x_q12: i32) -> i32 {
+    let neg = x_q12 < 0;
+    let ax = x_q12.unsigned_abs();
+    // 1/32 in Q12 is 128: index = |x| / 128, fraction in 1/128ths.
+    let idx = (ax >> 7) as usize;
+    let frac = (ax & 127) as i32;
+    let y = match (TANH_Q15.get(idx), TANH_Q15.get(idx + 1)) {
+        (Some(&a), Some(&b)) => a as i32 + (((b as i32 - a as i32) * frac + 64) >> 7),
+        _ => ACT_MAX,
+    };
+    if neg { -y } else { y }
+}
+
+/// An `i8` dense layer with per-output-channel requantisation.
+#[derive(Debug, Clone, PartialEq)]
+pub struct QDense<const I: usize, const O: usize> {
+    /// `weight[o][i]`.
+    pub weight: [[i8; I]; O],
+    /// Biases at the accumulator's scale.
+    pub bias: [i32; O],
+    /// Accumulator → output requantisation, per output channel.
+    pub requant: [Requant; O],
+}
+
+impl<const I: usize, const O: usize> QDense<I, O> {
+    /// All zeros.
+    pub const fn zeroed() -> Self {
+        QDense { weight: [[0; I]; O], bias: [0; O], requant: [Requant { multiplier: 0, shift: 31 }; O] }
+    }
+
+    /// `acc_o = bias_o + Σ_i w_oi x_i` in `i32`, then requantised into `[lo, hi]`.
+    #[inline]
+    pub fn forward(&self, x: &[i16; I], y: &mut [i32; O], lo: i32, hi: i32) {
+        const { assert!(I <= MAX_WIDTH, "layer too wide for i32 accumulators") };
+        for (((yo, row), &b), rq) in y.iter_mut().zip(&self.weight).zip(&self.bias).zip(&self.requant) {
+            // |b| ≤ 2^30 and |Σ| ≤ I · 127 · 32767: no overflow for I ≤ MAX_WIDTH; saturate anyway.
+            let b = b.clamp(-BIAS_MAX, BIAS_MAX);
+            let mut acc: i32 = 0;
+            for (&w, &xi) in row.iter().zip(x) {
+                acc += w as i32 * xi as i32;
+            }
+            *yo = rq.apply_clamped(acc.saturating_add(b), lo, hi);
+        }
+    }
+}
+
+/// The quantised actor `IN → H1 → H2 → OUT`, integer only.
+#[derive(Debug, Clone, PartialEq)]
+pub struct QMlp<const IN: usize, const H1: usize, const H2: usize, const OUT: usize> {
+    /// Sensor (mm, mm/s) → `i16` input activation, per feature.
+    pub input: [Requant; IN],
+    /// First layer; output `i16` after ReLU.
+    pub l1: QDense<IN, H1>,
+    /// Second layer; output `i16` after ReLU.
+    pub l2: QDense<H1, H2>,
+    /// Output layer; output the pre-tanh mean in Q3.12.
+    pub l3: QDense<H2, OUT>,
+    /// The output scale in mm/s² (2000 for `2·tanh`).
+    pub action_scale_mm: i32,
+}
+
+impl<const IN: usize, const H1: usize, const H2: usize, const OUT: usize> QMlp<IN, H1, H2, OUT> {
+    /// All zeros.
+    pub const fn zeroed() -> Self {
+        QMlp {
+            input: [Requant { multiplier: 0, shift: 31 }; IN],
+            l1: QDense::zeroed(),
+            l2: QDense::zeroed(),
+            l3: QDense::zeroed(),
+            action_scale_mm: 0,
+        }
+    }
+
+    /// The action in mm/s² for sensor readings in mm/s and mm: `round(scale · tanh(mean) / 2^15)`.
+    pub fn forward(&self, raw: &[i32; IN]) -> [i32; OUT] {
+        let mut x = [0i16; IN];
+        for ((xi, &r), rq) in x.iter_mut().zip(raw).zip(&self.input) {
+            *xi = rq.apply_clamped(r, -ACT_MAX, ACT_MAX) as i16;
+        }
+        let mut h1 = [0i32; H1];
+        self.l1.forward(&x, &mut h1, 0, ACT_MAX);
+        let h1 = h1.map(|v| v as i16);
+        let mut h2 = [0i32; H2];
+        self.l2.forward(&h1, &mut h2, 0, ACT_MAX);
+        let h2 = h2.map(|v| v as i16);
+        let mut mean = [0i32; OUT];
+        // Beyond ±8 the tanh is saturated: clamp there, so nothing overflows downstream.
+        self.l3.forward(&h2, &mut mean, -(8 << TANH_IN_FRAC_BITS), 8 << TANH_IN_FRAC_BITS);
+        let scale = self.action_scale_mm.clamp(0, 1 << 16);
+        mean.map(|m| (scale * tanh_q15(m) + (TANH_ONE >> 1)) >> 15)
+    }
+}

@@ -1,0 +1,602 @@
+//! Post-training quantisation of the f32 actor into an integer-only policy (SPEC 8), and the
+//! firmware controller that runs it behind a sensor guard.
+//!
+//! * [`infer`]: the integer inference path, free of any float type.
+//! * [`Calibration`]: the largest magnitudes of the inputs and of each layer's activations seen
+//!   over a set of observations (the host takes them from closed-loop rollouts of the float
+//!   policy).
+//! * [`quantize`]: weights to `i8` per output channel, biases to `i32`, scales to integer
+//!   multipliers and shifts. This part uses floats; it runs on the host once.
+//! * [`Controller`]: sensor validation, the quantised forward pass and the safe action.
+//!
+//! Scales: an input feature `i` maps `[-m_i, m_i]` (the calibrated maximum times
+//! [`HEADROOM`]) onto `±32767`; likewise each hidden layer's post-ReLU output. Input scales are
+//! folded into the first layer's weights before they are quantised, so one accumulator scale
+//! per output channel remains. Values beyond the calibrated range saturate.
+
+pub mod infer;
+
+pub use infer::{QDense, QMlp, Requant, tanh_q15};
+
+use crate::{
+    Error,
+    dynamics::{A_MAX, Observation},
+    model::{self, Header, Metadata, NumberFormat},
+    policy::{Dense, Mlp},
+};
+
+/// Calibrated ranges are widened by this factor before they become scales.
+pub const HEADROOM: f32 = 1.25;
+
+/// The largest absolute values seen per input feature and per hidden layer.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Calibration<const IN: usize> {
+    /// Per input feature (SI units).
+    pub input: [f32; IN],
+    /// First hidden layer, after ReLU.
+    pub hidden1: f32,
+    /// Second hidden layer, after ReLU.
+    pub hidden2: f32,
+    /// Observations seen.
+    pub count: u64,
+}
+
+impl<const IN: usize> Default for Calibration<IN> {
+    fn default() -> Self {
+        Calibration { input: [0.0; IN], hidden1: 0.0, hidden2: 0.0, count: 0 }
+    }
+}
+
+impl<const IN: usize> Calibration<IN> {
+    /// Records one observation's input and activation magnitudes under `mlp`.
+    pub fn observe<const H1: usize, const H2: usize, const OUT: usize>(&mut self, mlp: &Mlp<IN, H1, H2, OUT>, x: &[f32; IN]) {
+        for (m, v) in self.input.iter_mut().zip(x) {
+            *m = libm::fmaxf(*m, libm::fabsf(*v));
+        }
+        let mut h1 = [0.0; H1];
+        mlp.l1.forward(x, &mut h1);
+        let mut h2 = [0.0; H2];
+        let h1 = h1.map(|v| libm::fmaxf(v, 0.0));
+        mlp.l2.forward(&h1, &mut h2);
+        self.hidden1 = h1.iter().fold(self.hidden1, |m, &v| libm::fmaxf(m, v));
+        self.hidden2 = h2.iter().fold(self.hidden2, |m, &v| libm::fmaxf(m, v));
+        self.count += 1;
+    }
+}
+
+/// The integer multiplier and shift closest to the real factor `r > 0`: `r ≈ M / 2^s`,
+/// `M ∈ [2^30, 2^31)`.
+pub fn requant_of(r: f64) -> Result<Requant, Error> {
+    if r == 0.0 {
+        return Ok(Requant { multiplier: 0, shift: 31 });
+    }
+    if !(r.is_finite() && r > 0.0) {
+        return Err(Error::BadWeights);
+    }
+    let mut s: i32 = 0;
+    let mut m = r;
+    while m < (1u64 << 30) as f64 {
+        m *= 2.0;
+        s += 1;
+    }
+    while m >= (1u64 << 31) as f64 {
+        m /= 2.0;
+        s -= 1;
+    }
+    let mut mi = libm::round(m) as i64;
+    if mi == 1i64 << 31 {
+        mi >>= 1;
+        s -= 1;
+    }
+    if !(1..=62).contains(&s) {
+        return Err(Error::BadWeights);
+    }
+    Ok(Requant { multiplier: mi as i32, shift: s as u8 })
+}
+
+fn round_i32(x: f64, limit: i32) -> Result<i32, Error> {
+    let r = libm::round(x);
+    if !r.is_finite() || libm::fabs(r) > limit as f64 { Err(Error::BadWeights) } else { Ok(r as i32) }
+}
+
+/// Quantises one layer whose input has per-feature scales `s_in` (SI units per LSB) and whose
+/// output goes to scale `s_out` (per LSB). Returns the layer.
+fn quantize_dense<const I: usize, const O: usize>(d: &Dense<I, O>, s_in: &[f64; I], s_out: f64, q: &mut QDense<I, O>) -> Result<(), Error> {
+    for o in 0..O {
+        // Fold the input scales into the row, then pick the row's weight scale.
+        let row: [f64; I] = core::array::from_fn(|i| d.weight[o][i] as f64 * s_in[i]);
+        let max = row.iter().fold(0.0f64, |m, w| libm::fmax(m, libm::fabs(*w)));
+        let s_w = if max > 0.0 { max / 127.0 } else { 1.0 };
+        for i in 0..I {
+            q.weight[o][i] = round_i32(row[i] / s_w, 127)? as i8;
+        }
+        // Accumulator scale = s_w (the input scales are folded in).
+        q.bias[o] = round_i32(d.bias[o] as f64 / s_w, infer::BIAS_MAX)?;
+        q.requant[o] = requant_of(s_w / s_out)?;
+    }
+    Ok(())
+}
+
+/// Post-training quantisation of `mlp` with the ranges in `cal`.
+pub fn quantize<const IN: usize, const H1: usize, const H2: usize, const OUT: usize>(
+    mlp: &Mlp<IN, H1, H2, OUT>,
+    cal: &Calibration<IN>,
+    q: &mut QMlp<IN, H1, H2, OUT>,
+) -> Result<(), Error> {
+    if !mlp.is_finite() {
+        return Err(Error::BadWeights);
+    }
+    let act = infer::ACT_MAX as f64;
+    let scale = |m: f32| if m > 0.0 { HEADROOM as f64 * m as f64 / act } else { 1.0 / act };
+    // Inputs: raw sensors are in mm (1e-3 SI units); the activation has scale s_x.
+    let s_x: [f64; IN] = core::array::from_fn(|i| scale(cal.input[i]));
+    for i in 0..IN {
+        q.input[i] = requant_of(1e-3 / s_x[i])?;
+    }
+    let s_h1 = scale(cal.hidden1);
+    let s_h2 = scale(cal.hidden2);
+    quantize_dense(&mlp.l1, &s_x, s_h1, &mut q.l1)?;
+    quantize_dense(&mlp.l2, &[s_h1; H1], s_h2, &mut q.l2)?;
+    quantize_dense(&mlp.l3, &[s_h2; H2], 1.0 / (1u32 << infer::TANH_IN_FRAC_BITS) as f64, &mut q.l3)?;
+    q.action_scale_mm = round_i32(mlp.action_scale as f64 * 1000.0, 1 << 16)?;
+    Ok(())
+}
+
+impl<const IN: usize, const H1: usize, const H2: usize, const OUT: usize> QMlp<IN, H1, H2, OUT> {
+    /// The shapes of this policy type.
+    pub const SHAPE: model::Shape = model::Shape::new(IN, H1, H2, OUT);
+
+    /// Encodes this policy as a quantised model file. The header's `action_scale` records the
+    /// float scale (m/s²) for reference; inference uses `action_scale_mm`.
+    ///
+    /// Tensors: input multipliers (`i32[IN]`), input shifts (`i8[IN]`), then per layer the
+    /// weights (`i8[O][I]`), biases (`i32[O]`), multipliers (`i32[O]`), shifts (`i8[O]`), and
+    /// last the output scale (`i32[1]`, mm/s²).
+    pub fn encode(&self, meta: &Metadata<'_>, buf: &mut [u8]) -> Result<usize, Error> {
+        let header = Header { number_format: NumberFormat::Q8, shape: Self::SHAPE, action_scale: self.action_scale_mm as f32 / 1000.0, metadata: *meta };
+        let mut w = model::Writer::begin(buf, &header)?;
+        w.blob_i32(&self.input.map(|r| r.multiplier));
+        w.blob_i8(&self.input.map(|r| r.shift as i8));
+        encode_dense(&mut w, &self.l1);
+        encode_dense(&mut w, &self.l2);
+        encode_dense(&mut w, &self.l3);
+        w.blob_i32(&[self.action_scale_mm]);
+        w.finish()
+    }
+
+    /// Encodes into a `Vec`.
+    #[cfg(feature = "alloc")]
+    pub fn to_model_bytes(&self, meta: &Metadata<'_>) -> Result<alloc::vec::Vec<u8>, Error> {
+        model::encode_to_vec(|buf| self.encode(meta, buf))
+    }
+
+    /// Decodes a quantised model file into `self` without allocating.
+    pub fn decode_into<'a>(&mut self, bytes: &'a [u8]) -> Result<Header<'a>, Error> {
+        let (header, mut blobs) = model::parse(bytes)?;
+        header.expect(NumberFormat::Q8, Self::SHAPE)?;
+        let mut mult = [0i32; IN];
+        let mut shift = [0i8; IN];
+        blobs.read_i32(&mut mult)?;
+        blobs.read_i8(&mut shift)?;
+        for ((r, m), s) in self.input.iter_mut().zip(mult).zip(shift) {
+            *r = checked_requant(m, s)?;
+        }
+        decode_dense(&mut blobs, &mut self.l1)?;
+        decode_dense(&mut blobs, &mut self.l2)?;
+        decode_dense(&mut blobs, &mut self.l3)?;
+        let mut scale = [0i32; 1];
+        blobs.read_i32(&mut scale)?;
+        blobs.finish()?;
+        if !(0..=1 << 16).contains(&scale[0]) {
+            return Err(Error::BadWeights);
+        }
+        self.action_scale_mm = scale[0];
+        Ok(header)
+    }
+}
+
+fn checked_requant(m: i32, s: i8) -> Result<Requant, Error> {
+    if m < 0 || !(1..=62).contains(&s) {
+        return Err(Error::BadWeights);
+    }
+    Ok(Requant { multiplier: m, shift: s as u8 })
+}
+
+fn encode_dense<const I: usize, const O: usize>(w: &mut model::Writer<'_>, d: &QDense<I, O>) {
+    w.blob_i8(d.weight.as_flattened());
+    w.blob_i32(&d.bias);
+    w.blob_i32(&d.requant.map(|r| r.multiplier));
+    w.blob_i8(&d.requant.map(|r| r.shift as i8));
+}
+
+fn decode_dense<const I: usize, const O: usize>(b: &mut model::Blobs<'_>, d: &mut QDense<I, O>) -> Result<(), Error> {
+    b.read_i8(d.weight.as_flattened_mut())?;
+    b.read_i32(&mut d.bias)?;
+    if d.bias.iter().any(|v| !(-infer::BIAS_MAX..=infer::BIAS_MAX).contains(v)) {
+        return Err(Error::BadWeights);
+    }
+    let mut mult = [0i32; O];
+    let mut shift = [0i8; O];
+    b.read_i32(&mut mult)?;
+    b.read_i8(&mut shift)?;
+    for ((r, m), s) in d.requant.iter_mut().zip(mult).zip(shift) {
+        *r = checked_requant(m, s)?;
+    }
+    Ok(())
+}
+
+/// Sensor readings as an ECU receives them: integers in mm/s and mm, each with a validity flag
+/// (a CAN signal's qualifier; the host sets it false for a NaN or infinite reading).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct SensorFrame {
+    /// Ego speed (mm/s).
+    pub v: i32,
+    /// Lead speed (mm/s).
+    pub v_lead: i32,
+    /// Gap (mm).
+    pub d: i32,
+    /// Validity of `v`, `v_lead`, `d`.
+    pub valid: [bool; 3],
+}
+
+/// Speed readings are saturated to `[0, SPEED_MAX_MM]` mm/s (252 km/h).
+pub const SPEED_MAX_MM: i32 = 70_000;
+/// Gap readings are saturated to `[0, GAP_MAX_MM]` mm (a long-range radar's reach).
+pub const GAP_MAX_MM: i32 = 250_000;
+/// An invalid channel is replaced by its last valid value for at most this many steps.
+pub const HOLD_STEPS: u8 = 3;
+/// The safe action (mm/s²): a moderate, comfortable brake, taken while a channel has been
+/// invalid for more than [`HOLD_STEPS`] steps (or before any valid reading).
+pub const SAFE_ACTION_MM: i32 = -1_500;
+
+/// What the guard did with one frame.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct GuardReport {
+    /// Channels that were invalid and held at their last value.
+    pub held: u8,
+    /// Channels that were saturated into range.
+    pub saturated: u8,
+    /// Whether the safe action replaced the policy's.
+    pub safe_action: bool,
+}
+
+/// Running counts of sensor faults, for reports.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct FaultCounts {
+    /// Channel readings held at their last valid value.
+    pub held: u64,
+    /// Channel readings saturated into range.
+    pub saturated: u64,
+    /// Steps answered with the safe action.
+    pub safe_actions: u64,
+}
+
+/// The firmware controller: sensor guard, quantised policy, output saturation.
+#[derive(Debug, Clone)]
+pub struct Controller<'p, const H1: usize, const H2: usize> {
+    policy: &'p QMlp<3, H1, H2, 1>,
+    last: [i32; 3],
+    stale: [u8; 3],
+    seen: [bool; 3],
+    /// Fault counts since start.
+    pub faults: FaultCounts,
+}
+
+impl<'p, const H1: usize, const H2: usize> Controller<'p, H1, H2> {
+    /// A controller over a decoded policy.
+    pub fn new(policy: &'p QMlp<3, H1, H2, 1>) -> Self {
+        Controller { policy, last: [0; 3], stale: [0; 3], seen: [false; 3], faults: FaultCounts::default() }
+    }
+
+    /// One control step: the commanded acceleration (mm/s², within ±2000) and what the guard did.
+    /// Never panics, for any frame.
+    pub fn step(&mut self, f: &SensorFrame) -> (i32, GuardReport) {
+        let mut rep = GuardReport::default();
+        let raw = [f.v, f.v_lead, f.d];
+        let hi = [SPEED_MAX_MM, SPEED_MAX_MM, GAP_MAX_MM];
+        let mut x = [0i32; 3];
+        let mut usable = true;
+        for c in 0..3 {
+            if f.valid[c] {
+                let v = raw[c].clamp(0, hi[c]);
+                if v != raw[c] {
+                    rep.saturated += 1;
+                }
+                self.last[c] = v;
+                self.stale[c] = 0;
+                self.seen[c] = true;
+                x[c] = v;
+            } else {
+                rep.held += 1;
+                self.stale[c] = self.stale[c].saturating_add(1);
+                usable &= self.seen[c] && self.stale[c] <= HOLD_STEPS;
+                x[c] = self.last[c];
+            }
+        }
+        self.faults.held += rep.held as u64;
+        self.faults.saturated += rep.saturated as u64;
+        let a = if usable {
+            self.policy.forward(&x)[0]
+        } else {
+            rep.safe_action = true;
+            self.faults.safe_actions += 1;
+            SAFE_ACTION_MM
+        };
+        let a_max = (A_MAX as i32) * 1000;
+        (a.clamp(-a_max, a_max), rep)
+    }
+}
+
+/// Converts one SI reading to the integer sensor unit (×1000, rounded half away from zero,
+/// saturated to `i32`); `None` for NaN or infinity. Host and target use the same `libm` rounding.
+pub fn to_milli(x: f32) -> Option<i32> {
+    if !x.is_finite() {
+        return None;
+    }
+    let r = libm::roundf(x * 1000.0);
+    Some(if r >= i32::MAX as f32 {
+        i32::MAX
+    } else if r <= i32::MIN as f32 {
+        i32::MIN
+    } else {
+        r as i32
+    })
+}
+
+/// The sensor frame of a plant observation.
+pub fn frame_of(obs: &Observation) -> SensorFrame {
+    let [v, v_lead, d] = obs.map(to_milli);
+    SensorFrame {
+        v: v.unwrap_or(0),
+        v_lead: v_lead.unwrap_or(0),
+        d: d.unwrap_or(0),
+        valid: [v.is_some(), v_lead.is_some(), d.is_some()],
+    }
+}
+
+/// FNV-1a (64-bit) over the exact bytes of a closed-loop trace: per step the action (`i32` LE)
+/// and the plant's `v` and `d` (`f32` bits, LE). The same on host and target.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct TraceHash(pub u64);
+
+impl Default for TraceHash {
+    fn default() -> Self {
+        TraceHash(0xcbf2_9ce4_8422_2325)
+    }
+}
+
+impl TraceHash {
+    /// Feeds bytes.
+    pub fn update(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.0 ^= b as u64;
+            self.0 = self.0.wrapping_mul(0x0000_0100_0000_01b3);
+        }
+    }
+
+    /// Feeds one step.
+    pub fn step(&mut self, action_mm: i32, v: f32, d: f32) {
+        self.update(&action_mm.to_le_bytes());
+        self.update(&v.to_bits().to_le_bytes());
+        self.update(&d.to_bits().to_le_bytes());
+    }
+}
+
+/// What a closed-loop run of the firmware controller produced.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LoopSummary {
+    /// The trace hash over every step.
+    pub hash: TraceHash,
+    /// Metrics of the four segments.
+    pub metrics: crate::metrics::SegmentedMetrics,
+    /// Sensor faults the guard handled.
+    pub faults: FaultCounts,
+    /// Steps run.
+    pub steps: usize,
+}
+
+/// Runs the firmware controller in closed loop with the f32 plant over `lead` (segments of the
+/// given lengths). `sensor` may alter each observation before it is converted to a frame (fault
+/// injection; the identity for a clean run). `on_step` sees each step's record and action.
+pub fn closed_loop<const H1: usize, const H2: usize>(
+    policy: &QMlp<3, H1, H2, 1>,
+    lead: &[f32],
+    lengths: [usize; 3],
+    mut sensor: impl FnMut(usize, Observation) -> Observation,
+    mut on_step: impl FnMut(&crate::dynamics::StepRecord, i32),
+) -> Result<LoopSummary, Error> {
+    let (mut env, mut obs) = crate::dynamics::Env::reset(lead)?;
+    let mut ctl = Controller::new(policy);
+    let mut metrics = crate::metrics::SegmentedMetrics::with_lengths(lengths);
+    let mut hash = TraceHash::default();
+    let mut k = 0;
+    loop {
+        let (a_mm, _) = ctl.step(&frame_of(&sensor(k, obs)));
+        let step = env.step(a_mm as f32 / 1000.0)?;
+        hash.step(a_mm, step.record.v, step.record.d);
+        metrics.push(step.record);
+        on_step(&step.record, a_mm);
+        obs = step.observation;
+        k += 1;
+        if step.truncated {
+            break;
+        }
+    }
+    Ok(LoopSummary { hash, metrics, faults: ctl.faults, steps: k })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::profile::TestSequence;
+
+    /// A deterministic pseudo-random policy with trained-like magnitudes.
+    fn toy_policy() -> Mlp<3, 16, 16, 1> {
+        let mut m = Mlp::<3, 16, 16, 1>::zeroed(2.0);
+        let mut s = 0x1234_5678u32;
+        let mut r = |scale: f32| {
+            s ^= s << 13;
+            s ^= s >> 17;
+            s ^= s << 5;
+            (s as f32 / u32::MAX as f32 - 0.5) * 2.0 * scale
+        };
+        m.l1.weight.iter_mut().flatten().for_each(|w| *w = r(0.5));
+        m.l1.bias.iter_mut().for_each(|w| *w = r(0.5));
+        m.l2.weight.iter_mut().flatten().for_each(|w| *w = r(0.25));
+        m.l2.bias.iter_mut().for_each(|w| *w = r(0.1));
+        m.l3.weight.iter_mut().flatten().for_each(|w| *w = r(0.25));
+        m.l3.bias = [0.05];
+        m
+    }
+
+    fn calibrated(m: &Mlp<3, 16, 16, 1>) -> Calibration<3> {
+        let mut cal = Calibration::default();
+        for v in 0..30 {
+            for d in 0..40 {
+                cal.observe(m, &[v as f32, 10.0, d as f32]);
+            }
+        }
+        cal
+    }
+
+    #[test]
+    fn integer_tanh_error_bound_over_every_input() {
+        let mut worst: f64 = 0.0;
+        for x in -(9 << 12)..=(9 << 12) {
+            let exact = libm::tanh(x as f64 / 4096.0);
+            let got = tanh_q15(x) as f64 / 32768.0;
+            worst = worst.max((got - exact).abs());
+        }
+        assert!(worst < 3e-4, "worst error {worst}");
+        assert_eq!(tanh_q15(0), 0);
+        assert_eq!(tanh_q15(i32::MAX), 32767);
+        assert_eq!(tanh_q15(i32::MIN), -32767);
+    }
+
+    #[test]
+    fn tanh_table_is_what_libm_gives() {
+        for (k, &v) in infer::TANH_Q15.iter().enumerate() {
+            let exact = libm::round(libm::tanh(k as f64 / 32.0) * 32768.0).min(32767.0);
+            assert_eq!(v as f64, exact, "entry {k}");
+        }
+    }
+
+    #[test]
+    fn requant_rounds_half_up_and_matches_the_real_factor() {
+        let r = requant_of(0.5).unwrap();
+        assert_eq!((r.multiplier, r.shift), (1 << 30, 31));
+        assert_eq!(r.apply(3), 2); // 1.5 -> 2
+        assert_eq!(r.apply(-3), -1); // -1.5 -> -1 (half toward +inf)
+        assert_eq!(r.apply(5), 3);
+        for f in [1e-6, 0.0123, 0.7, 1.0, 3.3, 1234.5] {
+            let q = requant_of(f).unwrap();
+            let got = q.apply(1_000_000) as f64;
+            assert!((got - f * 1e6).abs() <= 0.5 + 1e-6 * f * 1e6, "{f}: {got}");
+        }
+        assert_eq!(requant_of(f64::NAN), Err(Error::BadWeights));
+        assert_eq!(requant_of(-1.0), Err(Error::BadWeights));
+        // extreme inputs never overflow
+        let q = requant_of(0.999).unwrap();
+        assert!(q.apply(i32::MAX) > 0 && q.apply(i32::MIN) < 0);
+    }
+
+    #[test]
+    fn quantised_policy_tracks_the_float_policy() {
+        let m = toy_policy();
+        let mut q = QMlp::zeroed();
+        quantize(&m, &calibrated(&m), &mut q).unwrap();
+        let mut worst: f32 = 0.0;
+        for v in 0..25 {
+            for d in 0..35 {
+                let obs = [v as f32 * 1.1, 9.5, d as f32 * 1.07];
+                let f = m.forward(&obs)[0];
+                let i = q.forward(&[(obs[0] * 1000.0) as i32, (obs[1] * 1000.0) as i32, (obs[2] * 1000.0) as i32])[0];
+                worst = worst.max((f - i as f32 / 1000.0).abs());
+            }
+        }
+        assert!(worst < 0.05, "largest action difference {worst} m/s²");
+    }
+
+    #[test]
+    fn q8_model_file_round_trip_and_kind_checks() {
+        let m = toy_policy();
+        let mut q = QMlp::zeroed();
+        quantize(&m, &calibrated(&m), &mut q).unwrap();
+        let meta = Metadata { schedule: "test", seed: 1, profile_seed: 2, steps: 3, config: "" };
+        let bytes = q.to_model_bytes(&meta).unwrap();
+        let mut back = QMlp::zeroed();
+        let header = back.decode_into(&bytes).unwrap();
+        assert_eq!(back, q);
+        assert_eq!(header.metadata, meta);
+        // a quantised file is refused by the float reader, and the other way round
+        let mut f = Mlp::<3, 16, 16, 1>::zeroed(0.0);
+        assert_eq!(f.decode_into(&bytes), Err(Error::WrongNumberFormat { found: NumberFormat::Q8, expected: NumberFormat::F32 }));
+        let fbytes = m.to_model_bytes(&meta).unwrap();
+        assert!(matches!(back.decode_into(&fbytes), Err(Error::WrongNumberFormat { .. })));
+        let mut other = QMlp::<3, 8, 8, 1>::zeroed();
+        assert!(matches!(other.decode_into(&bytes), Err(Error::ShapeMismatch { .. })));
+    }
+
+    #[test]
+    fn the_integer_path_has_no_float_type() {
+        let src = include_str!("infer.rs");
+        for (n, line) in src.lines().enumerate() {
+            let code = line.split("//").next().unwrap_or("");
+            assert!(!code.contains("f32") && !code.contains("f64"), "float type on line {}: {line}", n + 1);
+        }
+    }
+
+    #[test]
+    fn guard_holds_saturates_and_falls_back_to_the_safe_action() {
+        let m = toy_policy();
+        let mut q = QMlp::zeroed();
+        quantize(&m, &calibrated(&m), &mut q).unwrap();
+        let mut c = Controller::new(&q);
+        // no valid reading yet: safe action
+        let (a, rep) = c.step(&SensorFrame { valid: [false; 3], ..Default::default() });
+        assert_eq!((a, rep.safe_action), (SAFE_ACTION_MM, true));
+        let good = SensorFrame { v: 10_000, v_lead: 10_000, d: 17_500, valid: [true; 3] };
+        let (a_good, rep) = c.step(&good);
+        assert!(!rep.safe_action && a_good.abs() <= 2000);
+        // a dropped gap is held for HOLD_STEPS steps, with the same action
+        let lost = SensorFrame { valid: [true, true, false], d: i32::MIN, ..good };
+        for _ in 0..HOLD_STEPS {
+            let (a, rep) = c.step(&lost);
+            assert_eq!((a, rep.held, rep.safe_action), (a_good, 1, false));
+        }
+        let (a, rep) = c.step(&lost);
+        assert_eq!((a, rep.safe_action), (SAFE_ACTION_MM, true));
+        // out-of-range readings saturate
+        let (_, rep) = c.step(&SensorFrame { v: -5, v_lead: i32::MAX, d: i32::MIN, valid: [true; 3] });
+        assert_eq!(rep.saturated, 3);
+        assert_eq!(c.faults.safe_actions, 2);
+        // any frame at all: bounded action, no panic
+        for v in [i32::MIN, -1, 0, 1, i32::MAX] {
+            for valid in [[true; 3], [false, true, true]] {
+                let (a, _) = c.step(&SensorFrame { v, v_lead: v, d: v, valid });
+                assert!(a.abs() <= 2000);
+            }
+        }
+    }
+
+    #[test]
+    fn nan_and_infinite_readings_become_invalid_channels() {
+        let f = frame_of(&[f32::NAN, f32::INFINITY, 12.3456]);
+        assert_eq!(f.valid, [false, false, true]);
+        assert_eq!(f.d, 12_346);
+        assert_eq!(to_milli(-0.0005), Some(-1));
+        assert_eq!(to_milli(1e30), Some(i32::MAX));
+    }
+
+    #[test]
+    fn closed_loop_is_deterministic() {
+        let m = toy_policy();
+        let mut q = QMlp::zeroed();
+        quantize(&m, &calibrated(&m), &mut q).unwrap();
+        let t = TestSequence::generate(0);
+        let a = closed_loop(&q, t.as_slice(), [1200; 3], |_, o| o, |_, _| {}).unwrap();
+        let b = closed_loop(&q, t.as_slice(), [1200; 3], |_, o| o, |_, _| {}).unwrap();
+        assert_eq!(a.hash, b.hash);
+        assert_eq!(a.steps, 3600);
+    }
+}
