@@ -36,7 +36,7 @@ pub fn read_run(dir: &Path) -> Result<RunResult> {
         .find(|p| p.exists())
         .ok_or_else(|| Error::Io {
             path: dir.join("eval/metrics.json"),
-            source: std::io::Error::new(
+            error: std::io::Error::new(
                 std::io::ErrorKind::NotFound,
                 "no metrics.json: run `acc-eval run` on this run first",
             ),
@@ -46,7 +46,7 @@ pub fn read_run(dir: &Path) -> Result<RunResult> {
     let (schedule, seed) = match std::fs::read(dir.join("policy.accp")) {
         Ok(bytes) => {
             let h = acc_core::model::read_header(&bytes)
-                .map_err(|source| Error::Model { path: dir.join("policy.accp"), source })?;
+                .map_err(|error| Error::Model { path: dir.join("policy.accp"), error })?;
             (h.metadata.schedule.to_string(), h.metadata.seed)
         }
         Err(_) => (name.clone(), 0),

@@ -10,7 +10,7 @@ use crate::{Error, Result};
 
 /// Maps an IO error to [`Error::Io`] naming `path`.
 pub fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> Error + '_ {
-    move |source| Error::Io { path: path.to_path_buf(), source }
+    move |error| Error::Io { path: path.to_path_buf(), error }
 }
 
 /// Writes `bytes` to `path` atomically: a temporary file beside it, fsync, rename. A reader (or a

@@ -13,28 +13,28 @@ use std::path::PathBuf;
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
     /// Reading or writing a file failed.
-    #[error("{path}: {source}")]
+    #[error("{path}: {error}")]
     Io {
         /// The file.
         path: PathBuf,
         /// What the OS said.
-        source: std::io::Error,
+        error: std::io::Error,
     },
     /// A profile CSV is malformed.
-    #[error("{path}: {source}")]
+    #[error("{path}: {error}")]
     Profile {
         /// The file.
         path: PathBuf,
         /// What is wrong, with its line.
-        source: acc_core::Error,
+        error: acc_core::Error,
     },
     /// A model file is malformed or of the wrong kind.
-    #[error("{path}: {source}")]
+    #[error("{path}: {error}")]
     Model {
         /// The file.
         path: PathBuf,
         /// What is wrong.
-        source: acc_core::Error,
+        error: acc_core::Error,
     },
     /// A model's shapes are not among those this build supports.
     #[error("{path}: model shapes {shape} are not supported by this build (supported: {supported})")]
@@ -63,12 +63,12 @@ pub enum Error {
         message: String,
     },
     /// The plant refused a step (a non-finite action).
-    #[error("rollout failed at step {step}: {source}")]
+    #[error("rollout failed at step {step}: {error}")]
     Rollout {
         /// 0-based step.
         step: usize,
         /// Why.
-        source: acc_core::Error,
+        error: acc_core::Error,
     },
 }
 

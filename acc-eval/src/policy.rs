@@ -26,13 +26,13 @@ macro_rules! host_policy {
         impl HostPolicy {
             /// Decodes an f32 model file whose shape is one of [`SUPPORTED`].
             pub fn decode(path: &Path, bytes: &[u8]) -> Result<Self> {
-                let header = model::read_header(bytes).map_err(|source| Error::Model { path: path.to_path_buf(), source })?;
-                header.expect(model::NumberFormat::F32, header.shape).map_err(|source| Error::Model { path: path.to_path_buf(), source })?;
+                let header = model::read_header(bytes).map_err(|error| Error::Model { path: path.to_path_buf(), error })?;
+                header.expect(model::NumberFormat::F32, header.shape).map_err(|error| Error::Model { path: path.to_path_buf(), error })?;
                 let s = header.shape;
                 $(
                     if s == Mlp::<3, $h1, $h2, 1>::SHAPE {
                         let mut m = Box::new(Mlp::<3, $h1, $h2, 1>::zeroed(0.0));
-                        m.decode_into(bytes).map_err(|source| Error::Model { path: path.to_path_buf(), source })?;
+                        m.decode_into(bytes).map_err(|error| Error::Model { path: path.to_path_buf(), error })?;
                         return Ok(HostPolicy::$variant(m));
                     }
                 )*

@@ -38,12 +38,12 @@ impl LevelProfiles {
             let bytes = files::read(&path)?;
             let text = String::from_utf8(bytes).map_err(|_| Error::Profile {
                 path: path.clone(),
-                source: acc_core::Error::Csv { line: 1, kind: acc_core::CsvErrorKind::NotANumber },
+                error: acc_core::Error::Csv { line: 1, kind: acc_core::CsvErrorKind::NotANumber },
             })?;
             let lines = text.lines().count();
             let mut buf = vec![0.0f32; lines];
             let n =
-                profile::parse_csv(&text, &mut buf).map_err(|source| Error::Profile { path: path.clone(), source })?;
+                profile::parse_csv(&text, &mut buf).map_err(|error| Error::Profile { path: path.clone(), error })?;
             buf.truncate(n);
             levels[level.index()] = buf;
         }

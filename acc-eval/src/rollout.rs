@@ -21,6 +21,19 @@ pub struct Rollout {
 }
 
 impl Rollout {
+    /// Rebuilds a rollout from its step records (e.g. from the firmware loop): the observation
+    /// of step `k` is the reset observation for `k = 0` and the previous step's state after.
+    pub fn from_records(lead: &[f32], lengths: [usize; 3], records: Vec<StepRecord>) -> Self {
+        let mut metrics = SegmentedMetrics::with_lengths(lengths);
+        let segments = records.iter().map(|r| metrics.push(*r)).collect();
+        let first = lead.first().copied().unwrap_or(0.0);
+        let observations = std::iter::once([first, first, acc_core::dynamics::INITIAL_GAP])
+            .chain(records.iter().map(|r| [r.v, r.v_lead, r.d]))
+            .take(records.len())
+            .collect();
+        Rollout { records, observations, segments, metrics }
+    }
+
     /// Metrics of the four segments.
     pub fn finish(&self) -> [(Segment, Metrics); 4] {
         self.metrics.finish()
@@ -30,7 +43,7 @@ impl Rollout {
 /// Runs `controller` (observation → acceleration in m/s²) in closed loop over `lead`, whose
 /// segments have the given lengths.
 pub fn run(lead: &[f32], lengths: [usize; 3], mut controller: impl FnMut(Observation) -> f32) -> Result<Rollout> {
-    let (mut env, mut obs) = Env::reset(lead).map_err(|source| Error::Rollout { step: 0, source })?;
+    let (mut env, mut obs) = Env::reset(lead).map_err(|error| Error::Rollout { step: 0, error })?;
     let n = lead.len();
     let mut out = Rollout {
         records: Vec::with_capacity(n),
@@ -40,7 +53,7 @@ pub fn run(lead: &[f32], lengths: [usize; 3], mut controller: impl FnMut(Observa
     };
     loop {
         let u = controller(obs);
-        let step = env.step(u).map_err(|source| Error::Rollout { step: out.records.len(), source })?;
+        let step = env.step(u).map_err(|error| Error::Rollout { step: out.records.len(), error })?;
         out.observations.push(obs);
         out.segments.push(out.metrics.push(step.record));
         out.records.push(step.record);

@@ -98,10 +98,10 @@ struct TrainArgs {
     #[arg(long)]
     force: bool,
     /// Actor hidden widths, e.g. 256,256.
-    #[arg(long, value_delimiter = ',', num_args = 2)]
+    #[arg(long, value_delimiter = ',')]
     actor_hidden: Option<Vec<usize>>,
     /// Critic hidden widths, e.g. 256,256.
-    #[arg(long, value_delimiter = ',', num_args = 2)]
+    #[arg(long, value_delimiter = ',')]
     critic_hidden: Option<Vec<usize>>,
     /// Adam learning rate [default: 3e-4].
     #[arg(long)]
@@ -154,11 +154,15 @@ impl TrainArgs {
         set!(sac.learning_starts = self.learning_starts);
         set!(sac.gradient_steps = self.gradient_steps);
         set!(sac.target_entropy = self.target_entropy);
+        let pair = |flag: &str, h: &[usize]| match h {
+            [a, b] => Ok((*a, *b)),
+            _ => Err(anyhow::anyhow!("{flag} takes two widths, e.g. 256,256")),
+        };
         if let Some(h) = &self.actor_hidden {
-            (c.sac.actor_hidden1, c.sac.actor_hidden2) = (h[0], h[1]);
+            (c.sac.actor_hidden1, c.sac.actor_hidden2) = pair("--actor-hidden", h)?;
         }
         if let Some(h) = &self.critic_hidden {
-            (c.sac.critic_hidden1, c.sac.critic_hidden2) = (h[0], h[1]);
+            (c.sac.critic_hidden1, c.sac.critic_hidden2) = pair("--critic-hidden", h)?;
         }
         if let Some(p) = &self.profiles {
             if !p.is_dir() {

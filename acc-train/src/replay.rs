@@ -4,7 +4,7 @@ use rand_chacha::ChaCha8Rng;
 use rand_core::Rng;
 use serde::{Deserialize, Serialize};
 
-/// The standard-normal noise source of a run (Box–Muller over ChaCha8, as acc-core's profiles).
+/// The standard-normal noise error of a run (Box–Muller over ChaCha8, as acc-core's profiles).
 pub type Normal = NormalF32;
 
 /// `f32` standard-normal samples from [`acc_core::profile::Gaussian`].

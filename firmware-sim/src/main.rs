@@ -1,1 +1,236 @@
-fn main() {}
+//! `firmware-sim`: quantise a float policy, run it in the deterministic integer loop, check it
+//! against the float evaluation, export it as a C header.
+
+use std::{path::PathBuf, process::ExitCode};
+
+use acc_core::{
+    metrics::{Metrics, Segment},
+    model::{self, Metadata},
+};
+use acc_eval::{files, policy::HostPolicy, profiles::LevelProfiles, report, rollout};
+use anyhow::{Context, Result};
+use clap::{Args, Parser, Subcommand};
+use firmware_sim::{QPolicy, quantize_policy, run_firmware};
+
+#[derive(Parser)]
+#[command(
+    name = "firmware-sim",
+    version,
+    about = "Integer-only ACC policy: quantise, run, check against float, export C"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Args, Clone)]
+struct ProfileArgs {
+    /// Directory of profile_easy.csv, profile_medium.csv, profile_difficult.csv.
+    #[arg(long)]
+    profiles: Option<PathBuf>,
+    /// Seed of generated profiles [default: the model's training profile seed].
+    #[arg(long)]
+    profile_seed: Option<u64>,
+}
+
+impl ProfileArgs {
+    fn load(&self, model_profile_seed: u64) -> Result<LevelProfiles> {
+        Ok(LevelProfiles::from_args(self.profiles.as_deref(), self.profile_seed.unwrap_or(model_profile_seed))?)
+    }
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Post-training quantisation of an f32 model file (calibrated on closed-loop rollouts of the
+    /// float policy over the test sequence and every training chunk of the profiles).
+    Quantize {
+        /// The f32 model file.
+        #[arg(long)]
+        model: PathBuf,
+        /// The quantised model file to write.
+        #[arg(long)]
+        out: PathBuf,
+        #[command(flatten)]
+        profiles: ProfileArgs,
+    },
+    /// Run the quantised controller in closed loop on the test sequence: trajectory.csv, metrics.json, metrics.md, trace hash.
+    Run {
+        /// The quantised model file.
+        #[arg(long)]
+        model: PathBuf,
+        /// Output directory.
+        #[arg(long)]
+        out: PathBuf,
+        #[command(flatten)]
+        profiles: ProfileArgs,
+    },
+    /// Float vs fixed point, per segment; exit status 1 when a difference exceeds a tolerance.
+    Check {
+        /// The f32 model file.
+        #[arg(long)]
+        float: PathBuf,
+        /// Its quantised twin.
+        #[arg(long)]
+        quant: PathBuf,
+        #[command(flatten)]
+        profiles: ProfileArgs,
+        /// Largest allowed safe-zone difference (percentage points), any segment.
+        #[arg(long, default_value_t = 0.5)]
+        safe_zone_tol: f64,
+        /// Largest allowed MAE difference (m/s), any segment.
+        #[arg(long, default_value_t = 0.05)]
+        mae_tol: f64,
+        /// Largest allowed per-step action difference on the float trajectory's observations (m/s²).
+        #[arg(long, default_value_t = 0.1)]
+        action_tol: f64,
+        /// Accept collisions that the float policy does not have.
+        #[arg(long)]
+        allow_new_collisions: bool,
+    },
+    /// Print a C header with the quantised weights, scales and shapes.
+    ExportC {
+        /// The quantised model file.
+        #[arg(long)]
+        model: PathBuf,
+        /// Include guard name.
+        #[arg(long, default_value = "ACC_POLICY_H")]
+        guard: String,
+    },
+}
+
+fn read_header_seed(path: &std::path::Path) -> Result<(Vec<u8>, u64)> {
+    let bytes = files::read(path)?;
+    let seed = model::read_header(&bytes).with_context(|| path.display().to_string())?.metadata.profile_seed;
+    Ok((bytes, seed))
+}
+
+fn row(label: &str, f: Option<f64>, q: Option<f64>) -> String {
+    let fmt = |v: Option<f64>| v.map_or("n/a".to_string(), |v| format!("{v:.4}"));
+    let d = match (f, q) {
+        (Some(a), Some(b)) => format!("{:+.4}", b - a),
+        _ => "n/a".into(),
+    };
+    format!("  {label:<16} {:>12} {:>12} {:>10}", fmt(f), fmt(q), d)
+}
+
+fn run(cli: Cli) -> Result<u8> {
+    match cli.command {
+        Command::Quantize { model, out, profiles } => {
+            let (bytes, seed) = read_header_seed(&model)?;
+            let header = model::read_header(&bytes).with_context(|| model.display().to_string())?;
+            let float = HostPolicy::decode(&model, &bytes)?;
+            let profiles = profiles.load(seed)?;
+            let meta = Metadata { ..header.metadata };
+            let (q, n) = quantize_policy(&float, &profiles, &meta)?;
+            files::write_atomic(&out, &q)?;
+            eprintln!(
+                "calibrated on {n} observations (profiles {}); wrote {} ({} bytes)",
+                profiles.source,
+                out.display(),
+                q.len()
+            );
+        }
+        Command::Run { model, out, profiles } => {
+            let (bytes, seed) = read_header_seed(&model)?;
+            let q = QPolicy::decode(&model, &bytes)?;
+            let profiles = profiles.load(seed)?;
+            let fw = run_firmware(&q, &profiles)?;
+            report::write_eval(
+                &out,
+                &format!("{} (integer firmware loop) on profiles {}", model.display(), profiles.source),
+                &fw.rollout,
+            )?;
+            let o = fw.summary.metrics.overall().finish();
+            println!("trace hash (FNV-1a 64): {:016x}", fw.summary.hash.0);
+            println!(
+                "steps {}  safe zone {:.2}%  collisions {}  sensor faults: held {} saturated {} safe actions {}",
+                fw.summary.steps,
+                o.safe_zone_pct,
+                o.collisions,
+                fw.summary.faults.held,
+                fw.summary.faults.saturated,
+                fw.summary.faults.safe_actions
+            );
+        }
+        Command::Check { float, quant, profiles, safe_zone_tol, mae_tol, action_tol, allow_new_collisions } => {
+            let (fbytes, seed) = read_header_seed(&float)?;
+            let f = HostPolicy::decode(&float, &fbytes)?;
+            let q = QPolicy::load(&quant)?;
+            let profiles = profiles.load(seed)?;
+            let lead = profiles.test_sequence();
+            let fr = rollout::run(&lead, profiles.lengths(), |o| f.act(o))?;
+            let qr = run_firmware(&q, &profiles)?;
+            let (fm, qm) = (fr.finish(), qr.rollout.finish());
+            let mut failures = Vec::new();
+            println!("float {}  vs  fixed {}  (profiles {})", float.display(), quant.display(), profiles.source);
+            type Get = fn(&Metrics) -> Option<f64>;
+            let rows: [(&str, Get); 7] = [
+                ("safe zone %", |m| Some(m.safe_zone_pct)),
+                ("MAE m/s", |m| Some(m.mae)),
+                ("RMSE m/s", |m| Some(m.rmse)),
+                ("R2", |m| m.r2),
+                ("min distance m", |m| Some(m.min_distance)),
+                ("jerk var", |m| Some(m.jerk_var)),
+                ("collisions", |m| Some(m.collisions as f64)),
+            ];
+            for ((seg, a), (_, b)) in fm.iter().zip(&qm) {
+                println!("{seg}:\n  {:<16} {:>12} {:>12} {:>10}", "metric", "float", "fixed", "diff");
+                for (label, get) in rows {
+                    println!("{}", row(label, get(a), get(b)));
+                }
+                if (a.safe_zone_pct - b.safe_zone_pct).abs() > safe_zone_tol {
+                    failures.push(format!(
+                        "{seg}: safe zone differs by {:.2} points (tolerance {safe_zone_tol})",
+                        b.safe_zone_pct - a.safe_zone_pct
+                    ));
+                }
+                if (a.mae - b.mae).abs() > mae_tol {
+                    failures.push(format!("{seg}: MAE differs by {:.4} m/s (tolerance {mae_tol})", b.mae - a.mae));
+                }
+                if !allow_new_collisions && b.collisions > a.collisions && *seg != Segment::Overall {
+                    failures
+                        .push(format!("{seg}: {} collisions in fixed point, {} in float", b.collisions, a.collisions));
+                }
+            }
+            let worst = fr
+                .observations
+                .iter()
+                .map(|&o| (f.act(o) as f64 - q.act_mm(o) as f64 / 1000.0).abs())
+                .fold(0.0, f64::max);
+            println!("largest per-step action difference on the float trajectory: {worst:.4} m/s²");
+            if worst > action_tol {
+                failures.push(format!("action difference {worst:.4} m/s² exceeds {action_tol}"));
+            }
+            println!("trace hash of the fixed-point run: {:016x}", qr.summary.hash.0);
+            if !failures.is_empty() {
+                for f in &failures {
+                    eprintln!("FAIL: {f}");
+                }
+                return Ok(1);
+            }
+            println!("PASS: within tolerances");
+        }
+        Command::ExportC { model, guard } => {
+            let q = QPolicy::load(&model)?;
+            print!("{}", q.c_header(&guard));
+        }
+    }
+    Ok(0)
+}
+
+fn main() -> ExitCode {
+    let cli = match Cli::try_parse() {
+        Ok(c) => c,
+        Err(e) => {
+            let _ = e.print();
+            return ExitCode::from(if e.use_stderr() { 2 } else { 0 });
+        }
+    };
+    match run(cli) {
+        Ok(code) => ExitCode::from(code),
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::from(2)
+        }
+    }
+}

@@ -49,7 +49,11 @@ impl<const IN: usize> Default for Calibration<IN> {
 
 impl<const IN: usize> Calibration<IN> {
     /// Records one observation's input and activation magnitudes under `mlp`.
-    pub fn observe<const H1: usize, const H2: usize, const OUT: usize>(&mut self, mlp: &Mlp<IN, H1, H2, OUT>, x: &[f32; IN]) {
+    pub fn observe<const H1: usize, const H2: usize, const OUT: usize>(
+        &mut self,
+        mlp: &Mlp<IN, H1, H2, OUT>,
+        x: &[f32; IN],
+    ) {
         for (m, v) in self.input.iter_mut().zip(x) {
             *m = libm::fmaxf(*m, libm::fabsf(*v));
         }
@@ -101,7 +105,12 @@ fn round_i32(x: f64, limit: i32) -> Result<i32, Error> {
 
 /// Quantises one layer whose input has per-feature scales `s_in` (SI units per LSB) and whose
 /// output goes to scale `s_out` (per LSB). Returns the layer.
-fn quantize_dense<const I: usize, const O: usize>(d: &Dense<I, O>, s_in: &[f64; I], s_out: f64, q: &mut QDense<I, O>) -> Result<(), Error> {
+fn quantize_dense<const I: usize, const O: usize>(
+    d: &Dense<I, O>,
+    s_in: &[f64; I],
+    s_out: f64,
+    q: &mut QDense<I, O>,
+) -> Result<(), Error> {
     for o in 0..O {
         // Fold the input scales into the row, then pick the row's weight scale.
         let row: [f64; I] = core::array::from_fn(|i| d.weight[o][i] as f64 * s_in[i]);
@@ -153,7 +162,12 @@ impl<const IN: usize, const H1: usize, const H2: usize, const OUT: usize> QMlp<I
     /// weights (`i8[O][I]`), biases (`i32[O]`), multipliers (`i32[O]`), shifts (`i8[O]`), and
     /// last the output scale (`i32[1]`, mm/s²).
     pub fn encode(&self, meta: &Metadata<'_>, buf: &mut [u8]) -> Result<usize, Error> {
-        let header = Header { number_format: NumberFormat::Q8, shape: Self::SHAPE, action_scale: self.action_scale_mm as f32 / 1000.0, metadata: *meta };
+        let header = Header {
+            number_format: NumberFormat::Q8,
+            shape: Self::SHAPE,
+            action_scale: self.action_scale_mm as f32 / 1000.0,
+            metadata: *meta,
+        };
         let mut w = model::Writer::begin(buf, &header)?;
         w.blob_i32(&self.input.map(|r| r.multiplier));
         w.blob_i8(&self.input.map(|r| r.shift as i8));
@@ -530,7 +544,10 @@ mod tests {
         assert_eq!(header.metadata, meta);
         // a quantised file is refused by the float reader, and the other way round
         let mut f = Mlp::<3, 16, 16, 1>::zeroed(0.0);
-        assert_eq!(f.decode_into(&bytes), Err(Error::WrongNumberFormat { found: NumberFormat::Q8, expected: NumberFormat::F32 }));
+        assert_eq!(
+            f.decode_into(&bytes),
+            Err(Error::WrongNumberFormat { found: NumberFormat::Q8, expected: NumberFormat::F32 })
+        );
         let fbytes = m.to_model_bytes(&meta).unwrap();
         assert!(matches!(back.decode_into(&fbytes), Err(Error::WrongNumberFormat { .. })));
         let mut other = QMlp::<3, 8, 8, 1>::zeroed();
