@@ -1,0 +1,41 @@
+//! Bit-exact regression of the quantised policy: a committed float model, its committed
+//! quantised twin, and golden values. Any change in a bit fails here.
+
+use acc_core::quant::QMlp;
+use acc_eval::{policy::HostPolicy, profiles::LevelProfiles};
+use firmware_sim::{QPolicy, run_firmware};
+
+/// FNV-1a over (action i32, v f32, d f32) of all 3600 steps of the seed-0 test sequence.
+const GOLDEN_TRACE_HASH: u64 = 0x3b21_f1cd_81a6_f1c5;
+/// The first five actions (mm/s²).
+const GOLDEN_FIRST_ACTIONS: [i32; 5] = [1277, -1414, 565, -546, 507];
+
+#[test]
+fn quantising_the_float_fixture_gives_the_committed_bytes() {
+    let fpath = acc_tests::fixture("golden-16x16.accp");
+    let bytes = std::fs::read(&fpath).unwrap();
+    let float = HostPolicy::decode(&fpath, &bytes).unwrap();
+    let meta = acc_core::model::read_header(&bytes).unwrap().metadata;
+    let (q, _) = firmware_sim::quantize_policy(&float, &LevelProfiles::generate(0), &meta).unwrap();
+    assert_eq!(q, std::fs::read(acc_tests::fixture("golden-16x16.q8.accp")).unwrap());
+}
+
+#[test]
+fn trace_hash_and_first_actions_are_golden() {
+    let q = QPolicy::load(&acc_tests::fixture("golden-16x16.q8.accp")).unwrap();
+    let run = run_firmware(&q, &LevelProfiles::generate(0)).unwrap();
+    assert_eq!(run.actions_mm[..5], GOLDEN_FIRST_ACTIONS);
+    assert_eq!(run.summary.hash.0, GOLDEN_TRACE_HASH, "trace hash {:016x}", run.summary.hash.0);
+    assert_eq!(run.summary.steps, 3600);
+}
+
+#[test]
+fn direct_forward_pass_matches_the_loop() {
+    let bytes = std::fs::read(acc_tests::fixture("golden-16x16.q8.accp")).unwrap();
+    let mut q = Box::new(QMlp::<3, 16, 16, 1>::zeroed());
+    q.decode_into(&bytes).unwrap();
+    // the first observation of the test sequence: [v_L[0], v_L[0], 17.5]
+    let v0 = acc_core::profile::generate(acc_core::profile::Level::Easy, 0)[0];
+    let f = acc_core::quant::frame_of(&[v0, v0, 17.5]);
+    assert_eq!(q.forward(&[f.v, f.v_lead, f.d])[0], GOLDEN_FIRST_ACTIONS[0]);
+}
