@@ -104,7 +104,7 @@ pub const ROWS: &[Row] = &[
     Row { label: "Mean Jerk", unit: " m/s³", get: |m| Some(m.mean_jerk), best: Best::MinAbs },
     Row { label: "Max Jerk", unit: " m/s³", get: |m| Some(m.max_abs_jerk), best: Best::Min },
     Row { label: "Jerk Variance", unit: " m²/s⁶", get: |m| Some(m.jerk_var), best: Best::Min },
-    Row { label: "Mean |Jerk|", unit: " m/s³", get: |m| Some(m.mean_abs_jerk), best: Best::Min },
+    Row { label: "Mean Abs. Jerk", unit: " m/s³", get: |m| Some(m.mean_abs_jerk), best: Best::Min },
     Row { label: "Collisions", unit: "", get: |m| Some(m.collisions as f64), best: Best::Min },
     Row { label: "Min Time Gap", unit: " s", get: |m| m.min_time_gap, best: Best::Max },
 ];

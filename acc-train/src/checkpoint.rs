@@ -186,10 +186,10 @@ pub fn load(path: &Path) -> Result<Checkpoint> {
 }
 
 /// The newest checkpoint that verifies; damaged newer ones are reported through `warn`.
-pub fn load_latest(run: &Path, mut warn: impl FnMut(&str)) -> Result<Option<Checkpoint>> {
+pub fn load_latest(run: &Path, mut warn: impl FnMut(&str)) -> Result<Option<(PathBuf, Checkpoint)>> {
     for path in list(run) {
         match load(&path) {
-            Ok(ck) => return Ok(Some(ck)),
+            Ok(ck) => return Ok(Some((path, ck))),
             Err(e) => warn(&format!("{e}; falling back to the previous checkpoint")),
         }
     }

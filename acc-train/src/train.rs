@@ -218,8 +218,12 @@ pub trait Observer {
     fn on_episode(&mut self, _row: &LogRow) {}
     /// When the schedule moves to another level (deterministic schedules only).
     fn on_phase(&mut self, _step: u64, _level: Level) {}
-    /// After a checkpoint is written, and for warnings.
+    /// After a checkpoint is written, and on resume.
     fn message(&mut self, _text: &str) {}
+    /// Something the user must see even when quiet (a damaged checkpoint, say).
+    fn warn(&mut self, text: &str) {
+        eprintln!("warning: {text}");
+    }
 }
 
 /// An observer that does nothing.
@@ -281,9 +285,8 @@ pub fn train(dir: &Path, cfg: &TrainConfig, mode: Mode, device: &Device, obs: &m
     let schedule = cfg.schedule()?;
     let profiles = profiles_for(&cfg)?;
     let mut s = match mode {
-        Mode::Resume => match checkpoint::load_latest(dir, |w| obs.message(w))? {
-            Some(ck) => {
-                let path = checkpoint::list(dir).into_iter().next().unwrap_or_default();
+        Mode::Resume => match checkpoint::load_latest(dir, |w| obs.warn(w))? {
+            Some((path, ck)) => {
                 obs.message(&format!("resuming from step {}", ck.step));
                 State::from_checkpoint(&cfg, device, ck, &path)?
             }
