@@ -76,5 +76,6 @@ pub enum Error {
 pub type Result<T, E = Error> = std::result::Result<T, E>;
 
 pub mod compare;
+pub mod paper;
 pub mod report;
 pub mod rollout;

@@ -9,6 +9,7 @@ pub mod checkpoint;
 pub mod config;
 pub mod export;
 pub mod replay;
+pub mod reproduce;
 pub mod sac;
 pub mod schedule;
 pub mod train;

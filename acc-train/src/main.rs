@@ -5,6 +5,7 @@ use std::{io::IsTerminal, path::PathBuf, process::ExitCode, time::Instant};
 
 use acc_train::{
     config::TrainConfig,
+    reproduce,
     sac::SacConfig,
     train::{self, Mode, Progress},
 };
@@ -53,6 +54,34 @@ enum Command {
         /// Schedule recorded in the model's metadata.
         #[arg(long, default_value = "imported")]
         schedule: String,
+    },
+    /// The whole protocol: profiles, every (schedule, seed) run in parallel, evaluation, classical
+    /// controllers, quantisation, the firmware check, and DIR/REPORT.md.
+    Reproduce {
+        /// Output directory.
+        #[arg(long, default_value = "runs/paper")]
+        out: PathBuf,
+        /// Training seeds: `N` or `A..B` (B exclusive).
+        #[arg(long, default_value = "0")]
+        seeds: String,
+        /// Run only the jobs whose index is I modulo N (0 <= I < N), for job arrays.
+        #[arg(long, default_value = "0/1", value_parser = acc_train::reproduce::parse_shard)]
+        shard: (usize, usize),
+        /// Schedules to train.
+        #[arg(long, value_delimiter = ',', default_value = "curriculum,anti,baseline,mixed")]
+        schedules: Vec<String>,
+        /// Steps per run.
+        #[arg(long, default_value_t = 100_000)]
+        steps: u64,
+        /// Training processes at once [default: the number of cores].
+        #[arg(long)]
+        jobs: Option<usize>,
+        /// The profile seed of every run and of the test.
+        #[arg(long, default_value_t = 0)]
+        profile_seed: u64,
+        /// Extra arguments for every `acc-train train` (after `--`), e.g. `-- --actor-hidden 64,64`.
+        #[arg(last = true)]
+        train_args: Vec<String>,
     },
     /// Measure training throughput (environment step + one SAC update) at several network sizes.
     Bench {
@@ -225,6 +254,37 @@ fn run(cli: Cli) -> Result<()> {
             eprintln!("wrote {}", out.display());
         }
         Command::Bench { steps, sizes } => bench(steps, &sizes)?,
+        Command::Reproduce { out, seeds, shard, schedules, steps, jobs, profile_seed, train_args } => {
+            for s in &schedules {
+                s.parse::<acc_train::schedule::Schedule>()?;
+            }
+            let seeds = reproduce::parse_seeds(&seeds).map_err(anyhow::Error::msg)?;
+            let jobs = jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+            let exe = std::env::current_exe().context("locating acc-train")?;
+            let plan = reproduce::Plan { out, schedules, seeds, shard, steps, jobs, profile_seed, train_args, exe };
+            let t0 = Instant::now();
+            let mut say = |m: &str| eprintln!("[{:>6.0} s] {m}", t0.elapsed().as_secs_f64());
+            acc_eval::files::create_dir(&plan.out)?;
+            let profiles = acc_eval::profiles::LevelProfiles::generate(profile_seed);
+            profiles.write_dir(&plan.out.join("profiles"))?;
+            say(&format!("{} job(s) in this shard, {} at a time", plan.my_jobs().len(), jobs));
+            reproduce::train_all(&plan, &mut say)?;
+            let mine = if shard.1 > 1 { plan.my_jobs() } else { plan.all_jobs() };
+            let (mut runs, mut fixed) = (Vec::new(), Vec::new());
+            for job in &mine {
+                say(&format!("evaluating {}", job.dir.display()));
+                let (r, f) = reproduce::evaluate_run(&job.dir, &profiles)?;
+                runs.push(r);
+                fixed.push(f);
+            }
+            if shard.1 > 1 {
+                say("shard done: run the same command without --shard to gather every run into REPORT.md");
+            } else {
+                let controllers = reproduce::evaluate_controllers(&plan.out, &profiles)?;
+                let report = reproduce::write_report(&plan, &profiles, &runs, &controllers, &fixed)?;
+                say(&format!("wrote {}", report.display()));
+            }
+        }
     }
     Ok(())
 }

@@ -12,7 +12,8 @@ use acc_tests::{bin, run, text};
 const TINY: &[&str] = &["--actor-hidden", "8,8", "--critic-hidden", "16,16", "--batch-size", "32", "-q"];
 
 fn train(out: &Path, steps: &str, extra: &[&str]) -> std::process::Output {
-    let mut args = vec!["train", "--seed", "3", "--steps", steps, "--checkpoint-every", "100", "--out", out.to_str().unwrap()];
+    let mut args =
+        vec!["train", "--seed", "3", "--steps", steps, "--checkpoint-every", "100", "--out", out.to_str().unwrap()];
     args.extend_from_slice(TINY);
     args.extend_from_slice(extra);
     run("acc-train", &args)
@@ -46,11 +47,18 @@ fn train_writes_every_file_and_is_reproducible() {
 
     let b = dir.path().join("b");
     assert!(train(&b, "300", &["--schedule", "easy:0.5,difficult:0.5"]).status.success());
-    assert_eq!(std::fs::read(a.join("policy.accp")).unwrap(), std::fs::read(b.join("policy.accp")).unwrap(), "same seed, same bytes");
+    assert_eq!(
+        std::fs::read(a.join("policy.accp")).unwrap(),
+        std::fs::read(b.join("policy.accp")).unwrap(),
+        "same seed, same bytes"
+    );
 
     // JSON export and import round trip the weights exactly
     let json = dir.path().join("w.json");
-    let o = run("acc-train", &["export", "--run", a.to_str().unwrap(), "--format", "json", "--out", json.to_str().unwrap()]);
+    let o = run(
+        "acc-train",
+        &["export", "--run", a.to_str().unwrap(), "--format", "json", "--out", json.to_str().unwrap()],
+    );
     assert!(o.status.success(), "{}", text(&o));
     let back = dir.path().join("back.accp");
     let o = run("acc-train", &["import", "--json", json.to_str().unwrap(), "--out", back.to_str().unwrap()]);
@@ -65,7 +73,8 @@ fn train_writes_every_file_and_is_reproducible() {
 }
 
 fn acc_train_checkpoints(run: &Path) -> Vec<std::path::PathBuf> {
-    let mut v: Vec<_> = std::fs::read_dir(run.join("checkpoints")).into_iter().flatten().flatten().map(|e| e.path()).collect();
+    let mut v: Vec<_> =
+        std::fs::read_dir(run.join("checkpoints")).into_iter().flatten().flatten().map(|e| e.path()).collect();
     v.sort();
     v
 }
@@ -78,10 +87,11 @@ fn sigkilled_and_resumed_run_ends_with_the_same_bytes() {
     assert!(train(&clean, steps, &["--schedule", "curriculum"]).status.success());
 
     let killed = dir.path().join("killed");
-    let mut args: Vec<String> = ["train", "--seed", "3", "--steps", steps, "--checkpoint-every", "100", "--schedule", "curriculum", "--out"]
-        .iter()
-        .map(|s| s.to_string())
-        .collect();
+    let mut args: Vec<String> =
+        ["train", "--seed", "3", "--steps", steps, "--checkpoint-every", "100", "--schedule", "curriculum", "--out"]
+            .iter()
+            .map(|s| s.to_string())
+            .collect();
     args.push(killed.to_str().unwrap().into());
     args.extend(TINY.iter().map(|s| s.to_string()));
     // Kill it three times at different points (just after a checkpoint appears, and at once),
@@ -110,7 +120,10 @@ fn sigkilled_and_resumed_run_ends_with_the_same_bytes() {
     assert!(o.status.success(), "{}", text(&o));
     assert!(kills >= 1, "the run finished before it could be killed");
     assert_eq!(std::fs::read(clean.join("policy.accp")).unwrap(), std::fs::read(killed.join("policy.accp")).unwrap());
-    assert_eq!(std::fs::read(clean.join("training_log.csv")).unwrap(), std::fs::read(killed.join("training_log.csv")).unwrap());
+    assert_eq!(
+        std::fs::read(clean.join("training_log.csv")).unwrap(),
+        std::fs::read(killed.join("training_log.csv")).unwrap()
+    );
 }
 
 #[test]
@@ -148,14 +161,26 @@ fn acc_train_rejects_bad_input_cleanly() {
     std::fs::write(out.join("notes.txt"), "keep me").unwrap();
     assert_bad(&run("acc-train", &["train", "--out", s]), "already exists");
     assert_eq!(std::fs::read_to_string(out.join("notes.txt")).unwrap(), "keep me");
-    assert_bad(&run("acc-train", &["train", "--resume", dir.path().join("none").to_str().unwrap()]), "no usable checkpoint");
+    assert_bad(
+        &run("acc-train", &["train", "--resume", dir.path().join("none").to_str().unwrap()]),
+        "no usable checkpoint",
+    );
     let bad_cfg = dir.path().join("c.toml");
     std::fs::write(&bad_cfg, "seed = \"zero\"\n").unwrap();
-    assert_bad(&run("acc-train", &["train", "--config", bad_cfg.to_str().unwrap(), "--out", dir.path().join("x").to_str().unwrap()]), "c.toml");
+    assert_bad(
+        &run(
+            "acc-train",
+            &["train", "--config", bad_cfg.to_str().unwrap(), "--out", dir.path().join("x").to_str().unwrap()],
+        ),
+        "c.toml",
+    );
     let bad_json = dir.path().join("w.json");
     std::fs::write(&bad_json, r#"{"layers": [], "action_scale": 2.0}"#).unwrap();
     let m = dir.path().join("m.accp");
-    assert_bad(&run("acc-train", &["import", "--json", bad_json.to_str().unwrap(), "--out", m.to_str().unwrap()]), "three layers");
+    assert_bad(
+        &run("acc-train", &["import", "--json", bad_json.to_str().unwrap(), "--out", m.to_str().unwrap()]),
+        "three layers",
+    );
     assert!(!m.exists());
 }
 
@@ -182,9 +207,25 @@ fn eval_metrics_equal_metrics_recomputed_from_the_trajectory() {
     assert_eq!(header, "step,segment,v_lead,v_ego,distance,accel,jerk,reward");
     let written = SegmentMetrics::read(&out.join("metrics.json")).unwrap();
     assert_eq!(written, recompute(&out.join("trajectory.csv")));
-    let json: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("metrics.json")).unwrap()).unwrap();
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("metrics.json")).unwrap()).unwrap();
     for seg in ["easy", "medium", "difficult", "overall"] {
-        for key in ["avg_reward", "mae", "rmse", "r2", "mean_distance", "min_distance", "max_distance", "safe_zone_pct", "mean_jerk", "mean_abs_jerk", "max_abs_jerk", "jerk_var", "collisions", "min_time_gap"] {
+        for key in [
+            "avg_reward",
+            "mae",
+            "rmse",
+            "r2",
+            "mean_distance",
+            "min_distance",
+            "max_distance",
+            "safe_zone_pct",
+            "mean_jerk",
+            "mean_abs_jerk",
+            "max_abs_jerk",
+            "jerk_var",
+            "collisions",
+            "min_time_gap",
+        ] {
             assert!(json[seg].get(key).is_some(), "{seg}.{key} missing");
         }
     }
@@ -193,7 +234,16 @@ fn eval_metrics_equal_metrics_recomputed_from_the_trajectory() {
 
     // the firmware loop writes the same kind of files, and they agree with each other too
     let fw = dir.path().join("fw");
-    let o = run("firmware-sim", &["run", "--model", acc_tests::fixture("golden-16x16.q8.accp").to_str().unwrap(), "--out", fw.to_str().unwrap()]);
+    let o = run(
+        "firmware-sim",
+        &[
+            "run",
+            "--model",
+            acc_tests::fixture("golden-16x16.q8.accp").to_str().unwrap(),
+            "--out",
+            fw.to_str().unwrap(),
+        ],
+    );
     assert!(o.status.success() && text(&o).contains("3b21f1cd81a6f1c5"), "{}", text(&o));
     assert_eq!(SegmentMetrics::read(&fw.join("metrics.json")).unwrap(), recompute(&fw.join("trajectory.csv")));
 }
@@ -209,11 +259,27 @@ fn controllers_and_compare() {
     let run_dir = dir.path().join("golden");
     std::fs::create_dir_all(&run_dir).unwrap();
     std::fs::copy(acc_tests::fixture("golden-16x16.accp"), run_dir.join("policy.accp")).unwrap();
-    let o = run("acc-eval", &["run", "--model", run_dir.join("policy.accp").to_str().unwrap(), "--out", run_dir.join("eval").to_str().unwrap()]);
+    let o = run(
+        "acc-eval",
+        &[
+            "run",
+            "--model",
+            run_dir.join("policy.accp").to_str().unwrap(),
+            "--out",
+            run_dir.join("eval").to_str().unwrap(),
+        ],
+    );
     assert!(o.status.success());
     let cmp = dir.path().join("cmp");
     let (idm, cth) = (dir.path().join("idm"), dir.path().join("cth"));
-    let args = ["compare", run_dir.to_str().unwrap(), idm.to_str().unwrap(), cth.to_str().unwrap(), "--out", cmp.to_str().unwrap()];
+    let args = [
+        "compare",
+        run_dir.to_str().unwrap(),
+        idm.to_str().unwrap(),
+        cth.to_str().unwrap(),
+        "--out",
+        cmp.to_str().unwrap(),
+    ];
     let o = run("acc-eval", &args);
     assert!(o.status.success(), "{}", text(&o));
     let md = std::fs::read_to_string(cmp.join("comparison.md")).unwrap();
@@ -244,17 +310,30 @@ fn eval_and_firmware_reject_bad_input_cleanly() {
     let json = dir.path().join("w.json");
     std::fs::write(&json, w.to_string()).unwrap();
     let odd = dir.path().join("odd.accp");
-    assert!(run("acc-train", &["import", "--json", json.to_str().unwrap(), "--out", odd.to_str().unwrap()]).status.success());
+    assert!(
+        run("acc-train", &["import", "--json", json.to_str().unwrap(), "--out", odd.to_str().unwrap()])
+            .status
+            .success()
+    );
     assert_bad(&run("acc-eval", &["run", "--model", odd.to_str().unwrap(), "--out", s]), "not supported");
     let pdir = dir.path().join("p");
     std::fs::create_dir_all(&pdir).unwrap();
-    assert_bad(&run("acc-eval", &["run", "--controller", "idm", "--profiles", pdir.to_str().unwrap(), "--out", s]), "profile_easy.csv");
+    assert_bad(
+        &run("acc-eval", &["run", "--controller", "idm", "--profiles", pdir.to_str().unwrap(), "--out", s]),
+        "profile_easy.csv",
+    );
     assert_bad(&run("acc-eval", &["run", "--controller", "pid", "--out", s]), "pid");
     assert_bad(&run("acc-eval", &["compare", dir.path().join("nope").to_str().unwrap(), "--out", s]), "metrics.json");
     assert!(!out.exists(), "no output directory left behind by failed commands");
 
     assert_bad(&run("firmware-sim", &["run", "--model", f32m.to_str().unwrap(), "--out", s]), "expected int8");
-    assert_bad(&run("firmware-sim", &["quantize", "--model", q8.to_str().unwrap(), "--out", dir.path().join("q.accp").to_str().unwrap()]), "expected f32");
+    assert_bad(
+        &run(
+            "firmware-sim",
+            &["quantize", "--model", q8.to_str().unwrap(), "--out", dir.path().join("q.accp").to_str().unwrap()],
+        ),
+        "expected f32",
+    );
     assert!(!dir.path().join("q.accp").exists());
     assert_bad(&run("firmware-sim", &["export-c", "--model", corrupt.to_str().unwrap()]), "CRC");
 }
@@ -266,10 +345,15 @@ fn firmware_check_passes_within_tolerance_and_fails_past_it() {
     let o = run("firmware-sim", &["check", "--float", f.to_str().unwrap(), "--quant", q.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(0), "{}", text(&o));
     assert!(text(&o).contains("largest per-step action difference"));
-    let o = run("firmware-sim", &["check", "--float", f.to_str().unwrap(), "--quant", q.to_str().unwrap(), "--action-tol", "0.0001"]);
+    let o = run(
+        "firmware-sim",
+        &["check", "--float", f.to_str().unwrap(), "--quant", q.to_str().unwrap(), "--action-tol", "0.0001"],
+    );
     assert_eq!(o.status.code(), Some(1), "{}", text(&o));
     let o = run("firmware-sim", &["export-c", "--model", q.to_str().unwrap()]);
     assert!(o.status.success());
     let h = String::from_utf8(o.stdout).unwrap();
-    assert!(h.contains("ACC_L1_weight[16][3]") && h.contains("#define ACC_HIDDEN1 16") && h.contains("ACC_TANH_Q15[257]"));
+    assert!(
+        h.contains("ACC_L1_weight[16][3]") && h.contains("#define ACC_HIDDEN1 16") && h.contains("ACC_TANH_Q15[257]")
+    );
 }

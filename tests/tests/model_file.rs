@@ -59,6 +59,9 @@ fn typed_errors_for_each_kind_of_damage() {
     assert_eq!(m.decode_into(&bytes[..3]), Err(Error::Truncated));
     let mut wrong = Box::new(Mlp::<3, 8, 8, 1>::zeroed(0.0));
     let e = wrong.decode_into(&bytes).unwrap_err();
-    assert_eq!(e, Error::ShapeMismatch { found: model::Shape::new(3, 16, 16, 1), expected: model::Shape::new(3, 8, 8, 1) });
+    assert_eq!(
+        e,
+        Error::ShapeMismatch { found: model::Shape::new(3, 16, 16, 1), expected: model::Shape::new(3, 8, 8, 1) }
+    );
     assert!(e.to_string().contains("3→16→16→1") && e.to_string().contains("3→8→8→1"), "{e}");
 }
