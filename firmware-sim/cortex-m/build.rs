@@ -1,0 +1,72 @@
+//! Bakes the quantised model (`ACC_MODEL`, default: the golden test fixture), the test sequence
+//! and the host's trace hash into the image as `static` data, and picks the memory map.
+
+use std::{env, fmt::Write as _, fs, path::PathBuf};
+
+use acc_core::{
+    model,
+    profile::TestSequence,
+    quant::{self, QDense, QMlp, Requant},
+};
+
+fn requants(r: &[Requant]) -> String {
+    let items: Vec<String> = r.iter().map(|r| format!("Requant {{ multiplier: {}, shift: {} }}", r.multiplier, r.shift)).collect();
+    format!("[{}]", items.join(", "))
+}
+
+fn dense<const I: usize, const O: usize>(d: &QDense<I, O>) -> String {
+    let rows: Vec<String> = d.weight.iter().map(|r| format!("[{}]", r.iter().map(|w| w.to_string()).collect::<Vec<_>>().join(","))).collect();
+    format!(
+        "QDense {{ weight: [{}], bias: [{}], requant: {} }}",
+        rows.join(",\n"),
+        d.bias.iter().map(|b| b.to_string()).collect::<Vec<_>>().join(","),
+        requants(&d.requant)
+    )
+}
+
+fn emit<const H1: usize, const H2: usize>(bytes: &[u8], lead: &[f32], out: &mut String) {
+    let mut q = Box::new(QMlp::<3, H1, H2, 1>::zeroed());
+    q.decode_into(bytes).expect("a quantised model file");
+    let expected = quant::closed_loop(&q, lead, [1200; 3], |_, o| o, |_, _| {}).expect("host loop");
+    let _ = writeln!(out, "pub const H1: usize = {H1};\npub const H2: usize = {H2};");
+    let _ = writeln!(out, "pub const EXPECTED_HASH: u64 = 0x{:016x};", expected.hash.0);
+    let _ = writeln!(
+        out,
+        "pub static POLICY: QMlp<3, H1, H2, 1> = QMlp {{ input: {}, l1: {}, l2: {}, l3: {}, action_scale_mm: {} }};",
+        requants(&q.input),
+        dense(&q.l1),
+        dense(&q.l2),
+        dense(&q.l3),
+        q.action_scale_mm
+    );
+}
+
+fn main() {
+    let manifest = PathBuf::from(env::var("CARGO_MANIFEST_DIR").unwrap());
+    let model_path = env::var("ACC_MODEL").map(PathBuf::from).unwrap_or_else(|_| manifest.join("../../tests/fixtures/golden-16x16.q8.accp"));
+    println!("cargo:rerun-if-env-changed=ACC_MODEL");
+    println!("cargo:rerun-if-changed={}", model_path.display());
+    let bytes = fs::read(&model_path).unwrap_or_else(|e| panic!("{}: {e}", model_path.display()));
+    let shape = model::read_header(&bytes).expect("model header").shape;
+    let test = TestSequence::generate(0);
+    let lead = test.as_slice();
+
+    let mut out = String::from("use acc_core::quant::{QDense, QMlp, Requant};\n");
+    match (shape.hidden1, shape.hidden2) {
+        (16, 16) => emit::<16, 16>(&bytes, lead, &mut out),
+        (32, 32) => emit::<32, 32>(&bytes, lead, &mut out),
+        (64, 64) => emit::<64, 64>(&bytes, lead, &mut out),
+        (128, 128) => emit::<128, 128>(&bytes, lead, &mut out),
+        (256, 256) => emit::<256, 256>(&bytes, lead, &mut out),
+        other => panic!("no firmware build for hidden widths {other:?}"),
+    }
+    let bits: Vec<String> = lead.iter().map(|v| format!("f32::from_bits(0x{:08x})", v.to_bits())).collect();
+    let _ = writeln!(out, "pub static LEAD: [f32; {}] = [{}];", lead.len(), bits.join(","));
+    let out_dir = PathBuf::from(env::var("OUT_DIR").unwrap());
+    fs::write(out_dir.join("generated.rs"), out).unwrap();
+
+    let memory = if env::var_os("CARGO_FEATURE_M0").is_some() { "memory-m0.x" } else { "memory-m4.x" };
+    fs::copy(manifest.join(memory), out_dir.join("memory.x")).unwrap();
+    println!("cargo:rustc-link-search={}", out_dir.display());
+    println!("cargo:rerun-if-changed={memory}");
+}

@@ -1,0 +1,6 @@
+/* BBC micro:bit v1 (nRF51822, Cortex-M0): 256 KiB flash, 16 KiB RAM. */
+MEMORY
+{
+  FLASH : ORIGIN = 0x00000000, LENGTH = 256K
+  RAM : ORIGIN = 0x20000000, LENGTH = 16K
+}

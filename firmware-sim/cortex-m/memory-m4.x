@@ -1,0 +1,6 @@
+/* Arm MPS2 AN386 (Cortex-M4) under QEMU: 4 MiB code SRAM at 0, 4 MiB data SRAM at 0x20000000. */
+MEMORY
+{
+  FLASH : ORIGIN = 0x00000000, LENGTH = 4M
+  RAM : ORIGIN = 0x20000000, LENGTH = 4M
+}

@@ -1,0 +1,45 @@
+//! The firmware image: the quantised controller in closed loop with the f32 plant over the
+//! whole test sequence, on the target. It prints its trace hash and exits (semihosting) with
+//! success exactly when the hash equals the host's, computed at build time.
+#![no_std]
+#![no_main]
+
+use cortex_m_rt::entry;
+use cortex_m_semihosting::{debug, hprintln};
+
+mod generated {
+    #![allow(clippy::all, missing_docs)]
+    include!(concat!(env!("OUT_DIR"), "/generated.rs"));
+}
+use generated::{EXPECTED_HASH, H1, H2, LEAD, POLICY};
+
+#[panic_handler]
+fn panic(_: &core::panic::PanicInfo) -> ! {
+    hprintln!("panic");
+    debug::exit(debug::EXIT_FAILURE);
+    loop {}
+}
+
+#[entry]
+fn main() -> ! {
+    match acc_core::quant::closed_loop(&POLICY, &LEAD, [1200; 3], |_, o| o, |_, _| {}) {
+        Ok(s) => {
+            let ok = s.hash.0 == EXPECTED_HASH;
+            hprintln!(
+                "acc-firmware 3-{}-{}-1: {} steps, trace hash {:016x}, host {:016x}: {}",
+                H1,
+                H2,
+                s.steps,
+                s.hash.0,
+                EXPECTED_HASH,
+                if ok { "MATCH" } else { "MISMATCH" }
+            );
+            debug::exit(if ok { debug::EXIT_SUCCESS } else { debug::EXIT_FAILURE });
+        }
+        Err(_) => {
+            hprintln!("closed loop failed");
+            debug::exit(debug::EXIT_FAILURE);
+        }
+    }
+    loop {}
+}
