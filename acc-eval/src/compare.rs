@@ -168,3 +168,28 @@ mod tests {
         assert_eq!(bootstrap_ci(&[5.0, 5.0], 100, 1), (5.0, 5.0));
     }
 }
+
+/// Combined figures, one panel per schedule (its first seed), as the paper's combined plots:
+/// `combined_distance`, `combined_speed`, `combined_speed_difference`, `combined_jerk`.
+pub fn write_combined_figures(out: &Path, runs: &[RunResult]) -> Result<()> {
+    let mut panels: Vec<[(&'static str, crate::figures::Chart); 4]> = Vec::new();
+    for (schedule, rs) in group(runs) {
+        let Some(first) = rs.iter().min_by_key(|r| r.seed) else { continue };
+        let dir = Path::new(&first.dir);
+        let Some(traj) = [dir.join("eval/trajectory.csv"), dir.join("trajectory.csv")].into_iter().find(|p| p.exists())
+        else {
+            continue;
+        };
+        let rollout = report::read_trajectory(&traj)?;
+        panels.push(crate::figures::rollout_charts(&format!("{schedule} (seed {})", first.seed), &rollout));
+    }
+    if panels.is_empty() {
+        return Ok(());
+    }
+    for k in 0..4 {
+        let stem = panels[0][k].0;
+        let charts: Vec<_> = panels.iter().map(|p| p[k].1.clone()).collect();
+        crate::figures::write_panels(&out.join(format!("combined_{stem}")), &charts)?;
+    }
+    Ok(())
+}

@@ -76,6 +76,7 @@ pub enum Error {
 pub type Result<T, E = Error> = std::result::Result<T, E>;
 
 pub mod compare;
+pub mod figures;
 pub mod paper;
 pub mod report;
 pub mod rollout;

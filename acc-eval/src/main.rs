@@ -3,7 +3,7 @@
 use std::{path::PathBuf, process::ExitCode};
 
 use acc_core::controller::{Cth, Idm};
-use acc_eval::{compare, files, policy::HostPolicy, profiles::LevelProfiles, report, rollout};
+use acc_eval::{compare, figures, files, policy::HostPolicy, profiles::LevelProfiles, report, rollout};
 use anyhow::{Result, bail};
 use clap::{Parser, Subcommand, ValueEnum};
 
@@ -62,6 +62,8 @@ fn run(cli: Cli) -> Result<()> {
         Command::Run { model, controller, out, profiles, profile_seed } => {
             let profiles = LevelProfiles::from_args(profiles.as_deref(), profile_seed)?;
             let lead = profiles.test_sequence();
+            let training_log =
+                model.as_ref().and_then(|m| m.parent()).map(|d| d.join("training_log.csv")).filter(|p| p.exists());
             let (title, rollout) = match (model, controller) {
                 (Some(path), _) => {
                     let policy = HostPolicy::load(&path)?;
@@ -81,6 +83,11 @@ fn run(cli: Cli) -> Result<()> {
                 (None, None) => bail!("give --model or --controller"),
             };
             let m = report::write_eval(&out, &format!("{title} on profiles {}", profiles.source), &rollout)?;
+            figures::write_rollout_figures(&out, &title, &rollout)?;
+            figures::write_chart(&out.join("profiles"), &figures::profiles_chart(&profiles))?;
+            if let Some(log) = training_log {
+                figures::write_chart(&out.join("training_reward"), &figures::training_reward_chart(&log, 20)?)?;
+            }
             let o = &m.overall;
             println!(
                 "overall: safe zone {:.2}%  collisions {}  MAE {:.3} m/s  avg reward {:.3}  -> {}",
@@ -96,6 +103,7 @@ fn run(cli: Cli) -> Result<()> {
             files::create_dir(&out)?;
             let md = format!("# Comparison of {} runs\n\n{}", results.len(), compare::tables_md(&results));
             files::write_atomic(&out.join("comparison.md"), md.as_bytes())?;
+            compare::write_combined_figures(&out, &results)?;
             println!("{}", out.join("comparison.md").display());
         }
     }

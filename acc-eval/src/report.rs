@@ -169,3 +169,40 @@ pub fn write_eval(dir: &Path, title: &str, r: &Rollout) -> Result<SegmentMetrics
     files::write_atomic(&dir.join("metrics.md"), metrics_md(title, &m).as_bytes())?;
     Ok(m)
 }
+
+/// Reads a `trajectory.csv` back into a rollout (records and segments; observations rebuilt).
+pub fn read_trajectory(path: &Path) -> Result<Rollout> {
+    let bad = |m: String| Error::Csv { path: path.into(), message: m };
+    let text = String::from_utf8(files::read(path)?).map_err(|_| bad("not UTF-8".into()))?;
+    let mut lines = text.lines();
+    if lines.next() != Some(TRAJECTORY_HEADER) {
+        return Err(bad(format!("line 1: expected the header `{TRAJECTORY_HEADER}`")));
+    }
+    let mut records = Vec::new();
+    let mut lengths = [0usize; 3];
+    for (i, line) in lines.enumerate() {
+        let f: Vec<&str> = line.split(',').collect();
+        let num = |j: usize| {
+            f.get(j)
+                .and_then(|v| v.parse::<f32>().ok())
+                .ok_or_else(|| bad(format!("line {}: field {} is not a number", i + 2, j + 1)))
+        };
+        let seg = match f.get(1) {
+            Some(&"easy") => 0,
+            Some(&"medium") => 1,
+            Some(&"difficult") => 2,
+            _ => return Err(bad(format!("line {}: unknown segment", i + 2))),
+        };
+        lengths[seg] += 1;
+        records.push(acc_core::dynamics::StepRecord {
+            v_lead: num(2)?,
+            v: num(3)?,
+            d: num(4)?,
+            a: num(5)?,
+            jerk: num(6)?,
+            reward: num(7)?,
+        });
+    }
+    let first = records.first().map_or(0.0, |r| r.v_lead);
+    Ok(Rollout::from_records(&[first], lengths, records))
+}

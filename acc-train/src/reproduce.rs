@@ -19,7 +19,7 @@ use acc_core::{
 };
 use acc_eval::{
     compare::{self, RunResult},
-    files, paper,
+    figures, files, paper,
     policy::HostPolicy,
     profiles::LevelProfiles,
     report::{self, ROWS, SegmentMetrics},
@@ -271,6 +271,19 @@ pub fn write_report(
     all.extend_from_slice(controllers);
     s.push_str(&compare::tables_md(&all));
 
+    compare::write_combined_figures(&plan.out, &all)?;
+    figures::write_chart(&plan.out.join("profiles"), &figures::profiles_chart(profiles))?;
+    let _ = writeln!(s, "## Figures\n");
+    for (f, what) in [
+        ("profiles", "the three lead profiles"),
+        ("combined_distance", "following distance, one panel per schedule (first seed), safe zone 5–30 m"),
+        ("combined_speed", "ego and lead speed"),
+        ("combined_speed_difference", "speed difference"),
+        ("combined_jerk", "jerk"),
+    ] {
+        let _ = writeln!(s, "![{what}]({f}.png)\n");
+    }
+    let _ = writeln!(s, "Each run's own figures (and its reward during training) are in `<run>/eval/`.\n");
     let _ = writeln!(s, "## Beside the paper\n\nEach cell: ours / paper. Ours is the mean over seeds.\n");
     for seg in Segment::ALL {
         let _ = writeln!(

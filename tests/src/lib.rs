@@ -1,26 +1,18 @@
-//! Shared helpers of the integration tests in `tests/tests/`.
+//! Shared helpers of the integration tests. The cross-crate tests live in `tests/tests/`; the
+//! command-line tests live beside each binary (`acc-train/tests`, `acc-eval/tests`,
+//! `firmware-sim/tests`), where Cargo builds the binary for them (`CARGO_BIN_EXE_*`).
 
 use std::{
     path::{Path, PathBuf},
     process::{Command, Output},
 };
 
-/// The path of a workspace binary built next to the test executable (`cargo test --workspace`
-/// builds every member's binaries before it runs tests).
-pub fn bin(name: &str) -> PathBuf {
-    let exe = std::env::current_exe().expect("test executable path");
-    let dir = exe.parent().and_then(Path::parent).expect("target profile directory");
-    let path = dir.join(name);
-    assert!(path.exists(), "{} not built: run the tests with `cargo test --workspace`", path.display());
-    path
+/// Runs an executable with arguments.
+pub fn run(exe: &str, args: &[&str]) -> Output {
+    Command::new(exe).args(args).output().expect("spawn")
 }
 
-/// Runs a workspace binary with arguments.
-pub fn run(name: &str, args: &[&str]) -> Output {
-    Command::new(bin(name)).args(args).output().expect("spawn")
-}
-
-/// A committed test fixture.
+/// A committed test fixture (`tests/fixtures/NAME`).
 pub fn fixture(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures").join(name)
 }
@@ -28,4 +20,18 @@ pub fn fixture(name: &str) -> PathBuf {
 /// stdout and stderr of an output as text.
 pub fn text(o: &Output) -> String {
     format!("{}{}", String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr))
+}
+
+/// Asserts a bad-input failure: exit status 2, a message containing `needle`, no panic text.
+pub fn assert_bad(o: &Output, needle: &str) {
+    let t = text(o);
+    assert_eq!(o.status.code(), Some(2), "expected exit 2 for bad input, got {:?}: {t}", o.status);
+    assert!(t.contains(needle), "message should mention `{needle}`: {t}");
+    assert!(!t.contains("panicked"), "panic text: {t}");
+}
+
+/// Metrics recomputed from a `trajectory.csv` with acc-core's accumulators.
+pub fn recompute(trajectory: &Path) -> acc_eval::report::SegmentMetrics {
+    let rollout = acc_eval::report::read_trajectory(trajectory).expect("a trajectory.csv");
+    acc_eval::report::SegmentMetrics::from_rollout(&rollout)
 }

@@ -1,0 +1,268 @@
+//! Figures, as PNG and SVG: following distance with the safe zone, speeds, speed difference,
+//! jerk, reward over training, the lead profiles; and combined panels across runs. Text uses
+//! the embedded DejaVu Sans font, so no system font is needed.
+
+use std::{path::Path, sync::Once};
+
+use plotters::{coord::Shift, prelude::*};
+
+use crate::{Error, Result, files, rollout::Rollout};
+
+const FONT: &str = "sans-serif";
+const SIZE: (u32, u32) = (1100, 420);
+const PALETTE: [RGBColor; 5] = [
+    RGBColor(31, 119, 180),
+    RGBColor(255, 127, 14),
+    RGBColor(44, 160, 44),
+    RGBColor(214, 39, 40),
+    RGBColor(148, 103, 189),
+];
+
+fn fonts() {
+    static ONCE: Once = Once::new();
+    ONCE.call_once(|| {
+        let _ = plotters::style::register_font(FONT, FontStyle::Normal, dejavu::sans::regular());
+        let _ = plotters::style::register_font(FONT, FontStyle::Bold, dejavu::sans::bold());
+    });
+}
+
+/// One line of a chart.
+#[derive(Debug, Clone)]
+pub struct Series {
+    /// Legend label.
+    pub label: String,
+    /// `(x, y)` points.
+    pub points: Vec<(f64, f64)>,
+}
+
+/// A line chart's content.
+#[derive(Debug, Clone)]
+pub struct Chart {
+    /// Title.
+    pub title: String,
+    /// X axis label with unit.
+    pub x_label: String,
+    /// Y axis label with unit.
+    pub y_label: String,
+    /// The lines.
+    pub series: Vec<Series>,
+    /// Horizontal reference lines `(y, label)`.
+    pub hlines: Vec<(f64, String)>,
+    /// Vertical markers (segment boundaries).
+    pub vlines: Vec<f64>,
+}
+
+fn plot_err(path: &Path, e: impl std::fmt::Display) -> Error {
+    Error::Io { path: path.into(), error: std::io::Error::other(e.to_string()) }
+}
+
+fn bounds(c: &Chart) -> ((f64, f64), (f64, f64)) {
+    let xs = c.series.iter().flat_map(|s| s.points.iter().map(|p| p.0));
+    let ys = c.series.iter().flat_map(|s| s.points.iter().map(|p| p.1)).chain(c.hlines.iter().map(|h| h.0));
+    let (x0, x1) = xs.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| (a.min(x), b.max(x)));
+    let (y0, y1) =
+        ys.filter(|y| y.is_finite()).fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), y| (a.min(y), b.max(y)));
+    let pad = ((y1 - y0) * 0.05).max(1e-3);
+    ((x0.min(x1), x1.max(x0 + 1.0)), (y0 - pad, y1 + pad))
+}
+
+fn draw<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, c: &Chart) -> std::result::Result<(), String> {
+    area.fill(&WHITE).map_err(|e| e.to_string())?;
+    let ((x0, x1), (y0, y1)) = bounds(c);
+    let mut chart = ChartBuilder::on(area)
+        .caption(&c.title, (FONT, 20))
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(60)
+        .build_cartesian_2d(x0..x1, y0..y1)
+        .map_err(|e| e.to_string())?;
+    chart
+        .configure_mesh()
+        .x_desc(&c.x_label)
+        .y_desc(&c.y_label)
+        .x_label_formatter(&|x| format!("{x:.0}"))
+        .label_style((FONT, 13))
+        .axis_desc_style((FONT, 14))
+        .light_line_style(RGBColor(235, 235, 235))
+        .draw()
+        .map_err(|e| e.to_string())?;
+    for &x in &c.vlines {
+        chart
+            .draw_series(LineSeries::new([(x, y0), (x, y1)], BLACK.mix(0.35).stroke_width(1)))
+            .map_err(|e| e.to_string())?;
+    }
+    for (y, label) in &c.hlines {
+        let line = chart
+            .draw_series(LineSeries::new([(x0, *y), (x1, *y)], RGBColor(200, 0, 0).mix(0.7).stroke_width(1)))
+            .map_err(|e| e.to_string())?;
+        if !label.is_empty() {
+            line.label(label.clone()).legend(|(x, y)| PathElement::new([(x, y), (x + 18, y)], RGBColor(200, 0, 0)));
+        }
+    }
+    for (i, s) in c.series.iter().enumerate() {
+        let color = PALETTE[i % PALETTE.len()];
+        chart
+            .draw_series(LineSeries::new(s.points.iter().copied(), color.stroke_width(1)))
+            .map_err(|e| e.to_string())?
+            .label(s.label.clone())
+            .legend(move |(x, y)| PathElement::new([(x, y), (x + 18, y)], color.stroke_width(2)));
+    }
+    chart
+        .configure_series_labels()
+        .label_font((FONT, 13))
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK.mix(0.3))
+        .position(SeriesLabelPosition::UpperRight)
+        .draw()
+        .map_err(|e| e.to_string())?;
+    Ok(())
+}
+
+/// Writes `stem.png` and `stem.svg` with one chart.
+pub fn write_chart(stem: &Path, c: &Chart) -> Result<()> {
+    write_panels(stem, std::slice::from_ref(c))
+}
+
+/// Writes `stem.png` and `stem.svg` with charts stacked vertically (one panel per run).
+pub fn write_panels(stem: &Path, charts: &[Chart]) -> Result<()> {
+    fonts();
+    let (w, h) = (SIZE.0, SIZE.1 * charts.len().max(1) as u32);
+    let png = stem.with_extension("png");
+    let svg = stem.with_extension("svg");
+    let tmp_png = stem.with_extension("tmp.png");
+    {
+        let root = BitMapBackend::new(&tmp_png, (w, h)).into_drawing_area();
+        for (area, c) in root.split_evenly((charts.len().max(1), 1)).iter().zip(charts) {
+            draw(area, c).map_err(|e| plot_err(&png, e))?;
+        }
+        root.present().map_err(|e| plot_err(&png, e))?;
+    }
+    std::fs::rename(&tmp_png, &png).map_err(files::io_err(&png))?;
+    let mut text = String::new();
+    {
+        let root = SVGBackend::with_string(&mut text, (w, h)).into_drawing_area();
+        for (area, c) in root.split_evenly((charts.len().max(1), 1)).iter().zip(charts) {
+            draw(area, c).map_err(|e| plot_err(&svg, e))?;
+        }
+        root.present().map_err(|e| plot_err(&svg, e))?;
+    }
+    files::write_atomic(&svg, text.as_bytes())
+}
+
+/// Segment boundaries of a rollout (where the segment changes).
+fn boundaries(r: &Rollout) -> Vec<f64> {
+    r.segments.windows(2).enumerate().filter(|(_, w)| w[0] != w[1]).map(|(k, _)| (k + 1) as f64).collect()
+}
+
+fn series(label: &str, r: &Rollout, f: impl Fn(&acc_core::dynamics::StepRecord) -> f32) -> Series {
+    Series {
+        label: label.into(),
+        points: r.records.iter().enumerate().map(|(k, rec)| (k as f64, f(rec) as f64)).collect(),
+    }
+}
+
+/// The per-rollout charts: distance, speeds, speed difference, jerk.
+pub fn rollout_charts(name: &str, r: &Rollout) -> [(&'static str, Chart); 4] {
+    let v = boundaries(r);
+    let mk = |title: &str, y: &str, s: Vec<Series>, h: Vec<(f64, String)>| Chart {
+        title: format!("{title} — {name}"),
+        x_label: "time step (s); segments easy | medium | difficult".into(),
+        y_label: y.into(),
+        series: s,
+        hlines: h,
+        vlines: v.clone(),
+    };
+    [
+        (
+            "distance",
+            mk(
+                "Following distance",
+                "gap d (m)",
+                vec![series("gap", r, |x| x.d)],
+                vec![(5.0, "safe zone 5–30 m".into()), (30.0, String::new())],
+            ),
+        ),
+        ("speed", mk("Speed", "speed (m/s)", vec![series("lead", r, |x| x.v_lead), series("ego", r, |x| x.v)], vec![])),
+        (
+            "speed_difference",
+            mk(
+                "Speed difference",
+                "v_ego − v_lead (m/s)",
+                vec![series("v_ego − v_lead", r, |x| x.v - x.v_lead)],
+                vec![(0.0, "zero".into())],
+            ),
+        ),
+        ("jerk", mk("Jerk", "jerk (m/s³)", vec![series("jerk", r, |x| x.jerk)], vec![])),
+    ]
+}
+
+/// Writes the per-rollout figures into `dir`.
+pub fn write_rollout_figures(dir: &Path, name: &str, r: &Rollout) -> Result<()> {
+    for (stem, chart) in rollout_charts(name, r) {
+        write_chart(&dir.join(stem), &chart)?;
+    }
+    Ok(())
+}
+
+/// Reward over training from a run's `training_log.csv`: episode returns' rolling mean over
+/// `window` episodes, against the global step.
+pub fn training_reward_chart(log: &Path, window: usize) -> Result<Chart> {
+    let mut r = csv::Reader::from_path(log).map_err(|e| Error::Csv { path: log.into(), message: e.to_string() })?;
+    let headers = r.headers().map_err(|e| Error::Csv { path: log.into(), message: e.to_string() })?.clone();
+    let col = |name: &str| {
+        headers
+            .iter()
+            .position(|h| h == name)
+            .ok_or_else(|| Error::Csv { path: log.into(), message: format!("no `{name}` column") })
+    };
+    let (cs, cr) = (col("step")?, col("mean_reward")?);
+    let mut pts = Vec::new();
+    for rec in r.records() {
+        let rec = rec.map_err(|e| Error::Csv { path: log.into(), message: e.to_string() })?;
+        let num = |i: usize| {
+            rec.get(i).and_then(|v| v.parse::<f64>().ok()).ok_or_else(|| Error::Csv {
+                path: log.into(),
+                message: format!("line {}: not a number", rec.position().map_or(0, |p| p.line())),
+            })
+        };
+        pts.push((num(cs)?, num(cr)?));
+    }
+    let mut rolling = Vec::with_capacity(pts.len());
+    let mut sum = 0.0;
+    for i in 0..pts.len() {
+        sum += pts[i].1;
+        if i >= window {
+            sum -= pts[i - window].1;
+        }
+        rolling.push((pts[i].0, sum / (i + 1).min(window) as f64));
+    }
+    // The first episodes (random actions, huge penalties) would flatten the axis: start the
+    // chart where the rolling mean first exceeds -10 per step, if it ever does.
+    let start = rolling.iter().position(|p| p.1 > -10.0).unwrap_or(0);
+    Ok(Chart {
+        title: format!("Mean step reward during training (rolling mean of {window} episodes)"),
+        x_label: "training step".into(),
+        y_label: "mean step reward".into(),
+        series: vec![Series { label: "rolling mean".into(), points: rolling[start..].to_vec() }],
+        hlines: vec![],
+        vlines: vec![33_333.0, 66_666.0],
+    })
+}
+
+/// The three lead profiles.
+pub fn profiles_chart(p: &crate::profiles::LevelProfiles) -> Chart {
+    Chart {
+        title: format!("Lead-vehicle speed profiles ({})", p.source),
+        x_label: "time step (s)".into(),
+        y_label: "lead speed (m/s)".into(),
+        series: acc_core::profile::Level::ALL
+            .iter()
+            .map(|&l| Series {
+                label: l.name().into(),
+                points: p.level(l).iter().enumerate().map(|(t, &v)| (t as f64, v as f64)).collect(),
+            })
+            .collect(),
+        hlines: vec![],
+        vlines: vec![],
+    }
+}

@@ -1,0 +1,127 @@
+//! `acc-eval` end to end: the files of an evaluation agree with each other, figures exist,
+//! `compare` gathers runs, bad input exits 2 with a message and leaves nothing behind.
+
+use acc_eval::report::SegmentMetrics;
+use acc_tests::{assert_bad, fixture, recompute, run, text};
+
+const ACC_EVAL: &str = env!("CARGO_BIN_EXE_acc-eval");
+
+#[test]
+fn eval_metrics_equal_metrics_recomputed_from_the_trajectory() {
+    let dir = tempfile::tempdir().unwrap();
+    let model = fixture("golden-16x16.accp");
+    let out = dir.path().join("eval");
+    let o = run(ACC_EVAL, &["run", "--model", model.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", text(&o));
+    let header = std::fs::read_to_string(out.join("trajectory.csv")).unwrap().lines().next().unwrap().to_string();
+    assert_eq!(header, "step,segment,v_lead,v_ego,distance,accel,jerk,reward");
+    let written = SegmentMetrics::read(&out.join("metrics.json")).unwrap();
+    assert_eq!(written, recompute(&out.join("trajectory.csv")));
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("metrics.json")).unwrap()).unwrap();
+    for seg in ["easy", "medium", "difficult", "overall"] {
+        for key in [
+            "avg_reward",
+            "mae",
+            "rmse",
+            "r2",
+            "mean_distance",
+            "min_distance",
+            "max_distance",
+            "safe_zone_pct",
+            "mean_jerk",
+            "mean_abs_jerk",
+            "max_abs_jerk",
+            "jerk_var",
+            "collisions",
+            "min_time_gap",
+        ] {
+            assert!(json[seg].get(key).is_some(), "{seg}.{key} missing");
+        }
+    }
+    for fig in ["distance", "speed", "speed_difference", "jerk", "profiles"] {
+        let png = std::fs::metadata(out.join(format!("{fig}.png"))).map(|m| m.len()).unwrap_or(0);
+        assert!(png > 10_000, "{fig}.png is {png} bytes");
+        let svg = std::fs::read_to_string(out.join(format!("{fig}.svg"))).unwrap();
+        assert!(svg.contains("<svg") && svg.contains("<polyline") && svg.len() > 10_000, "{fig}.svg looks empty");
+    }
+    let md = std::fs::read_to_string(out.join("metrics.md")).unwrap();
+    assert!(md.contains("Table I") && md.contains("Table IV") && md.contains("Safe Zone %"));
+}
+
+#[test]
+fn controllers_and_compare() {
+    let dir = tempfile::tempdir().unwrap();
+    for c in ["idm", "cth"] {
+        let out = dir.path().join(c);
+        let o = run(ACC_EVAL, &["run", "--controller", c, "--out", out.to_str().unwrap()]);
+        assert!(o.status.success(), "{}", text(&o));
+    }
+    let run_dir = dir.path().join("golden");
+    std::fs::create_dir_all(&run_dir).unwrap();
+    std::fs::copy(fixture("golden-16x16.accp"), run_dir.join("policy.accp")).unwrap();
+    let o = run(
+        ACC_EVAL,
+        &[
+            "run",
+            "--model",
+            run_dir.join("policy.accp").to_str().unwrap(),
+            "--out",
+            run_dir.join("eval").to_str().unwrap(),
+        ],
+    );
+    assert!(o.status.success());
+    let cmp = dir.path().join("cmp");
+    let (idm, cth) = (dir.path().join("idm"), dir.path().join("cth"));
+    let args = [
+        "compare",
+        run_dir.to_str().unwrap(),
+        idm.to_str().unwrap(),
+        cth.to_str().unwrap(),
+        "--out",
+        cmp.to_str().unwrap(),
+    ];
+    let o = run(ACC_EVAL, &args);
+    assert!(o.status.success(), "{}", text(&o));
+    let md = std::fs::read_to_string(cmp.join("comparison.md")).unwrap();
+    for needle in ["Table I", "Table II", "Table III", "Table IV", "curriculum", "idm", "cth", "**"] {
+        assert!(md.contains(needle), "{needle} missing from comparison:\n{md}");
+    }
+    for fig in ["combined_distance", "combined_speed", "combined_speed_difference", "combined_jerk"] {
+        assert!(std::fs::metadata(cmp.join(format!("{fig}.png"))).unwrap().len() > 20_000, "{fig}.png");
+    }
+}
+
+#[test]
+fn eval_rejects_bad_input_cleanly() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let s = out.to_str().unwrap();
+    let q8 = fixture("golden-16x16.q8.accp");
+    let f32m = fixture("golden-16x16.accp");
+    assert_bad(&run(ACC_EVAL, &["run", "--model", "/no/such/model.accp", "--out", s]), "/no/such/model.accp");
+    assert_bad(&run(ACC_EVAL, &["run", "--model", q8.to_str().unwrap(), "--out", s]), "int8");
+    let corrupt = dir.path().join("corrupt.accp");
+    let mut b = std::fs::read(&f32m).unwrap();
+    b[100] ^= 1;
+    std::fs::write(&corrupt, &b).unwrap();
+    assert_bad(&run(ACC_EVAL, &["run", "--model", corrupt.to_str().unwrap(), "--out", s]), "CRC");
+    // a shape this build does not support
+    let w = serde_json::json!({"layers": [
+        {"weight": vec![vec![0.1f32; 3]; 5], "bias": vec![0.0f32; 5], "activation": "relu"},
+        {"weight": vec![vec![0.1f32; 5]; 5], "bias": vec![0.0f32; 5], "activation": "relu"},
+        {"weight": vec![vec![0.1f32; 5]; 1], "bias": vec![0.0f32; 1], "activation": "tanh"}], "action_scale": 2.0});
+    let odd = dir.path().join("odd.accp");
+    let weights: acc_core::policy::Weights = serde_json::from_value(w).unwrap();
+    std::fs::write(&odd, weights.to_model_bytes(&Default::default()).unwrap()).unwrap();
+    assert_bad(&run(ACC_EVAL, &["run", "--model", odd.to_str().unwrap(), "--out", s]), "not supported");
+    let pdir = dir.path().join("p");
+    std::fs::create_dir_all(&pdir).unwrap();
+    assert_bad(
+        &run(ACC_EVAL, &["run", "--controller", "idm", "--profiles", pdir.to_str().unwrap(), "--out", s]),
+        "profile_easy.csv",
+    );
+    assert_bad(&run(ACC_EVAL, &["run", "--controller", "pid", "--out", s]), "pid");
+    assert_bad(&run(ACC_EVAL, &["compare", dir.path().join("nope").to_str().unwrap(), "--out", s]), "metrics.json");
+    assert!(!out.exists(), "no output directory left behind by failed commands");
+}

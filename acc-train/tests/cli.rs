@@ -1,0 +1,175 @@
+//! `acc-train` end to end: training writes every file, is reproducible and survives SIGKILL;
+//! bad input exits 2 with a message and leaves nothing half-written.
+
+use std::{path::Path, process::Command, thread, time::Duration};
+
+use acc_tests::{assert_bad, run, text};
+
+const ACC_TRAIN: &str = env!("CARGO_BIN_EXE_acc-train");
+
+/// A tiny, fast configuration: a few hundred steps of small networks.
+const TINY: &[&str] = &["--actor-hidden", "8,8", "--critic-hidden", "16,16", "--batch-size", "32", "-q"];
+
+fn train(out: &Path, steps: &str, extra: &[&str]) -> std::process::Output {
+    let mut args =
+        vec!["train", "--seed", "3", "--steps", steps, "--checkpoint-every", "100", "--out", out.to_str().unwrap()];
+    args.extend_from_slice(TINY);
+    args.extend_from_slice(extra);
+    run(ACC_TRAIN, &args)
+}
+
+fn checkpoints(run: &Path) -> Vec<std::path::PathBuf> {
+    let mut v: Vec<_> =
+        std::fs::read_dir(run.join("checkpoints")).into_iter().flatten().flatten().map(|e| e.path()).collect();
+    v.sort();
+    v
+}
+
+#[test]
+fn train_writes_every_file_and_is_reproducible() {
+    let dir = tempfile::tempdir().unwrap();
+    let a = dir.path().join("a");
+    let o = train(&a, "300", &["--schedule", "easy:0.5,difficult:0.5"]);
+    assert!(o.status.success(), "{}", text(&o));
+    for f in ["policy.accp", "config.toml", "training_log.csv"] {
+        assert!(a.join(f).is_file(), "{f} missing");
+    }
+    assert!(!checkpoints(&a).is_empty(), "no checkpoint written");
+    let log = std::fs::read_to_string(a.join("training_log.csv")).unwrap();
+    let mut lines = log.lines();
+    assert_eq!(lines.next(), Some("step,episode,level,episode_return,mean_reward,critic_loss,actor_loss,ent_coef"));
+    let rows: Vec<&str> = lines.collect();
+    assert_eq!(rows.len(), 3);
+    assert!(rows[0].starts_with("100,0,easy,") && rows[2].starts_with("300,2,difficult,"), "{rows:?}");
+    let config = std::fs::read_to_string(a.join("config.toml")).unwrap();
+    assert!(config.contains("schedule = \"easy:0.5,difficult:0.5\"") && config.contains("batch_size = 32"), "{config}");
+
+    let b = dir.path().join("b");
+    assert!(train(&b, "300", &["--schedule", "easy:0.5,difficult:0.5"]).status.success());
+    assert_eq!(
+        std::fs::read(a.join("policy.accp")).unwrap(),
+        std::fs::read(b.join("policy.accp")).unwrap(),
+        "same seed, same bytes"
+    );
+
+    // JSON export and import round trip the weights exactly
+    let json = dir.path().join("w.json");
+    let o =
+        run(ACC_TRAIN, &["export", "--run", a.to_str().unwrap(), "--format", "json", "--out", json.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", text(&o));
+    let back = dir.path().join("back.accp");
+    let o = run(ACC_TRAIN, &["import", "--json", json.to_str().unwrap(), "--out", back.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", text(&o));
+    let w = |p: &Path| acc_core::policy::Weights::from_model_bytes(&std::fs::read(p).unwrap()).unwrap().0;
+    assert_eq!(w(&a.join("policy.accp")), w(&back));
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    assert_eq!(v["layers"][0]["weight"].as_array().unwrap().len(), 8, "weight is [out][in]");
+    assert_eq!(v["layers"][0]["weight"][0].as_array().unwrap().len(), 3);
+    assert_eq!(v["layers"][2]["activation"], "tanh");
+    assert_eq!(v["action_scale"], 2.0);
+}
+
+#[test]
+fn sigkilled_and_resumed_run_ends_with_the_same_bytes() {
+    let dir = tempfile::tempdir().unwrap();
+    let steps = "700";
+    let clean = dir.path().join("clean");
+    assert!(train(&clean, steps, &["--schedule", "curriculum"]).status.success());
+
+    let killed = dir.path().join("killed");
+    let mut args: Vec<String> =
+        ["train", "--seed", "3", "--steps", steps, "--checkpoint-every", "100", "--schedule", "curriculum", "--out"]
+            .iter()
+            .map(|s| s.to_string())
+            .collect();
+    args.push(killed.to_str().unwrap().into());
+    args.extend(TINY.iter().map(|s| s.to_string()));
+    // Kill it three times at different points (just after a checkpoint appears, and at once),
+    // resuming each time, then let it finish.
+    let mut kills = 0;
+    for delay_ms in [0u64, 5, 30] {
+        let mut child = Command::new(ACC_TRAIN).args(&args).spawn().unwrap();
+        let before = checkpoints(&killed).len();
+        for _ in 0..4000 {
+            if checkpoints(&killed).len() > before || child.try_wait().unwrap().is_some() {
+                break;
+            }
+            thread::sleep(Duration::from_millis(1));
+        }
+        thread::sleep(Duration::from_millis(delay_ms));
+        if child.try_wait().unwrap().is_none() {
+            child.kill().unwrap(); // SIGKILL
+            kills += 1;
+        }
+        child.wait().unwrap();
+        if args.iter().all(|a| a != "--resume") {
+            args.push("--resume".into());
+        }
+    }
+    let o = Command::new(ACC_TRAIN).args(&args).output().unwrap();
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(kills >= 1, "the run finished before it could be killed");
+    assert_eq!(std::fs::read(clean.join("policy.accp")).unwrap(), std::fs::read(killed.join("policy.accp")).unwrap());
+    assert_eq!(
+        std::fs::read(clean.join("training_log.csv")).unwrap(),
+        std::fs::read(killed.join("training_log.csv")).unwrap()
+    );
+}
+
+#[test]
+fn damaged_last_checkpoint_falls_back_to_the_previous_one() {
+    let dir = tempfile::tempdir().unwrap();
+    let a = dir.path().join("a");
+    assert!(train(&a, "400", &["--schedule", "baseline"]).status.success());
+    let cks = checkpoints(&a);
+    assert_eq!(cks.len(), 2, "the two newest are kept: {cks:?}");
+    let policy = std::fs::read(a.join("policy.accp")).unwrap();
+    let newest = cks.last().unwrap();
+    let mut b = std::fs::read(newest).unwrap();
+    let n = b.len() / 2;
+    b[n] ^= 0xff;
+    std::fs::write(newest, b).unwrap();
+    let o = run(ACC_TRAIN, &["train", "--resume", a.to_str().unwrap(), "-q"]);
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(text(&o).contains("falling back"), "{}", text(&o));
+    assert_eq!(std::fs::read(a.join("policy.accp")).unwrap(), policy);
+}
+
+#[test]
+fn acc_train_rejects_bad_input_cleanly() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("r");
+    let s = out.to_str().unwrap();
+    assert_bad(&run(ACC_TRAIN, &["train", "--schedule", "sideways", "--out", s]), "unknown schedule");
+    assert_bad(&run(ACC_TRAIN, &["train", "--schedule", "easy:0.5,medium:0.3", "--out", s]), "sum to");
+    assert_bad(&run(ACC_TRAIN, &["train", "--profiles", "/nonexistent/pdir", "--out", s]), "/nonexistent/pdir");
+    assert_bad(&run(ACC_TRAIN, &["train", "--steps", "ten", "--out", s]), "ten");
+    assert_bad(&run(ACC_TRAIN, &["train", "--out", s, "--bogus-flag"]), "--bogus-flag");
+    assert_bad(&run(ACC_TRAIN, &["train", "--out", s, "--actor-hidden", "8"]), "two widths");
+    assert!(!out.join("policy.accp").exists());
+    std::fs::create_dir_all(&out).unwrap();
+    std::fs::write(out.join("notes.txt"), "keep me").unwrap();
+    assert_bad(&run(ACC_TRAIN, &["train", "--out", s]), "already exists");
+    assert_eq!(std::fs::read_to_string(out.join("notes.txt")).unwrap(), "keep me");
+    assert_bad(
+        &run(ACC_TRAIN, &["train", "--resume", dir.path().join("none").to_str().unwrap()]),
+        "no usable checkpoint",
+    );
+    let bad_cfg = dir.path().join("c.toml");
+    std::fs::write(&bad_cfg, "seed = \"zero\"\n").unwrap();
+    assert_bad(
+        &run(
+            ACC_TRAIN,
+            &["train", "--config", bad_cfg.to_str().unwrap(), "--out", dir.path().join("x").to_str().unwrap()],
+        ),
+        "c.toml",
+    );
+    let bad_json = dir.path().join("w.json");
+    std::fs::write(&bad_json, r#"{"layers": [], "action_scale": 2.0}"#).unwrap();
+    let m = dir.path().join("m.accp");
+    assert_bad(
+        &run(ACC_TRAIN, &["import", "--json", bad_json.to_str().unwrap(), "--out", m.to_str().unwrap()]),
+        "three layers",
+    );
+    assert!(!m.exists());
+}

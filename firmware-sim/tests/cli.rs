@@ -1,0 +1,62 @@
+//! `firmware-sim` end to end: the integer loop's files agree with each other and carry the
+//! golden trace hash, `check` passes within tolerances and fails past them, bad input exits 2.
+
+use acc_eval::report::SegmentMetrics;
+use acc_tests::{assert_bad, fixture, recompute, run, text};
+
+const FIRMWARE_SIM: &str = env!("CARGO_BIN_EXE_firmware-sim");
+
+#[test]
+fn firmware_run_files_agree_and_carry_the_golden_hash() {
+    let dir = tempfile::tempdir().unwrap();
+    let fw = dir.path().join("fw");
+    let o = run(
+        FIRMWARE_SIM,
+        &["run", "--model", fixture("golden-16x16.q8.accp").to_str().unwrap(), "--out", fw.to_str().unwrap()],
+    );
+    assert!(o.status.success() && text(&o).contains("3b21f1cd81a6f1c5"), "{}", text(&o));
+    assert_eq!(SegmentMetrics::read(&fw.join("metrics.json")).unwrap(), recompute(&fw.join("trajectory.csv")));
+}
+
+#[test]
+fn firmware_rejects_bad_input_cleanly() {
+    let dir = tempfile::tempdir().unwrap();
+    let s = dir.path().join("out");
+    let s = s.to_str().unwrap();
+    let q8 = fixture("golden-16x16.q8.accp");
+    let f32m = fixture("golden-16x16.accp");
+    let corrupt = dir.path().join("corrupt.accp");
+    let mut b = std::fs::read(&q8).unwrap();
+    b[100] ^= 1;
+    std::fs::write(&corrupt, &b).unwrap();
+    assert_bad(&run(FIRMWARE_SIM, &["run", "--model", f32m.to_str().unwrap(), "--out", s]), "expected int8");
+    assert_bad(
+        &run(
+            FIRMWARE_SIM,
+            &["quantize", "--model", q8.to_str().unwrap(), "--out", dir.path().join("q.accp").to_str().unwrap()],
+        ),
+        "expected f32",
+    );
+    assert!(!dir.path().join("q.accp").exists());
+    assert_bad(&run(FIRMWARE_SIM, &["export-c", "--model", corrupt.to_str().unwrap()]), "CRC");
+}
+
+#[test]
+fn firmware_check_passes_within_tolerance_and_fails_past_it() {
+    let f = fixture("golden-16x16.accp");
+    let q = fixture("golden-16x16.q8.accp");
+    let o = run(FIRMWARE_SIM, &["check", "--float", f.to_str().unwrap(), "--quant", q.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    assert!(text(&o).contains("largest per-step action difference"));
+    let o = run(
+        FIRMWARE_SIM,
+        &["check", "--float", f.to_str().unwrap(), "--quant", q.to_str().unwrap(), "--action-tol", "0.0001"],
+    );
+    assert_eq!(o.status.code(), Some(1), "{}", text(&o));
+    let o = run(FIRMWARE_SIM, &["export-c", "--model", q.to_str().unwrap()]);
+    assert!(o.status.success());
+    let h = String::from_utf8(o.stdout).unwrap();
+    assert!(
+        h.contains("ACC_L1_weight[16][3]") && h.contains("#define ACC_HIDDEN1 16") && h.contains("ACC_TANH_Q15[257]")
+    );
+}
