@@ -3,6 +3,8 @@
 //! C header export. The loop itself is acc-core's [`acc_core::quant::closed_loop`], the same code
 //! the Cortex-M images run.
 
+pub mod faults;
+
 use std::{fmt::Write as _, path::Path};
 
 use acc_core::{

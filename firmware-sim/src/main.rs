@@ -87,6 +87,21 @@ enum Command {
         #[arg(long)]
         allow_new_collisions: bool,
     },
+    /// A seeded sensor-fault campaign through the controller's guard: NaN, ±inf, spikes, stuck
+    /// values, dropouts, negative readings in random channels, steps and durations.
+    Faults {
+        /// The quantised model file.
+        #[arg(long)]
+        model: PathBuf,
+        /// Faulted episodes (each the whole test sequence).
+        #[arg(long, default_value_t = 1000)]
+        episodes: usize,
+        /// Seed of the campaign.
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        #[command(flatten)]
+        profiles: ProfileArgs,
+    },
     /// Print a C header with the quantised weights, scales and shapes.
     ExportC {
         /// The quantised model file.
@@ -209,6 +224,35 @@ fn run(cli: Cli) -> Result<u8> {
                 return Ok(1);
             }
             println!("PASS: within tolerances");
+        }
+        Command::Faults { model, episodes, seed, profiles } => {
+            let (bytes, pseed) = read_header_seed(&model)?;
+            let q = QPolicy::decode(&model, &bytes)?;
+            let profiles = profiles.load(pseed)?;
+            let r = firmware_sim::faults::campaign(&q, &profiles, episodes, seed)?;
+            println!(
+                "fault campaign: {} episodes of {} steps, {} faults injected (seed {seed})",
+                r.episodes,
+                profiles.test_sequence().len(),
+                r.faults
+            );
+            println!("  panics                 {}", r.panics);
+            println!("  non-finite actions     {}", r.non_finite_actions);
+            println!(
+                "  collisions             {} steps in {} episodes (clean run: {})",
+                r.collisions, r.episodes_with_collision, r.clean.collisions
+            );
+            println!(
+                "  safe zone %            mean {:.2}, worst {:.2} (clean run: {:.2})",
+                r.mean_safe_zone_pct, r.min_safe_zone_pct, r.clean.safe_zone_pct
+            );
+            println!(
+                "  guard                  held {} invalid readings, rejected {} implausible, saturated {}, safe action (-1.5 m/s²) on {} steps",
+                r.held, r.implausible, r.saturated, r.safe_actions
+            );
+            if r.panics > 0 || r.non_finite_actions > 0 {
+                return Ok(1);
+            }
         }
         Command::ExportC { model, guard } => {
             let q = QPolicy::load(&model)?;

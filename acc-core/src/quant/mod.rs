@@ -257,11 +257,22 @@ pub struct SensorFrame {
 pub const SPEED_MAX_MM: i32 = 70_000;
 /// Gap readings are saturated to `[0, GAP_MAX_MM]` mm (a long-range radar's reach).
 pub const GAP_MAX_MM: i32 = 250_000;
-/// An invalid channel is replaced by its last valid value for at most this many steps.
-pub const HOLD_STEPS: u8 = 3;
-/// The safe action (mm/s²): a moderate, comfortable brake, taken while a channel has been
-/// invalid for more than [`HOLD_STEPS`] steps (or before any valid reading).
+/// A channel without an accepted reading is estimated (see [`Controller::step`]) for at most
+/// this many steps; after that the controller answers with a fallback.
+pub const RECKON_STEPS: u8 = 20;
+/// The fallback (mm/s²) when a speed has been unknown for more than [`RECKON_STEPS`] steps (or
+/// before every channel has had a reading): a moderate, comfortable brake. When only the gap is
+/// unknown that long, the fallback instead matches the lead's speed without ever accelerating:
+/// `a = min(0, (v_lead − v) / 2 s)`.
 pub const SAFE_ACTION_MM: i32 = -1_500;
+/// Largest plausible distance (mm/s) of an ego-speed reading from `v_prev + a_prev·dt`: the plant
+/// integrates exactly the commanded acceleration, so this only covers sensor rounding and noise.
+pub const MAX_EGO_SPEED_SURPRISE_MM: i32 = 1_000;
+/// Largest plausible change of the lead speed in one step (mm/s). Above it the lead-speed reading
+/// is blamed; below it, an inconsistency between gap and speeds is blamed on the gap.
+pub const MAX_LEAD_SPEED_STEP_MM: i32 = 8_000;
+/// Largest plausible distance (mm) of a gap reading from `d_prev + (v_lead − v)·dt`.
+pub const MAX_GAP_SURPRISE_MM: i32 = 2_000;
 
 /// What the guard did with one frame.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -270,6 +281,9 @@ pub struct GuardReport {
     pub held: u8,
     /// Channels that were saturated into range.
     pub saturated: u8,
+    /// Channels whose valid-flagged reading was implausible (a jump no vehicle makes) and was
+    /// treated as invalid.
+    pub implausible: u8,
     /// Whether the safe action replaced the policy's.
     pub safe_action: bool,
 }
@@ -281,6 +295,8 @@ pub struct FaultCounts {
     pub held: u64,
     /// Channel readings saturated into range.
     pub saturated: u64,
+    /// Channel readings rejected as implausible.
+    pub implausible: u64,
     /// Steps answered with the safe action.
     pub safe_actions: u64,
 }
@@ -292,6 +308,9 @@ pub struct Controller<'p, const H1: usize, const H2: usize> {
     last: [i32; 3],
     stale: [u8; 3],
     seen: [bool; 3],
+    prev_raw: [i32; 3],
+    raw_ok: [bool; 3],
+    a_prev: i32,
     /// Fault counts since start.
     pub faults: FaultCounts,
 }
@@ -299,45 +318,111 @@ pub struct Controller<'p, const H1: usize, const H2: usize> {
 impl<'p, const H1: usize, const H2: usize> Controller<'p, H1, H2> {
     /// A controller over a decoded policy.
     pub fn new(policy: &'p QMlp<3, H1, H2, 1>) -> Self {
-        Controller { policy, last: [0; 3], stale: [0; 3], seen: [false; 3], faults: FaultCounts::default() }
+        Controller {
+            policy,
+            last: [0; 3],
+            stale: [0; 3],
+            seen: [false; 3],
+            prev_raw: [0; 3],
+            raw_ok: [false; 3],
+            a_prev: 0,
+            faults: FaultCounts::default(),
+        }
     }
 
     /// One control step: the commanded acceleration (mm/s², within ±2000) and what the guard did.
     /// Never panics, for any frame.
+    ///
+    /// Each reading flagged valid is saturated into range, then checked against kinematics
+    /// (analytical redundancy: in this plant any one channel follows from the other two and the
+    /// last command):
+    ///
+    /// 1. ego speed against `v_prev + a_prev` (±[`MAX_EGO_SPEED_SURPRISE_MM`]);
+    /// 2. lead speed against its previous value (±[`MAX_LEAD_SPEED_STEP_MM`]);
+    /// 3. gap against `d_prev + v_lead − v` (±[`MAX_GAP_SURPRISE_MM`]), with the lead reading if it
+    ///    passed 2, so that a gap/speed inconsistency is blamed on the gap.
+    ///
+    /// A channel that is invalid or implausible is estimated: `v = max(0, v_prev + a_prev)`,
+    /// `v_lead = v + (d − d_prev)` when the gap is good (else its previous value),
+    /// `d = d_prev + v_lead − v`. A channel rejected for [`RECKON_STEPS`] steps is re-acquired when two
+    /// successive readings agree with each other by the same rules (the estimate may have drifted). After [`RECKON_STEPS`]
+    /// steps without an accepted reading, the answer is the fallback of [`SAFE_ACTION_MM`],
+    /// flagged `safe_action`. Stuck readings that stay kinematically plausible are not detected.
     pub fn step(&mut self, f: &SensorFrame) -> (i32, GuardReport) {
         let mut rep = GuardReport::default();
         let raw = [f.v, f.v_lead, f.d];
         let hi = [SPEED_MAX_MM, SPEED_MAX_MM, GAP_MAX_MM];
         let mut x = [0i32; 3];
-        let mut usable = true;
+        let mut ok = [false; 3];
         for c in 0..3 {
             if f.valid[c] {
-                let v = raw[c].clamp(0, hi[c]);
-                if v != raw[c] {
-                    rep.saturated += 1;
-                }
-                self.last[c] = v;
-                self.stale[c] = 0;
-                self.seen[c] = true;
-                x[c] = v;
+                x[c] = raw[c].clamp(0, hi[c]);
+                rep.saturated += u8::from(x[c] != raw[c]);
+                ok[c] = true;
             } else {
                 rep.held += 1;
-                self.stale[c] = self.stale[c].saturating_add(1);
-                usable &= self.seen[c] && self.stale[c] <= HOLD_STEPS;
-                x[c] = self.last[c];
             }
+        }
+        // A channel passes against its estimate, or (re-acquisition) against its own previous reading.
+        let mut check = |c: usize, ok: &mut [bool; 3], against_estimate: i32, against_previous: i32, limit: i32| {
+            let fine = |err: i32| err.saturating_abs() <= limit;
+            let reacquired = self.stale[c] >= RECKON_STEPS && self.raw_ok[c] && fine(against_previous);
+            if ok[c] && self.seen[c] && !fine(against_estimate) && !reacquired {
+                ok[c] = false;
+                rep.implausible += 1;
+            }
+        };
+        let v_pred = self.last[0].saturating_add(self.a_prev).max(0);
+        check(
+            0,
+            &mut ok,
+            x[0] - v_pred,
+            x[0] - self.prev_raw[0].saturating_add(self.a_prev).max(0),
+            MAX_EGO_SPEED_SURPRISE_MM,
+        );
+        let v = if ok[0] { x[0] } else { v_pred };
+        check(1, &mut ok, x[1] - self.last[1], x[1] - self.prev_raw[1], MAX_LEAD_SPEED_STEP_MM);
+        let lead_guess = if ok[1] { x[1] } else { self.last[1] };
+        let d_pred = self.last[2].saturating_add(lead_guess.saturating_sub(v));
+        let d_self = self.prev_raw[2].saturating_add(lead_guess.saturating_sub(v));
+        check(2, &mut ok, x[2].saturating_sub(d_pred), x[2].saturating_sub(d_self), MAX_GAP_SURPRISE_MM);
+        let lead = if ok[1] {
+            x[1]
+        } else if ok[2] && self.seen[2] {
+            v.saturating_add(x[2].saturating_sub(self.last[2])).clamp(0, SPEED_MAX_MM)
+        } else {
+            self.last[1]
+        };
+        let d = if ok[2] { x[2] } else { self.last[2].saturating_add(lead.saturating_sub(v)).clamp(0, GAP_MAX_MM) };
+        let est = [v, lead, d];
+        for c in 0..3 {
+            if ok[c] {
+                self.stale[c] = 0;
+                self.seen[c] = true;
+            } else {
+                self.stale[c] = self.stale[c].saturating_add(1);
+            }
+            if self.seen[c] {
+                self.last[c] = est[c];
+            }
+            self.raw_ok[c] = f.valid[c];
+            self.prev_raw[c] = x[c];
         }
         self.faults.held += rep.held as u64;
         self.faults.saturated += rep.saturated as u64;
-        let a = if usable {
-            self.policy.forward(&x)[0]
+        self.faults.implausible += rep.implausible as u64;
+        let fresh = |c: usize| self.seen[c] && self.stale[c] <= RECKON_STEPS;
+        let a = if fresh(0) && fresh(1) && fresh(2) {
+            self.policy.forward(&self.last)[0]
         } else {
             rep.safe_action = true;
             self.faults.safe_actions += 1;
-            SAFE_ACTION_MM
+            if fresh(0) && fresh(1) { ((self.last[1] - self.last[0]) / 2).clamp(-2000, 0) } else { SAFE_ACTION_MM }
         };
         let a_max = (A_MAX as i32) * 1000;
-        (a.clamp(-a_max, a_max), rep)
+        let a = a.clamp(-a_max, a_max);
+        self.a_prev = a;
+        (a, rep)
     }
 }
 
@@ -575,17 +660,21 @@ mod tests {
         let good = SensorFrame { v: 10_000, v_lead: 10_000, d: 17_500, valid: [true; 3] };
         let (a_good, rep) = c.step(&good);
         assert!(!rep.safe_action && a_good.abs() <= 2000);
-        // a dropped gap is held for HOLD_STEPS steps, with the same action
+        // a dropped gap is dead-reckoned for RECKON_STEPS steps (equal speeds: the gap stays)
         let lost = SensorFrame { valid: [true, true, false], d: i32::MIN, ..good };
-        for _ in 0..HOLD_STEPS {
-            let (a, rep) = c.step(&lost);
-            assert_eq!((a, rep.held, rep.safe_action), (a_good, 1, false));
+        for _ in 0..RECKON_STEPS {
+            let (_, rep) = c.step(&SensorFrame { v: c.last[0], ..lost });
+            assert_eq!((rep.held, rep.safe_action), (1, false));
         }
-        let (a, rep) = c.step(&lost);
-        assert_eq!((a, rep.safe_action), (SAFE_ACTION_MM, true));
+        // beyond, the gap-lost fallback: match the lead without accelerating
+        let (a, rep) = c.step(&SensorFrame { v: c.last[0], v_lead: c.last[0] - 1000, ..lost });
+        assert_eq!((a, rep.safe_action), (-500, true));
         // out-of-range readings saturate
         let (_, rep) = c.step(&SensorFrame { v: -5, v_lead: i32::MAX, d: i32::MIN, valid: [true; 3] });
         assert_eq!(rep.saturated, 3);
+        // ... and the speed jumps are rejected; the gap of 0, after 21 stale steps, lies within the
+        // widened window (2 m per stale step) of its prediction and is accepted
+        assert_eq!((rep.implausible, rep.safe_action), (2, false));
         assert_eq!(c.faults.safe_actions, 2);
         // any frame at all: bounded action, no panic
         for v in [i32::MIN, -1, 0, 1, i32::MAX] {
@@ -594,6 +683,31 @@ mod tests {
                 assert!(a.abs() <= 2000);
             }
         }
+    }
+
+    #[test]
+    fn implausible_jumps_are_held_like_dropouts() {
+        let m = toy_policy();
+        let mut q = QMlp::zeroed();
+        quantize(&m, &calibrated(&m), &mut q).unwrap();
+        let mut c = Controller::new(&q);
+        let good = SensorFrame { v: 10_000, v_lead: 10_000, d: 17_500, valid: [true; 3] };
+        let (a_good, _) = c.step(&good);
+        // the plant integrates the command: the next ego speed is v + a
+        let v1 = 10_000 + a_good;
+        let d1 = 17_500 + (10_000 - v1);
+        // a gap spike of +80 m is not what d + v_lead - v predicts: rejected and dead-reckoned
+        let (_, rep) = c.step(&SensorFrame { v: v1, d: d1 + 80_000, ..good });
+        assert_eq!((rep.implausible, rep.safe_action, c.last[2]), (1, false, d1));
+        // a lost lead speed is recovered exactly from the gap's change
+        let v2 = v1 + c.a_prev;
+        let d2 = d1 + (11_000 - v2);
+        let (_, rep) = c.step(&SensorFrame { v: v2, v_lead: 0, d: d2, valid: [true, false, true] });
+        assert_eq!((rep.held, c.last[1]), (1, 11_000));
+        // an ego-speed reading 5 m/s off v + a is rejected, and v + a used instead
+        let v3 = v2 + c.a_prev;
+        let (_, rep) = c.step(&SensorFrame { v: v3 + 5_000, v_lead: 11_000, d: d2 + 11_000 - v3, ..good });
+        assert_eq!((rep.implausible, c.last[0]), (1, v3));
     }
 
     #[test]

@@ -1,0 +1,176 @@
+//! A seeded sensor-fault campaign over the test sequence: NaN, ±inf, spikes, stuck values,
+//! dropouts and negative speeds, injected into random channels at random steps for random
+//! durations, through the firmware controller's sensor guard.
+
+use std::panic::{AssertUnwindSafe, catch_unwind};
+
+use acc_core::metrics::Metrics;
+use acc_eval::{Result, profiles::LevelProfiles};
+use rand_chacha::ChaCha8Rng;
+use rand_core::{Rng, SeedableRng};
+
+use crate::QPolicy;
+
+/// A kind of sensor fault.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FaultKind {
+    /// The reading is NaN.
+    Nan,
+    /// The reading is +∞.
+    PosInf,
+    /// The reading is −∞.
+    NegInf,
+    /// The reading jumps: speeds +30 m/s, gap +80 m.
+    Spike,
+    /// The reading freezes at its value when the fault starts.
+    Stuck,
+    /// The reading is lost (NaN) for the whole duration: a dropout.
+    Dropout,
+    /// The reading's sign flips (a negative speed or gap).
+    Negative,
+}
+
+impl FaultKind {
+    /// Every kind.
+    pub const ALL: [FaultKind; 7] = [
+        FaultKind::Nan,
+        FaultKind::PosInf,
+        FaultKind::NegInf,
+        FaultKind::Spike,
+        FaultKind::Stuck,
+        FaultKind::Dropout,
+        FaultKind::Negative,
+    ];
+}
+
+/// One injected fault.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Fault {
+    /// Channel: 0 ego speed, 1 lead speed, 2 gap.
+    pub channel: usize,
+    /// What happens to it.
+    pub kind: FaultKind,
+    /// First step.
+    pub start: usize,
+    /// Steps it lasts.
+    pub duration: usize,
+}
+
+/// Draws `1..=max_faults` faults for an episode of `n` steps, durations `1..=max_duration`
+/// (dropouts longer: up to 5×).
+pub fn draw_faults(rng: &mut ChaCha8Rng, n: usize, max_faults: usize, max_duration: usize) -> Vec<Fault> {
+    let mut pick = |m: usize| ((rng.next_u64() as u128 * m as u128) >> 64) as usize;
+    let count = 1 + pick(max_faults);
+    (0..count)
+        .map(|_| {
+            let kind = FaultKind::ALL[pick(FaultKind::ALL.len())];
+            let scale = if kind == FaultKind::Dropout { 5 } else { 1 };
+            Fault { channel: pick(3), kind, start: pick(n), duration: 1 + pick(max_duration * scale) }
+        })
+        .collect()
+}
+
+/// Applies the faults active at step `k` to an observation. `stuck` (one slot per fault,
+/// initially `None`) remembers frozen values.
+pub fn apply(faults: &[Fault], stuck: &mut [Option<f32>], k: usize, mut obs: [f32; 3]) -> [f32; 3] {
+    for (f, frozen) in faults.iter().zip(stuck.iter_mut()) {
+        if k < f.start || k >= f.start + f.duration {
+            continue;
+        }
+        let x = &mut obs[f.channel];
+        *x = match f.kind {
+            FaultKind::Nan | FaultKind::Dropout => f32::NAN,
+            FaultKind::PosInf => f32::INFINITY,
+            FaultKind::NegInf => f32::NEG_INFINITY,
+            FaultKind::Spike => *x + if f.channel == 2 { 80.0 } else { 30.0 },
+            FaultKind::Stuck => *frozen.get_or_insert(*x),
+            FaultKind::Negative => -*x,
+        };
+    }
+    obs
+}
+
+/// The campaign's figures.
+#[derive(Debug, Clone, Default)]
+pub struct CampaignReport {
+    /// Episodes run.
+    pub episodes: usize,
+    /// Faults injected.
+    pub faults: usize,
+    /// Episodes that panicked (must be 0).
+    pub panics: usize,
+    /// Episodes the plant refused (a non-finite action; must be 0).
+    pub non_finite_actions: usize,
+    /// Collision steps summed over the faulted episodes.
+    pub collisions: u64,
+    /// Episodes with at least one collision.
+    pub episodes_with_collision: usize,
+    /// Mean overall safe-zone % of the faulted episodes.
+    pub mean_safe_zone_pct: f64,
+    /// Lowest overall safe-zone % of a faulted episode.
+    pub min_safe_zone_pct: f64,
+    /// Readings held by the guard, summed.
+    pub held: u64,
+    /// Readings saturated by the guard, summed.
+    pub saturated: u64,
+    /// Readings rejected as implausible, summed.
+    pub implausible: u64,
+    /// Steps answered with the safe action, summed.
+    pub safe_actions: u64,
+    /// The same policy without faults.
+    pub clean: Metrics,
+}
+
+/// Runs `episodes` faulted episodes of the test sequence, seeded by `seed`.
+pub fn campaign(q: &QPolicy, profiles: &LevelProfiles, episodes: usize, seed: u64) -> Result<CampaignReport> {
+    let lead = profiles.test_sequence();
+    let clean = q.closed_loop(&lead, profiles.lengths(), |_, o| o, |_, _| {})?.metrics.overall().finish();
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut rep = CampaignReport { episodes, clean, min_safe_zone_pct: 100.0, ..Default::default() };
+    let mut safe_sum = 0.0;
+    for _ in 0..episodes {
+        let faults = draw_faults(&mut rng, lead.len(), 5, 20);
+        rep.faults += faults.len();
+        let mut stuck = vec![None; faults.len()];
+        let result = catch_unwind(AssertUnwindSafe(|| {
+            q.closed_loop(&lead, profiles.lengths(), |k, o| apply(&faults, &mut stuck, k, o), |_, _| {})
+        }));
+        match result {
+            Err(_) => rep.panics += 1,
+            Ok(Err(_)) => rep.non_finite_actions += 1,
+            Ok(Ok(s)) => {
+                let m = s.metrics.overall().finish();
+                rep.collisions += m.collisions;
+                rep.episodes_with_collision += usize::from(m.collisions > 0);
+                safe_sum += m.safe_zone_pct;
+                rep.min_safe_zone_pct = rep.min_safe_zone_pct.min(m.safe_zone_pct);
+                rep.held += s.faults.held;
+                rep.saturated += s.faults.saturated;
+                rep.implausible += s.faults.implausible;
+                rep.safe_actions += s.faults.safe_actions;
+            }
+        }
+    }
+    rep.mean_safe_zone_pct = safe_sum / (episodes - rep.panics - rep.non_finite_actions).max(1) as f64;
+    Ok(rep)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn faults_apply_as_described() {
+        let f = [
+            Fault { channel: 0, kind: FaultKind::Nan, start: 2, duration: 2 },
+            Fault { channel: 2, kind: FaultKind::Stuck, start: 1, duration: 10 },
+            Fault { channel: 1, kind: FaultKind::Negative, start: 0, duration: 1 },
+        ];
+        let mut stuck = vec![None; 3];
+        assert_eq!(apply(&f, &mut stuck, 0, [10.0, 11.0, 20.0]), [10.0, -11.0, 20.0]);
+        assert_eq!(apply(&f, &mut stuck, 1, [10.0, 11.0, 21.0]), [10.0, 11.0, 21.0]);
+        let o = apply(&f, &mut stuck, 2, [10.0, 11.0, 22.0]);
+        assert!(o[0].is_nan() && o[2] == 21.0);
+        assert_eq!(apply(&f, &mut stuck, 4, [10.0, 11.0, 23.0])[0], 10.0);
+    }
+}
