@@ -10,7 +10,7 @@ SIZE=$(command -v llvm-size || command -v size)
 status=0
 run() { # target feature machine cpu
   local target=$1 feature=$2 machine=$3 cpu=$4
-  cargo build --quiet --release --features "$feature" --target "$target"
+  cargo build --quiet --release --features "$feature" --target "$target" --bin acc-firmware
   local elf="target/$target/release/acc-firmware"
   echo "-- $cpu ($machine), $(basename "${ACC_MODEL:-golden-16x16.q8.accp}")"
   "$SIZE" -A "$elf" | awk '/^\.(text|rodata|vector_table)/ {flash += $2} /^\.(data)/ {flash += $2; ram += $2} /^\.(bss|uninit)/ {ram += $2} END {printf "   flash %d bytes, static RAM %d bytes (stack not included)\n", flash, ram}'
@@ -25,4 +25,14 @@ run() { # target feature machine cpu
 rustup target add thumbv7em-none-eabihf thumbv6m-none-eabi >/dev/null 2>&1 || true
 run thumbv7em-none-eabihf m4 mps2-an386 cortex-m4
 run thumbv6m-none-eabi m0 microbit cortex-m0
+echo "-- no panic on the control step (panic-never: the build links only if no panic path is reachable)"
+for t in "thumbv7em-none-eabihf m4" "thumbv6m-none-eabi m0"; do
+  set -- $t
+  if cargo build --quiet --release --features "$2" --target "$1" --bin panic_never 2>/dev/null; then
+    echo "   $1: links, no reachable panic"
+  else
+    echo "   $1: FAILED: a panic path is reachable from the control step (build with --features find-panics and disassemble)"
+    status=1
+  fi
+done
 exit $status

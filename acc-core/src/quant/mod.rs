@@ -356,7 +356,7 @@ impl<'p, const H1: usize, const H2: usize> Controller<'p, H1, H2> {
         let mut ok = [false; 3];
         for c in 0..3 {
             if f.valid[c] {
-                x[c] = raw[c].clamp(0, hi[c]);
+                x[c] = raw[c].max(0).min(hi[c]); // not `clamp`: its `min <= max` assert is a panic path
                 rep.saturated += u8::from(x[c] != raw[c]);
                 ok[c] = true;
             } else {
