@@ -45,6 +45,7 @@ fn main() {
     let manifest = PathBuf::from(env::var("CARGO_MANIFEST_DIR").unwrap());
     let model_path = env::var("ACC_MODEL").map(PathBuf::from).unwrap_or_else(|_| manifest.join("../../tests/fixtures/golden-16x16.q8.accp"));
     println!("cargo:rerun-if-env-changed=ACC_MODEL");
+    println!("cargo:rerun-if-env-changed=ACC_BENCH_STEPS");
     println!("cargo:rerun-if-changed={}", model_path.display());
     let bytes = fs::read(&model_path).unwrap_or_else(|e| panic!("{}: {e}", model_path.display()));
     let shape = model::read_header(&bytes).expect("model header").shape;
@@ -60,6 +61,8 @@ fn main() {
         (256, 256) => emit::<256, 256>(&bytes, lead, &mut out),
         other => panic!("no firmware build for hidden widths {other:?}"),
     }
+    let bench: usize = env::var("ACC_BENCH_STEPS").ok().and_then(|v| v.parse().ok()).unwrap_or(0);
+    let _ = writeln!(out, "/// Control steps of the instruction-count build (0: the normal image).\npub const BENCH_STEPS: usize = {bench};");
     let bits: Vec<String> = lead.iter().map(|v| format!("f32::from_bits(0x{:08x})", v.to_bits())).collect();
     let _ = writeln!(out, "pub static LEAD: [f32; {}] = [{}];", lead.len(), bits.join(","));
     let out_dir = PathBuf::from(env::var("OUT_DIR").unwrap());

@@ -11,7 +11,7 @@ mod generated {
     #![allow(clippy::all, missing_docs)]
     include!(concat!(env!("OUT_DIR"), "/generated.rs"));
 }
-use generated::{EXPECTED_HASH, H1, H2, LEAD, POLICY};
+use generated::{BENCH_STEPS, EXPECTED_HASH, H1, H2, LEAD, POLICY};
 
 #[panic_handler]
 fn panic(_: &core::panic::PanicInfo) -> ! {
@@ -22,6 +22,19 @@ fn panic(_: &core::panic::PanicInfo) -> ! {
 
 #[entry]
 fn main() -> ! {
+    if BENCH_STEPS > 0 {
+        // The instruction-count build: only the control step (guard + quantised forward), on
+        // the first observations of the test sequence, so QEMU's instruction log measures it.
+        let mut ctl = acc_core::quant::Controller::new(&POLICY);
+        let mut acc = 0i32;
+        for k in 0..BENCH_STEPS {
+            let v = LEAD[k % LEAD.len()];
+            let (a, _) = ctl.step(&acc_core::quant::frame_of(&core::hint::black_box([v, v, 17.5])));
+            acc = acc.wrapping_add(a);
+        }
+        core::hint::black_box(acc);
+        debug::exit(debug::EXIT_SUCCESS);
+    }
     match acc_core::quant::closed_loop(&POLICY, &LEAD, [1200; 3], |_, o| o, |_, _| {}) {
         Ok(s) => {
             let ok = s.hash.0 == EXPECTED_HASH;

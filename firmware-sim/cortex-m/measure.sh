@@ -1,0 +1,45 @@
+#!/usr/bin/env bash
+# Regenerates MEASUREMENTS.md: flash and static RAM of each firmware image, and instructions
+# per control step (sensor decode + guard + quantised forward + saturation) on each target,
+# counted by QEMU's single-step execution log (one logged translation block per instruction).
+#   firmware-sim/cortex-m/measure.sh [SMALL.q8.accp] [LARGE.q8.accp]
+set -euo pipefail
+cd "$(dirname "$0")"
+small=${1:-../../tests/fixtures/golden-16x16.q8.accp}
+large=${2:-}
+SIZE=$(command -v llvm-size || command -v size)
+log=$(mktemp)
+trap 'rm -f "$log"' EXIT
+insns() { # model target feature machine cpu steps
+  ACC_MODEL=$1 ACC_BENCH_STEPS=$6 cargo build --quiet --release --features "$3" --target "$2" --bin acc-firmware
+  timeout 600 qemu-system-arm -machine "$4" -cpu "$5" -nographic -monitor none -semihosting-config enable=on,target=native \
+    -singlestep -d exec,nochain -D "$log" -kernel "target/$2/release/acc-firmware" >/dev/null 2>&1
+  grep -c '^Trace' "$log"
+}
+sizes() { # model target feature
+  ACC_MODEL=$1 cargo build --quiet --release --features "$3" --target "$2" --bin acc-firmware
+  "$SIZE" -A "target/$2/release/acc-firmware" | awk '/^\.(text|rodata|vector_table)/ {f += $2} /^\.data/ {f += $2; r += $2} /^\.(bss|uninit)/ {r += $2} END {printf "%d | %d", f, r}'
+}
+{
+  echo "# Firmware measurements"
+  echo
+  echo "Regenerate with \`firmware-sim/cortex-m/measure.sh [SMALL.q8.accp] [LARGE.q8.accp]\` (QEMU $(qemu-system-arm --version | head -1 | awk '{print $4}'))."
+  echo "Flash includes the 3600-sample test sequence baked into the image (14,400 bytes) and the"
+  echo "trace-hash loop; static RAM excludes the stack. Instructions per control step: QEMU"
+  echo "single-step log, (N+1 steps) − (1 step), averaged, for sensor decode (f32 → mm), guard,"
+  echo "quantised forward pass and saturation. Multiply-accumulates per step: 3·H1 + H1·H2 + H2"
+  echo "(320 for 16×16, 66,560 for 256×256), the physical floor of one MAC per weight."
+  echo
+  echo "| model | target | flash (bytes) | static RAM (bytes) | instructions / control step |"
+  echo "|---|---|---|---|---|"
+  for m in "$small" $large; do
+    name=$(basename "$m")
+    for t in "thumbv7em-none-eabihf m4 mps2-an386 cortex-m4" "thumbv6m-none-eabi m0 microbit cortex-m0"; do
+      set -- $t
+      n=10; case "$name" in *256*) n=1;; esac
+      a=$(insns "$m" "$1" "$2" "$3" "$4" 1); b=$(insns "$m" "$1" "$2" "$3" "$4" $((n + 1)))
+      echo "| $name | $4 ($3) | $(sizes "$m" "$1" "$2") | $(( (b - a) / n )) |"
+    done
+  done
+} > MEASUREMENTS.md
+cat MEASUREMENTS.md
