@@ -1,0 +1,101 @@
+//! Property tests: the plant's bounds, streaming metrics against a batch recomputation, the
+//! quantised forward pass's output range over every input including integer extremes, and
+//! decoders that never panic on arbitrary bytes.
+
+use acc_core::{
+    dynamics::{Env, StepRecord},
+    metrics::Accumulator,
+    policy::Mlp,
+    profile,
+    quant::{self, Calibration, Controller, QMlp, SensorFrame},
+};
+use proptest::prelude::*;
+
+fn golden_q() -> Box<QMlp<3, 16, 16, 1>> {
+    let bytes = std::fs::read(acc_tests::fixture("golden-16x16.q8.accp")).unwrap();
+    let mut q = Box::new(QMlp::zeroed());
+    q.decode_into(&bytes).unwrap();
+    q
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(256))]
+
+    #[test]
+    fn plant_keeps_its_bounds(lead in prop::collection::vec(0.0f32..40.0, 1..300), actions in prop::collection::vec(-1e6f32..1e6, 300)) {
+        let (mut env, _) = Env::reset(&lead).unwrap();
+        for &u in &actions {
+            let s = env.step(u).unwrap();
+            prop_assert!(s.record.v >= 0.0);
+            prop_assert!(s.record.a.abs() <= 2.0);
+            prop_assert!(s.record.jerk.abs() <= 4.0);
+            if s.truncated { break; }
+        }
+    }
+
+    #[test]
+    fn streaming_metrics_equal_a_batch_recomputation(recs in prop::collection::vec((0.0f32..30.0, 0.0f32..30.0, -5.0f32..60.0, -4.0f32..4.0, -300.0f32..0.0), 1..400)) {
+        let recs: Vec<StepRecord> = recs.iter().map(|&(v, v_lead, d, jerk, reward)| StepRecord { v, v_lead, d, a: 0.0, jerk, reward }).collect();
+        let mut acc = Accumulator::new();
+        recs.iter().for_each(|r| acc.push(r));
+        let m = acc.finish();
+        let n = recs.len() as f64;
+        let e: Vec<f64> = recs.iter().map(|r| r.v as f64 - r.v_lead as f64).collect();
+        let mean_lead = recs.iter().map(|r| r.v_lead as f64).sum::<f64>() / n;
+        let ss: f64 = recs.iter().map(|r| (r.v_lead as f64 - mean_lead).powi(2)).sum();
+        let sse: f64 = e.iter().map(|x| x * x).sum();
+        let jm = recs.iter().map(|r| r.jerk as f64).sum::<f64>() / n;
+        let jv = recs.iter().map(|r| (r.jerk as f64 - jm).powi(2)).sum::<f64>() / n;
+        let close = |a: f64, b: f64| (a - b).abs() <= 1e-9 * (1.0 + a.abs().max(b.abs()));
+        prop_assert!(close(m.mae, e.iter().map(|x| x.abs()).sum::<f64>() / n));
+        prop_assert!(close(m.rmse, (sse / n).sqrt()));
+        if ss > 1e-6 { prop_assert!(close(m.r2.unwrap(), 1.0 - sse / ss)); }
+        prop_assert!(close(m.mean_jerk, jm));
+        prop_assert!((m.jerk_var - jv).abs() <= 1e-9 * (1.0 + jv));
+        prop_assert!(close(m.avg_reward, recs.iter().map(|r| r.reward as f64).sum::<f64>() / n));
+        prop_assert_eq!(m.collisions, recs.iter().filter(|r| r.d <= 0.0).count() as u64);
+        let safe = recs.iter().filter(|r| (5.0..=30.0).contains(&r.d)).count() as f64;
+        prop_assert!(close(m.safe_zone_pct, 100.0 * safe / n));
+    }
+
+    #[test]
+    fn quantised_output_stays_in_range_for_every_input(v in any::<i32>(), l in any::<i32>(), d in any::<i32>(), valid in any::<[bool; 3]>()) {
+        let q = golden_q();
+        let a = q.forward(&[v, l, d])[0];
+        prop_assert!(a.abs() <= 2000);
+        let mut c = Controller::new(&q);
+        for _ in 0..3 {
+            let (a, _) = c.step(&SensorFrame { v, v_lead: l, d, valid });
+            prop_assert!(a.abs() <= 2000);
+        }
+    }
+
+    #[test]
+    fn decoders_never_panic_on_arbitrary_bytes(bytes in prop::collection::vec(any::<u8>(), 0..2000)) {
+        let (mut f, mut q) = (Box::new(Mlp::<3, 16, 16, 1>::zeroed(0.0)), Box::new(QMlp::<3, 16, 16, 1>::zeroed()));
+        let _ = f.decode_into(&bytes);
+        let _ = q.decode_into(&bytes);
+        let _ = acc_core::policy::Weights::from_model_bytes(&bytes);
+        let text = String::from_utf8_lossy(&bytes);
+        let mut out = [0.0f32; 256];
+        let _ = profile::parse_csv(&text, &mut out);
+    }
+}
+
+#[test]
+fn quantised_output_at_integer_extremes() {
+    let q = golden_q();
+    let ext = [i32::MIN, i32::MIN + 1, -1, 0, 1, i32::MAX - 1, i32::MAX];
+    for &v in &ext {
+        for &l in &ext {
+            for &d in &ext {
+                assert!(q.forward(&[v, l, d])[0].abs() <= 2000);
+            }
+        }
+    }
+    // and the quantiser refuses non-finite weights instead of producing garbage
+    let mut m = Mlp::<3, 16, 16, 1>::zeroed(2.0);
+    m.l1.weight[0][0] = f32::NAN;
+    let mut out = QMlp::zeroed();
+    assert!(quant::quantize(&m, &Calibration::default(), &mut out).is_err());
+}
