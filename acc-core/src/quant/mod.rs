@@ -310,6 +310,7 @@ pub struct Controller<'p, const H1: usize, const H2: usize> {
     seen: [bool; 3],
     prev_raw: [i32; 3],
     raw_ok: [bool; 3],
+    rejected: [u8; 3],
     a_prev: i32,
     /// Fault counts since start.
     pub faults: FaultCounts,
@@ -325,6 +326,7 @@ impl<'p, const H1: usize, const H2: usize> Controller<'p, H1, H2> {
             seen: [false; 3],
             prev_raw: [0; 3],
             raw_ok: [false; 3],
+            rejected: [0; 3],
             a_prev: 0,
             faults: FaultCounts::default(),
         }
@@ -344,9 +346,11 @@ impl<'p, const H1: usize, const H2: usize> Controller<'p, H1, H2> {
     ///
     /// A channel that is invalid or implausible is estimated: `v = max(0, v_prev + a_prev)`,
     /// `v_lead = v + (d − d_prev)` when the gap is good (else its previous value),
-    /// `d = d_prev + v_lead − v`. A channel rejected for [`RECKON_STEPS`] steps is re-acquired when two
+    /// `d = d_prev + v_lead − v` (and, before any ego reading, `v = v_lead − (d − d_prev)`). An
+    /// estimate made from accepted readings of the other channels is exact in this plant and does
+    /// not age; one made from estimates ages. A channel rejected for [`RECKON_STEPS`] steps in a row is re-acquired when two
     /// successive readings agree with each other by the same rules (the estimate may have drifted). After [`RECKON_STEPS`]
-    /// steps without an accepted reading, the answer is the fallback of [`SAFE_ACTION_MM`],
+    /// steps of aged estimates, the answer is the fallback of [`SAFE_ACTION_MM`],
     /// flagged `safe_action`. Stuck readings that stay kinematically plausible are not detected.
     pub fn step(&mut self, f: &SensorFrame) -> (i32, GuardReport) {
         let mut rep = GuardReport::default();
@@ -366,7 +370,7 @@ impl<'p, const H1: usize, const H2: usize> Controller<'p, H1, H2> {
         // A channel passes against its estimate, or (re-acquisition) against its own previous reading.
         let mut check = |c: usize, ok: &mut [bool; 3], against_estimate: i32, against_previous: i32, limit: i32| {
             let fine = |err: i32| err.saturating_abs() <= limit;
-            let reacquired = self.stale[c] >= RECKON_STEPS && self.raw_ok[c] && fine(against_previous);
+            let reacquired = self.rejected[c] >= RECKON_STEPS && self.raw_ok[c] && fine(against_previous);
             if ok[c] && self.seen[c] && !fine(against_estimate) && !reacquired {
                 ok[c] = false;
                 rep.implausible += 1;
@@ -380,24 +384,38 @@ impl<'p, const H1: usize, const H2: usize> Controller<'p, H1, H2> {
             x[0] - self.prev_raw[0].saturating_add(self.a_prev).max(0),
             MAX_EGO_SPEED_SURPRISE_MM,
         );
-        let v = if ok[0] { x[0] } else { v_pred };
         check(1, &mut ok, x[1] - self.last[1], x[1] - self.prev_raw[1], MAX_LEAD_SPEED_STEP_MM);
+        // Before any ego reading, the other two channels give it: v = v_lead − (d − d_prev).
+        let gap_step = |ok: &[bool; 3]| (ok[2] && self.seen[2]).then(|| x[2].saturating_sub(self.last[2]));
+        let v = if ok[0] {
+            x[0]
+        } else if !self.seen[0] && ok[1] && gap_step(&ok).is_some() {
+            x[1].saturating_sub(gap_step(&ok).unwrap_or(0)).clamp(0, SPEED_MAX_MM)
+        } else {
+            v_pred
+        };
         let lead_guess = if ok[1] { x[1] } else { self.last[1] };
         let d_pred = self.last[2].saturating_add(lead_guess.saturating_sub(v));
         let d_self = self.prev_raw[2].saturating_add(lead_guess.saturating_sub(v));
         check(2, &mut ok, x[2].saturating_sub(d_pred), x[2].saturating_sub(d_self), MAX_GAP_SURPRISE_MM);
-        let lead = if ok[1] {
-            x[1]
-        } else if ok[2] && self.seen[2] {
-            v.saturating_add(x[2].saturating_sub(self.last[2])).clamp(0, SPEED_MAX_MM)
-        } else {
-            self.last[1]
+        let lead = match (ok[1], gap_step(&ok)) {
+            (true, _) => x[1],
+            (false, Some(step)) => v.saturating_add(step).clamp(0, SPEED_MAX_MM),
+            (false, None) => self.last[1],
         };
         let d = if ok[2] { x[2] } else { self.last[2].saturating_add(lead.saturating_sub(v)).clamp(0, GAP_MAX_MM) };
         let est = [v, lead, d];
+        // An estimate is exact (in this plant) when the channels it comes from were accepted, so
+        // it does not age: the ego speed from our own command (or from lead and gap), the lead
+        // speed from ego and gap, the gap from both speeds.
+        let supported =
+            [self.seen[0] || (ok[1] && ok[2] && self.seen[2]), ok[0] && ok[2] && self.seen[2], ok[0] && ok[1]];
         for c in 0..3 {
+            self.rejected[c] = if ok[c] { 0 } else { self.rejected[c].saturating_add(1) };
             if ok[c] {
                 self.stale[c] = 0;
+                self.seen[c] = true;
+            } else if supported[c] && (self.seen[c] || c == 0) {
                 self.seen[c] = true;
             } else {
                 self.stale[c] = self.stale[c].saturating_add(1);
@@ -660,22 +678,21 @@ mod tests {
         let good = SensorFrame { v: 10_000, v_lead: 10_000, d: 17_500, valid: [true; 3] };
         let (a_good, rep) = c.step(&good);
         assert!(!rep.safe_action && a_good.abs() <= 2000);
-        // a dropped gap is dead-reckoned for RECKON_STEPS steps (equal speeds: the gap stays)
-        let lost = SensorFrame { valid: [true, true, false], d: i32::MIN, ..good };
-        for _ in 0..RECKON_STEPS {
-            let (_, rep) = c.step(&SensorFrame { v: c.last[0], ..lost });
+        // a dropped gap with both speeds good is dead-reckoned exactly, indefinitely
+        let lost_gap = SensorFrame { valid: [true, true, false], d: i32::MIN, ..good };
+        for _ in 0..2 * RECKON_STEPS {
+            let (_, rep) = c.step(&SensorFrame { v: c.last[0] + c.a_prev, v_lead: c.last[0] + c.a_prev, ..lost_gap });
             assert_eq!((rep.held, rep.safe_action), (1, false));
         }
-        // beyond, the gap-lost fallback: match the lead without accelerating
-        let (a, rep) = c.step(&SensorFrame { v: c.last[0], v_lead: c.last[0] - 1000, ..lost });
-        assert_eq!((a, rep.safe_action), (-500, true));
+        // gap and lead speed both lost: the estimates age, and within RECKON_STEPS + 1 steps a fallback
+        let lost_two = SensorFrame { valid: [true, false, false], ..lost_gap };
+        let first_fallback = (1..=RECKON_STEPS as usize + 1)
+            .find(|_| c.step(&SensorFrame { v: c.last[0] + c.a_prev, ..lost_two }).1.safe_action);
+        assert!(first_fallback.is_some_and(|k| k > RECKON_STEPS as usize / 2), "{first_fallback:?}");
+        assert_eq!(c.faults.safe_actions, 2);
         // out-of-range readings saturate
         let (_, rep) = c.step(&SensorFrame { v: -5, v_lead: i32::MAX, d: i32::MIN, valid: [true; 3] });
         assert_eq!(rep.saturated, 3);
-        // ... and the speed jumps are rejected; the gap of 0, after 21 stale steps, lies within the
-        // widened window (2 m per stale step) of its prediction and is accepted
-        assert_eq!((rep.implausible, rep.safe_action), (2, false));
-        assert_eq!(c.faults.safe_actions, 2);
         // any frame at all: bounded action, no panic
         for v in [i32::MIN, -1, 0, 1, i32::MAX] {
             for valid in [[true; 3], [false, true, true]] {
