@@ -1,9 +1,10 @@
 //! Classical car-following controllers, the reference a learned policy must beat.
 //!
 //! Both take the observation `[v, v_lead, d]` and return an acceleration (m/s²) that the plant
-//! clamps to `[-2, 2]`. Their parameters are tuned for this task (step 1 s, lead speed around
-//! 10 m/s, safe gap 5–30 m, initial gap 17.5 m): the equilibrium gap at 10 m/s is 17.5 m for
-//! both, the middle of the safe zone, which is also where every episode starts.
+//! clamps to `[-2, 2]`. Their defaults were tuned for this task so that they are a fair
+//! reference: a grid search on profile seed **1** (the test uses seed 0), maximising the overall
+//! average reward of the test sequence (`cargo run --release -p acc-eval --example
+//! tune_controllers 1`). Both then keep 100 % of the tuning sequence in the safe zone.
 
 use crate::dynamics::{A_MAX, Observation};
 
@@ -27,11 +28,10 @@ pub struct Idm {
 }
 
 impl Default for Idm {
-    /// `v0 = 30 m/s` (well above the lead, so the interaction term governs), `T = 1.5 s`,
-    /// `s0 = 2.5 m` (equilibrium gap ≈ 17.5 m at 10 m/s... plus the free-road term), `a_max = 2`,
-    /// `b = 2` (the plant's bound), `δ = 4`.
+    /// Tuned (see the module docs): `v0 = 20 m/s`, `T = 1.5 s`, `s0 = 5 m`, `a_max = 2 m/s²`
+    /// (the plant's bound), `b = 3 m/s²`, `δ = 4`.
     fn default() -> Self {
-        Idm { desired_speed: 30.0, time_headway: 1.5, min_gap: 2.5, max_accel: A_MAX, comfort_decel: 2.0, delta: 4.0 }
+        Idm { desired_speed: 20.0, time_headway: 1.5, min_gap: 5.0, max_accel: A_MAX, comfort_decel: 3.0, delta: 4.0 }
     }
 }
 
@@ -64,10 +64,10 @@ pub struct Cth {
 }
 
 impl Default for Cth {
-    /// `s0 = 2.5 m`, `h = 1.5 s` (gap 17.5 m at 10 m/s), `k1 = 0.1`, `k2 = 0.5`: well damped at
-    /// the 1 s step (the discrete closed loop's poles lie inside the unit circle).
+    /// Tuned (see the module docs): `s0 = 2.5 m`, `h = 1.5 s` (gap 17.5 m at 10 m/s, where
+    /// episodes start), `k1 = 0.1 1/s²`, `k2 = 0.1 1/s`.
     fn default() -> Self {
-        Cth { k_gap: 0.1, k_speed: 0.5, standstill_gap: 2.5, time_headway: 1.5 }
+        Cth { k_gap: 0.1, k_speed: 0.1, standstill_gap: 2.5, time_headway: 1.5 }
     }
 }
 

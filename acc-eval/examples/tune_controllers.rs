@@ -1,0 +1,50 @@
+//! Grid search of the classical controllers' parameters on a *tuning* profile seed (not the test
+//! seed), maximising the overall average reward of the test sequence, so that the baselines in
+//! reports are fair: `cargo run --release -p acc-eval --example tune_controllers [SEED]`.
+
+use acc_core::controller::{Cth, Idm};
+use acc_eval::{profiles::LevelProfiles, rollout};
+
+fn score(p: &LevelProfiles, f: impl FnMut([f32; 3]) -> f32) -> (f64, f64, u64) {
+    let r = rollout::run(&p.test_sequence(), p.lengths(), f).expect("rollout");
+    let o = r.metrics.overall().finish();
+    (o.avg_reward, o.safe_zone_pct, o.collisions)
+}
+
+fn main() {
+    let seed: u64 = std::env::args().nth(1).and_then(|s| s.parse().ok()).unwrap_or(1);
+    let p = LevelProfiles::generate(seed);
+    let mut best = (f64::NEG_INFINITY, Cth::default());
+    for k_gap in [0.02, 0.05, 0.1, 0.15, 0.2, 0.3, 0.4] {
+        for k_speed in [0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.8, 1.0] {
+            for h in [0.8, 1.0, 1.2, 1.5] {
+                let c = Cth { k_gap, k_speed, time_headway: h, standstill_gap: 17.5 - 10.0 * h };
+                let (r, _, _) = score(&p, |o| c.accel(o));
+                if r > best.0 {
+                    best = (r, c);
+                }
+            }
+        }
+    }
+    let (r, s, n) = score(&p, |o| best.1.accel(o));
+    println!("CTH best on seed {seed}: {:?} -> reward {r:.4}, safe zone {s:.2}%, collisions {n}", best.1);
+    let mut best_idm = (f64::NEG_INFINITY, Idm::default());
+    for t in [0.6, 0.8, 1.0, 1.2, 1.5] {
+        for s0 in [1.0, 2.0, 3.0, 4.0, 5.0] {
+            for b in [1.0, 1.5, 2.0, 3.0] {
+                for v0 in [15.0, 20.0, 30.0] {
+                    let c = Idm { time_headway: t, min_gap: s0, comfort_decel: b, desired_speed: v0, ..Idm::default() };
+                    let (r, _, _) = score(&p, |o| c.accel(o));
+                    if r > best_idm.0 {
+                        best_idm = (r, c);
+                    }
+                }
+            }
+        }
+    }
+    let (r, s, n) = score(&p, |o| best_idm.1.accel(o));
+    println!("IDM best on seed {seed}: {:?} -> reward {r:.4}, safe zone {s:.2}%, collisions {n}", best_idm.1);
+    for (name, d) in [("CTH default", score(&p, |o| Cth::default().accel(o))), ("IDM default", score(&p, |o| Idm::default().accel(o)))] {
+        println!("{name} on seed {seed}: reward {:.4}, safe zone {:.2}%, collisions {}", d.0, d.1, d.2);
+    }
+}
