@@ -156,6 +156,21 @@ struct TrainArgs {
     /// Entropy target [default: -1].
     #[arg(long, allow_hyphen_values = true)]
     target_entropy: Option<f32>,
+    /// Initial log of the entropy coefficient [default: 0].
+    #[arg(long, allow_hyphen_values = true)]
+    init_log_ent_coef: Option<f32>,
+    /// Lower clamp of the actor's log-std [default: -20].
+    #[arg(long, allow_hyphen_values = true)]
+    log_std_min: Option<f32>,
+    /// Upper clamp of the actor's log-std [default: 2].
+    #[arg(long, allow_hyphen_values = true)]
+    log_std_max: Option<f32>,
+    /// Output scale of the action, m/s² [default: 2].
+    #[arg(long)]
+    action_scale: Option<f32>,
+    /// Adam epsilon [default: 1e-8].
+    #[arg(long)]
+    adam_epsilon: Option<f32>,
     /// No progress bar.
     #[arg(long, short)]
     quiet: bool,
@@ -183,6 +198,11 @@ impl TrainArgs {
         set!(sac.learning_starts = self.learning_starts);
         set!(sac.gradient_steps = self.gradient_steps);
         set!(sac.target_entropy = self.target_entropy);
+        set!(sac.init_log_ent_coef = self.init_log_ent_coef);
+        set!(sac.log_std_min = self.log_std_min);
+        set!(sac.log_std_max = self.log_std_max);
+        set!(sac.action_scale = self.action_scale);
+        set!(sac.adam_epsilon = self.adam_epsilon);
         let pair = |flag: &str, h: &[usize]| match h {
             [a, b] => Ok((*a, *b)),
             _ => Err(anyhow::anyhow!("{flag} takes two widths, e.g. 256,256")),
