@@ -44,7 +44,10 @@ fn main() {
     }
     let (r, s, n) = score(&p, |o| best_idm.1.accel(o));
     println!("IDM best on seed {seed}: {:?} -> reward {r:.4}, safe zone {s:.2}%, collisions {n}", best_idm.1);
-    for (name, d) in [("CTH default", score(&p, |o| Cth::default().accel(o))), ("IDM default", score(&p, |o| Idm::default().accel(o)))] {
+    for (name, d) in [
+        ("CTH default", score(&p, |o| Cth::default().accel(o))),
+        ("IDM default", score(&p, |o| Idm::default().accel(o))),
+    ] {
         println!("{name} on seed {seed}: reward {:.4}, safe zone {:.2}%, collisions {}", d.0, d.1, d.2);
     }
 }

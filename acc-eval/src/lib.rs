@@ -75,6 +75,7 @@ pub enum Error {
 /// `Result` with this crate's [`Error`].
 pub type Result<T, E = Error> = std::result::Result<T, E>;
 
+pub mod cli;
 pub mod compare;
 pub mod figures;
 pub mod paper;

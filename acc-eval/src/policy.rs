@@ -56,14 +56,23 @@ macro_rules! host_policy {
     };
 }
 
-host_policy! {
-    H256 => (256, 256),
-    H128 => (128, 128),
-    H64 => (64, 64),
-    H32 => (32, 32),
-    H16 => (16, 16),
-    H8 => (8, 8),
+/// Calls `$m! { H256 => (256, 256), … }` with the hidden widths every host binary supports, so
+/// the float and the quantised dispatch enums list the same shapes.
+#[macro_export]
+macro_rules! for_supported_shapes {
+    ($m:ident) => {
+        $m! {
+            H256 => (256, 256),
+            H128 => (128, 128),
+            H64 => (64, 64),
+            H32 => (32, 32),
+            H16 => (16, 16),
+            H8 => (8, 8),
+        }
+    };
 }
+
+for_supported_shapes!(host_policy);
 
 /// The supported shapes as text, for error messages.
 pub fn supported_list() -> String {

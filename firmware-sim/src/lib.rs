@@ -83,14 +83,7 @@ macro_rules! shapes {
     };
 }
 
-shapes! {
-    H256 => (256, 256),
-    H128 => (128, 128),
-    H64 => (64, 64),
-    H32 => (32, 32),
-    H16 => (16, 16),
-    H8 => (8, 8),
-}
+acc_eval::for_supported_shapes!(shapes);
 
 impl QPolicy {
     /// Reads and decodes a quantised model file.
