@@ -306,6 +306,20 @@ impl<'b> Writer<'b> {
     }
 }
 
+/// Wraps an arbitrary payload in a valid container (magic, version, length, CRC), so that tests
+/// and fuzzers can reach the payload decoder past the checksum.
+#[cfg(feature = "alloc")]
+pub fn seal(payload: &[u8]) -> alloc::vec::Vec<u8> {
+    let mut v = alloc::vec::Vec::with_capacity(payload.len() + PREFIX_LEN + CRC_LEN);
+    v.extend_from_slice(&MAGIC);
+    v.extend_from_slice(&FORMAT_VERSION.to_le_bytes());
+    v.extend_from_slice(&u32::try_from(payload.len()).unwrap_or(u32::MAX).to_le_bytes());
+    v.extend_from_slice(payload);
+    let crc = CRC.checksum(&v);
+    v.extend_from_slice(&crc.to_le_bytes());
+    v
+}
+
 /// Runs an encoder twice, once to size the buffer and once to fill it.
 #[cfg(feature = "alloc")]
 pub fn encode_to_vec(encode: impl Fn(&mut [u8]) -> Result<usize, Error>) -> Result<alloc::vec::Vec<u8>, Error> {

@@ -11,7 +11,11 @@ use acc_core::{
 
 fn corpus(target: &str) -> Vec<Vec<u8>> {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../fuzz/corpus").join(target);
-    let mut files: Vec<_> = std::fs::read_dir(&dir).unwrap_or_else(|e| panic!("{}: {e}", dir.display())).flatten().map(|e| e.path()).collect();
+    let mut files: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap_or_else(|e| panic!("{}: {e}", dir.display()))
+        .flatten()
+        .map(|e| e.path())
+        .collect();
     files.sort();
     files.iter().filter(|p| p.is_file()).map(|p| std::fs::read(p).unwrap()).collect()
 }
@@ -22,8 +26,10 @@ fn model_f32_corpus() {
     assert!(!inputs.is_empty());
     let mut m = Box::new(Mlp::<3, 16, 16, 1>::zeroed(0.0));
     for data in &inputs {
-        let _ = m.decode_into(data);
-        let _ = Weights::from_model_bytes(data);
+        for bytes in [data.clone(), acc_core::model::seal(data)] {
+            let _ = m.decode_into(&bytes);
+            let _ = Weights::from_model_bytes(&bytes);
+        }
     }
 }
 
@@ -33,9 +39,11 @@ fn model_q8_corpus() {
     assert!(!inputs.is_empty());
     let mut q = Box::new(QMlp::<3, 16, 16, 1>::zeroed());
     for data in &inputs {
-        if q.decode_into(data).is_ok() {
-            for raw in [[0, 0, 0], [i32::MAX, i32::MIN, 17_500], [10_000, 10_000, 17_500]] {
-                assert!(q.forward(&raw)[0].abs() <= 2000);
+        for bytes in [data.clone(), acc_core::model::seal(data)] {
+            if q.decode_into(&bytes).is_ok() {
+                for raw in [[0, 0, 0], [i32::MAX, i32::MIN, 17_500], [10_000, 10_000, 17_500]] {
+                    assert!(q.forward(&raw)[0].abs() <= q.action_scale_mm, "output beyond the action scale");
+                }
             }
         }
     }
