@@ -173,3 +173,120 @@ fn acc_train_rejects_bad_input_cleanly() {
     );
     assert!(!m.exists());
 }
+
+#[test]
+fn killed_at_random_points_including_checkpoint_writes_ends_with_the_same_bytes() {
+    // A large replay buffer makes every checkpoint a multi-megabyte fsynced write, so kills at
+    // random moments land inside writes as well as between them.
+    let dir = tempfile::tempdir().unwrap();
+    let big = ["--buffer-size", "200000"];
+    let clean = dir.path().join("clean");
+    assert!(train(&clean, "1500", &big).status.success());
+    let killed = dir.path().join("killed");
+    let mut args: Vec<String> =
+        ["train", "--seed", "3", "--steps", "1500", "--checkpoint-every", "100", "--out", killed.to_str().unwrap()]
+            .iter()
+            .map(|s| s.to_string())
+            .collect();
+    args.extend(TINY.iter().chain(big.iter()).map(|s| s.to_string()));
+    let mut state = 0x2545_f491_4f6c_dd1du64;
+    let mut kills = 0;
+    for _ in 0..12 {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        let delay = 50 + state % 300;
+        let mut child = Command::new(ACC_TRAIN).args(&args).stderr(std::process::Stdio::null()).spawn().unwrap();
+        thread::sleep(Duration::from_millis(delay));
+        if child.try_wait().unwrap().is_none() {
+            child.kill().unwrap();
+            kills += 1;
+        }
+        child.wait().unwrap();
+        if killed.join("policy.accp").exists() {
+            break;
+        }
+        if !args.iter().any(|a| a == "--resume") && killed.join("config.toml").exists() {
+            args.push("--resume".into());
+        }
+    }
+    if !killed.join("policy.accp").exists() {
+        if !args.iter().any(|a| a == "--resume") {
+            args.push("--resume".into());
+        }
+        let o = Command::new(ACC_TRAIN).args(&args).output().unwrap();
+        assert!(o.status.success(), "{}", text(&o));
+    }
+    eprintln!("killed {kills} times");
+    assert!(kills >= 1);
+    assert_eq!(std::fs::read(clean.join("policy.accp")).unwrap(), std::fs::read(killed.join("policy.accp")).unwrap());
+    // no temporary file is left behind by an interrupted write
+    let leftovers: Vec<_> = std::fs::read_dir(killed.join("checkpoints"))
+        .unwrap()
+        .flatten()
+        .filter(|e| e.file_name().to_string_lossy().contains(".tmp"))
+        .collect();
+    assert!(leftovers.len() <= 1, "at most the one write a kill interrupted: {leftovers:?}");
+}
+
+#[test]
+fn reproduce_end_to_end_on_tiny_runs() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("paper");
+    let mut args = vec![
+        "reproduce",
+        "--out",
+        out.to_str().unwrap(),
+        "--steps",
+        "200",
+        "--schedules",
+        "curriculum,anti",
+        "--seeds",
+        "0..2",
+        "--",
+    ];
+    args.extend_from_slice(&TINY[..6]);
+    // a shard trains only its slice and writes no report
+    let o = run(ACC_TRAIN, &[&args[..5], &["--shard", "0/2"], &args[5..]].concat());
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(out.join("curriculum-s0/policy.accp").exists() && !out.join("curriculum-s1/policy.accp").exists());
+    assert!(!out.join("REPORT.md").exists());
+    // the unsharded call trains the rest, keeps what exists, and reports
+    let o = run(ACC_TRAIN, &args);
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(text(&o).contains("already trained, kept"), "{}", text(&o));
+    let report = std::fs::read_to_string(out.join("REPORT.md")).unwrap();
+    for needle in [
+        "Table I",
+        "Table IV",
+        "Beside the paper",
+        "Float vs fixed",
+        "Reading",
+        "IQM",
+        "cth",
+        "idm",
+        "combined_distance.png",
+    ] {
+        assert!(report.contains(needle), "{needle} missing from REPORT.md");
+    }
+    for f in [
+        "curriculum-s1/eval/metrics.json",
+        "anti-s0/policy.q8.accp",
+        "anti-s0/firmware/metrics.json",
+        "combined_distance.png",
+        "profiles/profile_easy.csv",
+        "controllers/cth/eval/metrics.json",
+    ] {
+        assert!(out.join(f).exists(), "{f} missing");
+    }
+}
+
+#[test]
+fn unwritable_output_is_a_clean_error() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("a-file");
+    std::fs::write(&file, "not a directory").unwrap();
+    let out = file.join("run");
+    assert_bad(&run(ACC_TRAIN, &["train", "--steps", "10", "--out", out.to_str().unwrap()]), "a-file");
+    assert_eq!(std::fs::read_to_string(&file).unwrap(), "not a directory");
+}
