@@ -16,6 +16,11 @@ insns() { # model target feature machine cpu steps
     -singlestep -d exec,nochain -D "$log" -kernel "target/$2/release/acc-firmware" >/dev/null 2>&1
   grep -c '^Trace' "$log"
 }
+stack() { # model target feature machine cpu: the full image's painted-stack high-water mark
+  ACC_MODEL=$1 cargo build --quiet --release --features "$3" --target "$2" --bin acc-firmware
+  timeout 600 qemu-system-arm -machine "$4" -cpu "$5" -nographic -monitor none -semihosting-config enable=on,target=native \
+    -kernel "target/$2/release/acc-firmware" 2>/dev/null | sed -n 's/.*stack high-water \([0-9]*\) bytes.*/\1/p'
+}
 sizes() { # model target feature
   ACC_MODEL=$1 cargo build --quiet --release --features "$3" --target "$2" --bin acc-firmware
   "$SIZE" -A "target/$2/release/acc-firmware" | awk '/^\.(text|rodata|vector_table)/ {f += $2} /^\.data/ {f += $2; r += $2} /^\.(bss|uninit)/ {r += $2} END {printf "%d | %d", f, r}'
@@ -30,15 +35,18 @@ sizes() { # model target feature
   echo "quantised forward pass and saturation. Multiply-accumulates per step: 3·H1 + H1·H2 + H2"
   echo "(320 for 16×16, 66,560 for 256×256), the physical floor of one MAC per weight."
   echo
-  echo "| model | target | flash (bytes) | static RAM (bytes) | instructions / control step |"
-  echo "|---|---|---|---|---|"
+  echo "Stack: the high-water mark of the painted stack over the whole closed-loop run (which also"
+  echo "keeps the segment metrics and prints through semihosting), an upper bound for the control step."
+  echo
+  echo "| model | target | flash (bytes) | static RAM (bytes) | stack high-water (bytes) | instructions / control step |"
+  echo "|---|---|---|---|---|---|"
   for m in "$small" $large; do
     name=$(basename "$m")
     for t in "thumbv7em-none-eabihf m4 mps2-an386 cortex-m4" "thumbv6m-none-eabi m0 microbit cortex-m0"; do
       set -- $t
       n=10; case "$name" in *256*) n=1;; esac
       a=$(insns "$m" "$1" "$2" "$3" "$4" 1); b=$(insns "$m" "$1" "$2" "$3" "$4" $((n + 1)))
-      echo "| $name | $4 ($3) | $(sizes "$m" "$1" "$2") | $(( (b - a) / n )) |"
+      echo "| $name | $4 ($3) | $(sizes "$m" "$1" "$2") | $(stack "$m" "$1" "$2" "$3" "$4") | $(( (b - a) / n )) |"
     done
   done
 } > MEASUREMENTS.md

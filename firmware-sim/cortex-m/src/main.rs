@@ -13,6 +13,26 @@ mod generated {
 }
 use generated::{BENCH_STEPS, EXPECTED_HASH, H1, H2, LEAD, POLICY};
 
+/// The deepest stack use so far, in bytes: cortex-m-rt paints the stack with 0xCCCCCCCC at boot
+/// (`paint-stack`); the lowest overwritten word marks the high-water mark.
+fn stack_high_water() -> usize {
+    unsafe extern "C" {
+        static _stack_start: u32;
+        static _stack_end: u32;
+    }
+    let top = &raw const _stack_start as usize;
+    let mut p = &raw const _stack_end as usize;
+    while p < top {
+        // SAFETY: `p` walks the stack region between the linker's `_stack_end` and
+        // `_stack_start`, word-aligned (both are 4-byte aligned), which is mapped RAM.
+        if unsafe { core::ptr::read_volatile(p as *const u32) } != 0xCCCC_CCCC {
+            break;
+        }
+        p += 4;
+    }
+    top - p
+}
+
 #[panic_handler]
 fn panic(_: &core::panic::PanicInfo) -> ! {
     hprintln!("panic");
@@ -39,13 +59,14 @@ fn main() -> ! {
         Ok(s) => {
             let ok = s.hash.0 == EXPECTED_HASH;
             hprintln!(
-                "acc-firmware 3-{}-{}-1: {} steps, trace hash {:016x}, host {:016x}: {}",
+                "acc-firmware 3-{}-{}-1: {} steps, trace hash {:016x}, host {:016x}: {}; stack high-water {} bytes",
                 H1,
                 H2,
                 s.steps,
                 s.hash.0,
                 EXPECTED_HASH,
-                if ok { "MATCH" } else { "MISMATCH" }
+                if ok { "MATCH" } else { "MISMATCH" },
+                stack_high_water()
             );
             debug::exit(if ok { debug::EXIT_SUCCESS } else { debug::EXIT_FAILURE });
         }
