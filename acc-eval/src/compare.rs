@@ -121,7 +121,7 @@ pub fn tables_md(runs: &[RunResult]) -> String {
                 .collect();
             let means: Vec<Option<f64>> =
                 per.iter().map(|v| (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64)).collect();
-            let best = report::best_index(row, &means);
+            let best = report::best_indices(row, &means);
             let cells: Vec<String> = per
                 .iter()
                 .zip(&means)
@@ -137,7 +137,7 @@ pub fn tables_md(runs: &[RunResult]) -> String {
                             report::format_value(row, Some(iqm(v)))
                         );
                     }
-                    if best == Some(i) { format!("**{cell}**") } else { cell }
+                    if best.contains(&i) { format!("**{cell}**") } else { cell }
                 })
                 .collect();
             let _ = writeln!(s, "| {} | {} |", row.label, cells.join(" | "));

@@ -129,8 +129,10 @@ pub fn format_value(row: &Row, v: Option<f64>) -> String {
     }
 }
 
-/// The index of the best value of a row, if the row has a best and any value exists.
-pub fn best_index(row: &Row, values: &[Option<f64>]) -> Option<usize> {
+/// The indices of the best values of a row: the best and every value that ties with it at the
+/// precision the tables print (so equal-looking cells are marked alike). Empty when the row has
+/// no best or no value.
+pub fn best_indices(row: &Row, values: &[Option<f64>]) -> Vec<usize> {
     let key = |v: f64| match row.best {
         Best::Max => -v,
         Best::Min => v,
@@ -138,14 +140,12 @@ pub fn best_index(row: &Row, values: &[Option<f64>]) -> Option<usize> {
         Best::None => 0.0,
     };
     if row.best == Best::None {
-        return None;
+        return Vec::new();
     }
-    values
-        .iter()
-        .enumerate()
-        .filter_map(|(i, v)| v.map(|v| (i, key(v))))
-        .min_by(|a, b| a.1.total_cmp(&b.1))
-        .map(|(i, _)| i)
+    let keys: Vec<(usize, f64)> = values.iter().enumerate().filter_map(|(i, v)| v.map(|v| (i, key(v)))).collect();
+    let Some(best) = keys.iter().map(|k| k.1).min_by(f64::total_cmp) else { return Vec::new() };
+    let precision = if row.unit == "%" { 0.005 } else { 0.0005 };
+    keys.into_iter().filter(|(_, k)| (k - best).abs() < precision).map(|(i, _)| i).collect()
 }
 
 /// `metrics.md` of one policy: the four tables with one value column.
@@ -205,4 +205,21 @@ pub fn read_trajectory(path: &Path) -> Result<Rollout> {
     }
     let first = records.first().map_or(0.0, |r| r.v_lead);
     Ok(Rollout::from_records(&[first], lengths, records))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn best_marks_every_tie_at_printed_precision() {
+        let safe = ROWS.iter().find(|r| r.label == "Safe Zone %").unwrap();
+        assert_eq!(best_indices(safe, &[Some(99.19), Some(100.0), Some(100.0), None]), vec![1, 2]);
+        let jerk = ROWS.iter().find(|r| r.label == "Mean Jerk").unwrap();
+        assert_eq!(best_indices(jerk, &[Some(0.0001), Some(-0.0002), Some(0.01)]), vec![0, 1]);
+        let mae = ROWS.iter().find(|r| r.label == "MAE").unwrap();
+        assert_eq!(best_indices(mae, &[Some(0.534), Some(0.518)]), vec![1]);
+        let dist = ROWS.iter().find(|r| r.label == "Mean Distance").unwrap();
+        assert!(best_indices(dist, &[Some(1.0)]).is_empty());
+    }
 }
