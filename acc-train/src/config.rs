@@ -112,6 +112,14 @@ mod tests {
         assert!(TrainConfig::from_toml("seed = \"x\"").is_err());
     }
 
+    proptest::proptest! {
+        #[test]
+        fn config_reader_never_panics(text in ".{0,400}", key in "[a-z_]{1,12}", value in "[-0-9a-z.\"]{0,12}") {
+            let _ = TrainConfig::from_toml(&text);
+            let _ = TrainConfig::from_toml(&format!("{key} = {value}\n[sac]\n{key} = {value}\n"));
+        }
+    }
+
     #[test]
     fn defaults_are_the_papers() {
         let s = SacConfig::new();
