@@ -232,11 +232,8 @@ impl<'b> Writer<'b> {
         w.put(&FORMAT_VERSION.to_le_bytes());
         w.put(&[0; 4]);
         let size = postcard::experimental::serialized_size(header).map_err(|_| Error::Malformed)?;
-        match w.buf.get_mut(w.pos..w.pos + size) {
-            Some(dst) => {
-                postcard::to_slice(header, dst).map_err(|_| Error::Malformed)?;
-            }
-            None => {}
+        if let Some(dst) = w.buf.get_mut(w.pos..w.pos + size) {
+            postcard::to_slice(header, dst).map_err(|_| Error::Malformed)?;
         }
         w.pos += size;
         Ok(w)

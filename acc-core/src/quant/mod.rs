@@ -116,8 +116,8 @@ fn quantize_dense<const I: usize, const O: usize>(
         let row: [f64; I] = core::array::from_fn(|i| d.weight[o][i] as f64 * s_in[i]);
         let max = row.iter().fold(0.0f64, |m, w| libm::fmax(m, libm::fabs(*w)));
         let s_w = if max > 0.0 { max / 127.0 } else { 1.0 };
-        for i in 0..I {
-            q.weight[o][i] = round_i32(row[i] / s_w, 127)? as i8;
+        for (qw, w) in q.weight[o].iter_mut().zip(&row) {
+            *qw = round_i32(w / s_w, 127)? as i8;
         }
         // Accumulator scale = s_w (the input scales are folded in).
         q.bias[o] = round_i32(d.bias[o] as f64 / s_w, infer::BIAS_MAX)?;
@@ -139,8 +139,8 @@ pub fn quantize<const IN: usize, const H1: usize, const H2: usize, const OUT: us
     let scale = |m: f32| if m > 0.0 { HEADROOM as f64 * m as f64 / act } else { 1.0 / act };
     // Inputs: raw sensors are in mm (1e-3 SI units); the activation has scale s_x.
     let s_x: [f64; IN] = core::array::from_fn(|i| scale(cal.input[i]));
-    for i in 0..IN {
-        q.input[i] = requant_of(1e-3 / s_x[i])?;
+    for (r, s) in q.input.iter_mut().zip(&s_x) {
+        *r = requant_of(1e-3 / s)?;
     }
     let s_h1 = scale(cal.hidden1);
     let s_h2 = scale(cal.hidden2);
