@@ -147,28 +147,6 @@ pub fn tables_md(runs: &[RunResult]) -> String {
     s
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn iqm_matches_trimmed_mean() {
-        // scipy.stats.trim_mean([1..8], 0.25) = mean(3, 4, 5, 6) = 4.5
-        assert_eq!(iqm(&[8.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0]), 4.5);
-        // n = 5: weights 0.75·x2 + x3 + 0.75·x4 over 2.5 → with 1..5: (1.5 + 3 + 3) / 2.5 = 3
-        assert!((iqm(&[1.0, 2.0, 3.0, 4.0, 5.0]) - 3.0).abs() < 1e-12);
-        assert_eq!(iqm(&[7.0]), 7.0);
-    }
-
-    #[test]
-    fn bootstrap_brackets_the_mean() {
-        let v = [1.0, 2.0, 3.0, 4.0, 10.0];
-        let (lo, hi) = bootstrap_ci(&v, 2000, 0);
-        assert!(lo < 4.0 && 4.0 < hi && lo >= 1.0 && hi <= 10.0);
-        assert_eq!(bootstrap_ci(&[5.0, 5.0], 100, 1), (5.0, 5.0));
-    }
-}
-
 /// Combined figures, one panel per schedule (its first seed), as the paper's combined plots:
 /// `combined_distance`, `combined_speed`, `combined_speed_difference`, `combined_jerk`.
 pub fn write_combined_figures(out: &Path, runs: &[RunResult]) -> Result<()> {
@@ -192,4 +170,26 @@ pub fn write_combined_figures(out: &Path, runs: &[RunResult]) -> Result<()> {
         crate::figures::write_panels(&out.join(format!("combined_{stem}")), &charts)?;
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn iqm_matches_trimmed_mean() {
+        // scipy.stats.trim_mean([1..8], 0.25) = mean(3, 4, 5, 6) = 4.5
+        assert_eq!(iqm(&[8.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0]), 4.5);
+        // n = 5: weights 0.75·x2 + x3 + 0.75·x4 over 2.5 → with 1..5: (1.5 + 3 + 3) / 2.5 = 3
+        assert!((iqm(&[1.0, 2.0, 3.0, 4.0, 5.0]) - 3.0).abs() < 1e-12);
+        assert_eq!(iqm(&[7.0]), 7.0);
+    }
+
+    #[test]
+    fn bootstrap_brackets_the_mean() {
+        let v = [1.0, 2.0, 3.0, 4.0, 10.0];
+        let (lo, hi) = bootstrap_ci(&v, 2000, 0);
+        assert!(lo < 4.0 && 4.0 < hi && lo >= 1.0 && hi <= 10.0);
+        assert_eq!(bootstrap_ci(&[5.0, 5.0], 100, 1), (5.0, 5.0));
+    }
 }
