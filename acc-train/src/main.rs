@@ -27,7 +27,7 @@ struct Cli {
 #[derive(Subcommand)]
 enum Command {
     /// Train one policy into a run directory (policy.accp, config.toml, training_log.csv, checkpoints/).
-    Train(TrainArgs),
+    Train(Box<TrainArgs>),
     /// Write a run's actor as JSON (`{"layers": [{"weight": [[out][in]], "bias", "activation"}], "action_scale"}`).
     Export {
         /// The run directory (or give --model).

@@ -97,7 +97,8 @@ impl SacConfig {
         if !(0.0..=1.0).contains(&self.tau) || !(0.0..=1.0).contains(&self.gamma) {
             return bad("tau and gamma must lie in [0, 1]");
         }
-        if !(self.log_std_min < self.log_std_max) || !(self.action_scale > 0.0) {
+        let ordered = self.log_std_min.partial_cmp(&self.log_std_max) == Some(std::cmp::Ordering::Less);
+        if !ordered || self.action_scale.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
             return bad("log_std_min must be below log_std_max and action_scale positive");
         }
         Ok(())

@@ -257,7 +257,7 @@ impl Progress {
 
 impl Observer for Progress {
     fn on_step(&mut self, step: u64) {
-        if step % 50 == 0 {
+        if step.is_multiple_of(50) {
             self.bar.set_position(step);
         }
     }
