@@ -273,8 +273,11 @@ mod owned {
             let mut layers = Vec::with_capacity(3);
             for ((i, o), activation) in dims.into_iter().zip(acts) {
                 let (i, o) = (i as usize, o as usize);
-                // A shape can claim more weights than the payload holds: check before allocating.
-                let n = i.checked_mul(o).filter(|&n| n.saturating_mul(4) <= bytes.len()).ok_or(Error::Malformed)?;
+                // A header can claim more weights than the payload holds: check every size
+                // against the file's length before allocating (found by the fuzzer: a bias of
+                // 2^32 floats).
+                let fits = |n: usize| n.saturating_mul(4) <= bytes.len();
+                let n = i.checked_mul(o).filter(|&n| fits(n) && fits(o)).ok_or(Error::Malformed)?;
                 let mut flat = alloc::vec![0.0f32; n];
                 blobs.read_f32(&mut flat)?;
                 let mut bias = alloc::vec![0.0f32; o];

@@ -65,3 +65,15 @@ fn typed_errors_for_each_kind_of_damage() {
     );
     assert!(e.to_string().contains("3→16→16→1") && e.to_string().contains("3→8→8→1"), "{e}");
 }
+
+#[test]
+fn a_header_claiming_huge_shapes_is_rejected_without_allocating() {
+    // Found by the fuzzer: a sealed payload whose header claims a 2^32-wide layer made the owned
+    // decoder allocate the bias before reading it.
+    let input = std::fs::read(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../fuzz/corpus/model_f32/regression-oom-bias-size"),
+    )
+    .unwrap();
+    let sealed = model::seal(&input);
+    assert!(acc_core::policy::Weights::from_model_bytes(&sealed).is_err());
+}
