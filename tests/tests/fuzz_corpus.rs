@@ -1,5 +1,6 @@
-//! Replays the fuzzers' corpus (`fuzz/corpus/<target>/`) through the same checks as the fuzz
-//! targets, so every CI run re-tests every input the fuzzers kept.
+//! Replays the fuzzers' corpus (`fuzz/corpus/<target>/`, minimised with `cargo fuzz cmin`) and the
+//! named regression inputs (`fuzz/regressions/<target>/`: seeds and every input that once failed)
+//! through the same checks as the fuzz targets, on every CI run.
 
 use std::path::Path;
 

@@ -71,7 +71,7 @@ fn a_header_claiming_huge_shapes_is_rejected_without_allocating() {
     // Found by the fuzzer: a sealed payload whose header claims a 2^32-wide layer made the owned
     // decoder allocate the bias before reading it.
     let input = std::fs::read(
-        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../fuzz/corpus/model_f32/regression-oom-bias-size"),
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../fuzz/regressions/model_f32/oom-bias-size"),
     )
     .unwrap();
     let sealed = model::seal(&input);
