@@ -28,7 +28,8 @@ enum Controller {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Run one policy (or a classical controller) on the test sequence: trajectory.csv, metrics.json, metrics.md.
+    /// Run one policy (or a classical controller) on the test sequence: trajectory.csv, metrics.json,
+    /// metrics.md and figures (PNG and SVG; with the reward during training when the model sits in a run directory).
     Run {
         /// An f32 model file (policy.accp).
         #[arg(long, required_unless_present = "controller", conflicts_with = "controller")]
@@ -46,7 +47,8 @@ enum Command {
         #[arg(long, default_value_t = 0)]
         profile_seed: u64,
     },
-    /// Tables across run directories (each holding eval/metrics.json), one column per schedule.
+    /// Tables across run directories (each holding eval/metrics.json), one column per schedule, with
+    /// bootstrap intervals and IQM across seeds: comparison.md and combined figures.
     Compare {
         /// Run directories.
         #[arg(required = true)]
