@@ -125,3 +125,18 @@ fn eval_rejects_bad_input_cleanly() {
     assert_bad(&run(ACC_EVAL, &["compare", dir.path().join("nope").to_str().unwrap(), "--out", s]), "metrics.json");
     assert!(!out.exists(), "no output directory left behind by failed commands");
 }
+
+#[test]
+fn unknown_flags_and_unwritable_output_are_clean_errors() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("a-file");
+    std::fs::write(&file, "x").unwrap();
+    let under_file = file.join("eval");
+    assert_bad(&run(ACC_EVAL, &["run", "--controller", "cth", "--out", under_file.to_str().unwrap()]), "a-file");
+    assert_bad(&run(ACC_EVAL, &["run", "--controller", "cth", "--out", "x", "--bogus"]), "--bogus");
+    assert_bad(
+        &run(ACC_EVAL, &["run", "--controller", "cth", "--out", "x", "--profile-seed", "minus-one"]),
+        "minus-one",
+    );
+    assert_eq!(std::fs::read_to_string(&file).unwrap(), "x");
+}

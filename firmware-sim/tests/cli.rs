@@ -60,3 +60,33 @@ fn firmware_check_passes_within_tolerance_and_fails_past_it() {
         h.contains("ACC_L1_weight[16][3]") && h.contains("#define ACC_HIDDEN1 16") && h.contains("ACC_TANH_Q15[257]")
     );
 }
+
+#[test]
+fn unknown_flags_and_unwritable_output_are_clean_errors() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("a-file");
+    std::fs::write(&file, "x").unwrap();
+    let q8 = fixture("golden-16x16.q8.accp");
+    let f32m = fixture("golden-16x16.accp");
+    let under_file = file.join("out");
+    assert_bad(
+        &run(FIRMWARE_SIM, &["run", "--model", q8.to_str().unwrap(), "--out", under_file.to_str().unwrap()]),
+        "a-file",
+    );
+    assert_bad(
+        &run(FIRMWARE_SIM, &["quantize", "--model", f32m.to_str().unwrap(), "--out", under_file.to_str().unwrap()]),
+        "a-file",
+    );
+    assert_bad(
+        &run(FIRMWARE_SIM, &["check", "--float", f32m.to_str().unwrap(), "--quant", q8.to_str().unwrap(), "--bogus"]),
+        "--bogus",
+    );
+    assert_bad(
+        &run(
+            FIRMWARE_SIM,
+            &["check", "--float", f32m.to_str().unwrap(), "--quant", q8.to_str().unwrap(), "--mae-tol", "lots"],
+        ),
+        "lots",
+    );
+    assert_eq!(std::fs::read_to_string(&file).unwrap(), "x");
+}
