@@ -284,6 +284,10 @@ pub fn train(dir: &Path, cfg: &TrainConfig, mode: Mode, device: &Device, obs: &m
     let cfg = prepare(dir, cfg, mode)?;
     let schedule = cfg.schedule()?;
     let profiles = profiles_for(&cfg)?;
+    let interrupted = checkpoint::remove_interrupted_writes(dir);
+    if interrupted > 0 {
+        obs.message(&format!("removed {interrupted} interrupted checkpoint write(s)"));
+    }
     let mut s = match mode {
         Mode::Resume => match checkpoint::load_latest(dir, |w| obs.warn(w))? {
             Some((path, ck)) => {

@@ -220,13 +220,13 @@ fn killed_at_random_points_including_checkpoint_writes_ends_with_the_same_bytes(
     eprintln!("killed {kills} times");
     assert!(kills >= 1);
     assert_eq!(std::fs::read(clean.join("policy.accp")).unwrap(), std::fs::read(killed.join("policy.accp")).unwrap());
-    // no temporary file is left behind by an interrupted write
+    // the temporary files of interrupted writes are removed on resume: none is left behind
     let leftovers: Vec<_> = std::fs::read_dir(killed.join("checkpoints"))
         .unwrap()
         .flatten()
         .filter(|e| e.file_name().to_string_lossy().contains(".tmp"))
         .collect();
-    assert!(leftovers.len() <= 1, "at most the one write a kill interrupted: {leftovers:?}");
+    assert!(leftovers.is_empty(), "interrupted writes left behind: {leftovers:?}");
 }
 
 #[test]
@@ -289,4 +289,16 @@ fn unwritable_output_is_a_clean_error() {
     let out = file.join("run");
     assert_bad(&run(ACC_TRAIN, &["train", "--steps", "10", "--out", out.to_str().unwrap()]), "a-file");
     assert_eq!(std::fs::read_to_string(&file).unwrap(), "not a directory");
+}
+
+#[test]
+fn resume_removes_interrupted_checkpoint_writes() {
+    let dir = tempfile::tempdir().unwrap();
+    let a = dir.path().join("a");
+    assert!(train(&a, "200", &[]).status.success());
+    let stale = a.join("checkpoints/.ckpt-000000300.bin.tmp-99999");
+    std::fs::write(&stale, b"half a checkpoint").unwrap();
+    let o = run(ACC_TRAIN, &["train", "--resume", a.to_str().unwrap(), "-q"]);
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(!stale.exists(), "the interrupted write is still there");
 }
