@@ -152,33 +152,29 @@ pub fn save(run: &Path, ck: &Checkpoint) -> Result<PathBuf> {
     Ok(path)
 }
 
-/// Removes the temporary files of checkpoint writes that a crash interrupted (a write goes to
-/// `.ckpt-<step>.bin.tmp-<pid>` and is renamed only when complete). Returns how many it removed.
-pub fn remove_interrupted_writes(run: &Path) -> usize {
-    let stale: Vec<PathBuf> = std::fs::read_dir(dir(run))
-        .into_iter()
-        .flatten()
-        .flatten()
-        .map(|e| e.path())
-        .filter(|p| {
-            p.file_name().and_then(|n| n.to_str()).is_some_and(|n| n.starts_with(".ckpt-") && n.contains(".tmp-"))
-        })
-        .collect();
-    stale.iter().filter(|p| std::fs::remove_file(p).is_ok()).count()
-}
-
-/// Checkpoint files of a run, newest first.
-pub fn list(run: &Path) -> Vec<PathBuf> {
+/// The files of a run's checkpoint directory whose names satisfy `keep`, sorted by name.
+fn files_named(run: &Path, keep: impl Fn(&str) -> bool) -> Vec<PathBuf> {
     let mut files: Vec<PathBuf> = std::fs::read_dir(dir(run))
         .into_iter()
         .flatten()
         .flatten()
         .map(|e| e.path())
-        .filter(|p| {
-            p.file_name().and_then(|n| n.to_str()).is_some_and(|n| n.starts_with("ckpt-") && n.ends_with(".bin"))
-        })
+        .filter(|p| p.file_name().and_then(|n| n.to_str()).is_some_and(&keep))
         .collect();
     files.sort();
+    files
+}
+
+/// Removes the temporary files of checkpoint writes that a crash interrupted (a write goes to
+/// `.ckpt-<step>.bin.tmp-<pid>` and is renamed only when complete). Returns how many it removed.
+pub fn remove_interrupted_writes(run: &Path) -> usize {
+    let stale = files_named(run, |n| n.starts_with(".ckpt-") && n.contains(".tmp-"));
+    stale.iter().filter(|p| std::fs::remove_file(p).is_ok()).count()
+}
+
+/// Checkpoint files of a run, newest first.
+pub fn list(run: &Path) -> Vec<PathBuf> {
+    let mut files = files_named(run, |n| n.starts_with("ckpt-") && n.ends_with(".bin"));
     files.reverse();
     files
 }
