@@ -204,6 +204,16 @@ pub fn write_rollout_figures(dir: &Path, name: &str, r: &Rollout) -> Result<()> 
     Ok(())
 }
 
+/// The figures of one evaluation in `dir`: the rollout charts and, when `training_log` exists,
+/// the reward during training (rolling mean over 20 episodes).
+pub fn write_eval_figures(dir: &Path, name: &str, r: &Rollout, training_log: Option<&Path>) -> Result<()> {
+    write_rollout_figures(dir, name, r)?;
+    if let Some(log) = training_log.filter(|p| p.exists()) {
+        write_chart(&dir.join("training_reward"), &training_reward_chart(log, 20)?)?;
+    }
+    Ok(())
+}
+
 /// Reward over training from a run's `training_log.csv`: episode returns' rolling mean over
 /// `window` episodes, against the global step.
 pub fn training_reward_chart(log: &Path, window: usize) -> Result<Chart> {

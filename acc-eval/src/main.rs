@@ -64,8 +64,7 @@ fn run(cli: Cli) -> Result<()> {
         Command::Run { model, controller, out, profiles, profile_seed } => {
             let profiles = LevelProfiles::from_args(profiles.as_deref(), profile_seed)?;
             let lead = profiles.test_sequence();
-            let training_log =
-                model.as_ref().and_then(|m| m.parent()).map(|d| d.join("training_log.csv")).filter(|p| p.exists());
+            let training_log = model.as_ref().and_then(|m| m.parent()).map(|d| d.join("training_log.csv"));
             let (title, rollout) = match (model, controller) {
                 (Some(path), _) => {
                     let policy = HostPolicy::load(&path)?;
@@ -85,11 +84,8 @@ fn run(cli: Cli) -> Result<()> {
                 (None, None) => bail!("give --model or --controller"),
             };
             let m = report::write_eval(&out, &format!("{title} on profiles {}", profiles.source), &rollout)?;
-            figures::write_rollout_figures(&out, &title, &rollout)?;
+            figures::write_eval_figures(&out, &title, &rollout, training_log.as_deref())?;
             figures::write_chart(&out.join("profiles"), &figures::profiles_chart(&profiles))?;
-            if let Some(log) = training_log {
-                figures::write_chart(&out.join("training_reward"), &figures::training_reward_chart(&log, 20)?)?;
-            }
             let o = &m.overall;
             println!(
                 "overall: safe zone {:.2}%  collisions {}  MAE {:.3} m/s  avg reward {:.3}  -> {}",

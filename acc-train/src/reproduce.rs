@@ -213,6 +213,8 @@ pub fn evaluate_run(dir: &Path, profiles: &LevelProfiles) -> Result<(RunResult, 
     let fr = rollout::run(&lead, profiles.lengths(), |o| policy.act(o))?;
     let float =
         report::write_eval(&dir.join("eval"), &format!("{} on profiles {}", model.display(), profiles.source), &fr)?;
+    let name = dir.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    figures::write_eval_figures(&dir.join("eval"), &name, &fr, Some(&dir.join("training_log.csv")))?;
     let meta = acc_core::model::read_header(&bytes)?.metadata;
     let (q8, _) = firmware_sim::quantize_policy(&policy, profiles, &meta)?;
     let qpath = dir.join("policy.q8.accp");
@@ -220,8 +222,7 @@ pub fn evaluate_run(dir: &Path, profiles: &LevelProfiles) -> Result<(RunResult, 
     let q = firmware_sim::QPolicy::decode(&qpath, &q8)?;
     let fw = firmware_sim::run_firmware(&q, profiles)?;
     let fixed = report::write_eval(&dir.join("firmware"), &format!("{} (integer loop)", qpath.display()), &fw.rollout)?;
-    let max_action_diff =
-        fr.observations.iter().map(|&o| (policy.act(o) as f64 - q.act_mm(o) as f64 / 1000.0).abs()).fold(0.0, f64::max);
+    let max_action_diff = firmware_sim::max_action_difference(&policy, &q, &fr.observations);
     let run = RunResult {
         dir: dir.display().to_string(),
         schedule: meta.schedule.to_string(),

@@ -237,7 +237,6 @@ pub struct Progress {
     /// The bar (hidden when stderr is not a terminal).
     pub bar: ProgressBar,
     recent: std::collections::VecDeque<f64>,
-    level: Option<Level>,
 }
 
 impl Progress {
@@ -251,7 +250,7 @@ impl Progress {
             .expect("static template")
             .progress_chars("=> "),
         );
-        Progress { bar, recent: Default::default(), level: None }
+        Progress { bar, recent: Default::default() }
     }
 }
 
@@ -267,7 +266,6 @@ impl Observer for Progress {
             self.recent.pop_front();
         }
         let mean = self.recent.iter().sum::<f64>() / self.recent.len() as f64;
-        self.level = Some(row.level);
         self.bar.set_position(row.step);
         self.bar.set_message(format!("level {}  return(10 ep) {mean:.1}", row.level));
     }

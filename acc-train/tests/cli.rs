@@ -273,6 +273,8 @@ fn reproduce_end_to_end_on_tiny_runs() {
         "curriculum-s1/eval/metrics.json",
         "anti-s0/policy.q8.accp",
         "anti-s0/firmware/metrics.json",
+        "anti-s0/eval/distance.png",
+        "anti-s0/eval/training_reward.png",
         "combined_distance.png",
         "profiles/profile_easy.csv",
         "controllers/cth/eval/metrics.json",

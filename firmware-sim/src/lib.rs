@@ -156,6 +156,12 @@ pub fn run_firmware(q: &QPolicy, profiles: &LevelProfiles) -> Result<FirmwareRun
     Ok(FirmwareRun { rollout: Rollout::from_records(&lead, profiles.lengths(), records), actions_mm, summary })
 }
 
+/// The largest per-step action difference (m/s²) between the float policy and its quantised twin
+/// on the given observations (normally the float trajectory's).
+pub fn max_action_difference(float: &HostPolicy, q: &QPolicy, observations: &[[f32; 3]]) -> f64 {
+    observations.iter().map(|&o| (float.act(o) as f64 - q.act_mm(o) as f64 / 1000.0).abs()).fold(0.0, f64::max)
+}
+
 fn c_array<T: std::fmt::Display>(out: &mut String, ty: &str, name: &str, dims: &str, values: impl Iterator<Item = T>) {
     let _ = write!(out, "static const {ty} {name}{dims} = {{");
     for (i, v) in values.enumerate() {

@@ -207,11 +207,7 @@ fn run(cli: Cli) -> Result<u8> {
                         .push(format!("{seg}: {} collisions in fixed point, {} in float", b.collisions, a.collisions));
                 }
             }
-            let worst = fr
-                .observations
-                .iter()
-                .map(|&o| (f.act(o) as f64 - q.act_mm(o) as f64 / 1000.0).abs())
-                .fold(0.0, f64::max);
+            let worst = firmware_sim::max_action_difference(&f, &q, &fr.observations);
             println!("largest per-step action difference on the float trajectory: {worst:.4} m/s²");
             if worst > action_tol {
                 failures.push(format!("action difference {worst:.4} m/s² exceeds {action_tol}"));
