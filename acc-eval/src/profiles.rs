@@ -36,9 +36,9 @@ impl LevelProfiles {
         for level in Level::ALL {
             let path = dir.join(file_name(level));
             let bytes = files::read(&path)?;
-            let text = String::from_utf8(bytes).map_err(|_| Error::Profile {
+            let text = String::from_utf8(bytes).map_err(|e| Error::Csv {
                 path: path.clone(),
-                error: acc_core::Error::Csv { line: 1, kind: acc_core::CsvErrorKind::NotANumber },
+                message: format!("not UTF-8 text (byte {})", e.utf8_error().valid_up_to()),
             })?;
             let lines = text.lines().count();
             let mut buf = vec![0.0f32; lines];
@@ -99,6 +99,9 @@ mod tests {
         std::fs::write(dir.path().join("profile_medium.csv"), "speed\n1\nabc\n").unwrap();
         let msg = LevelProfiles::load_dir(dir.path()).unwrap_err().to_string();
         assert!(msg.contains("profile_medium.csv") && msg.contains("line 3"), "{msg}");
+        std::fs::write(dir.path().join("profile_medium.csv"), b"speed\n\xff\n").unwrap();
+        let msg = LevelProfiles::load_dir(dir.path()).unwrap_err().to_string();
+        assert!(msg.contains("profile_medium.csv") && msg.contains("not UTF-8"), "{msg}");
         std::fs::remove_file(dir.path().join("profile_easy.csv")).unwrap();
         let msg = LevelProfiles::load_dir(dir.path()).unwrap_err().to_string();
         assert!(msg.contains("profile_easy.csv"), "{msg}");
