@@ -121,6 +121,14 @@ mod tests {
     }
 
     #[test]
+    fn non_finite_settings_are_rejected() {
+        for line in ["target_entropy = nan", "init_log_ent_coef = inf", "adam_epsilon = -1e-8", "log_std_min = -inf"] {
+            let cfg = TrainConfig::from_toml(&format!("[sac]\n{line}\n")).unwrap();
+            assert!(cfg.validate().is_err(), "{line} accepted");
+        }
+    }
+
+    #[test]
     fn defaults_are_the_papers() {
         let s = SacConfig::new();
         assert_eq!((s.actor_hidden1, s.actor_hidden2, s.critic_hidden1, s.critic_hidden2), (256, 256, 256, 256));

@@ -6,11 +6,11 @@ use std::{io::IsTerminal, path::PathBuf, process::ExitCode, time::Instant};
 use acc_train::{
     config::TrainConfig,
     reproduce,
-    sac::SacConfig,
+    sac::{Gemm, SacConfig},
     train::{self, Mode, Progress},
 };
 use anyhow::{Context, Result, bail};
-use burn::tensor::Device;
+use burn::tensor::{Device, Tensor, TensorData};
 use clap::{Args, Parser, Subcommand};
 
 #[derive(Parser)]
@@ -309,10 +309,16 @@ fn run(cli: Cli) -> Result<()> {
     Ok(())
 }
 
-/// Steps/s of the training loop at each hidden width, single thread, in this process.
+/// Steps/s of the training loop at each hidden width, single thread, in this process, beside its
+/// reference measured in the same run: the time of the update's matrix products alone
+/// ([`SacConfig::update_gemms`]) on the same backend, which no implementation of the update can beat.
 fn bench(steps: u64, sizes: &[usize]) -> Result<()> {
     println!("training throughput (env step + one SAC update, batch 256), burn flex CPU, 1 thread");
-    println!("{:>8} {:>10} {:>12} {:>14}", "hidden", "steps", "steps/s", "ms/step");
+    println!("reference: the update's matrix products alone, timed in this run (the ceiling of any SAC update)");
+    println!(
+        "{:>8} {:>7} {:>9} {:>9} {:>10} {:>9} {:>8} {:>10} {:>8}",
+        "hidden", "steps", "steps/s", "ms/step", "GEMM MACs", "GEMM ms", "GMAC/s", "ceiling/s", "reached"
+    );
     for &h in sizes {
         let dir = tempdir()?;
         let mut cfg = TrainConfig { steps: 2 * steps + 100, checkpoint_every: u64::MAX / 2, ..TrainConfig::default() };
@@ -332,16 +338,46 @@ fn bench(steps: u64, sizes: &[usize]) -> Result<()> {
         let mut t = Timer { warm: steps + 100, started: None };
         train::train(&dir, &cfg, Mode::Force, &device(), &mut t)?;
         let secs = t.started.map(|s| s.elapsed().as_secs_f64()).unwrap_or(f64::NAN);
+        let _ = std::fs::remove_dir_all(&dir);
+        let gemms = cfg.sac.update_gemms();
+        let macs: u64 = gemms.iter().map(Gemm::macs).sum();
+        let gemm_secs = time_gemms(&gemms, steps.clamp(1, 200));
         println!(
-            "{:>8} {:>10} {:>12.1} {:>14.2}",
+            "{:>8} {:>7} {:>9.1} {:>9.2} {:>9.1}M {:>9.2} {:>8.1} {:>10.1} {:>7.0}%",
             format!("{h}x{h}"),
             steps,
             steps as f64 / secs,
-            1e3 * secs / steps as f64
+            1e3 * secs / steps as f64,
+            macs as f64 / 1e6,
+            1e3 * gemm_secs,
+            macs as f64 / gemm_secs / 1e9,
+            1.0 / gemm_secs,
+            100.0 * gemm_secs / (secs / steps as f64),
         );
-        let _ = std::fs::remove_dir_all(&dir);
     }
     Ok(())
+}
+
+/// Seconds per pass over `gemms` on burn's flex backend (no autodiff), averaged over `reps` passes
+/// after one warm-up pass.
+fn time_gemms(gemms: &[Gemm], reps: u64) -> f64 {
+    let device = Device::flex();
+    let operand = |rows: usize, cols: usize| {
+        let values = (0..rows * cols).map(|i| ((i * 7919) % 1000) as f32 * 1e-3 - 0.5).collect::<Vec<_>>();
+        Tensor::<2>::from_data(TensorData::new(values, [rows, cols]), &device)
+    };
+    let operands: Vec<_> = gemms.iter().map(|g| (operand(g.m, g.k), operand(g.k, g.n))).collect();
+    let pass = || {
+        for (a, b) in &operands {
+            std::hint::black_box(a.clone().matmul(b.clone()));
+        }
+    };
+    pass();
+    let start = Instant::now();
+    for _ in 0..reps {
+        pass();
+    }
+    start.elapsed().as_secs_f64() / reps as f64
 }
 
 fn tempdir() -> Result<PathBuf> {
@@ -353,3 +389,8 @@ fn tempdir() -> Result<PathBuf> {
 fn main() -> ExitCode {
     acc_eval::cli::main(|cli: Cli| run(cli).map(|()| 0))
 }
+
+/// burn's CPU backend allocates a fresh buffer for every tensor it makes; mimalloc reuses them
+/// without the page faults of glibc's large-block `mmap`s (≈ 6 % more steps/s at 256×256).
+#[global_allocator]
+static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;

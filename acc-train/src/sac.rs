@@ -97,6 +97,13 @@ impl SacConfig {
         if !(0.0..=1.0).contains(&self.tau) || !(0.0..=1.0).contains(&self.gamma) {
             return bad("tau and gamma must lie in [0, 1]");
         }
+        let finite =
+            [self.adam_epsilon, self.init_log_ent_coef, self.target_entropy, self.log_std_min, self.log_std_max];
+        if !finite.iter().all(|v| v.is_finite()) || self.adam_epsilon < 0.0 {
+            return bad(
+                "adam_epsilon, init_log_ent_coef, target_entropy and the log-std bounds must be finite (adam_epsilon >= 0)",
+            );
+        }
         let ordered = self.log_std_min.partial_cmp(&self.log_std_max) == Some(std::cmp::Ordering::Less);
         if !ordered || self.action_scale.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
             return bad("log_std_min must be below log_std_max and action_scale positive");
@@ -129,6 +136,63 @@ impl SacConfig {
             ent_opt: adam.init(),
             device: device.clone(),
         }
+    }
+}
+
+/// One matrix product `[m, k] × [k, n]`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Gemm {
+    /// Rows of the left factor and of the product.
+    pub m: usize,
+    /// The summed dimension.
+    pub k: usize,
+    /// Columns of the right factor and of the product.
+    pub n: usize,
+}
+
+impl Gemm {
+    /// Multiply-accumulates of the product, `m·k·n`.
+    pub fn macs(&self) -> u64 {
+        (self.m * self.k * self.n) as u64
+    }
+}
+
+impl SacConfig {
+    /// Every matrix product of one [`Sac::update`]: the forward passes of the actor, the critics and
+    /// the target critics, and the backward passes that the update needs (weight gradients of the
+    /// networks it trains, input gradients only where a gradient must flow further down). No
+    /// update can do less matrix work, so their time alone is the floor of an update's cost:
+    /// `acc-train bench` times them as the reference for its steps/s.
+    pub fn update_gemms(&self) -> Vec<Gemm> {
+        let b = self.batch_size;
+        let (obs, act) = (acc_core::OBS_DIM, acc_core::ACT_DIM);
+        let g = |m, k, n| Gemm { m, k, n };
+        let (a1, a2, c1, c2) = (self.actor_hidden1, self.actor_hidden2, self.critic_hidden1, self.critic_hidden2);
+        let actor = [g(b, obs, a1), g(b, a1, a2), g(b, a2, act), g(b, a2, act)];
+        let critic = [g(b, obs + act, c1), g(b, c1, c2), g(b, c2, 1)];
+        // The backward of `y = x W`: `dW = xᵀ dy` is `[in, b] × [b, out]`, `dx = dy Wᵀ` is `[b, out] × [out, in]`.
+        let dw = |l: &Gemm| g(l.k, b, l.n);
+        let dx = |l: &Gemm| g(b, l.n, l.k);
+        let mut v = Vec::new();
+        // 1. Target: the actor and both target critics, forward only.
+        v.extend(actor.iter().chain(&critic).chain(&critic));
+        // 2. Critic loss: both critics forward; back: every weight, every input but the first layer's.
+        v.extend(critic.iter().chain(&critic));
+        for _ in 0..2 {
+            for (i, l) in critic.iter().enumerate() {
+                v.push(dw(l));
+                v.extend((i > 0).then(|| dx(l)));
+            }
+        }
+        // 3. Actor loss: the actor and both frozen critics forward; back: the critics' inputs only
+        //    (down to the action), then the actor's weights and inputs above its first layer.
+        v.extend(actor.iter().chain(&critic).chain(&critic));
+        v.extend(critic.iter().chain(&critic).map(dx));
+        for (i, l) in actor.iter().enumerate() {
+            v.push(dw(l));
+            v.extend((i > 0).then(|| dx(l)));
+        }
+        v
     }
 }
 
@@ -533,6 +597,19 @@ mod tests {
         let grads = GradientsParams::from_grads(loss.backward(), &sac.ent);
         sac.ent = sac.ent_opt.step(cfg.learning_rate, sac.ent.clone(), grads);
         close(vals(sac.ent.log_ent_coef.val())[0], -3e-4, 1e-8);
+    }
+
+    #[test]
+    fn update_gemms_count_the_papers_update_by_hand() {
+        // Per sample at 256×256: a forward pass is 3·256 + 256² + 2·256 MACs (actor) or
+        // 4·256 + 256² + 256 (critic); the critic loss's backward adds 256² + 256 over each forward,
+        // the actor's backward 2·256² + 7·256.
+        let (h, fa, fc) = (256u64, 3 * 256 + 256 * 256 + 2 * 256, 4 * 256 + 256 * 256 + 256);
+        let per_sample = (fa + 2 * fc) + (2 * fc + 2 * (fc + h * h + h)) + (fa + 2 * fc + 2 * fc + 2 * h * h + 7 * h);
+        let gemms = SacConfig::new().update_gemms();
+        assert_eq!(gemms.len(), 49);
+        assert_eq!(gemms.iter().map(Gemm::macs).sum::<u64>(), 256 * per_sample);
+        assert_eq!(256 * per_sample, 272_957_440);
     }
 
     #[test]

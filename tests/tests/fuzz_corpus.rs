@@ -9,16 +9,23 @@ use acc_core::{
     profile,
     quant::QMlp,
 };
+use acc_train::config::TrainConfig;
 
+/// The minimised corpus and the named regression inputs of one fuzz target, in a fixed order.
 fn corpus(target: &str) -> Vec<Vec<u8>> {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../fuzz/corpus").join(target);
-    let mut files: Vec<_> = std::fs::read_dir(&dir)
-        .unwrap_or_else(|e| panic!("{}: {e}", dir.display()))
-        .flatten()
-        .map(|e| e.path())
-        .collect();
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../fuzz");
+    let mut files = Vec::new();
+    for dir in [root.join("corpus").join(target), root.join("regressions").join(target)] {
+        match std::fs::read_dir(&dir) {
+            Ok(entries) => files.extend(entries.flatten().map(|e| e.path()).filter(|p| p.is_file())),
+            Err(e)
+                if e.kind() == std::io::ErrorKind::NotFound && dir.ends_with(Path::new("regressions").join(target)) => {
+            }
+            Err(e) => panic!("{}: {e}", dir.display()),
+        }
+    }
     files.sort();
-    files.iter().filter(|p| p.is_file()).map(|p| std::fs::read(p).unwrap()).collect()
+    files.iter().map(|p| std::fs::read(p).unwrap()).collect()
 }
 
 #[test]
@@ -60,6 +67,20 @@ fn profile_csv_corpus() {
             if let Ok(n) = profile::parse_csv(text, &mut out) {
                 assert!(out[..n].iter().all(|v| v.is_finite() && *v >= 0.0));
             }
+        }
+    }
+}
+
+#[test]
+fn config_toml_corpus() {
+    let inputs = corpus("config_toml");
+    assert!(!inputs.is_empty());
+    for data in &inputs {
+        let Ok(text) = std::str::from_utf8(data) else { continue };
+        let Ok(cfg) = TrainConfig::from_toml(text) else { continue };
+        if cfg.validate().is_ok() {
+            let again = TrainConfig::from_toml(&cfg.to_toml()).expect("a written config reads back");
+            assert_eq!(again, cfg, "config changed in a round trip");
         }
     }
 }
