@@ -314,7 +314,7 @@ fn run(cli: Cli) -> Result<()> {
 /// ([`SacConfig::update_gemms`]) on the same backend, which no implementation of the update can beat.
 fn bench(steps: u64, sizes: &[usize]) -> Result<()> {
     println!("training throughput (env step + one SAC update, batch 256), burn flex CPU, 1 thread");
-    println!("reference: the update's matrix products alone, timed in this run (the ceiling of any SAC update)");
+    println!("reference, timed in this run: the update's matrix products alone on the same backend (ceiling/s)");
     println!(
         "{:>8} {:>7} {:>9} {:>9} {:>10} {:>9} {:>8} {:>10} {:>8}",
         "hidden", "steps", "steps/s", "ms/step", "GEMM MACs", "GEMM ms", "GMAC/s", "ceiling/s", "reached"
