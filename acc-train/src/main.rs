@@ -79,7 +79,8 @@ enum Command {
         /// The profile seed of every run and of the test.
         #[arg(long, default_value_t = 0)]
         profile_seed: u64,
-        /// Extra arguments for every `acc-train train` (after `--`), e.g. `-- --actor-hidden 64,64`.
+        /// Extra arguments for every `acc-train train` (after `--`), e.g. `-- --actor-hidden 64,64`;
+        /// checked before anything trains (the actor must be a shape evaluation can load).
         #[arg(last = true)]
         train_args: Vec<String>,
     },
@@ -278,6 +279,7 @@ fn run(cli: Cli) -> Result<()> {
             for s in &schedules {
                 s.parse::<acc_train::schedule::Schedule>()?;
             }
+            check_reproducible(&train_args)?;
             let seeds = reproduce::parse_seeds(&seeds).map_err(anyhow::Error::msg)?;
             let jobs = jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
             let exe = std::env::current_exe().context("locating acc-train")?;
@@ -305,6 +307,28 @@ fn run(cli: Cli) -> Result<()> {
                 say(&format!("wrote {}", report.display()));
             }
         }
+    }
+    Ok(())
+}
+
+/// Reads `reproduce`'s extra training arguments as `acc-train train` will, before anything is
+/// trained: a bad flag, a bad value, or an actor that evaluation cannot load (hours of training
+/// lost at the first evaluation) is reported now.
+fn check_reproducible(train_args: &[String]) -> Result<()> {
+    let argv =
+        ["acc-train", "train", "--out", "unused"].into_iter().map(String::from).chain(train_args.iter().cloned());
+    let Command::Train(args) = Cli::try_parse_from(argv).context("the arguments after --")?.command else {
+        unreachable!("parsed as the train subcommand")
+    };
+    let sac = args.resolve().context("the arguments after --")?.sac;
+    let actor = (sac.actor_hidden1, sac.actor_hidden2);
+    if !acc_eval::policy::SUPPORTED.contains(&actor) {
+        bail!(
+            "an actor 3→{}→{}→1 would train but could not be evaluated (supported: {})",
+            actor.0,
+            actor.1,
+            acc_eval::policy::supported_list()
+        );
     }
     Ok(())
 }

@@ -172,6 +172,17 @@ fn acc_train_rejects_bad_input_cleanly() {
         "three layers",
     );
     assert!(!m.exists());
+    // reproduce reads its training arguments before it trains anything.
+    let rep = dir.path().join("rep");
+    let reproduce = |extra: &[&str]| {
+        let mut args = vec!["reproduce", "--out", rep.to_str().unwrap(), "--steps", "150", "--"];
+        args.extend_from_slice(extra);
+        run(ACC_TRAIN, &args)
+    };
+    assert_bad(&reproduce(&["--actor-hidden", "100,100"]), "3→100→100→1 would train but could not be evaluated");
+    assert_bad(&reproduce(&["--tau", "7"]), "tau");
+    assert_bad(&reproduce(&["--actor-hiden", "64,64"]), "--actor-hiden");
+    assert!(!rep.exists(), "reproduce wrote {} before rejecting its arguments", rep.display());
 }
 
 #[test]
