@@ -335,7 +335,7 @@ fn check_reproducible(train_args: &[String]) -> Result<()> {
 
 /// Steps/s of the training loop at each hidden width, single thread, in this process, beside its
 /// reference measured in the same run: the time of the update's matrix products alone
-/// ([`SacConfig::update_gemms`]) on the same backend, which no implementation of the update can beat.
+/// ([`SacConfig::update_gemms`]) on the same backend, which no update on that backend can beat.
 fn bench(steps: u64, sizes: &[usize]) -> Result<()> {
     println!("training throughput (env step + one SAC update, batch 256), burn flex CPU, 1 thread");
     println!("reference, timed in this run: the update's matrix products alone on the same backend (ceiling/s)");

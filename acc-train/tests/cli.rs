@@ -315,3 +315,18 @@ fn resume_removes_interrupted_checkpoint_writes() {
     assert!(o.status.success(), "{}", text(&o));
     assert!(!stale.exists(), "the interrupted write is still there");
 }
+
+#[test]
+fn bench_prints_steps_per_second_beside_its_gemm_reference() {
+    let o = run(ACC_TRAIN, &["bench", "--steps", "3", "--sizes", "8"]);
+    assert!(o.status.success(), "{}", text(&o));
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(out.contains("ceiling/s"), "{out}");
+    let row = out.lines().find(|l| l.trim_start().starts_with("8x8")).unwrap_or_else(|| panic!("no 8x8 row: {out}"));
+    let numbers: Vec<f64> =
+        row.split_whitespace().skip(1).map(|f| f.trim_end_matches(['M', '%']).parse().unwrap()).collect();
+    assert_eq!(numbers.len(), 8, "{row}");
+    assert!(numbers.iter().all(|v| v.is_finite() && *v > 0.0), "{row}");
+    // The MACs of one update at 8×8, batch 256, as SacConfig::update_gemms counts them.
+    assert_eq!(numbers[3], 0.4, "{row}");
+}
