@@ -81,7 +81,7 @@ pub(crate) const TANH_Q15: [i16; 257] = [
     32767,
 ];
 
-/// Integer `tanh`: Q3.12 in, Q15 out, by linear interpolation in [`TANH_Q15`] (step 1/32 on
+/// Integer `tanh`: Q3.12 in, Q15 out, by linear interpolation in a 257-entry table (`TANH_Q15`) (step 1/32 on
 /// `[0, 8)`, odd symmetry, saturated at ±32767 from |x| ≥ 8). Error against the real `tanh`:
 /// at most `3·10⁻⁴` (interpolation `≤ h²/8 · max|tanh''| = 9.4·10⁻⁵`, table and arithmetic
 /// rounding `≤ 4.6·10⁻⁵`, plus the Q3.12 input's own resolution); a test sweeps every input.

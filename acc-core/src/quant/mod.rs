@@ -271,6 +271,12 @@ pub const MAX_EGO_SPEED_SURPRISE_MM: i32 = 1_000;
 /// Largest plausible change of the lead speed in one step (mm/s). Above it the lead-speed reading
 /// is blamed; below it, an inconsistency between gap and speeds is blamed on the gap.
 pub const MAX_LEAD_SPEED_STEP_MM: i32 = 8_000;
+/// Most negative speed reading (mm/s) taken as sensor noise around standstill and saturated to 0;
+/// below it the reading is implausible (no speed in this plant is negative).
+pub const MAX_NEGATIVE_SPEED_MM: i32 = 500;
+/// A reading equal to the unit to its predecessor is a stuck sensor when its estimate moved by
+/// more than this (mm/s or mm): the readings' own rounding, with room to spare.
+pub const STUCK_MARGIN: i32 = 50;
 /// Largest plausible distance (mm) of a gap reading from `d_prev + (v_lead − v)·dt`.
 pub const MAX_GAP_SURPRISE_MM: i32 = 2_000;
 
@@ -335,23 +341,32 @@ impl<'p, const H1: usize, const H2: usize> Controller<'p, H1, H2> {
     /// One control step: the commanded acceleration (mm/s², within ±2000) and what the guard did.
     /// Never panics, for any frame.
     ///
-    /// Each reading flagged valid is saturated into range, then checked against kinematics
+    /// Each reading flagged valid is saturated into range (a speed below
+    /// −[`MAX_NEGATIVE_SPEED_MM`] is implausible instead), then checked against kinematics
     /// (analytical redundancy: in this plant any one channel follows from the other two and the
     /// last command):
     ///
     /// 1. ego speed against `v_prev + a_prev` (±[`MAX_EGO_SPEED_SURPRISE_MM`]);
     /// 2. lead speed against its previous value (±[`MAX_LEAD_SPEED_STEP_MM`]);
     /// 3. gap against `d_prev + v_lead − v` (±[`MAX_GAP_SURPRISE_MM`]), with the lead reading if it
-    ///    passed 2, so that a gap/speed inconsistency is blamed on the gap.
+    ///    passed 2, so that a gap/speed inconsistency is blamed on the gap; without a lead reading
+    ///    the lead may have changed speed, and the bound widens by [`MAX_LEAD_SPEED_STEP_MM`].
+    ///
+    /// Two rules catch stuck sensors, whose readings stay plausible: a reading equal to its
+    /// predecessor while its estimate moved by more than [`STUCK_MARGIN`] is implausible, and a lead
+    /// reading equal to its predecessor while the gap moves as only a changed lead speed explains
+    /// is blamed (not the gap).
     ///
     /// A channel that is invalid or implausible is estimated: `v = max(0, v_prev + a_prev)`,
     /// `v_lead = v + (d − d_prev)` when the gap is good (else its previous value),
     /// `d = d_prev + v_lead − v` (and, before any ego reading, `v = v_lead − (d − d_prev)`). An
     /// estimate made from accepted readings of the other channels is exact in this plant and does
-    /// not age; one made from estimates ages. A channel rejected for [`RECKON_STEPS`] steps in a row is re-acquired when two
-    /// successive readings agree with each other by the same rules (the estimate may have drifted). After [`RECKON_STEPS`]
-    /// steps of aged estimates, the answer is the fallback of [`SAFE_ACTION_MM`],
-    /// flagged `safe_action`. Stuck readings that stay kinematically plausible are not detected.
+    /// not age; one made from estimates ages. An exact estimate is never overruled; a channel whose
+    /// estimate has aged and that was rejected for [`RECKON_STEPS`] steps in a row is re-acquired
+    /// when two successive readings agree with each other by the same rules (the estimate may have
+    /// drifted). After [`RECKON_STEPS`] steps of aged estimates, the answer is the fallback of
+    /// [`SAFE_ACTION_MM`], flagged `safe_action`. A stuck reading within [`STUCK_MARGIN`] of the
+    /// truth, or a slow drift within the bounds, is not detected.
     pub fn step(&mut self, f: &SensorFrame) -> (i32, GuardReport) {
         let mut rep = GuardReport::default();
         let raw = [f.v, f.v_lead, f.d];
@@ -362,16 +377,27 @@ impl<'p, const H1: usize, const H2: usize> Controller<'p, H1, H2> {
             if f.valid[c] {
                 x[c] = raw[c].max(0).min(hi[c]); // not `clamp`: its `min <= max` assert is a panic path
                 rep.saturated += u8::from(x[c] != raw[c]);
-                ok[c] = true;
+                // No speed in this plant is negative: beyond sensor noise, such a reading is a fault.
+                ok[c] = c == 2 || raw[c] >= -MAX_NEGATIVE_SPEED_MM;
+                rep.implausible += u8::from(!ok[c]);
             } else {
                 rep.held += 1;
             }
         }
+        // A reading repeated to the unit while its estimate moved on is a stuck sensor, however
+        // close it still is.
+        let frozen = |c: usize| self.raw_ok[c] && x[c] == self.prev_raw[c];
         // A channel passes against its estimate, or (re-acquisition) against its own previous reading.
         let mut check = |c: usize, ok: &mut [bool; 3], against_estimate: i32, against_previous: i32, limit: i32| {
             let fine = |err: i32| err.saturating_abs() <= limit;
-            let reacquired = self.rejected[c] >= RECKON_STEPS && self.raw_ok[c] && fine(against_previous);
-            if ok[c] && self.seen[c] && !fine(against_estimate) && !reacquired {
+            let stuck = frozen(c) && against_estimate.saturating_abs() > STUCK_MARGIN;
+            // Only an aged estimate may have drifted: an exact one is never overruled.
+            let reacquired = self.stale[c] > 0
+                && self.rejected[c] >= RECKON_STEPS
+                && self.raw_ok[c]
+                && fine(against_previous)
+                && !stuck;
+            if ok[c] && self.seen[c] && (!fine(against_estimate) || stuck) && !reacquired {
                 ok[c] = false;
                 rep.implausible += 1;
             }
@@ -394,10 +420,26 @@ impl<'p, const H1: usize, const H2: usize> Controller<'p, H1, H2> {
         } else {
             v_pred
         };
+        // A lead reading frozen at its previous value while the gap moves in a way that only a
+        // changed lead speed explains (within that change's bound) is a stuck lead sensor: blame
+        // the lead, not the gap, so that the gap reconstructs it.
+        let mut stuck_lead = 0;
+        if ok[1] && ok[2] && self.seen[1] && self.seen[2] && frozen(1) && !frozen(2) {
+            let err = x[2].saturating_sub(self.last[2].saturating_add(x[1].saturating_sub(v))).saturating_abs();
+            if err > MAX_GAP_SURPRISE_MM && err <= MAX_GAP_SURPRISE_MM + MAX_LEAD_SPEED_STEP_MM {
+                ok[1] = false;
+                stuck_lead = 1;
+            }
+        }
         let lead_guess = if ok[1] { x[1] } else { self.last[1] };
         let d_pred = self.last[2].saturating_add(lead_guess.saturating_sub(v));
         let d_self = self.prev_raw[2].saturating_add(lead_guess.saturating_sub(v));
-        check(2, &mut ok, x[2].saturating_sub(d_pred), x[2].saturating_sub(d_self), MAX_GAP_SURPRISE_MM);
+        // Without a lead reading, the lead may have changed speed by up to MAX_LEAD_SPEED_STEP_MM
+        // since the value `d_pred` uses: a gap that moved by that much more is still plausible
+        // (and is what reconstructs the lead speed below).
+        let gap_limit = if ok[1] { MAX_GAP_SURPRISE_MM } else { MAX_GAP_SURPRISE_MM + MAX_LEAD_SPEED_STEP_MM };
+        check(2, &mut ok, x[2].saturating_sub(d_pred), x[2].saturating_sub(d_self), gap_limit);
+        rep.implausible += stuck_lead;
         let lead = match (ok[1], gap_step(&ok)) {
             (true, _) => x[1],
             (false, Some(step)) => v.saturating_add(step).clamp(0, SPEED_MAX_MM),
@@ -725,6 +767,68 @@ mod tests {
         let v3 = v2 + c.a_prev;
         let (_, rep) = c.step(&SensorFrame { v: v3 + 5_000, v_lead: 11_000, d: d2 + 11_000 - v3, ..good });
         assert_eq!((rep.implausible, c.last[0]), (1, v3));
+    }
+
+    /// The plant in sensor units: `v ← max(0, v + a)`, `d ← d + (v_lead − v)`, as `Env::step` does.
+    struct IntPlant {
+        v: i32,
+        d: i32,
+    }
+
+    impl IntPlant {
+        fn frame(&mut self, a: i32, lead: i32) -> SensorFrame {
+            self.v = (self.v + a).max(0);
+            self.d += lead - self.v;
+            SensorFrame { v: self.v, v_lead: lead, d: self.d, valid: [true; 3] }
+        }
+    }
+
+    #[test]
+    fn lost_stuck_and_sign_flipped_readings_are_rebuilt_from_the_other_channels() {
+        let m = toy_policy();
+        let mut q = QMlp::zeroed();
+        quantize(&m, &calibrated(&m), &mut q).unwrap();
+        let mut c = Controller::new(&q);
+        let mut plant = IntPlant { v: 10_000, d: 200_000 };
+        let (mut a, _) = c.step(&SensorFrame { v: 10_000, v_lead: 10_000, d: 200_000, valid: [true; 3] });
+        // (true lead speed, what the sensors report instead) per step; after every step the
+        // controller's view must be the truth.
+        type Fault = fn(SensorFrame, i32) -> SensorFrame;
+        let steps: [(i32, Fault, u8); 9] = [
+            // the lead reading is lost while the lead brakes by 5 m/s: the gap is still plausible
+            (5_000, |f, _| SensorFrame { valid: [true, false, true], ..f }, 0),
+            (5_000, |f, _| f, 0),
+            // the lead sensor sticks at 5 m/s while the lead speeds up
+            (8_000, |f, _| SensorFrame { v_lead: 5_000, ..f }, 1),
+            (9_000, |f, _| SensorFrame { v_lead: 5_000, ..f }, 1),
+            (9_000, |f, _| f, 0),
+            // the ego sensor sticks while the command moves the ego
+            (9_000, |f, stuck_v| SensorFrame { v: stuck_v, ..f }, 2),
+            (9_000, |f, stuck_v| SensorFrame { v: stuck_v, ..f }, 2),
+            // a sign-flipped lead speed below the lead's step bound
+            (6_000, |f, _| SensorFrame { v_lead: -f.v_lead, ..f }, 1),
+            (6_000, |f, _| f, 0),
+        ];
+        let mut stuck_v = 0;
+        for (k, (lead, fault, rejected)) in steps.into_iter().enumerate() {
+            if rejected != 2 {
+                stuck_v = plant.v;
+            }
+            let moved = a.abs() > STUCK_MARGIN;
+            let frame = fault(plant.frame(a, lead), stuck_v);
+            let rep;
+            (a, rep) = c.step(&frame);
+            assert_eq!(c.last, [plant.v, lead, plant.d], "step {k}: {frame:?}");
+            let expected = match rejected {
+                2 => u8::from(moved), // a frozen ego reading is only wrong when the ego moved
+                r => r,
+            };
+            assert_eq!((rep.implausible, rep.safe_action), (expected, false), "step {k}: {frame:?}");
+        }
+        // a little below zero is standstill noise and saturates; further below is a fault
+        let mut c = Controller::new(&q);
+        let (_, rep) = c.step(&SensorFrame { v: -300, v_lead: -9_000, d: 17_500, valid: [true; 3] });
+        assert_eq!((rep.saturated, rep.implausible), (2, 1));
     }
 
     #[test]
