@@ -387,8 +387,9 @@ impl<'p, const H1: usize, const H2: usize> Controller<'p, H1, H2> {
         // A reading repeated to the unit while its estimate moved on is a stuck sensor, however
         // close it still is.
         let frozen = |c: usize| self.raw_ok[c] && x[c] == self.prev_raw[c];
-        // A channel passes against its estimate, or (re-acquisition) against its own previous reading.
-        let mut check = |c: usize, ok: &mut [bool; 3], against_estimate: i32, against_previous: i32, limit: i32| {
+        // Whether an accepted reading is implausible: it fails against its estimate (or is stuck),
+        // unless it is re-acquired against its own previous reading.
+        let implausible = |c: usize, against_estimate: i32, against_previous: i32, limit: i32| {
             let fine = |err: i32| err.saturating_abs() <= limit;
             let stuck = frozen(c) && against_estimate.saturating_abs() > STUCK_MARGIN;
             // Only an aged estimate may have drifted: an exact one is never overruled.
@@ -397,20 +398,20 @@ impl<'p, const H1: usize, const H2: usize> Controller<'p, H1, H2> {
                 && self.raw_ok[c]
                 && fine(against_previous)
                 && !stuck;
-            if ok[c] && self.seen[c] && (!fine(against_estimate) || stuck) && !reacquired {
-                ok[c] = false;
-                rep.implausible += 1;
-            }
+            self.seen[c] && (!fine(against_estimate) || stuck) && !reacquired
+        };
+        let mut reject = |c: usize, ok: &mut [bool; 3]| {
+            ok[c] = false;
+            rep.implausible += 1;
         };
         let v_pred = self.last[0].saturating_add(self.a_prev).max(0);
-        check(
-            0,
-            &mut ok,
-            x[0] - v_pred,
-            x[0] - self.prev_raw[0].saturating_add(self.a_prev).max(0),
-            MAX_EGO_SPEED_SURPRISE_MM,
-        );
-        check(1, &mut ok, x[1] - self.last[1], x[1] - self.prev_raw[1], MAX_LEAD_SPEED_STEP_MM);
+        let ego_previous = x[0] - self.prev_raw[0].saturating_add(self.a_prev).max(0);
+        if ok[0] && implausible(0, x[0] - v_pred, ego_previous, MAX_EGO_SPEED_SURPRISE_MM) {
+            reject(0, &mut ok);
+        }
+        if ok[1] && implausible(1, x[1] - self.last[1], x[1] - self.prev_raw[1], MAX_LEAD_SPEED_STEP_MM) {
+            reject(1, &mut ok);
+        }
         // Before any ego reading, the other two channels give it: v = v_lead − (d − d_prev).
         let gap_step = |ok: &[bool; 3]| (ok[2] && self.seen[2]).then(|| x[2].saturating_sub(self.last[2]));
         let v = if ok[0] {
@@ -420,32 +421,33 @@ impl<'p, const H1: usize, const H2: usize> Controller<'p, H1, H2> {
         } else {
             v_pred
         };
+        // The gap one step on from `from`, if the lead drove at `lead`.
+        let gap_after = |from: i32, lead: i32| from.saturating_add(lead.saturating_sub(v));
         // A lead reading frozen at its previous value while the gap moves in a way that only a
         // changed lead speed explains (within that change's bound) is a stuck lead sensor: blame
         // the lead, not the gap, so that the gap reconstructs it.
-        let mut stuck_lead = 0;
         if ok[1] && ok[2] && self.seen[1] && self.seen[2] && frozen(1) && !frozen(2) {
-            let err = x[2].saturating_sub(self.last[2].saturating_add(x[1].saturating_sub(v))).saturating_abs();
+            let err = x[2].saturating_sub(gap_after(self.last[2], x[1])).saturating_abs();
             if err > MAX_GAP_SURPRISE_MM && err <= MAX_GAP_SURPRISE_MM + MAX_LEAD_SPEED_STEP_MM {
-                ok[1] = false;
-                stuck_lead = 1;
+                reject(1, &mut ok);
             }
         }
         let lead_guess = if ok[1] { x[1] } else { self.last[1] };
-        let d_pred = self.last[2].saturating_add(lead_guess.saturating_sub(v));
-        let d_self = self.prev_raw[2].saturating_add(lead_guess.saturating_sub(v));
+        let d_pred = gap_after(self.last[2], lead_guess);
+        let d_self = gap_after(self.prev_raw[2], lead_guess);
         // Without a lead reading, the lead may have changed speed by up to MAX_LEAD_SPEED_STEP_MM
         // since the value `d_pred` uses: a gap that moved by that much more is still plausible
         // (and is what reconstructs the lead speed below).
         let gap_limit = if ok[1] { MAX_GAP_SURPRISE_MM } else { MAX_GAP_SURPRISE_MM + MAX_LEAD_SPEED_STEP_MM };
-        check(2, &mut ok, x[2].saturating_sub(d_pred), x[2].saturating_sub(d_self), gap_limit);
-        rep.implausible += stuck_lead;
+        if ok[2] && implausible(2, x[2].saturating_sub(d_pred), x[2].saturating_sub(d_self), gap_limit) {
+            reject(2, &mut ok);
+        }
         let lead = match (ok[1], gap_step(&ok)) {
             (true, _) => x[1],
             (false, Some(step)) => v.saturating_add(step).clamp(0, SPEED_MAX_MM),
             (false, None) => self.last[1],
         };
-        let d = if ok[2] { x[2] } else { self.last[2].saturating_add(lead.saturating_sub(v)).clamp(0, GAP_MAX_MM) };
+        let d = if ok[2] { x[2] } else { gap_after(self.last[2], lead).clamp(0, GAP_MAX_MM) };
         let est = [v, lead, d];
         // An estimate is exact (in this plant) when the channels it comes from were accepted, so
         // it does not age: the ego speed from our own command (or from lead and gap), the lead
@@ -590,6 +592,13 @@ mod tests {
     use crate::profile::TestSequence;
 
     /// A deterministic pseudo-random policy with trained-like magnitudes.
+    /// The quantised twin of a float policy, calibrated on its own ranges.
+    fn quantized(m: &Mlp<3, 16, 16, 1>) -> QMlp<3, 16, 16, 1> {
+        let mut q = QMlp::zeroed();
+        quantize(m, &calibrated(m), &mut q).unwrap();
+        q
+    }
+
     fn toy_policy() -> Mlp<3, 16, 16, 1> {
         let mut m = Mlp::<3, 16, 16, 1>::zeroed(2.0);
         let mut s = 0x1234_5678u32;
@@ -662,8 +671,7 @@ mod tests {
     #[test]
     fn quantised_policy_tracks_the_float_policy() {
         let m = toy_policy();
-        let mut q = QMlp::zeroed();
-        quantize(&m, &calibrated(&m), &mut q).unwrap();
+        let q = quantized(&m);
         let mut worst: f32 = 0.0;
         for v in 0..25 {
             for d in 0..35 {
@@ -679,8 +687,7 @@ mod tests {
     #[test]
     fn q8_model_file_round_trip_and_kind_checks() {
         let m = toy_policy();
-        let mut q = QMlp::zeroed();
-        quantize(&m, &calibrated(&m), &mut q).unwrap();
+        let q = quantized(&m);
         let meta = Metadata { schedule: "test", seed: 1, profile_seed: 2, steps: 3, config: "" };
         let bytes = q.to_model_bytes(&meta).unwrap();
         let mut back = QMlp::zeroed();
@@ -710,9 +717,7 @@ mod tests {
 
     #[test]
     fn guard_holds_saturates_and_falls_back_to_the_safe_action() {
-        let m = toy_policy();
-        let mut q = QMlp::zeroed();
-        quantize(&m, &calibrated(&m), &mut q).unwrap();
+        let q = quantized(&toy_policy());
         let mut c = Controller::new(&q);
         // no valid reading yet: safe action
         let (a, rep) = c.step(&SensorFrame { valid: [false; 3], ..Default::default() });
@@ -746,9 +751,7 @@ mod tests {
 
     #[test]
     fn implausible_jumps_are_held_like_dropouts() {
-        let m = toy_policy();
-        let mut q = QMlp::zeroed();
-        quantize(&m, &calibrated(&m), &mut q).unwrap();
+        let q = quantized(&toy_policy());
         let mut c = Controller::new(&q);
         let good = SensorFrame { v: 10_000, v_lead: 10_000, d: 17_500, valid: [true; 3] };
         let (a_good, _) = c.step(&good);
@@ -785,9 +788,7 @@ mod tests {
 
     #[test]
     fn lost_stuck_and_sign_flipped_readings_are_rebuilt_from_the_other_channels() {
-        let m = toy_policy();
-        let mut q = QMlp::zeroed();
-        quantize(&m, &calibrated(&m), &mut q).unwrap();
+        let q = quantized(&toy_policy());
         let mut c = Controller::new(&q);
         let mut plant = IntPlant { v: 10_000, d: 200_000 };
         let (mut a, _) = c.step(&SensorFrame { v: 10_000, v_lead: 10_000, d: 200_000, valid: [true; 3] });
@@ -842,9 +843,7 @@ mod tests {
 
     #[test]
     fn closed_loop_is_deterministic() {
-        let m = toy_policy();
-        let mut q = QMlp::zeroed();
-        quantize(&m, &calibrated(&m), &mut q).unwrap();
+        let q = quantized(&toy_policy());
         let t = TestSequence::generate(0);
         let a = closed_loop(&q, t.as_slice(), [1200; 3], |_, o| o, |_, _| {}).unwrap();
         let b = closed_loop(&q, t.as_slice(), [1200; 3], |_, o| o, |_, _| {}).unwrap();
