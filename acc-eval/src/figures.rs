@@ -130,23 +130,20 @@ pub fn write_panels(stem: &Path, charts: &[Chart]) -> Result<()> {
     let png = stem.with_extension("png");
     let svg = stem.with_extension("svg");
     let tmp_png = stem.with_extension("tmp.png");
-    {
-        let root = BitMapBackend::new(&tmp_png, (w, h)).into_drawing_area();
-        for (area, c) in root.split_evenly((charts.len().max(1), 1)).iter().zip(charts) {
-            draw(area, c).map_err(|e| plot_err(&png, e))?;
-        }
-        root.present().map_err(|e| plot_err(&png, e))?;
-    }
+    draw_stacked(BitMapBackend::new(&tmp_png, (w, h)).into_drawing_area(), charts).map_err(|e| plot_err(&png, e))?;
     std::fs::rename(&tmp_png, &png).map_err(files::io_err(&png))?;
     let mut text = String::new();
-    {
-        let root = SVGBackend::with_string(&mut text, (w, h)).into_drawing_area();
-        for (area, c) in root.split_evenly((charts.len().max(1), 1)).iter().zip(charts) {
-            draw(area, c).map_err(|e| plot_err(&svg, e))?;
-        }
-        root.present().map_err(|e| plot_err(&svg, e))?;
-    }
+    draw_stacked(SVGBackend::with_string(&mut text, (w, h)).into_drawing_area(), charts)
+        .map_err(|e| plot_err(&svg, e))?;
     files::write_atomic(&svg, text.as_bytes())
+}
+
+/// Draws `charts` stacked vertically on `root`, then presents it.
+fn draw_stacked<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, charts: &[Chart]) -> std::result::Result<(), String> {
+    for (area, c) in root.split_evenly((charts.len().max(1), 1)).iter().zip(charts) {
+        draw(area, c)?;
+    }
+    root.present().map_err(|e| e.to_string())
 }
 
 /// Segment boundaries of a rollout (where the segment changes).

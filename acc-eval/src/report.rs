@@ -187,12 +187,11 @@ pub fn read_trajectory(path: &Path) -> Result<Rollout> {
                 .and_then(|v| v.parse::<f32>().ok())
                 .ok_or_else(|| bad(format!("line {}: field {} is not a number", i + 2, j + 1)))
         };
-        let seg = match f.get(1) {
-            Some(&"easy") => 0,
-            Some(&"medium") => 1,
-            Some(&"difficult") => 2,
-            _ => return Err(bad(format!("line {}: unknown segment", i + 2))),
-        };
+        // The segment column holds the names `trajectory_csv` writes: easy, medium, difficult.
+        let seg = Segment::ALL[..3]
+            .iter()
+            .position(|s| f.get(1) == Some(&s.name()))
+            .ok_or_else(|| bad(format!("line {}: unknown segment", i + 2)))?;
         lengths[seg] += 1;
         records.push(acc_core::dynamics::StepRecord {
             v_lead: num(2)?,
