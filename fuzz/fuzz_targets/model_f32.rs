@@ -1,12 +1,6 @@
 //! The f32 model decoder, fixed-size and owned, on arbitrary bytes: never a panic.
+//! The check itself is `acc_tests::fuzz_checks::model_f32`, which CI replays on the corpus.
 #![no_main]
 use libfuzzer_sys::fuzz_target;
 
-fuzz_target!(|data: &[u8]| {
-    let mut m = Box::new(acc_core::policy::Mlp::<3, 16, 16, 1>::zeroed(0.0));
-    // As given (container checks), and sealed in a valid container (the payload decoder).
-    for bytes in [data.to_vec(), acc_core::model::seal(data)] {
-        let _ = m.decode_into(&bytes);
-        let _ = acc_core::policy::Weights::from_model_bytes(&bytes);
-    }
-});
+fuzz_target!(|data: &[u8]| acc_tests::fuzz_checks::model_f32(data));

@@ -2,6 +2,8 @@
 //! command-line tests live beside each binary (`acc-train/tests`, `acc-eval/tests`,
 //! `firmware-sim/tests`), where Cargo builds the binary for them (`CARGO_BIN_EXE_*`).
 
+pub mod fuzz_checks;
+
 use std::{
     path::{Path, PathBuf},
     process::{Command, Output},
