@@ -1,4 +1,4 @@
-//! The fixed-step car-following plant of SPEC 4.
+//! The fixed-step car-following plant (docs/SEMANTICS.md §4).
 //!
 //! State: ego speed `v`, gap `d`, previous acceleration `a_prev`, step index `k`. One step
 //! with policy output `u`:

@@ -73,7 +73,7 @@ pub enum CsvErrorKind {
     NonFinite,
     /// The value is a negative speed.
     Negative,
-    /// The file has fewer samples than one chunk (SPEC 3); `line` is the last line read.
+    /// The file has fewer samples than one chunk (docs/SEMANTICS.md §3); `line` is the last line read.
     TooShort {
         /// Samples found.
         found: usize,

@@ -2,16 +2,24 @@
 //!
 //! Everything that must give the same bits on a workstation and on a Cortex-M lives here:
 //!
-//! * [`dynamics`]: the fixed-step car-following plant (SPEC 4), an environment over a borrowed
+//! * [`dynamics`]: the fixed-step car-following plant, an environment over a borrowed
 //!   lead-speed profile;
-//! * [`reward`]: the reward and its distance-error term (SPEC 5);
+//! * [`reward`]: the reward and its distance-error term;
 //! * [`profile`]: the three lead-speed levels from a seed, chunking, the test sequence and the
-//!   profile CSV format (SPEC 2, 3);
-//! * [`metrics`]: streaming accumulators for every key of SPEC 9;
+//!   profile CSV format;
+//! * [`random`]: every random draw, from named ChaCha8 streams;
+//! * [`metrics`]: streaming accumulators for every metric of the evaluation;
 //! * [`policy`]: a fixed-size f32 MLP, the deterministic actor;
-//! * [`quant`]: its integer-only twin (int8 weights, int32 accumulators, integer tanh);
-//! * [`controller`]: sensor validation and the classical IDM / constant-time-headway baselines;
+//! * [`quant`]: its integer-only twin (int8 weights, int32 accumulators, integer tanh), the
+//!   calibration and quantiser that make it, and its file codec;
+//! * [`guard`]: the sensor guard, which validates and rebuilds the readings;
+//! * [`controller`]: the deployed control step (guard → quantised policy → saturation);
+//! * [`closed_loop`] and [`trace`]: that step in closed loop with the plant, and the trace hash
+//!   that host and target must agree on;
+//! * [`classical`]: the IDM and constant-time-headway baselines;
 //! * [`model`]: the versioned, CRC-checked, postcard-encoded model file.
+//!
+//! Section names in the docs ("Dynamics", "Reward", ...) are those of docs/SEMANTICS.md.
 //!
 //! Nothing here allocates on the control path, does IO or depends on a training framework.
 //! Transcendental functions come from [`libm`], never from `std`.
@@ -21,11 +29,11 @@
 //! Roll a toy proportional controller over the test sequence and read the safe-zone share:
 //!
 //! ```
-//! use acc_core::{dynamics::Env, metrics::SegmentedMetrics, profile::{self, TestSequence}};
+//! use acc_core::{dynamics::Env, metrics::SegmentedAccumulator, profile::{self, TestSequence}};
 //!
 //! let test = TestSequence::generate(0);
 //! let (mut env, mut obs) = Env::reset(test.as_slice()).unwrap();
-//! let mut metrics = SegmentedMetrics::new();
+//! let mut metrics = SegmentedAccumulator::new();
 //! loop {
 //!     let [v, v_lead, d] = obs;
 //!     let u = 0.5 * (v_lead - v) + 0.1 * (d - 17.5);
@@ -47,15 +55,20 @@
 #[cfg(feature = "alloc")]
 extern crate alloc;
 
+pub mod classical;
+pub mod closed_loop;
 pub mod controller;
 pub mod dynamics;
 mod error;
+pub mod guard;
 pub mod metrics;
 pub mod model;
 pub mod policy;
 pub mod profile;
 pub mod quant;
+pub mod random;
 pub mod reward;
+pub mod trace;
 
 pub use error::{CsvErrorKind, Error};
 

@@ -1,4 +1,4 @@
-//! Streaming metrics of SPEC 9, accumulated in `f64` without allocation.
+//! Streaming metrics (docs/SEMANTICS.md §9), accumulated in `f64` without allocation.
 //!
 //! Over the steps `k` of a segment, with `e_k = v_k - v_lead,k`:
 //!
@@ -201,19 +201,19 @@ impl fmt::Display for Segment {
 
 /// Metrics of the test sequence: one accumulator per level segment and one overall.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct SegmentedMetrics {
+pub struct SegmentedAccumulator {
     ends: [u64; 3],
     k: u64,
     segments: [Accumulator; 4],
 }
 
-impl Default for SegmentedMetrics {
+impl Default for SegmentedAccumulator {
     fn default() -> Self {
         Self::new()
     }
 }
 
-impl SegmentedMetrics {
+impl SegmentedAccumulator {
     /// For the generated test sequence: three segments of 1200 steps.
     pub const fn new() -> Self {
         Self::with_lengths([PROFILE_LEN; 3])
@@ -225,7 +225,7 @@ impl SegmentedMetrics {
         let e0 = lengths[0] as u64;
         let e1 = e0 + lengths[1] as u64;
         let e2 = e1 + lengths[2] as u64;
-        SegmentedMetrics { ends: [e0, e1, e2], k: 0, segments: [Accumulator::new(); 4] }
+        SegmentedAccumulator { ends: [e0, e1, e2], k: 0, segments: [Accumulator::new(); 4] }
     }
 
     /// The segment that step `k` (0-based) falls into.
@@ -340,7 +340,7 @@ mod tests {
 
     #[test]
     fn segment_boundaries() {
-        let mut m = SegmentedMetrics::with_lengths([2, 3, 1]);
+        let mut m = SegmentedAccumulator::with_lengths([2, 3, 1]);
         let mut segs = [Segment::Overall; 7];
         for (k, s) in segs.iter_mut().enumerate() {
             *s = m.push(rec(k as f32, 0.0, 10.0, 0.0, -(k as f32)));
@@ -355,7 +355,7 @@ mod tests {
         close(m.segment(Medium).finish().avg_reward, -3.0);
         close(m.overall().finish().avg_reward, -3.0);
 
-        let d = SegmentedMetrics::new();
+        let d = SegmentedAccumulator::new();
         assert_eq!(d.segment_of(1199), Easy);
         assert_eq!(d.segment_of(1200), Medium);
         assert_eq!(d.segment_of(2399), Medium);

@@ -1,4 +1,4 @@
-//! The model file: a versioned, checksummed container for a policy's weights (SPEC 8).
+//! The model file: a versioned, checksummed container for a policy's weights (docs/SEMANTICS.md §8).
 //!
 //! ```text
 //! offset  size  field

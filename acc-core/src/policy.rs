@@ -1,5 +1,5 @@
 //! The deterministic actor: a fixed-size f32 MLP, `IN → H1 → H2 → OUT`, ReLU hidden layers and
-//! an `action_scale · tanh` output (SPEC 7: `2·tanh(mean)`).
+//! an `action_scale · tanh` output (docs/SEMANTICS.md §7: `2·tanh(mean)`).
 
 use crate::{Error, model};
 
@@ -170,7 +170,7 @@ mod owned {
         pub activation: Activation,
     }
 
-    /// Owned, variably sized actor weights: the JSON interop layout of SPEC 10,
+    /// Owned, variably sized actor weights: the JSON interop layout of docs/SEMANTICS.md §10,
     /// `{"layers": [{"weight": [[out][in]], "bias": [..], "activation": ".."}], "action_scale": 2.0}`.
     #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
     pub struct Weights {

@@ -1,4 +1,4 @@
-//! Lead-vehicle speed profiles (SPEC 2) and how episodes are cut from them (SPEC 3).
+//! Lead-vehicle speed profiles (docs/SEMANTICS.md §2) and how episodes are cut from them (§3).
 //!
 //! | level | formula |
 //! |---|---|
@@ -15,9 +15,11 @@
 use core::fmt;
 
 use rand_chacha::ChaCha8Rng;
-use rand_core::{Rng, SeedableRng};
 
-use crate::{CsvErrorKind, Error};
+use crate::{
+    CsvErrorKind, Error,
+    random::{self, Gaussian},
+};
 
 /// Samples per level profile.
 pub const PROFILE_LEN: usize = 1200;
@@ -77,60 +79,10 @@ impl fmt::Display for Level {
     }
 }
 
-/// A standard-normal sampler that gives the same bits on every platform: Box–Muller in `f64`
-/// with `libm`, fed by 53-bit uniforms in `(0, 1]`.
-#[derive(Debug, Clone)]
-pub struct Gaussian<R> {
-    rng: R,
-    spare: Option<f64>,
-}
-
-impl<R: Rng> Gaussian<R> {
-    /// Wraps a generator.
-    pub fn new(rng: R) -> Self {
-        Gaussian { rng, spare: None }
-    }
-
-    /// Rebuilds a sampler from [`Gaussian::into_parts`].
-    pub fn from_parts(rng: R, spare: Option<f64>) -> Self {
-        Gaussian { rng, spare }
-    }
-
-    /// The generator and the cached second Box–Muller sample, for checkpoints.
-    pub fn into_parts(self) -> (R, Option<f64>) {
-        (self.rng, self.spare)
-    }
-
-    /// The underlying generator.
-    pub fn rng(&mut self) -> &mut R {
-        &mut self.rng
-    }
-
-    /// A uniform sample in `(0, 1]` with 53 bits of resolution.
-    fn uniform(&mut self) -> f64 {
-        ((self.rng.next_u64() >> 11) + 1) as f64 * (1.0 / (1u64 << 53) as f64)
-    }
-
-    /// The next standard-normal sample.
-    pub fn sample(&mut self) -> f64 {
-        if let Some(z) = self.spare.take() {
-            return z;
-        }
-        let u1 = self.uniform();
-        let u2 = self.uniform();
-        let r = libm::sqrt(-2.0 * libm::log(u1));
-        let theta = 2.0 * core::f64::consts::PI * u2;
-        self.spare = Some(r * libm::sin(theta));
-        r * libm::cos(theta)
-    }
-}
-
 /// The generator behind level `level` of profile seed `seed`: ChaCha8 seeded from `seed`, on
 /// the stream numbered by the level.
 pub fn level_rng(level: Level, seed: u64) -> ChaCha8Rng {
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    rng.set_stream(level.index() as u64);
-    rng
+    random::stream(seed, level.index() as u64)
 }
 
 /// Fills `out` with the profile of `level` for profile seed `seed`, `out[t]` for `t = 0..out.len()`.

@@ -1,4 +1,4 @@
-//! The reward of SPEC 5.
+//! The reward (docs/SEMANTICS.md §5).
 //!
 //! ```text
 //! r = -( |v - v_lead| + 3·DE(d) + 0.1·|jerk| + 0.05·|a| )

@@ -6,7 +6,9 @@ use std::{path::Path, sync::Once};
 
 use plotters::{coord::Shift, prelude::*};
 
-use crate::{Error, Result, files, rollout::Rollout};
+use acc_host::{files, profiles::LevelProfiles, rollout::Rollout, training_log};
+
+use crate::{Error, Result};
 
 const FONT: &str = "sans-serif";
 const SIZE: (u32, u32) = (1100, 420);
@@ -53,7 +55,7 @@ pub struct Chart {
 }
 
 fn plot_err(path: &Path, e: impl std::fmt::Display) -> Error {
-    Error::Io { path: path.into(), error: std::io::Error::other(e.to_string()) }
+    Error::Figure { path: path.into(), message: e.to_string() }
 }
 
 fn bounds(c: &Chart) -> ((f64, f64), (f64, f64)) {
@@ -135,7 +137,7 @@ pub fn write_panels(stem: &Path, charts: &[Chart]) -> Result<()> {
     let mut text = String::new();
     draw_stacked(SVGBackend::with_string(&mut text, (w, h)).into_drawing_area(), charts)
         .map_err(|e| plot_err(&svg, e))?;
-    files::write_atomic(&svg, text.as_bytes())
+    Ok(files::write_atomic(&svg, text.as_bytes())?)
 }
 
 /// Draws `charts` stacked vertically on `root`, then presents it.
@@ -214,26 +216,7 @@ pub fn write_eval_figures(dir: &Path, name: &str, r: &Rollout, training_log: Opt
 /// Reward over training from a run's `training_log.csv`: episode returns' rolling mean over
 /// `window` episodes, against the global step.
 pub fn training_reward_chart(log: &Path, window: usize) -> Result<Chart> {
-    let mut r = csv::Reader::from_path(log).map_err(|e| Error::Csv { path: log.into(), message: e.to_string() })?;
-    let headers = r.headers().map_err(|e| Error::Csv { path: log.into(), message: e.to_string() })?.clone();
-    let col = |name: &str| {
-        headers
-            .iter()
-            .position(|h| h == name)
-            .ok_or_else(|| Error::Csv { path: log.into(), message: format!("no `{name}` column") })
-    };
-    let (cs, cr) = (col("step")?, col("mean_reward")?);
-    let mut pts = Vec::new();
-    for rec in r.records() {
-        let rec = rec.map_err(|e| Error::Csv { path: log.into(), message: e.to_string() })?;
-        let num = |i: usize| {
-            rec.get(i).and_then(|v| v.parse::<f64>().ok()).ok_or_else(|| Error::Csv {
-                path: log.into(),
-                message: format!("line {}: not a number", rec.position().map_or(0, |p| p.line())),
-            })
-        };
-        pts.push((num(cs)?, num(cr)?));
-    }
+    let pts: Vec<(f64, f64)> = training_log::read(log)?.iter().map(|r| (r.step as f64, r.mean_reward)).collect();
     let mut rolling = Vec::with_capacity(pts.len());
     let mut sum = 0.0;
     for i in 0..pts.len() {
@@ -257,7 +240,7 @@ pub fn training_reward_chart(log: &Path, window: usize) -> Result<Chart> {
 }
 
 /// The three lead profiles.
-pub fn profiles_chart(p: &crate::profiles::LevelProfiles) -> Chart {
+pub fn profiles_chart(p: &LevelProfiles) -> Chart {
     Chart {
         title: format!("Lead-vehicle speed profiles ({})", p.source),
         x_label: "time step (s)".into(),

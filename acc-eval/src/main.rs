@@ -2,8 +2,9 @@
 
 use std::{path::PathBuf, process::ExitCode};
 
-use acc_core::controller::{Cth, Idm};
-use acc_eval::{compare, figures, files, policy::HostPolicy, profiles::LevelProfiles, report, rollout};
+use acc_core::classical::{Cth, Idm};
+use acc_eval::{compare, figures};
+use acc_host::{eval_files, files, policy::HostPolicy, profiles::LevelProfiles, rollout, run_dir};
 use anyhow::{Result, bail};
 use clap::{Parser, Subcommand, ValueEnum};
 
@@ -64,7 +65,7 @@ fn run(cli: Cli) -> Result<()> {
         Command::Run { model, controller, out, profiles, profile_seed } => {
             let profiles = LevelProfiles::from_args(profiles.as_deref(), profile_seed)?;
             let lead = profiles.test_sequence();
-            let training_log = model.as_ref().and_then(|m| m.parent()).map(|d| d.join("training_log.csv"));
+            let training_log = model.as_ref().and_then(|m| m.parent()).map(|d| d.join(run_dir::TRAINING_LOG));
             let (title, rollout) = match (model, controller) {
                 (Some(path), _) => {
                     let policy = HostPolicy::load(&path)?;
@@ -83,7 +84,7 @@ fn run(cli: Cli) -> Result<()> {
                 }
                 (None, None) => bail!("give --model or --controller"),
             };
-            let m = report::write_eval(&out, &format!("{title} on profiles {}", profiles.source), &rollout)?;
+            let m = eval_files::write_eval(&out, &format!("{title} on profiles {}", profiles.source), &rollout)?;
             figures::write_eval_figures(&out, &title, &rollout, training_log.as_deref())?;
             figures::write_chart(&out.join("profiles"), &figures::profiles_chart(&profiles))?;
             let o = &m.overall;
@@ -109,5 +110,5 @@ fn run(cli: Cli) -> Result<()> {
 }
 
 fn main() -> ExitCode {
-    acc_eval::cli::main(|cli: Cli| run(cli).map(|()| 0))
+    acc_host::cli::main(|cli: Cli| run(cli).map(|()| 0))
 }

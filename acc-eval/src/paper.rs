@@ -3,7 +3,7 @@
 
 use acc_core::metrics::Segment;
 
-/// Row labels, in the order of the values below (the first eleven rows of [`crate::report::ROWS`]).
+/// Row labels, in the order of the values below (the first eleven rows of [`acc_host::rows::ROWS`]).
 pub const LABELS: [&str; 11] = [
     "Avg. Reward",
     "MAE",

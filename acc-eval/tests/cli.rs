@@ -1,7 +1,7 @@
 //! `acc-eval` end to end: the files of an evaluation agree with each other, figures exist,
 //! `compare` gathers runs, bad input exits 2 with a message and leaves nothing behind.
 
-use acc_eval::report::SegmentMetrics;
+use acc_host::eval_files::EvalMetrics;
 use acc_tests::{assert_bad, fixture, recompute, run, text};
 
 const ACC_EVAL: &str = env!("CARGO_BIN_EXE_acc-eval");
@@ -15,7 +15,7 @@ fn eval_metrics_equal_metrics_recomputed_from_the_trajectory() {
     assert!(o.status.success(), "{}", text(&o));
     let header = std::fs::read_to_string(out.join("trajectory.csv")).unwrap().lines().next().unwrap().to_string();
     assert_eq!(header, "step,segment,v_lead,v_ego,distance,accel,jerk,reward");
-    let written = SegmentMetrics::read(&out.join("metrics.json")).unwrap();
+    let written = EvalMetrics::read(&out.join("metrics.json")).unwrap();
     assert_eq!(written, recompute(&out.join("trajectory.csv")));
     let json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("metrics.json")).unwrap()).unwrap();

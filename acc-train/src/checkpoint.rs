@@ -17,7 +17,9 @@ use burn::{
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use crate::{Error, Result, replay::ReplayBuffer, train::LogRow};
+use acc_host::{run_dir::RunDir, training_log::LogRow};
+
+use crate::{Error, Result, replay::ReplayBuffer};
 
 const MAGIC: &[u8; 4] = b"ACCK";
 const VERSION: u32 = 1;
@@ -130,14 +132,14 @@ fn file_name(step: u64) -> String {
 
 /// The checkpoint directory of a run.
 pub fn dir(run: &Path) -> PathBuf {
-    run.join("checkpoints")
+    RunDir::new(run).checkpoints()
 }
 
 /// Writes a checkpoint atomically and prunes all but the newest [`KEEP`].
 pub fn save(run: &Path, ck: &Checkpoint) -> Result<PathBuf> {
     let d = dir(run);
-    acc_eval::files::create_dir(&d)?;
-    let body = postcard::to_stdvec(ck).map_err(|e| Error::Record(e.to_string()))?;
+    acc_host::files::create_dir(&d)?;
+    let body = postcard::to_stdvec(ck).map_err(|e| Error::CheckpointEncoding(e.to_string()))?;
     let mut bytes = Vec::with_capacity(body.len() + 12);
     bytes.extend_from_slice(MAGIC);
     bytes.extend_from_slice(&VERSION.to_le_bytes());
@@ -145,7 +147,7 @@ pub fn save(run: &Path, ck: &Checkpoint) -> Result<PathBuf> {
     let crc = CRC.checksum(&bytes);
     bytes.extend_from_slice(&crc.to_le_bytes());
     let path = d.join(file_name(ck.step));
-    acc_eval::files::write_atomic(&path, &bytes)?;
+    acc_host::files::write_atomic(&path, &bytes)?;
     for old in list(run).into_iter().skip(KEEP) {
         let _ = std::fs::remove_file(old);
     }
@@ -181,7 +183,7 @@ pub fn list(run: &Path) -> Vec<PathBuf> {
 
 /// Reads and verifies one checkpoint file.
 pub fn load(path: &Path) -> Result<Checkpoint> {
-    let bytes = acc_eval::files::read(path)?;
+    let bytes = acc_host::files::read(path)?;
     let bad = |message: &str| Error::BadCheckpoint { path: path.into(), message: message.into() };
     if bytes.len() < 12 || &bytes[..4] != MAGIC {
         return Err(bad("not a checkpoint (too short or wrong magic)"));

@@ -1,44 +1,231 @@
-//! The resolved configuration of a training run: what `config.toml` in a run directory holds.
+//! The configuration of a training run: what `config.toml` in a run directory holds, and the
+//! command-line flags that override it.
+//!
+//! Each setting is written once, in a `settings!` block below: its rustdoc line (what it is,
+//! its unit), its type, its default. The block derives the struct, its `Default`, its TOML form
+//! and one `--flag` per setting whose help shows the doc line and the default. A run's settings
+//! are the defaults, then a `--config` file over them, then the flags over both.
+//!
+//! This module has no burn dependency: a config reads, validates and round-trips without the
+//! training engine (the `config_toml` fuzz target and `reproduce`'s up-front check use it so).
 
 use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
-use crate::{Error, Result, sac::SacConfig, schedule::Schedule};
+use crate::{Error, Result, schedule::Schedule};
 
-/// Everything that determines a training run.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct TrainConfig {
-    /// :param schedule: `curriculum`, `anti`, `baseline`, `mixed` or a phase list
-    /// (`easy:0.2,medium:0.3,difficult:0.5`).
-    pub schedule: String,
-    /// :param seed: seed of the run's generators (weights, exploration, minibatches, chunks).
-    pub seed: u64,
-    /// :param profile_seed: seed of the generated lead profiles (ignored with a profile directory).
-    pub profile_seed: u64,
-    /// :param steps: environment steps of the run.
-    pub steps: u64,
-    /// :param checkpoint_every: steps between checkpoints (taken at the next episode boundary).
-    pub checkpoint_every: u64,
-    /// :param profiles_dir: directory of profile CSVs used instead of generated profiles.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub profiles_dir: Option<String>,
-    /// The SAC hyperparameters.
-    pub sac: SacConfig,
+/// A value a setting can hold: how a flag's text is read and how a default is shown.
+pub trait SettingValue: Clone + Send + Sync + 'static {
+    /// Reads a flag's value.
+    fn parse_setting(text: &str) -> std::result::Result<Self, String>;
+    /// The value as `--help` shows it.
+    fn show_setting(&self) -> String;
 }
 
-impl Default for TrainConfig {
-    fn default() -> Self {
-        TrainConfig {
-            schedule: "curriculum".into(),
-            seed: 0,
-            profile_seed: 0,
-            steps: 100_000,
-            checkpoint_every: 10_000,
-            profiles_dir: None,
-            sac: SacConfig::new(),
+macro_rules! plain_setting_values {
+    ($($t:ty),*) => {$(
+        impl SettingValue for $t {
+            fn parse_setting(text: &str) -> std::result::Result<Self, String> {
+                text.trim().parse().map_err(|e| format!("`{text}`: {e}"))
+            }
+            fn show_setting(&self) -> String {
+                self.to_string()
+            }
         }
+    )*};
+}
+
+plain_setting_values!(u64, usize, f32, f64, String);
+
+impl SettingValue for Option<String> {
+    fn parse_setting(text: &str) -> std::result::Result<Self, String> {
+        Ok(Some(text.to_string()))
+    }
+    fn show_setting(&self) -> String {
+        self.clone().unwrap_or_else(|| "none".into())
+    }
+}
+
+/// One flag of a setting: `--field-name` (or the name given), its help the doc text and default.
+fn flag<T: SettingValue>(field: &'static str, name: Option<&'static str>, doc: &str, default: &T) -> clap::Arg {
+    let help = doc.split('\n').map(str::trim).collect::<Vec<_>>().join(" ");
+    clap::Arg::new(field)
+        .long(name.map_or_else(|| field.replace('_', "-"), str::to_string))
+        .value_name("VALUE")
+        .help(format!("{} [default: {}]", help.trim(), default.show_setting()))
+        .value_parser(|s: &str| T::parse_setting(s))
+}
+
+/// Defines a settings struct: each field with its doc lines, an optional `#[flag = "name"]`, an
+/// optional `#[serde(..)]`, its type and its default; at most one trailing `#[nested]` settings
+/// struct (a TOML table of its own).
+macro_rules! settings {
+    (
+        $(#[doc = $sdoc:literal])+
+        pub struct $name:ident {
+            $(
+                $(#[doc = $doc:literal])+
+                $(#[flag = $flag:literal])?
+                $(#[serde($($serde:tt)*)])?
+                pub $field:ident : $ty:ty = $default:expr,
+            )*
+            $(
+                #[nested]
+                $(#[doc = $ndoc:literal])+
+                pub $nfield:ident : $nty:ty,
+            )?
+        }
+    ) => {
+        $(#[doc = $sdoc])+
+        #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+        #[serde(deny_unknown_fields)]
+        pub struct $name {
+            $(
+                $(#[doc = $doc])+
+                $(#[serde($($serde)*)])?
+                pub $field: $ty,
+            )*
+            $(
+                $(#[doc = $ndoc])+
+                pub $nfield: $nty,
+            )?
+        }
+
+        impl Default for $name {
+            fn default() -> Self {
+                $name { $($field: $default,)* $($nfield: <$nty>::default(),)? }
+            }
+        }
+
+        impl $name {
+            /// Adds one flag per setting (nested settings included) to `cmd`.
+            pub fn flags(cmd: clap::Command) -> clap::Command {
+                let d = Self::default();
+                let cmd = cmd $(.arg(flag(stringify!($field), None $(.or(Some($flag)))?, concat!($($doc, "\n"),+), &d.$field)))*;
+                $(let cmd = <$nty>::flags(cmd);)?
+                cmd
+            }
+
+            /// Sets every setting whose flag is present in `m` (which [`Self::flags`] defined).
+            pub fn apply_flags(&mut self, m: &clap::ArgMatches) {
+                $(
+                    if let Ok(Some(v)) = m.try_get_one::<$ty>(stringify!($field)) {
+                        self.$field = v.clone();
+                    }
+                )*
+                $(self.$nfield.apply_flags(m);)?
+            }
+
+            /// `(key, doc)` of every setting, nested ones as `table.key`.
+            pub fn keys() -> Vec<(String, &'static str)> {
+                #[allow(unused_mut)]
+                let mut v = vec![$((stringify!($field).to_string(), concat!($($doc, "\n"),+))),*];
+                $(v.extend(<$nty>::keys().into_iter().map(|(k, d)| (format!("{}.{k}", stringify!($nfield)), d)));)?
+                v
+            }
+        }
+    };
+}
+
+settings! {
+    /// Hyperparameters of SAC. The defaults are stable-baselines3's, which the paper used.
+    pub struct SacConfig {
+        /// Width of the actor's first hidden layer (the deployed network), units.
+        pub actor_hidden1: usize = 256,
+        /// Width of the actor's second hidden layer, units.
+        pub actor_hidden2: usize = 256,
+        /// Width of each critic's first hidden layer, units.
+        pub critic_hidden1: usize = 256,
+        /// Width of each critic's second hidden layer, units.
+        pub critic_hidden2: usize = 256,
+        /// Adam learning rate of the actor, the critics and the entropy coefficient, per update.
+        pub learning_rate: f64 = 3e-4,
+        /// Adam's epsilon (PyTorch's default, which stable-baselines3 uses).
+        pub adam_epsilon: f32 = 1e-8,
+        /// Minibatch size of each gradient step, transitions.
+        pub batch_size: usize = 256,
+        /// Replay buffer capacity, transitions; the oldest are overwritten.
+        pub buffer_size: usize = 200_000,
+        /// Polyak coefficient of the target critics, `θ' ← τ θ + (1 − τ) θ'`, per update.
+        pub tau: f32 = 0.005,
+        /// Discount factor per step.
+        pub gamma: f32 = 0.99,
+        /// Environment steps of uniformly random actions before the first update.
+        pub learning_starts: u64 = 100,
+        /// Gradient steps per environment step.
+        pub gradient_steps: usize = 1,
+        /// Initial `log α` of the automatically tuned entropy coefficient.
+        pub init_log_ent_coef: f32 = 0.0,
+        /// Entropy target of the `α` update, nats (`−dim(action)`).
+        pub target_entropy: f32 = -1.0,
+        /// Lower clamp of the actor's log standard deviation.
+        pub log_std_min: f32 = -20.0,
+        /// Upper clamp of the actor's log standard deviation.
+        pub log_std_max: f32 = 2.0,
+        /// Scale of the environment action `action_scale · tanh(u)`, m/s².
+        pub action_scale: f32 = 2.0,
+    }
+}
+
+settings! {
+    /// Everything that determines a training run.
+    pub struct TrainConfig {
+        /// The schedule: `curriculum`, `anti`, `baseline`, `mixed` or a phase list such as
+        /// `easy:0.2,medium:0.3,difficult:0.5`.
+        pub schedule: String = "curriculum".into(),
+        /// Seed of the run's generators (weights, exploration, minibatches, chunk draws).
+        pub seed: u64 = 0,
+        /// Seed of the generated lead profiles (ignored with a profile directory).
+        pub profile_seed: u64 = 0,
+        /// Environment steps of the run.
+        pub steps: u64 = 100_000,
+        /// Environment steps between checkpoints (taken at the next episode boundary).
+        pub checkpoint_every: u64 = 10_000,
+        /// A directory of profile_easy.csv, profile_medium.csv, profile_difficult.csv used instead
+        /// of generated profiles.
+        #[flag = "profiles"]
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        pub profiles_dir: Option<String> = None,
+        #[nested]
+        /// The SAC hyperparameters.
+        pub sac: SacConfig,
+    }
+}
+
+impl SacConfig {
+    /// Checks the settings a run cannot work with.
+    pub fn validate(&self) -> Result<()> {
+        let bad = |m: &str| Err(Error::BadConfig(m.to_string()));
+        if [self.actor_hidden1, self.actor_hidden2, self.critic_hidden1, self.critic_hidden2].contains(&0) {
+            return bad("hidden layer widths must be at least 1");
+        }
+        if self.batch_size == 0 || self.buffer_size < self.batch_size {
+            return bad("batch_size must be at least 1 and at most buffer_size");
+        }
+        if !(self.learning_rate > 0.0 && self.learning_rate.is_finite()) {
+            return bad("learning_rate must be positive");
+        }
+        if !(0.0..=1.0).contains(&self.tau) || !(0.0..=1.0).contains(&self.gamma) {
+            return bad("tau and gamma must lie in [0, 1]");
+        }
+        let finite =
+            [self.adam_epsilon, self.init_log_ent_coef, self.target_entropy, self.log_std_min, self.log_std_max];
+        if !finite.iter().all(|v| v.is_finite()) || self.adam_epsilon < 0.0 {
+            return bad(
+                "adam_epsilon, init_log_ent_coef, target_entropy and the log-std bounds must be finite (adam_epsilon >= 0)",
+            );
+        }
+        let ordered = self.log_std_min.partial_cmp(&self.log_std_max) == Some(std::cmp::Ordering::Less);
+        if !ordered || self.action_scale.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
+            return bad("log_std_min must be below log_std_max and action_scale positive");
+        }
+        Ok(())
+    }
+
+    /// The same settings with every hidden layer of the actor and the critics `width` wide.
+    pub fn with_hidden(self, width: usize) -> Self {
+        SacConfig { actor_hidden1: width, actor_hidden2: width, critic_hidden1: width, critic_hidden2: width, ..self }
     }
 }
 
@@ -112,6 +299,37 @@ mod tests {
         assert!(TrainConfig::from_toml("seed = \"x\"").is_err());
     }
 
+    #[test]
+    fn the_toml_text_is_what_runs_have_always_written() {
+        // The model file's metadata embeds this text: a change would change every policy.accp.
+        let expected = "schedule = \"curriculum\"\nseed = 0\nprofile_seed = 0\nsteps = 100000\ncheckpoint_every = 10000\n\n\
+            [sac]\nactor_hidden1 = 256\nactor_hidden2 = 256\ncritic_hidden1 = 256\ncritic_hidden2 = 256\n\
+            learning_rate = 0.0003\nadam_epsilon = 0.00000001\nbatch_size = 256\nbuffer_size = 200000\ntau = 0.005\n\
+            gamma = 0.99\nlearning_starts = 100\ngradient_steps = 1\ninit_log_ent_coef = 0.0\ntarget_entropy = -1.0\n\
+            log_std_min = -20.0\nlog_std_max = 2.0\naction_scale = 2.0\n";
+        assert_eq!(TrainConfig::default().to_toml(), expected);
+    }
+
+    #[test]
+    fn every_setting_has_a_flag_with_its_doc_and_default() {
+        let cmd = TrainConfig::flags(clap::Command::new("t").allow_negative_numbers(true));
+        let keys = TrainConfig::keys();
+        assert_eq!(keys.len(), 6 + 17);
+        let m = cmd
+            .clone()
+            .try_get_matches_from(["t", "--tau", "0.01", "--seed", "7", "--target-entropy", "-2", "--profiles", "p"])
+            .unwrap();
+        let mut c = TrainConfig::default();
+        c.apply_flags(&m);
+        assert_eq!((c.sac.tau, c.seed, c.sac.target_entropy), (0.01, 7, -2.0));
+        assert_eq!(c.profiles_dir.as_deref(), Some("p"));
+        let help = cmd.clone().render_help().to_string();
+        assert!(help.contains("--learning-rate") && help.contains("[default: 0.0003]"), "{help}");
+        assert!(help.contains("Polyak coefficient"), "{help}");
+        let bad = cmd.try_get_matches_from(["t", "--batch-size", "many"]).unwrap_err().to_string();
+        assert!(bad.contains("many"), "{bad}");
+    }
+
     proptest::proptest! {
         #[test]
         fn config_reader_never_panics(text in ".{0,400}", key in "[a-z_]{1,12}", value in "[-0-9a-z.\"]{0,12}") {
@@ -130,7 +348,7 @@ mod tests {
 
     #[test]
     fn defaults_are_the_papers() {
-        let s = SacConfig::new();
+        let s = SacConfig::default();
         assert_eq!((s.actor_hidden1, s.actor_hidden2, s.critic_hidden1, s.critic_hidden2), (256, 256, 256, 256));
         assert_eq!((s.learning_rate, s.batch_size, s.buffer_size, s.tau, s.gamma), (3e-4, 256, 200_000, 0.005, 0.99));
         assert_eq!((s.learning_starts, s.init_log_ent_coef, s.target_entropy), (100, 0.0, -1.0));

@@ -1,5 +1,5 @@
 //! Export of the deterministic actor: burn's `Actor` → acc-core's [`Weights`] → model file, and
-//! the JSON interop format of SPEC 10 both ways.
+//! the JSON interop format (docs/SEMANTICS.md §10) both ways.
 
 use std::path::Path;
 

@@ -1,17 +1,29 @@
-//! Host SAC trainer for the ACC task on burn: the schedules of SPEC 6, the agent of SPEC 7, the
-//! training loop with checkpoints and resume, and export of the deterministic actor into
-//! acc-core's model file.
+//! Host SAC trainer for the ACC task on burn: the schedules (docs/SEMANTICS.md §6), the agent
+//! (§7), the training loop with checkpoints and resume, export of the deterministic actor into
+//! acc-core's model file, the throughput bench, and the `train` command line.
 //!
 //! burn types stay in this crate: [`export::actor_weights`] converts the actor into acc-core's
 //! own weight type (transposing burn's `[in, out]` layout to `[out][in]`).
+//!
+//! Without the default `engine` feature only [`config`], [`schedule`] and [`replay`] are built,
+//! with no burn at all: enough to read, validate and write a run's configuration (the config
+//! fuzz target and the tests of the other crates build this way).
 
-pub mod checkpoint;
 pub mod config;
-pub mod export;
 pub mod replay;
-pub mod reproduce;
-pub mod sac;
 pub mod schedule;
+
+#[cfg(feature = "engine")]
+pub mod bench;
+#[cfg(feature = "engine")]
+pub mod checkpoint;
+#[cfg(feature = "engine")]
+pub mod cli;
+#[cfg(feature = "engine")]
+pub mod export;
+#[cfg(feature = "engine")]
+pub mod sac;
+#[cfg(feature = "engine")]
 pub mod train;
 
 use std::path::PathBuf;
@@ -20,13 +32,13 @@ use std::path::PathBuf;
 #[non_exhaustive]
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
-    /// The schedule text is not a known schedule or a valid phase list.
+    /// The schedule text is not a known schedule or a valid phase list: what is wrong with it.
     #[error("bad schedule: {0}")]
     BadSchedule(String),
-    /// A setting is out of range.
+    /// A setting is out of range: which, and its allowed range.
     #[error("bad configuration: {0}")]
     BadConfig(String),
-    /// The configuration file does not parse.
+    /// The configuration file cannot be read or does not parse: the file and what TOML said.
     #[error("{path}: {message}")]
     ConfigFile {
         /// The file.
@@ -34,13 +46,16 @@ pub enum Error {
         /// What the TOML parser said.
         message: String,
     },
+    /// The command line is inconsistent (e.g. `--resume` without a directory): what is wrong.
+    #[error("{0}")]
+    Usage(String),
     /// The run directory exists and neither `--resume` nor `--force` was given.
     #[error("run directory {0} already exists: pass --resume to continue it or --force to start over")]
     RunExists(PathBuf),
-    /// `--resume` found no usable checkpoint.
+    /// `--resume` found no configuration to resume in this directory.
     #[error("no usable checkpoint in {0}")]
     NoCheckpoint(PathBuf),
-    /// A checkpoint is damaged.
+    /// A checkpoint is damaged or does not belong to the run: the file and what is wrong.
     #[error("checkpoint {path} is damaged: {message}")]
     BadCheckpoint {
         /// The file.
@@ -48,7 +63,7 @@ pub enum Error {
         /// What is wrong.
         message: String,
     },
-    /// Weights JSON does not describe a supported actor.
+    /// Weights JSON does not describe a supported actor: the file and what is wrong.
     #[error("{path}: {message}")]
     BadWeights {
         /// The file.
@@ -56,13 +71,16 @@ pub enum Error {
         /// What is wrong.
         message: String,
     },
-    /// burn could not (de)serialise an optimiser state.
+    /// burn could not serialise an optimiser's state into a checkpoint: what burn said.
     #[error("optimiser state: {0}")]
-    Record(String),
-    /// A file or model error from the evaluation side.
+    OptimiserState(String),
+    /// A checkpoint could not be encoded: what postcard said.
+    #[error("checkpoint encoding: {0}")]
+    CheckpointEncoding(String),
+    /// A file, profile or model error from the host plumbing.
     #[error(transparent)]
-    Eval(#[from] acc_eval::Error),
-    /// A model-format error.
+    Host(#[from] acc_host::Error),
+    /// A model-format or plant error from acc-core.
     #[error(transparent)]
     Core(#[from] acc_core::Error),
 }

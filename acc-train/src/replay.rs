@@ -1,37 +1,8 @@
 //! The replay buffer: flat, preallocated arrays, sampled uniformly with the run's generator.
 
-use rand_chacha::ChaCha8Rng;
+use acc_core::random;
 use rand_core::Rng;
 use serde::{Deserialize, Serialize};
-
-/// The standard-normal noise error of a run (Box–Muller over ChaCha8, as acc-core's profiles).
-pub type Normal = NormalF32;
-
-/// `f32` standard-normal samples from [`acc_core::profile::Gaussian`].
-#[derive(Debug, Clone)]
-pub struct NormalF32(pub acc_core::profile::Gaussian<ChaCha8Rng>);
-
-impl NormalF32 {
-    /// A sampler over `rng`.
-    pub fn new(rng: ChaCha8Rng) -> Self {
-        NormalF32(acc_core::profile::Gaussian::new(rng))
-    }
-
-    /// The next sample, rounded to `f32`.
-    pub fn sample(&mut self) -> f32 {
-        self.0.sample() as f32
-    }
-
-    /// A uniform `f32` in `[0, 1)` with 24 bits of resolution.
-    pub fn uniform(&mut self) -> f32 {
-        (self.0.rng().next_u64() >> 40) as f32 * (1.0 / (1u32 << 24) as f32)
-    }
-
-    /// A uniform index in `0..n` (Lemire's multiply-shift; `n > 0`).
-    pub fn index(&mut self, n: usize) -> usize {
-        ((self.0.rng().next_u64() as u128 * n as u128) >> 64) as usize
-    }
-}
 
 /// A minibatch, row-major.
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -131,13 +102,13 @@ impl ReplayBuffer {
     ///
     /// # Panics
     /// If the buffer is empty.
-    pub fn sample_into(&self, n: usize, rng: &mut NormalF32, batch: &mut Batch) {
+    pub fn sample_into(&self, n: usize, rng: &mut impl Rng, batch: &mut Batch) {
         assert!(self.len > 0, "sampling from an empty replay buffer");
         for v in [&mut batch.obs, &mut batch.actions, &mut batch.rewards, &mut batch.next_obs, &mut batch.terminated] {
             v.clear();
         }
         for _ in 0..n {
-            let i = rng.index(self.len);
+            let i = random::index(rng, self.len);
             batch.obs.extend_from_slice(&self.obs[3 * i..3 * i + 3]);
             batch.actions.push(self.actions[i]);
             batch.rewards.push(self.rewards[i]);
@@ -150,7 +121,6 @@ impl ReplayBuffer {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use rand_core::SeedableRng;
 
     #[test]
     fn ring_and_sampling() {
@@ -160,7 +130,7 @@ mod tests {
             b.push([x; 3], x, -x, [x + 1.0; 3], false, k == 4);
         }
         assert_eq!(b.len(), 3);
-        let mut rng = NormalF32::new(ChaCha8Rng::seed_from_u64(0));
+        let mut rng = random::stream(0, 0);
         let mut batch = Batch::default();
         b.sample_into(64, &mut rng, &mut batch);
         assert_eq!(batch.len(), 64);

@@ -8,109 +8,23 @@
 //! update) comes from the run's ChaCha streams on the host, so a run is reproducible bit for bit
 //! on one machine and burn's own RNG is never used.
 
+use acc_core::random::{self, Gaussian};
 use burn::{
-    config::Config,
     module::{Module, Param, ParamId},
     nn::Linear,
     optim::{AdamConfig, GradientsParams, ModuleOptimizer},
     tensor::{Device, Tensor, TensorData, activation::relu},
 };
 use rand_chacha::ChaCha8Rng;
-use rand_core::Rng;
 
-use crate::{Error, replay::Batch};
+use crate::{config::SacConfig, replay::Batch};
 
 /// `ln(sqrt(2π))`, the Gaussian log-density's constant.
 const HALF_LN_2PI: f32 = 0.918_938_5;
 /// Added inside `log(1 - tanh(u)²)` as stable-baselines3 does.
 const SQUASH_EPS: f32 = 1e-6;
 
-/// Hyperparameters of SAC. The defaults are stable-baselines3's, which the paper used.
-#[derive(Config, Debug, PartialEq)]
-pub struct SacConfig {
-    /// :param actor_hidden1: width of the actor's first hidden layer (the deployed network).
-    #[config(default = 256)]
-    pub actor_hidden1: usize,
-    /// :param actor_hidden2: width of the actor's second hidden layer.
-    #[config(default = 256)]
-    pub actor_hidden2: usize,
-    /// :param critic_hidden1: width of each critic's first hidden layer.
-    #[config(default = 256)]
-    pub critic_hidden1: usize,
-    /// :param critic_hidden2: width of each critic's second hidden layer.
-    #[config(default = 256)]
-    pub critic_hidden2: usize,
-    /// :param learning_rate: Adam learning rate for actor, critics and entropy coefficient.
-    #[config(default = 3e-4)]
-    pub learning_rate: f64,
-    /// :param adam_epsilon: Adam's epsilon (PyTorch's default, which stable-baselines3 uses).
-    #[config(default = 1e-8)]
-    pub adam_epsilon: f32,
-    /// :param batch_size: minibatch size of each gradient step.
-    #[config(default = 256)]
-    pub batch_size: usize,
-    /// :param buffer_size: replay buffer capacity (transitions); the oldest are overwritten.
-    #[config(default = 200000)]
-    pub buffer_size: usize,
-    /// :param tau: Polyak coefficient of the target critics, `θ' ← τ θ + (1 - τ) θ'`.
-    #[config(default = 0.005)]
-    pub tau: f32,
-    /// :param gamma: discount factor.
-    #[config(default = 0.99)]
-    pub gamma: f32,
-    /// :param learning_starts: steps of uniformly random actions before the first update.
-    #[config(default = 100)]
-    pub learning_starts: u64,
-    /// :param gradient_steps: gradient steps per environment step.
-    #[config(default = 1)]
-    pub gradient_steps: usize,
-    /// :param init_log_ent_coef: initial `log α` of the automatically tuned entropy coefficient.
-    #[config(default = 0.0)]
-    pub init_log_ent_coef: f32,
-    /// :param target_entropy: the entropy target of the `α` update (`-dim(action)`).
-    #[config(default = -1.0)]
-    pub target_entropy: f32,
-    /// :param log_std_min: lower clamp of the actor's log standard deviation.
-    #[config(default = -20.0)]
-    pub log_std_min: f32,
-    /// :param log_std_max: upper clamp of the actor's log standard deviation.
-    #[config(default = 2.0)]
-    pub log_std_max: f32,
-    /// :param action_scale: the environment action is `action_scale · tanh(u)` (m/s²).
-    #[config(default = 2.0)]
-    pub action_scale: f32,
-}
-
 impl SacConfig {
-    /// Checks the settings a run cannot work with.
-    pub fn validate(&self) -> Result<(), Error> {
-        let bad = |m: &str| Err(Error::BadConfig(m.to_string()));
-        if [self.actor_hidden1, self.actor_hidden2, self.critic_hidden1, self.critic_hidden2].contains(&0) {
-            return bad("hidden layer widths must be at least 1");
-        }
-        if self.batch_size == 0 || self.buffer_size < self.batch_size {
-            return bad("batch_size must be at least 1 and at most buffer_size");
-        }
-        if !(self.learning_rate > 0.0 && self.learning_rate.is_finite()) {
-            return bad("learning_rate must be positive");
-        }
-        if !(0.0..=1.0).contains(&self.tau) || !(0.0..=1.0).contains(&self.gamma) {
-            return bad("tau and gamma must lie in [0, 1]");
-        }
-        let finite =
-            [self.adam_epsilon, self.init_log_ent_coef, self.target_entropy, self.log_std_min, self.log_std_max];
-        if !finite.iter().all(|v| v.is_finite()) || self.adam_epsilon < 0.0 {
-            return bad(
-                "adam_epsilon, init_log_ent_coef, target_entropy and the log-std bounds must be finite (adam_epsilon >= 0)",
-            );
-        }
-        let ordered = self.log_std_min.partial_cmp(&self.log_std_max) == Some(std::cmp::Ordering::Less);
-        if !ordered || self.action_scale.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
-            return bad("log_std_min must be below log_std_max and action_scale positive");
-        }
-        Ok(())
-    }
-
     /// Builds the agent on `device` (an autodiff device), with weights drawn from `rng`.
     pub fn init(&self, device: &Device, rng: &mut ChaCha8Rng) -> Sac {
         let mut ids = IdGen(1);
@@ -139,63 +53,6 @@ impl SacConfig {
     }
 }
 
-/// One matrix product `[m, k] × [k, n]`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct Gemm {
-    /// Rows of the left factor and of the product.
-    pub m: usize,
-    /// The summed dimension.
-    pub k: usize,
-    /// Columns of the right factor and of the product.
-    pub n: usize,
-}
-
-impl Gemm {
-    /// Multiply-accumulates of the product, `m·k·n`.
-    pub fn macs(&self) -> u64 {
-        (self.m * self.k * self.n) as u64
-    }
-}
-
-impl SacConfig {
-    /// Every matrix product of one [`Sac::update`]: the forward passes of the actor, the critics and
-    /// the target critics, and the backward passes that the update needs (weight gradients of the
-    /// networks it trains, input gradients only where a gradient must flow further down). No
-    /// update can do less matrix work, so their time alone is the floor of an update's cost:
-    /// `acc-train bench` times them as the reference for its steps/s.
-    pub fn update_gemms(&self) -> Vec<Gemm> {
-        let b = self.batch_size;
-        let (obs, act) = (acc_core::OBS_DIM, acc_core::ACT_DIM);
-        let g = |m, k, n| Gemm { m, k, n };
-        let (a1, a2, c1, c2) = (self.actor_hidden1, self.actor_hidden2, self.critic_hidden1, self.critic_hidden2);
-        let actor = [g(b, obs, a1), g(b, a1, a2), g(b, a2, act), g(b, a2, act)];
-        let critic = [g(b, obs + act, c1), g(b, c1, c2), g(b, c2, 1)];
-        // The backward of `y = x W`: `dW = xᵀ dy` is `[in, b] × [b, out]`, `dx = dy Wᵀ` is `[b, out] × [out, in]`.
-        let dw = |l: &Gemm| g(l.k, b, l.n);
-        let dx = |l: &Gemm| g(b, l.n, l.k);
-        let mut v = Vec::new();
-        // 1. Target: the actor and both target critics, forward only.
-        v.extend(actor.iter().chain(&critic).chain(&critic));
-        // 2. Critic loss: both critics forward; back: every weight, every input but the first layer's.
-        v.extend(critic.iter().chain(&critic));
-        for _ in 0..2 {
-            for (i, l) in critic.iter().enumerate() {
-                v.push(dw(l));
-                v.extend((i > 0).then(|| dx(l)));
-            }
-        }
-        // 3. Actor loss: the actor and both frozen critics forward; back: the critics' inputs only
-        //    (down to the action), then the actor's weights and inputs above its first layer.
-        v.extend(actor.iter().chain(&critic).chain(&critic));
-        v.extend(critic.iter().chain(&critic).map(dx));
-        for (i, l) in actor.iter().enumerate() {
-            v.push(dw(l));
-            v.extend((i > 0).then(|| dx(l)));
-        }
-        v
-    }
-}
-
 /// Hands out deterministic parameter ids, so a checkpoint's optimiser state (keyed by id)
 /// matches the parameters of an agent rebuilt on resume.
 struct IdGen(u64);
@@ -211,7 +68,7 @@ impl IdGen {
 /// from the run's generator. burn's layout: `weight[in][out]`.
 fn linear(d_in: usize, d_out: usize, device: &Device, rng: &mut ChaCha8Rng, ids: &mut IdGen) -> Linear {
     let bound = 1.0 / (d_in as f32).sqrt();
-    let mut uniform = |n: usize| -> Vec<f32> { (0..n).map(|_| (2.0 * unit_f32(rng) - 1.0) * bound).collect() };
+    let mut uniform = |n: usize| -> Vec<f32> { (0..n).map(|_| (2.0 * random::unit_f32(rng) - 1.0) * bound).collect() };
     let w = uniform(d_in * d_out);
     let b = uniform(d_out);
     Linear {
@@ -224,11 +81,6 @@ fn linear(d_in: usize, d_out: usize, device: &Device, rng: &mut ChaCha8Rng, ids:
             Tensor::from_data(TensorData::new(b, [d_out]), device).require_grad(),
         )),
     }
-}
-
-/// A uniform `f32` in `[0, 1)` with 24 bits of resolution.
-pub fn unit_f32(rng: &mut ChaCha8Rng) -> f32 {
-    (rng.next_u32() >> 8) as f32 * (1.0 / (1u32 << 24) as f32)
 }
 
 /// The squashed-Gaussian actor: observation → two ReLU layers → mean and log-std heads.
@@ -409,13 +261,13 @@ impl Sac {
     }
 
     /// One gradient step on `batch`; `rng` supplies the reparameterisation noise.
-    pub fn update(&mut self, batch: &Batch, rng: &mut crate::replay::Normal) -> UpdateStats {
+    pub fn update(&mut self, batch: &Batch, rng: &mut Gaussian<ChaCha8Rng>) -> UpdateStats {
         let c = &self.config;
         let n = batch.len();
         let dev = &self.device;
         let inner = dev.clone().inner();
-        let noise = |rng: &mut crate::replay::Normal, device: &Device| {
-            host_tensor(&(0..n).map(|_| rng.sample()).collect::<Vec<_>>(), n, 1, device)
+        let noise = |rng: &mut Gaussian<ChaCha8Rng>, device: &Device| {
+            host_tensor(&(0..n).map(|_| rng.sample_f32()).collect::<Vec<_>>(), n, 1, device)
         };
         let obs = host_tensor(&batch.obs, n, 3, dev);
         let actions = host_tensor(&batch.actions, n, 1, dev);
@@ -589,8 +441,13 @@ mod tests {
     fn ent_coef_adam_step_by_hand() {
         // Adam's first step moves a parameter by -lr · g / (|g| + ε) ≈ -lr · sign(g).
         let d = device();
-        let cfg =
-            SacConfig::new().with_critic_hidden1(2).with_critic_hidden2(2).with_actor_hidden1(2).with_actor_hidden2(2);
+        let cfg = SacConfig {
+            critic_hidden1: 2,
+            critic_hidden2: 2,
+            actor_hidden1: 2,
+            actor_hidden2: 2,
+            ..SacConfig::default()
+        };
         let mut sac = cfg.init(&d, &mut ChaCha8Rng::seed_from_u64(0));
         let loss = ent_coef_loss(sac.ent.log_ent_coef.val(), t2(&[0.5, 0.5], &d), -1.0);
         // gradient = -mean(0.5 - 1) = 0.5 > 0, so log α goes down by lr
@@ -600,23 +457,15 @@ mod tests {
     }
 
     #[test]
-    fn update_gemms_count_the_papers_update_by_hand() {
-        // Per sample at 256×256: a forward pass is 3·256 + 256² + 2·256 MACs (actor) or
-        // 4·256 + 256² + 256 (critic); the critic loss's backward adds 256² + 256 over each forward,
-        // the actor's backward 2·256² + 7·256.
-        let (h, fa, fc) = (256u64, 3 * 256 + 256 * 256 + 2 * 256, 4 * 256 + 256 * 256 + 256);
-        let per_sample = (fa + 2 * fc) + (2 * fc + 2 * (fc + h * h + h)) + (fa + 2 * fc + 2 * fc + 2 * h * h + 7 * h);
-        let gemms = SacConfig::new().update_gemms();
-        assert_eq!(gemms.len(), 49);
-        assert_eq!(gemms.iter().map(Gemm::macs).sum::<u64>(), 256 * per_sample);
-        assert_eq!(256 * per_sample, 272_957_440);
-    }
-
-    #[test]
     fn polyak_by_hand() {
         let d = device();
-        let cfg =
-            SacConfig::new().with_critic_hidden1(3).with_critic_hidden2(2).with_actor_hidden1(2).with_actor_hidden2(2);
+        let cfg = SacConfig {
+            critic_hidden1: 3,
+            critic_hidden2: 2,
+            actor_hidden1: 2,
+            actor_hidden2: 2,
+            ..SacConfig::default()
+        };
         let a = cfg.init(&d, &mut ChaCha8Rng::seed_from_u64(1));
         let b = cfg.init(&d, &mut ChaCha8Rng::seed_from_u64(2));
         let mixed = polyak(a.critic.valid(), &b.critic.valid(), 0.25);
@@ -632,8 +481,13 @@ mod tests {
     #[test]
     fn actor_loss_leaves_critic_weights_without_gradient() {
         let d = device();
-        let cfg =
-            SacConfig::new().with_critic_hidden1(4).with_critic_hidden2(4).with_actor_hidden1(4).with_actor_hidden2(4);
+        let cfg = SacConfig {
+            critic_hidden1: 4,
+            critic_hidden2: 4,
+            actor_hidden1: 4,
+            actor_hidden2: 4,
+            ..SacConfig::default()
+        };
         let sac = cfg.init(&d, &mut ChaCha8Rng::seed_from_u64(3));
         let obs = host_tensor(&[10.0, 10.0, 17.5, 9.0, 11.0, 20.0], 2, 3, &d);
         let (mean, log_std) = sac.actor.forward(obs.clone(), -20.0, 2.0);

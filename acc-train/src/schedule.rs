@@ -1,4 +1,4 @@
-//! Training schedules (SPEC 6): which level an episode trains on, chosen at its reset from
+//! Training schedules (docs/SEMANTICS.md §6): which level an episode trains on, chosen at its reset from
 //! the global step count `s`.
 //!
 //! | schedule | `s < T/3` | `T/3 ≤ s < 2T/3` | `s ≥ 2T/3` |

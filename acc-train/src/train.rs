@@ -7,53 +7,26 @@ use acc_core::{
     dynamics::Env,
     model::Metadata,
     profile::{self, Level},
+    random::{self, Gaussian},
 };
-use acc_eval::{files, profiles::LevelProfiles};
+use acc_host::{
+    files,
+    profiles::LevelProfiles,
+    run_dir::RunDir,
+    training_log::{self, LogRow},
+};
 use burn::tensor::Device;
 use indicatif::ProgressBar;
 use rand_chacha::ChaCha8Rng;
-use rand_core::{Rng, SeedableRng};
-use serde::{Deserialize, Serialize};
 
 use crate::{
     Error, Result,
     checkpoint::{self, Checkpoint},
     config::TrainConfig,
     export,
-    replay::{Batch, NormalF32, ReplayBuffer},
+    replay::{Batch, ReplayBuffer},
     sac::{Sac, UpdateStats},
 };
-
-/// Files of a run directory.
-pub mod files_of {
-    /// The exported actor (f32 model file).
-    pub const POLICY: &str = "policy.accp";
-    /// The resolved configuration.
-    pub const CONFIG: &str = "config.toml";
-    /// One row per episode.
-    pub const LOG: &str = "training_log.csv";
-}
-
-/// One row of `training_log.csv`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct LogRow {
-    /// Global step at the episode's end.
-    pub step: u64,
-    /// 0-based episode number.
-    pub episode: u64,
-    /// The episode's level.
-    pub level: Level,
-    /// Sum of the episode's rewards.
-    pub episode_return: f64,
-    /// Mean step reward of the episode.
-    pub mean_reward: f64,
-    /// Mean critic loss over the episode's gradient steps (empty before learning starts).
-    pub critic_loss: Option<f64>,
-    /// Mean actor loss.
-    pub actor_loss: Option<f64>,
-    /// Mean entropy coefficient.
-    pub ent_coef: Option<f64>,
-}
 
 /// How an existing run directory is treated.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -74,12 +47,6 @@ mod stream {
     pub const UPDATE: u64 = 3;
 }
 
-fn rng(seed: u64, stream: u64) -> ChaCha8Rng {
-    let mut r = ChaCha8Rng::seed_from_u64(seed);
-    r.set_stream(stream);
-    r
-}
-
 /// What a finished run produced.
 #[derive(Debug)]
 pub struct Outcome {
@@ -95,7 +62,8 @@ pub struct Outcome {
 
 /// Prepares `dir` for `mode` and returns the configuration to run (on resume: the run's own).
 pub fn prepare(dir: &Path, cfg: &TrainConfig, mode: Mode) -> Result<TrainConfig> {
-    let config_path = dir.join(files_of::CONFIG);
+    let run = RunDir::new(dir);
+    let config_path = run.config();
     let non_empty = std::fs::read_dir(dir).map(|mut d| d.next().is_some()).unwrap_or(false);
     match mode {
         Mode::Resume => {
@@ -112,10 +80,10 @@ pub fn prepare(dir: &Path, cfg: &TrainConfig, mode: Mode) -> Result<TrainConfig>
                 if mode == Mode::New {
                     return Err(Error::RunExists(dir.into()));
                 }
-                for f in [files_of::POLICY, files_of::CONFIG, files_of::LOG] {
-                    let _ = std::fs::remove_file(dir.join(f));
+                for f in [run.policy(), run.config(), run.training_log()] {
+                    let _ = std::fs::remove_file(f);
                 }
-                let _ = std::fs::remove_dir_all(checkpoint::dir(dir));
+                let _ = std::fs::remove_dir_all(run.checkpoints());
             }
             files::create_dir(dir)?;
             files::write_atomic(&config_path, cfg.to_toml().as_bytes())?;
@@ -135,22 +103,22 @@ struct State {
     episode: u64,
     sac: Sac,
     env_rng: ChaCha8Rng,
-    act_rng: NormalF32,
-    update_rng: NormalF32,
+    act_rng: Gaussian<ChaCha8Rng>,
+    update_rng: Gaussian<ChaCha8Rng>,
     buffer: ReplayBuffer,
     log: Vec<LogRow>,
 }
 
 impl State {
     fn fresh(cfg: &TrainConfig, device: &Device) -> Self {
-        let sac = cfg.sac.init(device, &mut rng(cfg.seed, stream::INIT));
+        let sac = cfg.sac.init(device, &mut random::stream(cfg.seed, stream::INIT));
         State {
             step: 0,
             episode: 0,
             sac,
-            env_rng: rng(cfg.seed, stream::ENV),
-            act_rng: NormalF32::new(rng(cfg.seed, stream::ACT)),
-            update_rng: NormalF32::new(rng(cfg.seed, stream::UPDATE)),
+            env_rng: random::stream(cfg.seed, stream::ENV),
+            act_rng: Gaussian::new(random::stream(cfg.seed, stream::ACT)),
+            update_rng: Gaussian::new(random::stream(cfg.seed, stream::UPDATE)),
             buffer: ReplayBuffer::new(cfg.sac.buffer_size),
             log: Vec::new(),
         }
@@ -158,7 +126,7 @@ impl State {
 
     fn to_checkpoint(&self, cfg: &TrainConfig) -> Result<Checkpoint> {
         let opt = |o: &burn::optim::ModuleOptimizer| {
-            o.into_bytes().map(checkpoint::bytes_vec).map_err(|e| Error::Record(format!("{e:?}")))
+            o.into_bytes().map(checkpoint::bytes_vec).map_err(|e| Error::OptimiserState(format!("{e:?}")))
         };
         Ok(Checkpoint {
             step: self.step,
@@ -172,8 +140,8 @@ impl State {
             critic_opt: opt(&self.sac.critic_opt)?,
             ent_opt: opt(&self.sac.ent_opt)?,
             env_rng: self.env_rng.clone(),
-            act_rng: self.act_rng.0.clone().into_parts(),
-            update_rng: self.update_rng.0.clone().into_parts(),
+            act_rng: self.act_rng.clone().into_parts(),
+            update_rng: self.update_rng.clone().into_parts(),
             buffer: self.buffer.clone(),
             log: self.log.clone(),
         })
@@ -202,8 +170,8 @@ impl State {
         s.step = ck.step;
         s.episode = ck.episode;
         s.env_rng = ck.env_rng;
-        s.act_rng = NormalF32(acc_core::profile::Gaussian::from_parts(ck.act_rng.0, ck.act_rng.1));
-        s.update_rng = NormalF32(acc_core::profile::Gaussian::from_parts(ck.update_rng.0, ck.update_rng.1));
+        s.act_rng = Gaussian::from_parts(ck.act_rng.0, ck.act_rng.1);
+        s.update_rng = Gaussian::from_parts(ck.update_rng.0, ck.update_rng.1);
         s.buffer = ck.buffer;
         s.log = ck.log;
         Ok(s)
@@ -308,8 +276,7 @@ pub fn train(dir: &Path, cfg: &TrainConfig, mode: Mode, device: &Device, obs: &m
 
     while s.step < total {
         // Reset: the schedule names the level, a chunk of it is drawn uniformly.
-        let uniform =
-            if schedule.is_random() { (s.env_rng.next_u64() >> 11) as f64 / (1u64 << 53) as f64 } else { 0.0 };
+        let uniform = if schedule.is_random() { random::unit_f64(&mut s.env_rng) } else { 0.0 };
         let level = schedule.level_at(s.step, total, uniform);
         if !schedule.is_random() && last_level != Some(level) {
             obs.on_phase(s.step, level);
@@ -317,7 +284,7 @@ pub fn train(dir: &Path, cfg: &TrainConfig, mode: Mode, device: &Device, obs: &m
         last_level = Some(level);
         let lead_profile = profiles.level(level);
         let n_chunks = profile::chunk_count(lead_profile.len());
-        let idx = ((s.env_rng.next_u64() as u128 * n_chunks as u128) >> 64) as usize;
+        let idx = random::index(&mut s.env_rng, n_chunks);
         let lead = profile::chunk(lead_profile, idx).ok_or(acc_core::Error::EmptyProfile)?;
         let (mut env, mut o) = Env::reset(lead)?;
 
@@ -325,9 +292,9 @@ pub fn train(dir: &Path, cfg: &TrainConfig, mode: Mode, device: &Device, obs: &m
         let mut sums = [0.0f64; 3];
         loop {
             let a_unit = if s.step < cfg.sac.learning_starts {
-                2.0 * s.act_rng.uniform() - 1.0
+                2.0 * random::unit_f32_of_u64(s.act_rng.rng()) - 1.0
             } else {
-                s.sac.act(o, s.act_rng.sample())
+                s.sac.act(o, s.act_rng.sample_f32())
             };
             let st = env.step(scale * a_unit)?;
             s.buffer.push(o, a_unit, st.reward, st.observation, false, st.truncated);
@@ -337,7 +304,7 @@ pub fn train(dir: &Path, cfg: &TrainConfig, mode: Mode, device: &Device, obs: &m
             n += 1;
             if s.step > cfg.sac.learning_starts {
                 for _ in 0..cfg.sac.gradient_steps {
-                    s.buffer.sample_into(cfg.sac.batch_size, &mut s.update_rng, &mut batch);
+                    s.buffer.sample_into(cfg.sac.batch_size, s.update_rng.rng(), &mut batch);
                     let UpdateStats { critic_loss, actor_loss, ent_coef, .. } = s.sac.update(&batch, &mut s.update_rng);
                     sums[0] += critic_loss as f64;
                     sums[1] += actor_loss as f64;
@@ -367,7 +334,7 @@ pub fn train(dir: &Path, cfg: &TrainConfig, mode: Mode, device: &Device, obs: &m
 
         if s.step >= next_checkpoint && s.step < total {
             let path = checkpoint::save(dir, &s.to_checkpoint(&cfg)?)?;
-            write_log(dir, &s.log)?;
+            training_log::write(&RunDir::new(dir).training_log(), &s.log)?;
             obs.message(&format!("checkpoint {}", path.display()));
             next_checkpoint = (s.step / cfg.checkpoint_every + 1) * cfg.checkpoint_every;
         }
@@ -384,28 +351,7 @@ pub fn train(dir: &Path, cfg: &TrainConfig, mode: Mode, device: &Device, obs: &m
         config: &config_toml,
     };
     let policy = weights.to_model_bytes(&meta)?;
-    write_log(dir, &s.log)?;
-    files::write_atomic(&dir.join(files_of::POLICY), &policy)?;
+    training_log::write(&RunDir::new(dir).training_log(), &s.log)?;
+    files::write_atomic(&RunDir::new(dir).policy(), &policy)?;
     Ok(Outcome { dir: dir.into(), policy, log: s.log, resumed_from })
-}
-
-/// Writes `training_log.csv` atomically.
-pub fn write_log(dir: &Path, log: &[LogRow]) -> Result<()> {
-    let mut w = csv::Writer::from_writer(Vec::new());
-    for row in log {
-        w.serialize(row).map_err(|e| Error::Record(e.to_string()))?;
-    }
-    let bytes = w.into_inner().map_err(|e| Error::Record(e.to_string()))?;
-    files::write_atomic(&dir.join(files_of::LOG), &bytes)?;
-    Ok(())
-}
-
-/// Reads a run's `training_log.csv`.
-pub fn read_log(dir: &Path) -> Result<Vec<LogRow>> {
-    let path = dir.join(files_of::LOG);
-    let mut r = csv::Reader::from_path(&path)
-        .map_err(|e| acc_eval::Error::Csv { path: path.clone(), message: e.to_string() })?;
-    r.deserialize()
-        .map(|row| row.map_err(|e| acc_eval::Error::Csv { path: path.clone(), message: e.to_string() }.into()))
-        .collect()
 }

@@ -172,17 +172,6 @@ fn acc_train_rejects_bad_input_cleanly() {
         "three layers",
     );
     assert!(!m.exists());
-    // reproduce reads its training arguments before it trains anything.
-    let rep = dir.path().join("rep");
-    let reproduce = |extra: &[&str]| {
-        let mut args = vec!["reproduce", "--out", rep.to_str().unwrap(), "--steps", "150", "--"];
-        args.extend_from_slice(extra);
-        run(ACC_TRAIN, &args)
-    };
-    assert_bad(&reproduce(&["--actor-hidden", "100,100"]), "3→100→100→1 would train but could not be evaluated");
-    assert_bad(&reproduce(&["--tau", "7"]), "tau");
-    assert_bad(&reproduce(&["--actor-hiden", "64,64"]), "--actor-hiden");
-    assert!(!rep.exists(), "reproduce wrote {} before rejecting its arguments", rep.display());
 }
 
 #[test]
@@ -241,60 +230,6 @@ fn killed_at_random_points_including_checkpoint_writes_ends_with_the_same_bytes(
 }
 
 #[test]
-fn reproduce_end_to_end_on_tiny_runs() {
-    let dir = tempfile::tempdir().unwrap();
-    let out = dir.path().join("paper");
-    let mut args = vec![
-        "reproduce",
-        "--out",
-        out.to_str().unwrap(),
-        "--steps",
-        "200",
-        "--schedules",
-        "curriculum,anti",
-        "--seeds",
-        "0..2",
-        "--",
-    ];
-    args.extend_from_slice(&TINY[..6]);
-    // a shard trains only its slice and writes no report
-    let o = run(ACC_TRAIN, &[&args[..5], &["--shard", "0/2"], &args[5..]].concat());
-    assert!(o.status.success(), "{}", text(&o));
-    assert!(out.join("curriculum-s0/policy.accp").exists() && !out.join("curriculum-s1/policy.accp").exists());
-    assert!(!out.join("REPORT.md").exists());
-    // the unsharded call trains the rest, keeps what exists, and reports
-    let o = run(ACC_TRAIN, &args);
-    assert!(o.status.success(), "{}", text(&o));
-    assert!(text(&o).contains("already trained, kept"), "{}", text(&o));
-    let report = std::fs::read_to_string(out.join("REPORT.md")).unwrap();
-    for needle in [
-        "Table I",
-        "Table IV",
-        "Beside the paper",
-        "Float vs fixed",
-        "Reading",
-        "IQM",
-        "cth",
-        "idm",
-        "combined_distance.png",
-    ] {
-        assert!(report.contains(needle), "{needle} missing from REPORT.md");
-    }
-    for f in [
-        "curriculum-s1/eval/metrics.json",
-        "anti-s0/policy.q8.accp",
-        "anti-s0/firmware/metrics.json",
-        "anti-s0/eval/distance.png",
-        "anti-s0/eval/training_reward.png",
-        "combined_distance.png",
-        "profiles/profile_easy.csv",
-        "controllers/cth/eval/metrics.json",
-    ] {
-        assert!(out.join(f).exists(), "{f} missing");
-    }
-}
-
-#[test]
 fn unwritable_output_is_a_clean_error() {
     let dir = tempfile::tempdir().unwrap();
     let file = dir.path().join("a-file");
@@ -327,6 +262,6 @@ fn bench_prints_steps_per_second_beside_its_gemm_reference() {
         row.split_whitespace().skip(1).map(|f| f.trim_end_matches(['M', '%']).parse().unwrap()).collect();
     assert_eq!(numbers.len(), 8, "{row}");
     assert!(numbers.iter().all(|v| v.is_finite() && *v > 0.0), "{row}");
-    // The MACs of one update at 8×8, batch 256, as SacConfig::update_gemms counts them.
+    // The MACs of one update at 8×8, batch 256, as bench::update_gemms counts them.
     assert_eq!(numbers[3], 0.4, "{row}");
 }

@@ -6,16 +6,21 @@ use std::{env, fmt::Write as _, fs, path::PathBuf};
 use acc_core::{
     model,
     profile::TestSequence,
-    quant::{self, QDense, QMlp, Requant},
+    quant::{QDense, QMlp, Requant},
 };
 
 fn requants(r: &[Requant]) -> String {
-    let items: Vec<String> = r.iter().map(|r| format!("Requant {{ multiplier: {}, shift: {} }}", r.multiplier, r.shift)).collect();
+    let items: Vec<String> =
+        r.iter().map(|r| format!("Requant {{ multiplier: {}, shift: {} }}", r.multiplier, r.shift)).collect();
     format!("[{}]", items.join(", "))
 }
 
 fn dense<const I: usize, const O: usize>(d: &QDense<I, O>) -> String {
-    let rows: Vec<String> = d.weight.iter().map(|r| format!("[{}]", r.iter().map(|w| w.to_string()).collect::<Vec<_>>().join(","))).collect();
+    let rows: Vec<String> = d
+        .weight
+        .iter()
+        .map(|r| format!("[{}]", r.iter().map(|w| w.to_string()).collect::<Vec<_>>().join(",")))
+        .collect();
     format!(
         "QDense {{ weight: [{}], bias: [{}], requant: {} }}",
         rows.join(",\n"),
@@ -27,7 +32,7 @@ fn dense<const I: usize, const O: usize>(d: &QDense<I, O>) -> String {
 fn emit<const H1: usize, const H2: usize>(bytes: &[u8], lead: &[f32], out: &mut String) {
     let mut q = Box::new(QMlp::<3, H1, H2, 1>::zeroed());
     q.decode_into(bytes).expect("a quantised model file");
-    let expected = quant::closed_loop(&q, lead, [1200; 3], |_, o| o, |_, _| {}).expect("host loop");
+    let expected = acc_core::closed_loop::closed_loop(&q, lead, [1200; 3], |_, o| o, |_, _| {}).expect("host loop");
     let _ = writeln!(out, "pub const H1: usize = {H1};\npub const H2: usize = {H2};");
     let _ = writeln!(out, "pub const EXPECTED_HASH: u64 = 0x{:016x};", expected.hash.0);
     let _ = writeln!(
@@ -43,7 +48,9 @@ fn emit<const H1: usize, const H2: usize>(bytes: &[u8], lead: &[f32], out: &mut 
 
 fn main() {
     let manifest = PathBuf::from(env::var("CARGO_MANIFEST_DIR").unwrap());
-    let model_path = env::var("ACC_MODEL").map(PathBuf::from).unwrap_or_else(|_| manifest.join("../../tests/fixtures/golden-16x16.q8.accp"));
+    let model_path = env::var("ACC_MODEL")
+        .map(PathBuf::from)
+        .unwrap_or_else(|_| manifest.join("../../tests/fixtures/golden-16x16.q8.accp"));
     println!("cargo:rerun-if-env-changed=ACC_MODEL");
     println!("cargo:rerun-if-env-changed=ACC_BENCH_STEPS");
     println!("cargo:rerun-if-changed={}", model_path.display());
@@ -62,7 +69,10 @@ fn main() {
         other => panic!("no firmware build for hidden widths {other:?}"),
     }
     let bench: usize = env::var("ACC_BENCH_STEPS").ok().and_then(|v| v.parse().ok()).unwrap_or(0);
-    let _ = writeln!(out, "/// Control steps of the instruction-count build (0: the normal image).\npub const BENCH_STEPS: usize = {bench};");
+    let _ = writeln!(
+        out,
+        "/// Control steps of the instruction-count build (0: the normal image).\npub const BENCH_STEPS: usize = {bench};"
+    );
     let bits: Vec<String> = lead.iter().map(|v| format!("f32::from_bits(0x{:08x})", v.to_bits())).collect();
     let _ = writeln!(out, "pub static LEAD: [f32; {}] = [{}];", lead.len(), bits.join(","));
     let out_dir = PathBuf::from(env::var("OUT_DIR").unwrap());

@@ -1,7 +1,7 @@
 //! Collision rate per fault kind and channel: one 15-step fault at 20 start times spread over
 //! the test sequence. `cargo run --release -p firmware-sim --example fault_matrix [Q.accp]`.
 
-use acc_eval::profiles::LevelProfiles;
+use acc_host::profiles::LevelProfiles;
 use firmware_sim::{
     QPolicy,
     faults::{Fault, FaultKind, apply},

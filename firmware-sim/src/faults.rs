@@ -4,12 +4,11 @@
 
 use std::panic::{AssertUnwindSafe, catch_unwind};
 
-use acc_core::metrics::Metrics;
-use acc_eval::{Result, profiles::LevelProfiles};
+use acc_core::{metrics::Metrics, random};
+use acc_host::profiles::LevelProfiles;
 use rand_chacha::ChaCha8Rng;
-use rand_core::{Rng, SeedableRng};
 
-use crate::QPolicy;
+use crate::{QPolicy, Result};
 
 /// A kind of sensor fault.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -46,7 +45,7 @@ impl FaultKind {
 /// One injected fault.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Fault {
-    /// Channel: 0 ego speed, 1 lead speed, 2 gap.
+    /// Channel: [`acc_core::guard::EGO`], [`acc_core::guard::LEAD`] or [`acc_core::guard::GAP`].
     pub channel: usize,
     /// What happens to it.
     pub kind: FaultKind,
@@ -59,7 +58,7 @@ pub struct Fault {
 /// Draws `1..=max_faults` faults for an episode of `n` steps, durations `1..=max_duration`
 /// (dropouts longer: up to 5×).
 pub fn draw_faults(rng: &mut ChaCha8Rng, n: usize, max_faults: usize, max_duration: usize) -> Vec<Fault> {
-    let mut pick = |m: usize| ((rng.next_u64() as u128 * m as u128) >> 64) as usize;
+    let mut pick = |m: usize| random::index(rng, m);
     let count = 1 + pick(max_faults);
     (0..count)
         .map(|_| {
@@ -125,7 +124,8 @@ pub struct CampaignReport {
 pub fn campaign(q: &QPolicy, profiles: &LevelProfiles, episodes: usize, seed: u64) -> Result<CampaignReport> {
     let lead = profiles.test_sequence();
     let clean = q.closed_loop(&lead, profiles.lengths(), |_, o| o, |_, _| {})?.metrics.overall().finish();
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    // Stream 0 of the seed: what `ChaCha8Rng::seed_from_u64(seed)` gives.
+    let mut rng = random::stream(seed, 0);
     let mut rep = CampaignReport { episodes, clean, min_safe_zone_pct: 100.0, ..Default::default() };
     let mut safe_sum = 0.0;
     for _ in 0..episodes {

@@ -3,14 +3,15 @@
 
 use std::{path::PathBuf, process::ExitCode};
 
-use acc_core::{
-    metrics::{Metrics, Segment},
-    model::{self, Metadata},
-};
-use acc_eval::{files, policy::HostPolicy, profiles::LevelProfiles, report, rollout};
+use acc_core::model::{self, Metadata};
+use acc_host::{eval_files, files, policy::HostPolicy, profiles::LevelProfiles};
 use anyhow::{Context, Result};
 use clap::{Args, Parser, Subcommand};
-use firmware_sim::{QPolicy, quantize_policy, run_firmware};
+use firmware_sim::{
+    QPolicy,
+    check::{self, Tolerances},
+    quantize_policy, run_firmware,
+};
 
 #[derive(Parser)]
 #[command(
@@ -75,13 +76,13 @@ enum Command {
         #[command(flatten)]
         profiles: ProfileArgs,
         /// Largest allowed safe-zone difference (percentage points), any segment.
-        #[arg(long, default_value_t = 0.5)]
+        #[arg(long, default_value_t = Tolerances::default().safe_zone_pct)]
         safe_zone_tol: f64,
         /// Largest allowed MAE difference (m/s), any segment.
-        #[arg(long, default_value_t = 0.05)]
+        #[arg(long, default_value_t = Tolerances::default().mae)]
         mae_tol: f64,
         /// Largest allowed per-step action difference on the float trajectory's observations (m/s²).
-        #[arg(long, default_value_t = 0.1)]
+        #[arg(long, default_value_t = Tolerances::default().action)]
         action_tol: f64,
         /// Accept collisions that the float policy does not have.
         #[arg(long)]
@@ -119,15 +120,6 @@ fn read_header_seed(path: &std::path::Path) -> Result<(Vec<u8>, u64)> {
     Ok((bytes, seed))
 }
 
-fn row(label: &str, f: Option<f64>, q: Option<f64>) -> String {
-    let fmt = |v: Option<f64>| v.map_or("n/a".to_string(), |v| format!("{v:.4}"));
-    let d = match (f, q) {
-        (Some(a), Some(b)) => format!("{:+.4}", b - a),
-        _ => "n/a".into(),
-    };
-    format!("  {label:<16} {:>12} {:>12} {:>10}", fmt(f), fmt(q), d)
-}
-
 fn run(cli: Cli) -> Result<u8> {
     match cli.command {
         Command::Quantize { model, out, profiles } => {
@@ -150,7 +142,7 @@ fn run(cli: Cli) -> Result<u8> {
             let q = QPolicy::decode(&model, &bytes)?;
             let profiles = profiles.load(seed)?;
             let fw = run_firmware(&q, &profiles)?;
-            report::write_eval(
+            eval_files::write_eval(
                 &out,
                 &format!("{} (integer firmware loop) on profiles {}", model.display(), profiles.source),
                 &fw.rollout,
@@ -172,49 +164,15 @@ fn run(cli: Cli) -> Result<u8> {
             let f = HostPolicy::decode(&float, &fbytes)?;
             let q = QPolicy::load(&quant)?;
             let profiles = profiles.load(seed)?;
-            let lead = profiles.test_sequence();
-            let fr = rollout::run(&lead, profiles.lengths(), |o| f.act(o))?;
-            let qr = run_firmware(&q, &profiles)?;
-            let (fm, qm) = (fr.finish(), qr.rollout.finish());
-            let mut failures = Vec::new();
+            let tol =
+                Tolerances { safe_zone_pct: safe_zone_tol, mae: mae_tol, action: action_tol, allow_new_collisions };
+            let (report, _, _) = check::check(&f, &q, &profiles, tol)?;
             println!("float {}  vs  fixed {}  (profiles {})", float.display(), quant.display(), profiles.source);
-            type Get = fn(&Metrics) -> Option<f64>;
-            let rows: [(&str, Get); 7] = [
-                ("safe zone %", |m| Some(m.safe_zone_pct)),
-                ("MAE m/s", |m| Some(m.mae)),
-                ("RMSE m/s", |m| Some(m.rmse)),
-                ("R2", |m| m.r2),
-                ("min distance m", |m| Some(m.min_distance)),
-                ("jerk var", |m| Some(m.jerk_var)),
-                ("collisions", |m| Some(m.collisions as f64)),
-            ];
-            for ((seg, a), (_, b)) in fm.iter().zip(&qm) {
-                println!("{seg}:\n  {:<16} {:>12} {:>12} {:>10}", "metric", "float", "fixed", "diff");
-                for (label, get) in rows {
-                    println!("{}", row(label, get(a), get(b)));
-                }
-                if (a.safe_zone_pct - b.safe_zone_pct).abs() > safe_zone_tol {
-                    failures.push(format!(
-                        "{seg}: safe zone differs by {:.2} points (tolerance {safe_zone_tol})",
-                        b.safe_zone_pct - a.safe_zone_pct
-                    ));
-                }
-                if (a.mae - b.mae).abs() > mae_tol {
-                    failures.push(format!("{seg}: MAE differs by {:.4} m/s (tolerance {mae_tol})", b.mae - a.mae));
-                }
-                if !allow_new_collisions && b.collisions > a.collisions && *seg != Segment::Overall {
-                    failures
-                        .push(format!("{seg}: {} collisions in fixed point, {} in float", b.collisions, a.collisions));
-                }
-            }
-            let worst = firmware_sim::max_action_difference(&f, &q, &fr.observations);
-            println!("largest per-step action difference on the float trajectory: {worst:.4} m/s²");
-            if worst > action_tol {
-                failures.push(format!("action difference {worst:.4} m/s² exceeds {action_tol}"));
-            }
-            println!("trace hash of the fixed-point run: {:016x}", qr.summary.hash.0);
-            if !failures.is_empty() {
-                for f in &failures {
+            print!("{}", report.table());
+            println!("largest per-step action difference on the float trajectory: {:.4} m/s²", report.max_action_diff);
+            println!("trace hash of the fixed-point run: {:016x}", report.hash);
+            if !report.passed() {
+                for f in &report.failures {
                     eprintln!("FAIL: {f}");
                 }
                 return Ok(1);
@@ -259,5 +217,5 @@ fn run(cli: Cli) -> Result<u8> {
 }
 
 fn main() -> ExitCode {
-    acc_eval::cli::main(run)
+    acc_host::cli::main(run)
 }

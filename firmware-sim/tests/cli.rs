@@ -1,7 +1,7 @@
 //! `firmware-sim` end to end: the integer loop's files agree with each other and carry the
 //! golden trace hash, `check` passes within tolerances and fails past them, bad input exits 2.
 
-use acc_eval::report::SegmentMetrics;
+use acc_host::eval_files::EvalMetrics;
 use acc_tests::{assert_bad, fixture, recompute, run, text};
 
 const FIRMWARE_SIM: &str = env!("CARGO_BIN_EXE_firmware-sim");
@@ -15,7 +15,7 @@ fn firmware_run_files_agree_and_carry_the_golden_hash() {
         &["run", "--model", fixture("golden-16x16.q8.accp").to_str().unwrap(), "--out", fw.to_str().unwrap()],
     );
     assert!(o.status.success() && text(&o).contains("3b21f1cd81a6f1c5"), "{}", text(&o));
-    assert_eq!(SegmentMetrics::read(&fw.join("metrics.json")).unwrap(), recompute(&fw.join("trajectory.csv")));
+    assert_eq!(EvalMetrics::read(&fw.join("metrics.json")).unwrap(), recompute(&fw.join("trajectory.csv")));
 }
 
 #[test]

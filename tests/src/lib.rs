@@ -1,6 +1,6 @@
 //! Shared helpers of the integration tests. The cross-crate tests live in `tests/tests/`; the
 //! command-line tests live beside each binary (`acc-train/tests`, `acc-eval/tests`,
-//! `firmware-sim/tests`), where Cargo builds the binary for them (`CARGO_BIN_EXE_*`).
+//! `firmware-sim/tests`, `acc-reproduce/tests`), where Cargo builds the binary for them (`CARGO_BIN_EXE_*`).
 
 pub mod fuzz_checks;
 
@@ -33,7 +33,7 @@ pub fn assert_bad(o: &Output, needle: &str) {
 }
 
 /// Metrics recomputed from a `trajectory.csv` with acc-core's accumulators.
-pub fn recompute(trajectory: &Path) -> acc_eval::report::SegmentMetrics {
-    let rollout = acc_eval::report::read_trajectory(trajectory).expect("a trajectory.csv");
-    acc_eval::report::SegmentMetrics::from_rollout(&rollout)
+pub fn recompute(trajectory: &Path) -> acc_host::eval_files::EvalMetrics {
+    let rollout = acc_host::eval_files::read_trajectory(trajectory).expect("a trajectory.csv");
+    acc_host::eval_files::EvalMetrics::from_rollout(&rollout)
 }

@@ -1,4 +1,4 @@
-//! SPEC 4 over the whole test sequence.
+//! The dynamics (docs/SEMANTICS.md §4) over the whole test sequence.
 
 use acc_core::{
     dynamics::{Env, INITIAL_GAP},

@@ -2,7 +2,7 @@
 //! quantised twin, and golden values. Any change in a bit fails here.
 
 use acc_core::quant::QMlp;
-use acc_eval::{policy::HostPolicy, profiles::LevelProfiles};
+use acc_host::{policy::HostPolicy, profiles::LevelProfiles};
 use firmware_sim::{QPolicy, run_firmware};
 
 /// FNV-1a over (action i32, v f32, d f32) of all 3600 steps of the seed-0 test sequence.
@@ -36,6 +36,6 @@ fn direct_forward_pass_matches_the_loop() {
     q.decode_into(&bytes).unwrap();
     // the first observation of the test sequence: [v_L[0], v_L[0], 17.5]
     let v0 = acc_core::profile::generate(acc_core::profile::Level::Easy, 0)[0];
-    let f = acc_core::quant::frame_of(&[v0, v0, 17.5]);
+    let f = acc_core::guard::frame_of(&[v0, v0, 17.5]);
     assert_eq!(q.forward(&[f.v, f.v_lead, f.d])[0], GOLDEN_FIRST_ACTIONS[0]);
 }

@@ -3,11 +3,13 @@
 //! decoders that never panic on arbitrary bytes.
 
 use acc_core::{
+    controller::Controller,
     dynamics::{Env, StepRecord},
+    guard::SensorFrame,
     metrics::Accumulator,
     policy::Mlp,
     profile,
-    quant::{self, Calibration, Controller, QMlp, SensorFrame},
+    quant::{self, Calibration, QMlp},
 };
 use proptest::prelude::*;
 

@@ -37,25 +37,37 @@ fn stack_high_water() -> usize {
 fn panic(_: &core::panic::PanicInfo) -> ! {
     hprintln!("panic");
     debug::exit(debug::EXIT_FAILURE);
-    loop {}
+    halt()
+}
+
+/// Where the image ends if the semihosting exit returns (it does not under QEMU).
+fn halt() -> ! {
+    loop {
+        cortex_m::asm::wfi();
+    }
 }
 
 #[entry]
+#[allow(
+    clippy::absurd_extreme_comparisons,
+    clippy::reversed_empty_ranges,
+    reason = "BENCH_STEPS is a build-time constant, 0 in the normal image"
+)]
 fn main() -> ! {
     if BENCH_STEPS > 0 {
         // The instruction-count build: only the control step (guard + quantised forward), on
         // the first observations of the test sequence, so QEMU's instruction log measures it.
-        let mut ctl = acc_core::quant::Controller::new(&POLICY);
+        let mut ctl = acc_core::controller::Controller::new(&POLICY);
         let mut acc = 0i32;
         for k in 0..BENCH_STEPS {
             let v = LEAD[k % LEAD.len()];
-            let (a, _) = ctl.step(&acc_core::quant::frame_of(&core::hint::black_box([v, v, 17.5])));
+            let (a, _) = ctl.step(&acc_core::guard::frame_of(&core::hint::black_box([v, v, 17.5])));
             acc = acc.wrapping_add(a);
         }
         core::hint::black_box(acc);
         debug::exit(debug::EXIT_SUCCESS);
     }
-    match acc_core::quant::closed_loop(&POLICY, &LEAD, [1200; 3], |_, o| o, |_, _| {}) {
+    match acc_core::closed_loop::closed_loop(&POLICY, &LEAD, [1200; 3], |_, o| o, |_, _| {}) {
         Ok(s) => {
             let ok = s.hash.0 == EXPECTED_HASH;
             hprintln!(
@@ -75,5 +87,5 @@ fn main() -> ! {
             debug::exit(debug::EXIT_FAILURE);
         }
     }
-    loop {}
+    halt()
 }

@@ -8,7 +8,7 @@
 
 use core::hint::black_box;
 
-use acc_core::quant::{Controller, SensorFrame};
+use acc_core::{controller::Controller, guard::SensorFrame};
 
 mod generated {
     #![allow(dead_code, clippy::all, missing_docs)]
@@ -23,7 +23,9 @@ fn panic(_: &core::panic::PanicInfo) -> ! {
     }
     // SAFETY: never called when the control step is panic-free, which a successful link proves.
     #[cfg(not(feature = "find-panics"))]
-    unsafe { acc_firmware_control_step_can_panic() }
+    unsafe {
+        acc_firmware_control_step_can_panic()
+    }
     #[cfg(feature = "find-panics")]
     loop {}
 }

@@ -1,68 +1,12 @@
-//! The files of an evaluation: `trajectory.csv`, `metrics.json`, `metrics.md`.
+//! The rows of the paper's Tables I–IV (and this project's extra rows): what each shows, how it
+//! is printed, which value is best. Every table of the project (`metrics.md`, comparisons,
+//! REPORT.md, the float-vs-fixed check) reads its rows from here.
 
-use std::{fmt::Write as _, path::Path};
+use std::fmt::Write as _;
 
 use acc_core::metrics::{Metrics, Segment};
-use serde::{Deserialize, Serialize};
 
-use crate::{Error, Result, files, rollout::Rollout};
-
-/// The header of `trajectory.csv`.
-pub const TRAJECTORY_HEADER: &str = "step,segment,v_lead,v_ego,distance,accel,jerk,reward";
-
-/// `trajectory.csv`: one row per step. Floats are written as the shortest text that parses back
-/// to the same `f32`, so the file holds the rollout exactly.
-pub fn trajectory_csv(r: &Rollout) -> String {
-    let mut s = String::with_capacity(64 * r.records.len());
-    s.push_str(TRAJECTORY_HEADER);
-    s.push('\n');
-    for (k, (rec, seg)) in r.records.iter().zip(&r.segments).enumerate() {
-        let _ = writeln!(s, "{k},{seg},{},{},{},{},{},{}", rec.v_lead, rec.v, rec.d, rec.a, rec.jerk, rec.reward);
-    }
-    s
-}
-
-/// The metrics of the four segments, as `metrics.json` holds them.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct SegmentMetrics {
-    /// Steps of the easy profile.
-    pub easy: Metrics,
-    /// Steps of the medium profile.
-    pub medium: Metrics,
-    /// Steps of the difficult profile.
-    pub difficult: Metrics,
-    /// All steps.
-    pub overall: Metrics,
-}
-
-impl SegmentMetrics {
-    /// From the four segments of a rollout.
-    pub fn from_rollout(r: &Rollout) -> Self {
-        let [(_, easy), (_, medium), (_, difficult), (_, overall)] = r.finish();
-        SegmentMetrics { easy, medium, difficult, overall }
-    }
-
-    /// One segment.
-    pub fn get(&self, s: Segment) -> &Metrics {
-        match s {
-            Segment::Easy => &self.easy,
-            Segment::Medium => &self.medium,
-            Segment::Difficult => &self.difficult,
-            Segment::Overall => &self.overall,
-        }
-    }
-
-    /// Reads `metrics.json`.
-    pub fn read(path: &Path) -> Result<Self> {
-        let bytes = files::read(path)?;
-        serde_json::from_slice(&bytes).map_err(|e| Error::Json { path: path.into(), message: e.to_string() })
-    }
-
-    /// The pretty JSON text.
-    pub fn to_json(&self) -> String {
-        serde_json::to_string_pretty(self).expect("metrics always serialise")
-    }
-}
+use crate::eval_files::EvalMetrics;
 
 /// A row of the paper's tables: label, unit, how to read it from [`Metrics`], and whether
 /// larger is better (`Some(true)`), smaller is better (`Some(false)`), or closest to a target.
@@ -149,7 +93,7 @@ pub fn best_indices(row: &Row, values: &[Option<f64>]) -> Vec<usize> {
 }
 
 /// `metrics.md` of one policy: the four tables with one value column.
-pub fn metrics_md(title: &str, m: &SegmentMetrics) -> String {
+pub fn metrics_md(title: &str, m: &EvalMetrics) -> String {
     let mut s = format!("# {title}\n");
     for seg in Segment::ALL {
         let _ = writeln!(s, "\n## {}\n\n| metric | value |\n|---|---|", table_title(seg));
@@ -158,52 +102,6 @@ pub fn metrics_md(title: &str, m: &SegmentMetrics) -> String {
         }
     }
     s
-}
-
-/// Writes `trajectory.csv`, `metrics.json` and `metrics.md` into `dir`.
-pub fn write_eval(dir: &Path, title: &str, r: &Rollout) -> Result<SegmentMetrics> {
-    files::create_dir(dir)?;
-    let m = SegmentMetrics::from_rollout(r);
-    files::write_atomic(&dir.join("trajectory.csv"), trajectory_csv(r).as_bytes())?;
-    files::write_atomic(&dir.join("metrics.json"), m.to_json().as_bytes())?;
-    files::write_atomic(&dir.join("metrics.md"), metrics_md(title, &m).as_bytes())?;
-    Ok(m)
-}
-
-/// Reads a `trajectory.csv` back into a rollout (records and segments; observations rebuilt).
-pub fn read_trajectory(path: &Path) -> Result<Rollout> {
-    let bad = |m: String| Error::Csv { path: path.into(), message: m };
-    let text = String::from_utf8(files::read(path)?).map_err(|_| bad("not UTF-8".into()))?;
-    let mut lines = text.lines();
-    if lines.next() != Some(TRAJECTORY_HEADER) {
-        return Err(bad(format!("line 1: expected the header `{TRAJECTORY_HEADER}`")));
-    }
-    let mut records = Vec::new();
-    let mut lengths = [0usize; 3];
-    for (i, line) in lines.enumerate() {
-        let f: Vec<&str> = line.split(',').collect();
-        let num = |j: usize| {
-            f.get(j)
-                .and_then(|v| v.parse::<f32>().ok())
-                .ok_or_else(|| bad(format!("line {}: field {} is not a number", i + 2, j + 1)))
-        };
-        // The segment column holds the names `trajectory_csv` writes: easy, medium, difficult.
-        let seg = Segment::ALL[..3]
-            .iter()
-            .position(|s| f.get(1) == Some(&s.name()))
-            .ok_or_else(|| bad(format!("line {}: unknown segment", i + 2)))?;
-        lengths[seg] += 1;
-        records.push(acc_core::dynamics::StepRecord {
-            v_lead: num(2)?,
-            v: num(3)?,
-            d: num(4)?,
-            a: num(5)?,
-            jerk: num(6)?,
-            reward: num(7)?,
-        });
-    }
-    let first = records.first().map_or(0.0, |r| r.v_lead);
-    Ok(Rollout::from_records(&[first], lengths, records))
 }
 
 #[cfg(test)]

@@ -1,4 +1,4 @@
-//! What the three binaries share: the exit-status contract of SPEC 10 (0 success, 1 a check
+//! What every binary shares: the exit-status contract of docs/SEMANTICS.md §10 (0 success, 1 a check
 //! that failed, 2 bad input) around a clap parser and a fallible `run`.
 
 use std::{fmt::Display, process::ExitCode};

@@ -1,8 +1,8 @@
-//! Closed-loop rollouts of a controller over a test sequence (SPEC 3).
+//! Closed-loop rollouts of a controller over a test sequence (docs/SEMANTICS.md §3).
 
 use acc_core::{
     dynamics::{Env, Observation, StepRecord},
-    metrics::{Metrics, Segment, SegmentedMetrics},
+    metrics::{Metrics, Segment, SegmentedAccumulator},
 };
 
 use crate::{Error, Result};
@@ -17,14 +17,14 @@ pub struct Rollout {
     /// The segment of each step.
     pub segments: Vec<Segment>,
     /// The segmented metrics.
-    pub metrics: SegmentedMetrics,
+    pub metrics: SegmentedAccumulator,
 }
 
 impl Rollout {
     /// Rebuilds a rollout from its step records (e.g. from the firmware loop): the observation
     /// of step `k` is the reset observation for `k = 0` and the previous step's state after.
     pub fn from_records(lead: &[f32], lengths: [usize; 3], records: Vec<StepRecord>) -> Self {
-        let mut metrics = SegmentedMetrics::with_lengths(lengths);
+        let mut metrics = SegmentedAccumulator::with_lengths(lengths);
         let segments = records.iter().map(|r| metrics.push(*r)).collect();
         let first = lead.first().copied().unwrap_or(0.0);
         let observations = std::iter::once([first, first, acc_core::dynamics::INITIAL_GAP])
@@ -43,17 +43,17 @@ impl Rollout {
 /// Runs `controller` (observation → acceleration in m/s²) in closed loop over `lead`, whose
 /// segments have the given lengths.
 pub fn run(lead: &[f32], lengths: [usize; 3], mut controller: impl FnMut(Observation) -> f32) -> Result<Rollout> {
-    let (mut env, mut obs) = Env::reset(lead).map_err(|error| Error::Rollout { step: 0, error })?;
+    let (mut env, mut obs) = Env::reset(lead).map_err(|error| Error::Rollout { step: None, error })?;
     let n = lead.len();
     let mut out = Rollout {
         records: Vec::with_capacity(n),
         observations: Vec::with_capacity(n),
         segments: Vec::with_capacity(n),
-        metrics: SegmentedMetrics::with_lengths(lengths),
+        metrics: SegmentedAccumulator::with_lengths(lengths),
     };
     loop {
         let u = controller(obs);
-        let step = env.step(u).map_err(|error| Error::Rollout { step: out.records.len(), error })?;
+        let step = env.step(u).map_err(|error| Error::Rollout { step: Some(out.records.len()), error })?;
         out.observations.push(obs);
         out.segments.push(out.metrics.push(step.record));
         out.records.push(step.record);

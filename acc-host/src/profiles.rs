@@ -22,7 +22,7 @@ pub fn file_name(level: Level) -> String {
 }
 
 impl LevelProfiles {
-    /// The profiles of profile seed `seed` (SPEC 2).
+    /// The profiles of profile seed `seed` (docs/SEMANTICS.md §2).
     pub fn generate(seed: u64) -> Self {
         LevelProfiles {
             levels: Level::ALL.map(|l| profile::generate(l, seed).to_vec()),

@@ -1,0 +1,78 @@
+//! The firmware controller in closed loop with the f32 plant: what the host, the Cortex-M images
+//! and the fault campaign all run.
+
+use crate::{
+    Error,
+    controller::Controller,
+    dynamics::{Env, Observation, StepRecord},
+    guard::{FaultCounts, frame_of},
+    metrics::SegmentedAccumulator,
+    quant::QMlp,
+    trace::TraceHash,
+};
+
+/// What a closed-loop run of the firmware controller produced.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LoopSummary {
+    /// The trace hash over every step.
+    pub hash: TraceHash,
+    /// Metrics of the four segments.
+    pub metrics: SegmentedAccumulator,
+    /// Sensor faults the guard handled.
+    pub faults: FaultCounts,
+    /// Steps run.
+    pub steps: usize,
+}
+
+/// Runs the firmware controller in closed loop with the f32 plant over `lead` (segments of the
+/// given lengths). `sensor` may alter each observation before it is converted to a frame (fault
+/// injection; the identity for a clean run). `on_step` sees each step's record and action.
+///
+/// # Errors
+///
+/// What [`Env::reset`] refuses: an empty lead profile. The steps themselves cannot fail (the
+/// command is a finite integer, and the loop ends at the episode's end).
+pub fn closed_loop<const H1: usize, const H2: usize>(
+    policy: &QMlp<3, H1, H2, 1>,
+    lead: &[f32],
+    lengths: [usize; 3],
+    mut sensor: impl FnMut(usize, Observation) -> Observation,
+    mut on_step: impl FnMut(&StepRecord, i32),
+) -> Result<LoopSummary, Error> {
+    let (mut env, mut obs) = Env::reset(lead)?;
+    let mut ctl = Controller::new(policy);
+    let mut metrics = SegmentedAccumulator::with_lengths(lengths);
+    let mut hash = TraceHash::default();
+    let mut k = 0;
+    loop {
+        let (a_mm, _) = ctl.step(&frame_of(&sensor(k, obs)));
+        let step = env.step(a_mm as f32 / 1000.0)?;
+        hash.step(a_mm, step.record.v, step.record.d);
+        metrics.push(step.record);
+        on_step(&step.record, a_mm);
+        obs = step.observation;
+        k += 1;
+        if step.truncated {
+            break;
+        }
+    }
+    Ok(LoopSummary { hash, metrics, faults: ctl.guard.faults, steps: k })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{
+        profile::TestSequence,
+        quant::tests::{quantized, toy_policy},
+    };
+    #[test]
+    fn closed_loop_is_deterministic() {
+        let q = quantized(&toy_policy());
+        let t = TestSequence::generate(0);
+        let a = closed_loop(&q, t.as_slice(), [1200; 3], |_, o| o, |_, _| {}).unwrap();
+        let b = closed_loop(&q, t.as_slice(), [1200; 3], |_, o| o, |_, _| {}).unwrap();
+        assert_eq!(a.hash, b.hash);
+        assert_eq!(a.steps, 3600);
+    }
+}

@@ -1,0 +1,528 @@
+//! The sensor guard: it validates each frame of readings against the plant's kinematics,
+//! rebuilds a lost or implausible channel from the other two, and decides when the policy may
+//! not be trusted with the result.
+//!
+//! In this plant any one channel follows from the other two and the last command (analytical
+//! redundancy): `v ← max(0, v + a·dt)`, `d ← d + (v_lead − v)·dt`. The guard keeps one
+//! channel state per reading, named by [`EGO`], [`LEAD`] and [`GAP`].
+
+use crate::dynamics::Observation;
+
+/// Sensor readings as an ECU receives them: integers in mm/s and mm, each with a validity flag
+/// (a CAN signal's qualifier; the host sets it false for a NaN or infinite reading).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct SensorFrame {
+    /// Ego speed (mm/s).
+    pub v: i32,
+    /// Lead speed (mm/s).
+    pub v_lead: i32,
+    /// Gap (mm).
+    pub d: i32,
+    /// Validity of `v`, `v_lead`, `d`.
+    pub valid: [bool; 3],
+}
+
+/// Speed readings are saturated to `[0, SPEED_MAX_MM]` mm/s (252 km/h).
+pub const SPEED_MAX_MM: i32 = 70_000;
+/// Gap readings are saturated to `[0, GAP_MAX_MM]` mm (a long-range radar's reach).
+pub const GAP_MAX_MM: i32 = 250_000;
+/// A channel without an accepted reading is estimated (see [`Guard::check`]) for at most
+/// this many steps; after that the controller answers with a fallback.
+pub const RECKON_STEPS: u8 = 20;
+/// The fallback (mm/s²) when a speed has been unknown for more than [`RECKON_STEPS`] steps (or
+/// before every channel has had a reading): a moderate, comfortable brake. When only the gap is
+/// unknown that long, the fallback instead matches the lead's speed without ever accelerating:
+/// `a = min(0, (v_lead − v) / 2 s)`.
+pub const SAFE_ACTION_MM: i32 = -1_500;
+/// Largest plausible distance (mm/s) of an ego-speed reading from `v_prev + a_prev·dt`: the plant
+/// integrates exactly the commanded acceleration, so this only covers sensor rounding and noise.
+pub const MAX_EGO_SPEED_SURPRISE_MM: i32 = 1_000;
+/// Largest plausible change of the lead speed in one step (mm/s). Above it the lead-speed reading
+/// is blamed; below it, an inconsistency between gap and speeds is blamed on the gap.
+pub const MAX_LEAD_SPEED_STEP_MM: i32 = 8_000;
+/// Most negative speed reading (mm/s) taken as sensor noise around standstill and saturated to 0;
+/// below it the reading is implausible (no speed in this plant is negative).
+pub const MAX_NEGATIVE_SPEED_MM: i32 = 500;
+/// A reading equal to the unit to its predecessor is a stuck sensor when its estimate moved by
+/// more than this (mm/s or mm): the readings' own rounding, with room to spare.
+pub const STUCK_MARGIN: i32 = 50;
+/// Largest plausible distance (mm) of a gap reading from `d_prev + (v_lead − v)·dt`.
+pub const MAX_GAP_SURPRISE_MM: i32 = 2_000;
+
+/// What the guard did with one frame.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct GuardReport {
+    /// Channels that were invalid and held at their last value.
+    pub held: u8,
+    /// Channels that were saturated into range.
+    pub saturated: u8,
+    /// Channels whose valid-flagged reading was implausible (a jump no vehicle makes) and was
+    /// treated as invalid.
+    pub implausible: u8,
+    /// Whether the safe action replaced the policy's.
+    pub safe_action: bool,
+}
+
+/// Running counts of sensor faults, for reports.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct FaultCounts {
+    /// Channel readings held at their last valid value.
+    pub held: u64,
+    /// Channel readings saturated into range.
+    pub saturated: u64,
+    /// Channel readings rejected as implausible.
+    pub implausible: u64,
+    /// Steps answered with the safe action.
+    pub safe_actions: u64,
+}
+
+/// Index of the ego-speed channel in [`SensorFrame::valid`] and in the guard's arrays.
+pub const EGO: usize = 0;
+/// Index of the lead-speed channel.
+pub const LEAD: usize = 1;
+/// Index of the gap channel.
+pub const GAP: usize = 2;
+
+/// What the guard keeps of one channel between frames.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+struct Channel {
+    /// The value the controller uses: the accepted reading or the estimate (sensor units).
+    value: i32,
+    /// Steps since the value last came from a reading or an exact estimate.
+    stale: u8,
+    /// Whether the channel has had a value at all.
+    seen: bool,
+    /// The previous reading, saturated (0 when it was flagged invalid).
+    previous: i32,
+    /// Whether the previous reading was flagged valid.
+    previous_valid: bool,
+    /// Frames in a row whose reading was not accepted.
+    rejected: u8,
+}
+
+impl Channel {
+    /// A reading repeated to the unit while the channel's estimate moved on is a stuck sensor,
+    /// however close it still is.
+    fn frozen(&self, reading: i32) -> bool {
+        self.previous_valid && reading == self.previous
+    }
+
+    /// Whether an accepted reading is implausible: it fails against its estimate (or is stuck),
+    /// unless it is re-acquired against its own previous reading.
+    fn implausible(&self, reading: i32, against_estimate: i32, against_previous: i32, limit: i32) -> bool {
+        let fine = |err: i32| err.saturating_abs() <= limit;
+        let stuck = self.frozen(reading) && against_estimate.saturating_abs() > STUCK_MARGIN;
+        // Only an aged estimate may have drifted: an exact one is never overruled.
+        let reacquired =
+            self.stale > 0 && self.rejected >= RECKON_STEPS && self.previous_valid && fine(against_previous) && !stuck;
+        self.seen && (!fine(against_estimate) || stuck) && !reacquired
+    }
+
+    /// Whether the value is recent enough to act on.
+    fn fresh(&self) -> bool {
+        self.seen && self.stale <= RECKON_STEPS
+    }
+}
+
+/// One frame's readings after saturation, and which of them are accepted so far.
+#[derive(Debug, Clone, Copy)]
+struct Readings {
+    /// Saturated readings (0 where the channel was flagged invalid).
+    x: [i32; 3],
+    /// Accepted readings.
+    ok: [bool; 3],
+}
+
+/// What the guard tells the controller to do with a frame.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Verdict {
+    /// Every channel is fresh: run the policy on these values `[v, v_lead, d]` (sensor units).
+    Trust([i32; 3]),
+    /// Some channel is too old to act on: command this acceleration (mm/s²) instead.
+    Fallback(i32),
+}
+
+/// The sensor guard's state.
+#[derive(Debug, Clone, Default)]
+pub struct Guard {
+    channels: [Channel; 3],
+    /// The last command (mm/s²), which the ego-speed prediction integrates.
+    a_prev: i32,
+    /// Fault counts since start.
+    pub faults: FaultCounts,
+}
+
+impl Guard {
+    /// A guard that has seen nothing yet.
+    pub fn new() -> Self {
+        Guard::default()
+    }
+
+    /// The values the guard holds now, `[v, v_lead, d]` in sensor units (readings or estimates).
+    pub fn values(&self) -> [i32; 3] {
+        self.channels.map(|c| c.value)
+    }
+
+    /// The last command recorded with [`Guard::commanded`] (mm/s²).
+    pub fn last_command(&self) -> i32 {
+        self.a_prev
+    }
+
+    /// Records the command that was sent this step, for the next step's ego-speed prediction.
+    pub fn commanded(&mut self, a_mm: i32) {
+        self.a_prev = a_mm;
+    }
+
+    /// Checks one frame and updates the channels. Never panics, for any frame.
+    ///
+    /// Each reading flagged valid is saturated into range (a speed below
+    /// −[`MAX_NEGATIVE_SPEED_MM`] is implausible instead), then checked against kinematics:
+    ///
+    /// 1. ego speed against `v_prev + a_prev` (±[`MAX_EGO_SPEED_SURPRISE_MM`]);
+    /// 2. lead speed against its previous value (±[`MAX_LEAD_SPEED_STEP_MM`]);
+    /// 3. gap against `d_prev + v_lead − v` (±[`MAX_GAP_SURPRISE_MM`]), with the lead reading if it
+    ///    passed 2, so that a gap/speed inconsistency is blamed on the gap; without a lead reading
+    ///    the lead may have changed speed, and the bound widens by [`MAX_LEAD_SPEED_STEP_MM`].
+    ///
+    /// Two rules catch stuck sensors, whose readings stay plausible: a reading equal to its
+    /// predecessor while its estimate moved by more than [`STUCK_MARGIN`] is implausible, and a lead
+    /// reading equal to its predecessor while the gap moves as only a changed lead speed explains
+    /// is blamed (not the gap).
+    ///
+    /// A channel that is invalid or implausible is estimated: `v = max(0, v_prev + a_prev)`,
+    /// `v_lead = v + (d − d_prev)` when the gap is good (else its previous value),
+    /// `d = d_prev + v_lead − v` (and, before any ego reading, `v = v_lead − (d − d_prev)`). An
+    /// estimate made from accepted readings of the other channels is exact in this plant and does
+    /// not age; one made from estimates ages. An exact estimate is never overruled; a channel whose
+    /// estimate has aged and that was rejected for [`RECKON_STEPS`] steps in a row is re-acquired
+    /// when two successive readings agree with each other by the same rules (the estimate may have
+    /// drifted). After [`RECKON_STEPS`] steps of aged estimates, the verdict is a fallback (see
+    /// [`SAFE_ACTION_MM`]), flagged `safe_action`. A stuck reading within [`STUCK_MARGIN`] of the
+    /// truth, or a slow drift within the bounds, is not detected.
+    pub fn check(&mut self, f: &SensorFrame) -> (Verdict, GuardReport) {
+        let mut rep = GuardReport::default();
+        let mut r = saturate(f, &mut rep);
+        let v = self.check_ego(&mut r, &mut rep);
+        self.check_stuck_lead(&mut r, &mut rep, v);
+        self.check_gap(&mut r, &mut rep, v);
+        self.estimate(f, &r, v);
+        self.faults.held += rep.held as u64;
+        self.faults.saturated += rep.saturated as u64;
+        self.faults.implausible += rep.implausible as u64;
+        (self.verdict(&mut rep), rep)
+    }
+
+    /// Checks the two speeds (steps 1 and 2) and returns the ego speed the other checks use:
+    /// the reading, or its estimate.
+    fn check_ego(&self, r: &mut Readings, rep: &mut GuardReport) -> i32 {
+        let [ego, lead, gap] = &self.channels;
+        let x = r.x;
+        let v_pred = ego.value.saturating_add(self.a_prev).max(0);
+        let ego_previous = x[EGO] - ego.previous.saturating_add(self.a_prev).max(0);
+        if r.ok[EGO] && ego.implausible(x[EGO], x[EGO] - v_pred, ego_previous, MAX_EGO_SPEED_SURPRISE_MM) {
+            reject(r, rep, EGO);
+        }
+        let lead_step = (x[LEAD] - lead.value, x[LEAD] - lead.previous);
+        if r.ok[LEAD] && lead.implausible(x[LEAD], lead_step.0, lead_step.1, MAX_LEAD_SPEED_STEP_MM) {
+            reject(r, rep, LEAD);
+        }
+        if r.ok[EGO] {
+            x[EGO]
+        } else if let Some(step) = self.gap_step(r).filter(|_| !ego.seen && r.ok[LEAD] && gap.seen) {
+            // Before any ego reading, the other two channels give it: v = v_lead − (d − d_prev).
+            x[LEAD].saturating_sub(step).clamp(0, SPEED_MAX_MM)
+        } else {
+            v_pred
+        }
+    }
+
+    /// A lead reading frozen at its previous value while the gap moves in a way that only a
+    /// changed lead speed explains (within that change's bound) is a stuck lead sensor: blame
+    /// the lead, not the gap, so that the gap reconstructs it.
+    fn check_stuck_lead(&self, r: &mut Readings, rep: &mut GuardReport, v: i32) {
+        let [_, lead, gap] = &self.channels;
+        let x = r.x;
+        if r.ok[LEAD] && r.ok[GAP] && lead.seen && gap.seen && lead.frozen(x[LEAD]) && !gap.frozen(x[GAP]) {
+            let err = x[GAP].saturating_sub(gap_after(gap.value, x[LEAD], v)).saturating_abs();
+            if err > MAX_GAP_SURPRISE_MM && err <= MAX_GAP_SURPRISE_MM + MAX_LEAD_SPEED_STEP_MM {
+                reject(r, rep, LEAD);
+            }
+        }
+    }
+
+    /// Checks the gap (step 3) against both speeds.
+    fn check_gap(&self, r: &mut Readings, rep: &mut GuardReport, v: i32) {
+        let [_, lead, gap] = &self.channels;
+        let x = r.x;
+        let lead_guess = if r.ok[LEAD] { x[LEAD] } else { lead.value };
+        let d_pred = gap_after(gap.value, lead_guess, v);
+        let d_self = gap_after(gap.previous, lead_guess, v);
+        // Without a lead reading, the lead may have changed speed by up to MAX_LEAD_SPEED_STEP_MM
+        // since the value `d_pred` uses: a gap that moved by that much more is still plausible
+        // (and is what reconstructs the lead speed below).
+        let limit = if r.ok[LEAD] { MAX_GAP_SURPRISE_MM } else { MAX_GAP_SURPRISE_MM + MAX_LEAD_SPEED_STEP_MM };
+        if r.ok[GAP] && gap.implausible(x[GAP], x[GAP].saturating_sub(d_pred), x[GAP].saturating_sub(d_self), limit) {
+            reject(r, rep, GAP);
+        }
+    }
+
+    /// The gap's change since the last step, when the gap reading is accepted and has a
+    /// predecessor.
+    fn gap_step(&self, r: &Readings) -> Option<i32> {
+        let gap = &self.channels[GAP];
+        (r.ok[GAP] && gap.seen).then(|| r.x[GAP].saturating_sub(gap.value))
+    }
+
+    /// Takes the accepted readings, estimates the rest, and ages the estimates that do not
+    /// follow from accepted readings.
+    fn estimate(&mut self, f: &SensorFrame, r: &Readings, v: i32) {
+        let (x, ok) = (r.x, r.ok);
+        let lead = match (ok[LEAD], self.gap_step(r)) {
+            (true, _) => x[LEAD],
+            (false, Some(step)) => v.saturating_add(step).clamp(0, SPEED_MAX_MM),
+            (false, None) => self.channels[LEAD].value,
+        };
+        let d = if ok[GAP] { x[GAP] } else { gap_after(self.channels[GAP].value, lead, v).clamp(0, GAP_MAX_MM) };
+        let estimate = [v, lead, d];
+        // An estimate is exact (in this plant) when the channels it comes from were accepted, so
+        // it does not age: the ego speed from our own command (or from lead and gap), the lead
+        // speed from ego and gap, the gap from both speeds.
+        let gap_seen = self.channels[GAP].seen;
+        let supported = [
+            self.channels[EGO].seen || (ok[LEAD] && ok[GAP] && gap_seen),
+            ok[EGO] && ok[GAP] && gap_seen,
+            ok[EGO] && ok[LEAD],
+        ];
+        for (c, ch) in self.channels.iter_mut().enumerate() {
+            ch.rejected = if ok[c] { 0 } else { ch.rejected.saturating_add(1) };
+            if ok[c] {
+                ch.stale = 0;
+                ch.seen = true;
+            } else if supported[c] && (ch.seen || c == EGO) {
+                ch.seen = true;
+            } else {
+                ch.stale = ch.stale.saturating_add(1);
+            }
+            if ch.seen {
+                ch.value = estimate[c];
+            }
+            ch.previous_valid = f.valid[c];
+            ch.previous = x[c];
+        }
+    }
+
+    /// Trust the values when every channel is fresh; otherwise the fallback of
+    /// [`SAFE_ACTION_MM`] (or, with both speeds fresh, matching the lead's speed without ever
+    /// accelerating).
+    fn verdict(&mut self, rep: &mut GuardReport) -> Verdict {
+        let [ego, lead, gap] = &self.channels;
+        if ego.fresh() && lead.fresh() && gap.fresh() {
+            return Verdict::Trust(self.values());
+        }
+        rep.safe_action = true;
+        self.faults.safe_actions += 1;
+        Verdict::Fallback(if ego.fresh() && lead.fresh() {
+            ((lead.value - ego.value) / 2).clamp(-2000, 0)
+        } else {
+            SAFE_ACTION_MM
+        })
+    }
+}
+
+/// Saturates each reading flagged valid into range; a speed below −[`MAX_NEGATIVE_SPEED_MM`] is
+/// implausible (no speed in this plant is negative, beyond sensor noise).
+fn saturate(f: &SensorFrame, rep: &mut GuardReport) -> Readings {
+    let raw = [f.v, f.v_lead, f.d];
+    let hi = [SPEED_MAX_MM, SPEED_MAX_MM, GAP_MAX_MM];
+    let mut r = Readings { x: [0; 3], ok: [false; 3] };
+    // `0..3`, not `[EGO, LEAD, GAP]`: LLVM keeps a bounds check on an array of indices (a panic
+    // path the panic-never image refuses).
+    for c in 0..3 {
+        if f.valid[c] {
+            r.x[c] = raw[c].max(0).min(hi[c]); // not `clamp`: its `min <= max` assert is a panic path
+            rep.saturated += u8::from(r.x[c] != raw[c]);
+            r.ok[c] = c == GAP || raw[c] >= -MAX_NEGATIVE_SPEED_MM;
+            rep.implausible += u8::from(!r.ok[c]);
+        } else {
+            rep.held += 1;
+        }
+    }
+    r
+}
+
+/// Marks a reading implausible.
+fn reject(r: &mut Readings, rep: &mut GuardReport, c: usize) {
+    r.ok[c] = false;
+    rep.implausible += 1;
+}
+
+/// The gap one step on from `from`, if the lead drove at `lead` and the ego at `v`.
+fn gap_after(from: i32, lead: i32, v: i32) -> i32 {
+    from.saturating_add(lead.saturating_sub(v))
+}
+
+/// Converts one SI reading to the integer sensor unit (×1000, rounded half away from zero,
+/// saturated to `i32`); `None` for NaN or infinity. Host and target use the same `libm` rounding.
+pub fn to_milli(x: f32) -> Option<i32> {
+    if !x.is_finite() {
+        return None;
+    }
+    let r = libm::roundf(x * 1000.0);
+    Some(if r >= i32::MAX as f32 {
+        i32::MAX
+    } else if r <= i32::MIN as f32 {
+        i32::MIN
+    } else {
+        r as i32
+    })
+}
+
+/// The sensor frame of a plant observation.
+pub fn frame_of(obs: &Observation) -> SensorFrame {
+    let [v, v_lead, d] = obs.map(to_milli);
+    SensorFrame {
+        v: v.unwrap_or(0),
+        v_lead: v_lead.unwrap_or(0),
+        d: d.unwrap_or(0),
+        valid: [v.is_some(), v_lead.is_some(), d.is_some()],
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{
+        controller::Controller,
+        quant::tests::{quantized, toy_policy},
+    };
+    #[test]
+    fn guard_holds_saturates_and_falls_back_to_the_safe_action() {
+        let q = quantized(&toy_policy());
+        let mut c = Controller::new(&q);
+        // no valid reading yet: safe action
+        let (a, rep) = c.step(&SensorFrame { valid: [false; 3], ..Default::default() });
+        assert_eq!((a, rep.safe_action), (SAFE_ACTION_MM, true));
+        let good = SensorFrame { v: 10_000, v_lead: 10_000, d: 17_500, valid: [true; 3] };
+        let (a_good, rep) = c.step(&good);
+        assert!(!rep.safe_action && a_good.abs() <= 2000);
+        // a dropped gap with both speeds good is dead-reckoned exactly, indefinitely
+        let lost_gap = SensorFrame { valid: [true, true, false], d: i32::MIN, ..good };
+        for _ in 0..2 * RECKON_STEPS {
+            let (_, rep) = c.step(&SensorFrame {
+                v: c.guard.values()[0] + c.guard.last_command(),
+                v_lead: c.guard.values()[0] + c.guard.last_command(),
+                ..lost_gap
+            });
+            assert_eq!((rep.held, rep.safe_action), (1, false));
+        }
+        // gap and lead speed both lost: the estimates age, and within RECKON_STEPS + 1 steps a fallback
+        let lost_two = SensorFrame { valid: [true, false, false], ..lost_gap };
+        let first_fallback = (1..=RECKON_STEPS as usize + 1).find(|_| {
+            c.step(&SensorFrame { v: c.guard.values()[0] + c.guard.last_command(), ..lost_two }).1.safe_action
+        });
+        assert!(first_fallback.is_some_and(|k| k > RECKON_STEPS as usize / 2), "{first_fallback:?}");
+        assert_eq!(c.guard.faults.safe_actions, 2);
+        // out-of-range readings saturate
+        let (_, rep) = c.step(&SensorFrame { v: -5, v_lead: i32::MAX, d: i32::MIN, valid: [true; 3] });
+        assert_eq!(rep.saturated, 3);
+        // any frame at all: bounded action, no panic
+        for v in [i32::MIN, -1, 0, 1, i32::MAX] {
+            for valid in [[true; 3], [false, true, true]] {
+                let (a, _) = c.step(&SensorFrame { v, v_lead: v, d: v, valid });
+                assert!(a.abs() <= 2000);
+            }
+        }
+    }
+
+    #[test]
+    fn implausible_jumps_are_held_like_dropouts() {
+        let q = quantized(&toy_policy());
+        let mut c = Controller::new(&q);
+        let good = SensorFrame { v: 10_000, v_lead: 10_000, d: 17_500, valid: [true; 3] };
+        let (a_good, _) = c.step(&good);
+        // the plant integrates the command: the next ego speed is v + a
+        let v1 = 10_000 + a_good;
+        let d1 = 17_500 + (10_000 - v1);
+        // a gap spike of +80 m is not what d + v_lead - v predicts: rejected and dead-reckoned
+        let (_, rep) = c.step(&SensorFrame { v: v1, d: d1 + 80_000, ..good });
+        assert_eq!((rep.implausible, rep.safe_action, c.guard.values()[2]), (1, false, d1));
+        // a lost lead speed is recovered exactly from the gap's change
+        let v2 = v1 + c.guard.last_command();
+        let d2 = d1 + (11_000 - v2);
+        let (_, rep) = c.step(&SensorFrame { v: v2, v_lead: 0, d: d2, valid: [true, false, true] });
+        assert_eq!((rep.held, c.guard.values()[1]), (1, 11_000));
+        // an ego-speed reading 5 m/s off v + a is rejected, and v + a used instead
+        let v3 = v2 + c.guard.last_command();
+        let (_, rep) = c.step(&SensorFrame { v: v3 + 5_000, v_lead: 11_000, d: d2 + 11_000 - v3, ..good });
+        assert_eq!((rep.implausible, c.guard.values()[0]), (1, v3));
+    }
+
+    /// The plant in sensor units: `v ← max(0, v + a)`, `d ← d + (v_lead − v)`, as `Env::step` does.
+    struct IntPlant {
+        v: i32,
+        d: i32,
+    }
+
+    impl IntPlant {
+        fn frame(&mut self, a: i32, lead: i32) -> SensorFrame {
+            self.v = (self.v + a).max(0);
+            self.d += lead - self.v;
+            SensorFrame { v: self.v, v_lead: lead, d: self.d, valid: [true; 3] }
+        }
+    }
+
+    #[test]
+    fn lost_stuck_and_sign_flipped_readings_are_rebuilt_from_the_other_channels() {
+        let q = quantized(&toy_policy());
+        let mut c = Controller::new(&q);
+        let mut plant = IntPlant { v: 10_000, d: 200_000 };
+        let (mut a, _) = c.step(&SensorFrame { v: 10_000, v_lead: 10_000, d: 200_000, valid: [true; 3] });
+        // (true lead speed, what the sensors report instead) per step; after every step the
+        // controller's view must be the truth.
+        type Fault = fn(SensorFrame, i32) -> SensorFrame;
+        let steps: [(i32, Fault, u8); 9] = [
+            // the lead reading is lost while the lead brakes by 5 m/s: the gap is still plausible
+            (5_000, |f, _| SensorFrame { valid: [true, false, true], ..f }, 0),
+            (5_000, |f, _| f, 0),
+            // the lead sensor sticks at 5 m/s while the lead speeds up
+            (8_000, |f, _| SensorFrame { v_lead: 5_000, ..f }, 1),
+            (9_000, |f, _| SensorFrame { v_lead: 5_000, ..f }, 1),
+            (9_000, |f, _| f, 0),
+            // the ego sensor sticks while the command moves the ego
+            (9_000, |f, stuck_v| SensorFrame { v: stuck_v, ..f }, 2),
+            (9_000, |f, stuck_v| SensorFrame { v: stuck_v, ..f }, 2),
+            // a sign-flipped lead speed below the lead's step bound
+            (6_000, |f, _| SensorFrame { v_lead: -f.v_lead, ..f }, 1),
+            (6_000, |f, _| f, 0),
+        ];
+        let mut stuck_v = 0;
+        for (k, (lead, fault, rejected)) in steps.into_iter().enumerate() {
+            if rejected != 2 {
+                stuck_v = plant.v;
+            }
+            let moved = a.abs() > STUCK_MARGIN;
+            let frame = fault(plant.frame(a, lead), stuck_v);
+            let rep;
+            (a, rep) = c.step(&frame);
+            assert_eq!(c.guard.values(), [plant.v, lead, plant.d], "step {k}: {frame:?}");
+            let expected = match rejected {
+                2 => u8::from(moved), // a frozen ego reading is only wrong when the ego moved
+                r => r,
+            };
+            assert_eq!((rep.implausible, rep.safe_action), (expected, false), "step {k}: {frame:?}");
+        }
+        // a little below zero is standstill noise and saturates; further below is a fault
+        let mut c = Controller::new(&q);
+        let (_, rep) = c.step(&SensorFrame { v: -300, v_lead: -9_000, d: 17_500, valid: [true; 3] });
+        assert_eq!((rep.saturated, rep.implausible), (2, 1));
+    }
+
+    #[test]
+    fn nan_and_infinite_readings_become_invalid_channels() {
+        let f = frame_of(&[f32::NAN, f32::INFINITY, 12.3456]);
+        assert_eq!(f.valid, [false, false, true]);
+        assert_eq!(f.d, 12_346);
+        assert_eq!(to_milli(-0.0005), Some(-1));
+        assert_eq!(to_milli(1e30), Some(i32::MAX));
+    }
+}

@@ -1,0 +1,96 @@
+//! The quantised model file (number format [`NumberFormat::Q8`]): encoding and the
+//! allocation-free, fully checked decoder.
+
+use super::infer::{self, QDense, QMlp, Requant};
+use crate::{
+    Error,
+    model::{self, Header, Metadata, NumberFormat},
+};
+
+impl<const IN: usize, const H1: usize, const H2: usize, const OUT: usize> QMlp<IN, H1, H2, OUT> {
+    /// The shapes of this policy type.
+    pub const SHAPE: model::Shape = model::Shape::new(IN, H1, H2, OUT);
+
+    /// Encodes this policy as a quantised model file. The header's `action_scale` records the
+    /// float scale (m/s²) for reference; inference uses `action_scale_mm`.
+    ///
+    /// Tensors: input multipliers (`i32[IN]`), input shifts (`i8[IN]`), then per layer the
+    /// weights (`i8[O][I]`), biases (`i32[O]`), multipliers (`i32[O]`), shifts (`i8[O]`), and
+    /// last the output scale (`i32[1]`, mm/s²).
+    pub fn encode(&self, meta: &Metadata<'_>, buf: &mut [u8]) -> Result<usize, Error> {
+        let header = Header {
+            number_format: NumberFormat::Q8,
+            shape: Self::SHAPE,
+            action_scale: self.action_scale_mm as f32 / 1000.0,
+            metadata: *meta,
+        };
+        let mut w = model::Writer::begin(buf, &header)?;
+        w.blob_i32(&self.input.map(|r| r.multiplier));
+        w.blob_i8(&self.input.map(|r| r.shift as i8));
+        encode_dense(&mut w, &self.l1);
+        encode_dense(&mut w, &self.l2);
+        encode_dense(&mut w, &self.l3);
+        w.blob_i32(&[self.action_scale_mm]);
+        w.finish()
+    }
+
+    /// Encodes into a `Vec`.
+    #[cfg(feature = "alloc")]
+    pub fn to_model_bytes(&self, meta: &Metadata<'_>) -> Result<alloc::vec::Vec<u8>, Error> {
+        model::encode_to_vec(|buf| self.encode(meta, buf))
+    }
+
+    /// Decodes a quantised model file into `self` without allocating.
+    pub fn decode_into<'a>(&mut self, bytes: &'a [u8]) -> Result<Header<'a>, Error> {
+        let (header, mut blobs) = model::parse(bytes)?;
+        header.expect(NumberFormat::Q8, Self::SHAPE)?;
+        let mut mult = [0i32; IN];
+        let mut shift = [0i8; IN];
+        blobs.read_i32(&mut mult)?;
+        blobs.read_i8(&mut shift)?;
+        for ((r, m), s) in self.input.iter_mut().zip(mult).zip(shift) {
+            *r = checked_requant(m, s)?;
+        }
+        decode_dense(&mut blobs, &mut self.l1)?;
+        decode_dense(&mut blobs, &mut self.l2)?;
+        decode_dense(&mut blobs, &mut self.l3)?;
+        let mut scale = [0i32; 1];
+        blobs.read_i32(&mut scale)?;
+        blobs.finish()?;
+        if !(0..=1 << 16).contains(&scale[0]) {
+            return Err(Error::BadWeights);
+        }
+        self.action_scale_mm = scale[0];
+        Ok(header)
+    }
+}
+
+fn checked_requant(m: i32, s: i8) -> Result<Requant, Error> {
+    if m < 0 || !(1..=62).contains(&s) {
+        return Err(Error::BadWeights);
+    }
+    Ok(Requant { multiplier: m, shift: s as u8 })
+}
+
+fn encode_dense<const I: usize, const O: usize>(w: &mut model::Writer<'_>, d: &QDense<I, O>) {
+    w.blob_i8(d.weight.as_flattened());
+    w.blob_i32(&d.bias);
+    w.blob_i32(&d.requant.map(|r| r.multiplier));
+    w.blob_i8(&d.requant.map(|r| r.shift as i8));
+}
+
+fn decode_dense<const I: usize, const O: usize>(b: &mut model::Blobs<'_>, d: &mut QDense<I, O>) -> Result<(), Error> {
+    b.read_i8(d.weight.as_flattened_mut())?;
+    b.read_i32(&mut d.bias)?;
+    if d.bias.iter().any(|v| !(-infer::BIAS_MAX..=infer::BIAS_MAX).contains(v)) {
+        return Err(Error::BadWeights);
+    }
+    let mut mult = [0i32; O];
+    let mut shift = [0i8; O];
+    b.read_i32(&mut mult)?;
+    b.read_i8(&mut shift)?;
+    for ((r, m), s) in d.requant.iter_mut().zip(mult).zip(shift) {
+        *r = checked_requant(m, s)?;
+    }
+    Ok(())
+}

@@ -1,0 +1,99 @@
+//! The post-training quantiser: weights to `i8` per output channel, biases to `i32`, scales to
+//! integer multipliers and shifts. This part uses floats; it runs on the host once.
+//!
+//! Scales: an input feature `i` maps `[-m_i, m_i]` (the calibrated maximum times
+//! [`HEADROOM`]) onto `±32767`; likewise each hidden layer's post-ReLU output. Input scales are
+//! folded into the first layer's weights before they are quantised, so one accumulator scale
+//! per output channel remains. Values beyond the calibrated range saturate.
+
+use super::{
+    Calibration, HEADROOM,
+    infer::{self, QDense, QMlp, Requant},
+};
+use crate::{
+    Error,
+    policy::{Dense, Mlp},
+};
+
+/// The integer multiplier and shift closest to the real factor `r > 0`: `r ≈ M / 2^s`,
+/// `M ∈ [2^30, 2^31)`.
+pub fn requant_of(r: f64) -> Result<Requant, Error> {
+    if r == 0.0 {
+        return Ok(Requant { multiplier: 0, shift: 31 });
+    }
+    if !(r.is_finite() && r > 0.0) {
+        return Err(Error::BadWeights);
+    }
+    let mut s: i32 = 0;
+    let mut m = r;
+    while m < (1u64 << 30) as f64 {
+        m *= 2.0;
+        s += 1;
+    }
+    while m >= (1u64 << 31) as f64 {
+        m /= 2.0;
+        s -= 1;
+    }
+    let mut mi = libm::round(m) as i64;
+    if mi == 1i64 << 31 {
+        mi >>= 1;
+        s -= 1;
+    }
+    if !(1..=62).contains(&s) {
+        return Err(Error::BadWeights);
+    }
+    Ok(Requant { multiplier: mi as i32, shift: s as u8 })
+}
+
+fn round_i32(x: f64, limit: i32) -> Result<i32, Error> {
+    let r = libm::round(x);
+    if !r.is_finite() || libm::fabs(r) > limit as f64 { Err(Error::BadWeights) } else { Ok(r as i32) }
+}
+
+/// Quantises one layer whose input has per-feature scales `s_in` (SI units per LSB) and whose
+/// output goes to scale `s_out` (per LSB). Returns the layer.
+fn quantize_dense<const I: usize, const O: usize>(
+    d: &Dense<I, O>,
+    s_in: &[f64; I],
+    s_out: f64,
+    q: &mut QDense<I, O>,
+) -> Result<(), Error> {
+    for o in 0..O {
+        // Fold the input scales into the row, then pick the row's weight scale.
+        let row: [f64; I] = core::array::from_fn(|i| d.weight[o][i] as f64 * s_in[i]);
+        let max = row.iter().fold(0.0f64, |m, w| libm::fmax(m, libm::fabs(*w)));
+        let s_w = if max > 0.0 { max / 127.0 } else { 1.0 };
+        for (qw, w) in q.weight[o].iter_mut().zip(&row) {
+            *qw = round_i32(w / s_w, 127)? as i8;
+        }
+        // Accumulator scale = s_w (the input scales are folded in).
+        q.bias[o] = round_i32(d.bias[o] as f64 / s_w, infer::BIAS_MAX)?;
+        q.requant[o] = requant_of(s_w / s_out)?;
+    }
+    Ok(())
+}
+
+/// Post-training quantisation of `mlp` with the ranges in `cal`.
+pub fn quantize<const IN: usize, const H1: usize, const H2: usize, const OUT: usize>(
+    mlp: &Mlp<IN, H1, H2, OUT>,
+    cal: &Calibration<IN>,
+    q: &mut QMlp<IN, H1, H2, OUT>,
+) -> Result<(), Error> {
+    if !mlp.is_finite() {
+        return Err(Error::BadWeights);
+    }
+    let act = infer::ACT_MAX as f64;
+    let scale = |m: f32| if m > 0.0 { HEADROOM as f64 * m as f64 / act } else { 1.0 / act };
+    // Inputs: raw sensors are in mm (1e-3 SI units); the activation has scale s_x.
+    let s_x: [f64; IN] = core::array::from_fn(|i| scale(cal.input[i]));
+    for (r, s) in q.input.iter_mut().zip(&s_x) {
+        *r = requant_of(1e-3 / s)?;
+    }
+    let s_h1 = scale(cal.hidden1);
+    let s_h2 = scale(cal.hidden2);
+    quantize_dense(&mlp.l1, &s_x, s_h1, &mut q.l1)?;
+    quantize_dense(&mlp.l2, &[s_h1; H1], s_h2, &mut q.l2)?;
+    quantize_dense(&mlp.l3, &[s_h2; H2], 1.0 / (1u32 << infer::TANH_IN_FRAC_BITS) as f64, &mut q.l3)?;
+    q.action_scale_mm = round_i32(mlp.action_scale as f64 * 1000.0, 1 << 16)?;
+    Ok(())
+}

@@ -1,0 +1,133 @@
+//! Tests of the quantiser, the integer path and the quantised file, and the toy policy the
+//! guard's tests share.
+
+use super::*;
+use crate::{
+    Error,
+    model::{Metadata, NumberFormat},
+    policy::Mlp,
+};
+
+/// The quantised twin of a float policy, calibrated on its own ranges.
+pub(crate) fn quantized(m: &Mlp<3, 16, 16, 1>) -> QMlp<3, 16, 16, 1> {
+    let mut q = QMlp::zeroed();
+    quantize(m, &calibrated(m), &mut q).unwrap();
+    q
+}
+
+/// A deterministic pseudo-random policy with trained-like magnitudes.
+pub(crate) fn toy_policy() -> Mlp<3, 16, 16, 1> {
+    let mut m = Mlp::<3, 16, 16, 1>::zeroed(2.0);
+    let mut s = 0x1234_5678u32;
+    let mut r = |scale: f32| {
+        s ^= s << 13;
+        s ^= s >> 17;
+        s ^= s << 5;
+        (s as f32 / u32::MAX as f32 - 0.5) * 2.0 * scale
+    };
+    m.l1.weight.iter_mut().flatten().for_each(|w| *w = r(0.5));
+    m.l1.bias.iter_mut().for_each(|w| *w = r(0.5));
+    m.l2.weight.iter_mut().flatten().for_each(|w| *w = r(0.25));
+    m.l2.bias.iter_mut().for_each(|w| *w = r(0.1));
+    m.l3.weight.iter_mut().flatten().for_each(|w| *w = r(0.25));
+    m.l3.bias = [0.05];
+    m
+}
+
+pub(crate) fn calibrated(m: &Mlp<3, 16, 16, 1>) -> Calibration<3> {
+    let mut cal = Calibration::default();
+    for v in 0..30 {
+        for d in 0..40 {
+            cal.observe(m, &[v as f32, 10.0, d as f32]);
+        }
+    }
+    cal
+}
+
+#[test]
+fn integer_tanh_error_bound_over_every_input() {
+    let mut worst: f64 = 0.0;
+    for x in -(9 << 12)..=(9 << 12) {
+        let exact = libm::tanh(x as f64 / 4096.0);
+        let got = tanh_q15(x) as f64 / 32768.0;
+        worst = worst.max((got - exact).abs());
+    }
+    assert!(worst < 3e-4, "worst error {worst}");
+    assert_eq!(tanh_q15(0), 0);
+    assert_eq!(tanh_q15(i32::MAX), 32767);
+    assert_eq!(tanh_q15(i32::MIN), -32767);
+}
+
+#[test]
+fn tanh_table_is_what_libm_gives() {
+    for (k, &v) in infer::TANH_Q15.iter().enumerate() {
+        let exact = libm::round(libm::tanh(k as f64 / 32.0) * 32768.0).min(32767.0);
+        assert_eq!(v as f64, exact, "entry {k}");
+    }
+}
+
+#[test]
+fn requant_rounds_half_up_and_matches_the_real_factor() {
+    let r = requant_of(0.5).unwrap();
+    assert_eq!((r.multiplier, r.shift), (1 << 30, 31));
+    assert_eq!(r.apply(3), 2); // 1.5 -> 2
+    assert_eq!(r.apply(-3), -1); // -1.5 -> -1 (half toward +inf)
+    assert_eq!(r.apply(5), 3);
+    for f in [1e-6, 0.0123, 0.7, 1.0, 3.3, 1234.5] {
+        let q = requant_of(f).unwrap();
+        let got = q.apply(1_000_000) as f64;
+        assert!((got - f * 1e6).abs() <= 0.5 + 1e-6 * f * 1e6, "{f}: {got}");
+    }
+    assert_eq!(requant_of(f64::NAN), Err(Error::BadWeights));
+    assert_eq!(requant_of(-1.0), Err(Error::BadWeights));
+    // extreme inputs never overflow
+    let q = requant_of(0.999).unwrap();
+    assert!(q.apply(i32::MAX) > 0 && q.apply(i32::MIN) < 0);
+}
+
+#[test]
+fn quantised_policy_tracks_the_float_policy() {
+    let m = toy_policy();
+    let q = quantized(&m);
+    let mut worst: f32 = 0.0;
+    for v in 0..25 {
+        for d in 0..35 {
+            let obs = [v as f32 * 1.1, 9.5, d as f32 * 1.07];
+            let f = m.forward(&obs)[0];
+            let i = q.forward(&[(obs[0] * 1000.0) as i32, (obs[1] * 1000.0) as i32, (obs[2] * 1000.0) as i32])[0];
+            worst = worst.max((f - i as f32 / 1000.0).abs());
+        }
+    }
+    assert!(worst < 0.05, "largest action difference {worst} m/s²");
+}
+
+#[test]
+fn q8_model_file_round_trip_and_kind_checks() {
+    let m = toy_policy();
+    let q = quantized(&m);
+    let meta = Metadata { schedule: "test", seed: 1, profile_seed: 2, steps: 3, config: "" };
+    let bytes = q.to_model_bytes(&meta).unwrap();
+    let mut back = QMlp::zeroed();
+    let header = back.decode_into(&bytes).unwrap();
+    assert_eq!(back, q);
+    assert_eq!(header.metadata, meta);
+    // a quantised file is refused by the float reader, and the other way round
+    let mut f = Mlp::<3, 16, 16, 1>::zeroed(0.0);
+    assert_eq!(
+        f.decode_into(&bytes),
+        Err(Error::WrongNumberFormat { found: NumberFormat::Q8, expected: NumberFormat::F32 })
+    );
+    let fbytes = m.to_model_bytes(&meta).unwrap();
+    assert!(matches!(back.decode_into(&fbytes), Err(Error::WrongNumberFormat { .. })));
+    let mut other = QMlp::<3, 8, 8, 1>::zeroed();
+    assert!(matches!(other.decode_into(&bytes), Err(Error::ShapeMismatch { .. })));
+}
+
+#[test]
+fn the_integer_path_has_no_float_type() {
+    let src = include_str!("infer.rs");
+    for (n, line) in src.lines().enumerate() {
+        let code = line.split("//").next().unwrap_or("");
+        assert!(!code.contains("f32") && !code.contains("f64"), "float type on line {}: {line}", n + 1);
+    }
+}

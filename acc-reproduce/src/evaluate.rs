@@ -1,0 +1,68 @@
+//! The evaluation part of the protocol: each trained run's float evaluation, its quantisation
+//! and the float-vs-fixed check, and the classical controllers.
+
+use std::path::Path;
+
+use acc_core::classical::{Cth, Idm};
+use acc_eval::{compare::RunResult, figures};
+use acc_host::{eval_files, files, policy::HostPolicy, profiles::LevelProfiles, rollout, run_dir::RunDir};
+use firmware_sim::{
+    QPolicy,
+    check::{self, CheckReport, Tolerances},
+};
+
+use crate::Result;
+
+/// The float-vs-fixed check of one run.
+#[derive(Debug, Clone)]
+pub struct FixedResult {
+    /// The run directory.
+    pub dir: String,
+    /// What `firmware-sim check` would say of it, at the default tolerances.
+    pub check: CheckReport,
+}
+
+/// Evaluates one trained run: `eval/`, `policy.q8.accp`, `firmware/`, and the check.
+pub fn evaluate_run(dir: &Path, profiles: &LevelProfiles) -> Result<(RunResult, FixedResult)> {
+    let run = RunDir::new(dir);
+    let model = run.policy();
+    let bytes = files::read(&model)?;
+    let policy = HostPolicy::decode(&model, &bytes)?;
+    let lead = profiles.test_sequence();
+    let fr = rollout::run(&lead, profiles.lengths(), |o| policy.act(o))?;
+    let title = format!("{} on profiles {}", model.display(), profiles.source);
+    let float = eval_files::write_eval(&run.eval(), &title, &fr)?;
+    figures::write_eval_figures(&run.eval(), &run.name(), &fr, Some(&run.training_log()))?;
+    let meta =
+        acc_core::model::read_header(&bytes).map_err(|error| acc_host::Error::Model { path: model, error })?.metadata;
+    let (q8, _) = firmware_sim::quantize_policy(&policy, profiles, &meta)?;
+    let qpath = run.quantised_policy();
+    files::write_atomic(&qpath, &q8)?;
+    let q = QPolicy::decode(&qpath, &q8)?;
+    let fw = firmware_sim::run_firmware(&q, profiles)?;
+    eval_files::write_eval(&run.firmware(), &format!("{} (integer loop)", qpath.display()), &fw.rollout)?;
+    let check = check::compare(&policy, &fr, &q, &fw, Tolerances::default());
+    let result = RunResult {
+        dir: dir.display().to_string(),
+        schedule: meta.schedule.to_string(),
+        seed: meta.seed,
+        metrics: float,
+    };
+    Ok((result, FixedResult { dir: dir.display().to_string(), check }))
+}
+
+/// Evaluates the classical controllers into `out/controllers/`.
+pub fn evaluate_controllers(out: &Path, profiles: &LevelProfiles) -> Result<Vec<RunResult>> {
+    let lead = profiles.test_sequence();
+    let (idm, cth) = (Idm::default(), Cth::default());
+    let mut results = Vec::new();
+    for (name, r) in [
+        ("idm", rollout::run(&lead, profiles.lengths(), |o| idm.accel(o))?),
+        ("cth", rollout::run(&lead, profiles.lengths(), |o| cth.accel(o))?),
+    ] {
+        let dir = RunDir::new(out.join("controllers").join(name));
+        let metrics = eval_files::write_eval(&dir.eval(), &format!("{name} controller"), &r)?;
+        results.push(RunResult { dir: dir.path().display().to_string(), schedule: name.to_string(), seed: 0, metrics });
+    }
+    Ok(results)
+}

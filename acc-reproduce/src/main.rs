@@ -1,0 +1,130 @@
+//! `acc-reproduce`: the whole protocol on defaults, or any slice of it.
+
+use std::{path::PathBuf, process::ExitCode, time::Instant};
+
+use acc_host::{files, policy, profiles::LevelProfiles};
+use acc_reproduce::{
+    evaluate, plan,
+    plan::{Plan, TRAIN_CHILD},
+    report,
+};
+use anyhow::{Context, Result, bail};
+use burn::tensor::Device;
+use clap::Parser;
+
+#[derive(Parser)]
+#[command(
+    name = "acc-reproduce",
+    version,
+    about = "The whole protocol: profiles, every (schedule, seed) run in parallel, evaluation, classical \
+             controllers, quantisation, the firmware check, and DIR/REPORT.md"
+)]
+struct Cli {
+    /// Output directory.
+    #[arg(long, default_value = "runs/paper")]
+    out: PathBuf,
+    /// Training seeds: `N` or `A..B` (B exclusive).
+    #[arg(long, default_value = "0")]
+    seeds: String,
+    /// Run only the jobs whose index is I modulo N (0 <= I < N), for job arrays.
+    #[arg(long, default_value = "0/1", value_parser = plan::parse_shard)]
+    shard: (usize, usize),
+    /// Schedules to train.
+    #[arg(long, value_delimiter = ',', default_value = "curriculum,anti,baseline,mixed")]
+    schedules: Vec<String>,
+    /// Steps per run.
+    #[arg(long, default_value_t = 100_000)]
+    steps: u64,
+    /// Training processes at once [default: the number of cores].
+    #[arg(long)]
+    jobs: Option<usize>,
+    /// The profile seed of every run and of the test.
+    #[arg(long, default_value_t = 0)]
+    profile_seed: u64,
+    /// Extra arguments for every training run, as `acc-train train` takes them (after `--`), e.g.
+    /// `-- --actor-hidden 64,64`; checked before anything trains (the actor must be a shape
+    /// evaluation can load).
+    #[arg(last = true)]
+    train_args: Vec<String>,
+}
+
+/// Reads the extra training arguments as a training run will, before anything is trained: a
+/// bad flag, a bad value, or an actor that evaluation cannot load (hours of training lost at the
+/// first evaluation) is reported now.
+fn check_train_args(train_args: &[String]) -> Result<()> {
+    let sac = acc_train::cli::resolve_train_args(train_args).context("the arguments after --")?.sac;
+    let actor = (sac.actor_hidden1, sac.actor_hidden2);
+    if !policy::SUPPORTED.contains(&actor) {
+        bail!(
+            "an actor 3→{}→{}→1 would train but could not be evaluated (supported: {})",
+            actor.0,
+            actor.1,
+            policy::supported_list()
+        );
+    }
+    Ok(())
+}
+
+fn run(cli: Cli) -> Result<()> {
+    let Cli { out, seeds, shard, schedules, steps, jobs, profile_seed, train_args } = cli;
+    for s in &schedules {
+        s.parse::<acc_train::schedule::Schedule>()?;
+    }
+    check_train_args(&train_args)?;
+    let seeds = plan::parse_seeds(&seeds).map_err(anyhow::Error::msg)?;
+    let jobs = jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    let exe = std::env::current_exe().context("locating acc-reproduce")?;
+    let plan = Plan { out, schedules, seeds, shard, steps, jobs, profile_seed, train_args, exe };
+    let t0 = Instant::now();
+    let mut say = |m: &str| eprintln!("[{:>6.0} s] {m}", t0.elapsed().as_secs_f64());
+    files::create_dir(&plan.out)?;
+    let profiles = LevelProfiles::generate(profile_seed);
+    profiles.write_dir(&plan.out.join("profiles"))?;
+    say(&format!("{} job(s) in this shard, {} at a time", plan.my_jobs().len(), jobs));
+    plan::train_all(&plan, &mut say)?;
+    let mine = if shard.1 > 1 { plan.my_jobs() } else { plan.all_jobs() };
+    let (mut runs, mut fixed) = (Vec::new(), Vec::new());
+    for job in &mine {
+        say(&format!("evaluating {}", job.dir.display()));
+        let (r, f) = evaluate::evaluate_run(&job.dir, &profiles)?;
+        runs.push(r);
+        fixed.push(f);
+    }
+    if shard.1 > 1 {
+        say("shard done: run the same command without --shard to gather every run into REPORT.md");
+    } else {
+        let controllers = evaluate::evaluate_controllers(&plan.out, &profiles)?;
+        let report = report::write_report(&plan, &profiles, &runs, &controllers, &fixed)?;
+        say(&format!("wrote {}", report.display()));
+    }
+    Ok(())
+}
+
+fn main() -> ExitCode {
+    // A training run of the protocol: this binary re-executed as `acc-train train`, so that
+    // `cargo run -p acc-reproduce` needs no other binary built.
+    let mut args = std::env::args_os();
+    if args.nth(1).is_some_and(|a| a == TRAIN_CHILD) {
+        let argv = std::iter::once("acc-train".into()).chain(args);
+        let device = Device::flex().autodiff();
+        return match acc_train::cli::Cli::try_parse_from(argv) {
+            Ok(cli) => match acc_train::cli::run(cli, &device) {
+                Ok(()) => ExitCode::SUCCESS,
+                Err(e) => {
+                    eprintln!("error: {e}");
+                    ExitCode::from(2)
+                }
+            },
+            Err(e) => {
+                let _ = e.print();
+                ExitCode::from(2)
+            }
+        };
+    }
+    acc_host::cli::main(|cli: Cli| run(cli).map(|()| 0))
+}
+
+/// burn's CPU backend allocates a fresh buffer for every tensor it makes; mimalloc reuses them
+/// (the same allocator as `acc-train`, so a run trains at the same speed either way).
+#[global_allocator]
+static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;

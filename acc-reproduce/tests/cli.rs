@@ -1,0 +1,80 @@
+//! `acc-reproduce` end to end on tiny runs: a shard trains its slice, the gathering call keeps
+//! what exists and writes every file of the report; bad training arguments are refused before
+//! anything trains.
+
+use acc_tests::{assert_bad, run, text};
+
+const ACC_REPRODUCE: &str = env!("CARGO_BIN_EXE_acc-reproduce");
+
+/// Small networks, so that a run of a few hundred steps takes a second.
+const TINY: &[&str] = &["--actor-hidden", "8,8", "--critic-hidden", "16,16", "--batch-size", "32"];
+
+#[test]
+fn reproduce_end_to_end_on_tiny_runs() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("paper");
+    let mut args = vec![
+        "--out",
+        out.to_str().unwrap(),
+        "--steps",
+        "200",
+        "--schedules",
+        "curriculum,anti",
+        "--seeds",
+        "0..2",
+        "--",
+    ];
+    args.extend_from_slice(TINY);
+    // a shard trains only its slice and writes no report
+    let o = run(ACC_REPRODUCE, &[&args[..4], &["--shard", "0/2"], &args[4..]].concat());
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(out.join("curriculum-s0/policy.accp").exists() && !out.join("curriculum-s1/policy.accp").exists());
+    assert!(!out.join("REPORT.md").exists());
+    // the unsharded call trains the rest, keeps what exists, and reports
+    let o = run(ACC_REPRODUCE, &args);
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(text(&o).contains("already trained, kept"), "{}", text(&o));
+    let report = std::fs::read_to_string(out.join("REPORT.md")).unwrap();
+    for needle in [
+        "Table I",
+        "Table IV",
+        "Beside the paper",
+        "Float vs fixed",
+        "Reading",
+        "IQM",
+        "cth",
+        "idm",
+        "combined_distance.png",
+    ] {
+        assert!(report.contains(needle), "{needle} missing from REPORT.md");
+    }
+    for f in [
+        "curriculum-s1/eval/metrics.json",
+        "anti-s0/policy.q8.accp",
+        "anti-s0/firmware/metrics.json",
+        "anti-s0/eval/distance.png",
+        "anti-s0/eval/training_reward.png",
+        "combined_distance.png",
+        "profiles/profile_easy.csv",
+        "controllers/cth/eval/metrics.json",
+    ] {
+        assert!(out.join(f).exists(), "{f} missing");
+    }
+}
+
+#[test]
+fn reproduce_rejects_bad_training_arguments_before_training() {
+    let dir = tempfile::tempdir().unwrap();
+    // reproduce reads its training arguments before it trains anything.
+    let rep = dir.path().join("rep");
+    let reproduce = |extra: &[&str]| {
+        let mut args = vec!["--out", rep.to_str().unwrap(), "--steps", "150", "--"];
+        args.extend_from_slice(extra);
+        run(ACC_REPRODUCE, &args)
+    };
+    assert_bad(&reproduce(&["--actor-hidden", "100,100"]), "3→100→100→1 would train but could not be evaluated");
+    assert_bad(&reproduce(&["--tau", "7"]), "tau");
+    assert_bad(&reproduce(&["--actor-hiden", "64,64"]), "--actor-hiden");
+    assert!(!rep.exists(), "reproduce wrote {} before rejecting its arguments", rep.display());
+    assert!(text(&run(ACC_REPRODUCE, &["--help"])).contains("--seeds"));
+}

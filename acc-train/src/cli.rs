@@ -1,0 +1,219 @@
+//! The `acc-train` command line: `train`, `export`, `import`, `bench`. It lives in the library
+//! so that the protocol (`acc-reproduce`) parses and runs `train` exactly as `acc-train` does.
+//!
+//! Every setting of [`TrainConfig`] is a flag of `train`, derived from the config type (see
+//! [`crate::config`]): `--help` lists each with its doc line and default.
+
+use std::{
+    io::IsTerminal,
+    path::{Path, PathBuf},
+    time::Instant,
+};
+
+use acc_host::{files, run_dir::RunDir};
+use burn::tensor::Device;
+use clap::{Args, Parser, Subcommand};
+
+use crate::{
+    Error, Result, bench,
+    config::TrainConfig,
+    export,
+    train::{self, Mode, Progress},
+};
+
+/// `acc-train`.
+#[derive(Debug, Parser)]
+#[command(
+    name = "acc-train",
+    version,
+    about = "Train Soft Actor-Critic ACC policies under curriculum, anti-curriculum and baseline schedules"
+)]
+pub struct Cli {
+    /// What to do.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// The subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Train one policy into a run directory (policy.accp, config.toml, training_log.csv, checkpoints/).
+    #[command(allow_negative_numbers = true)]
+    Train(Box<TrainArgs>),
+    /// Write a run's actor as JSON (`{"layers": [{"weight": [[out][in]], "bias", "activation"}], "action_scale"}`).
+    Export {
+        /// The run directory (or give --model).
+        #[arg(long, required_unless_present = "model")]
+        run: Option<PathBuf>,
+        /// A model file instead of a run directory.
+        #[arg(long, conflicts_with = "run")]
+        model: Option<PathBuf>,
+        /// Output format (only `json`).
+        #[arg(long, default_value = "json", value_parser = ["json"])]
+        format: String,
+        /// Output file (default: stdout).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+    /// Turn a weights JSON file (e.g. an actor trained with PyTorch) into a model file.
+    Import {
+        /// The JSON file.
+        #[arg(long)]
+        json: PathBuf,
+        /// The model file to write.
+        #[arg(long)]
+        out: PathBuf,
+        /// Schedule recorded in the model's metadata.
+        #[arg(long, default_value = "imported")]
+        schedule: String,
+    },
+    /// Measure training throughput (environment step + one SAC update) at several network sizes.
+    Bench {
+        /// Timed steps per size (after a warm-up of the same length).
+        #[arg(long, default_value_t = 300)]
+        steps: u64,
+        /// Hidden widths to measure (actor and critics alike).
+        #[arg(long, value_delimiter = ',', default_value = "256,64")]
+        sizes: Vec<usize>,
+    },
+}
+
+/// The settings flags of `train`, one per [`TrainConfig`] setting (derived from the type).
+#[derive(Debug, Clone, Default)]
+pub struct SettingFlags(clap::ArgMatches);
+
+impl clap::FromArgMatches for SettingFlags {
+    fn from_arg_matches(m: &clap::ArgMatches) -> std::result::Result<Self, clap::Error> {
+        Ok(SettingFlags(m.clone()))
+    }
+
+    fn update_from_arg_matches(&mut self, m: &clap::ArgMatches) -> std::result::Result<(), clap::Error> {
+        self.0 = m.clone();
+        Ok(())
+    }
+}
+
+impl Args for SettingFlags {
+    fn augment_args(cmd: clap::Command) -> clap::Command {
+        TrainConfig::flags(cmd.next_help_heading("Settings (override --config)"))
+    }
+
+    fn augment_args_for_update(cmd: clap::Command) -> clap::Command {
+        Self::augment_args(cmd)
+    }
+}
+
+/// `acc-train train`.
+#[derive(Debug, Args)]
+pub struct TrainArgs {
+    /// The run directory.
+    #[arg(long, required_unless_present = "resume")]
+    pub out: Option<PathBuf>,
+    /// A TOML configuration file; the settings flags override it.
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Continue the run in --out (or the directory given here) from its last checkpoint.
+    #[arg(long, num_args = 0..=1, value_name = "DIR", conflicts_with = "force")]
+    pub resume: Option<Option<PathBuf>>,
+    /// Remove an existing run in --out and start over.
+    #[arg(long)]
+    pub force: bool,
+    /// Both actor hidden widths at once, e.g. 256,256 (sets actor_hidden1 and actor_hidden2).
+    #[arg(long, value_delimiter = ',')]
+    pub actor_hidden: Option<Vec<usize>>,
+    /// Both critic hidden widths at once, e.g. 256,256 (sets critic_hidden1 and critic_hidden2).
+    #[arg(long, value_delimiter = ',')]
+    pub critic_hidden: Option<Vec<usize>>,
+    /// No progress bar.
+    #[arg(long, short)]
+    pub quiet: bool,
+    /// The settings.
+    #[command(flatten)]
+    pub settings: SettingFlags,
+}
+
+impl TrainArgs {
+    /// The configuration these arguments give: the defaults, the `--config` file over them, the
+    /// settings flags over both; validated.
+    pub fn resolve(&self) -> Result<TrainConfig> {
+        let mut c = match &self.config {
+            Some(p) => TrainConfig::from_toml_file(p)?,
+            None => TrainConfig::default(),
+        };
+        c.apply_flags(&self.settings.0);
+        let pair = |flag: &str, h: &[usize]| match h {
+            [a, b] => Ok((*a, *b)),
+            _ => Err(Error::Usage(format!("{flag} takes two widths, e.g. 256,256"))),
+        };
+        if let Some(h) = &self.actor_hidden {
+            (c.sac.actor_hidden1, c.sac.actor_hidden2) = pair("--actor-hidden", h)?;
+        }
+        if let Some(h) = &self.critic_hidden {
+            (c.sac.critic_hidden1, c.sac.critic_hidden2) = pair("--critic-hidden", h)?;
+        }
+        if let Some(p) = &c.profiles_dir
+            && !Path::new(p).is_dir()
+        {
+            return Err(Error::Usage(format!("profile directory {p} does not exist")));
+        }
+        c.validate()?;
+        Ok(c)
+    }
+}
+
+/// The configuration that `acc-train train ARGS` would run, for a caller that passes `ARGS` on
+/// (the protocol checks its extra training arguments with it before anything trains).
+pub fn resolve_train_args(args: &[String]) -> Result<TrainConfig> {
+    let argv = ["acc-train", "train", "--out", "unused"].into_iter().map(String::from).chain(args.iter().cloned());
+    let cli = Cli::try_parse_from(argv).map_err(|e| Error::Usage(e.to_string()))?;
+    let Command::Train(args) = cli.command else { unreachable!("parsed as the train subcommand") };
+    args.resolve()
+}
+
+/// Runs a parsed command line on `device` (an autodiff device; the binary chooses it).
+pub fn run(cli: Cli, device: &Device) -> Result<()> {
+    match cli.command {
+        Command::Train(args) => {
+            let (dir, mode) = match (&args.resume, &args.out) {
+                (Some(Some(d)), _) | (Some(None), Some(d)) => (d.clone(), Mode::Resume),
+                (Some(None), None) => {
+                    return Err(Error::Usage("--resume needs a run directory (--resume DIR or --out DIR)".into()));
+                }
+                (None, Some(d)) => (d.clone(), if args.force { Mode::Force } else { Mode::New }),
+                (None, None) => return Err(Error::Usage("--out is required".into())),
+            };
+            let cfg = if mode == Mode::Resume { TrainConfig::default() } else { args.resolve()? };
+            let quiet = args.quiet || !std::io::stderr().is_terminal();
+            let mut progress = Progress::new(cfg.steps, quiet);
+            let start = Instant::now();
+            let out = train::train(&dir, &cfg, mode, device, &mut progress)?;
+            progress.bar.finish_and_clear();
+            let steps = out.log.last().map_or(0, |r| r.step) - out.resumed_from;
+            eprintln!(
+                "trained {steps} steps in {:.1} s ({:.0} steps/s); wrote {}",
+                start.elapsed().as_secs_f64(),
+                steps as f64 / start.elapsed().as_secs_f64(),
+                RunDir::new(&dir).policy().display()
+            );
+        }
+        Command::Export { run, model, format: _, out } => {
+            let path = model.unwrap_or_else(|| RunDir::new(run.expect("clap requires --run or --model")).policy());
+            let bytes = files::read(&path)?;
+            let (weights, _) = acc_core::policy::Weights::from_model_bytes(&bytes)
+                .map_err(|error| acc_host::Error::Model { path: path.clone(), error })?;
+            let json = serde_json::to_string_pretty(&weights).expect("weights always serialise");
+            match out {
+                Some(o) => files::write_atomic(&o, json.as_bytes())?,
+                None => println!("{json}"),
+            }
+        }
+        Command::Import { json, out, schedule } => {
+            let meta = acc_core::model::Metadata { schedule: &schedule, ..Default::default() };
+            let bytes = export::import_json(&json, &meta)?;
+            files::write_atomic(&out, &bytes)?;
+            eprintln!("wrote {}", out.display());
+        }
+        Command::Bench { steps, sizes } => bench::run(steps, &sizes, device)?,
+    }
+    Ok(())
+}

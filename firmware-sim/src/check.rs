@@ -1,0 +1,131 @@
+//! The float-vs-fixed check: the float policy and its quantised twin over the same test
+//! sequence, segment by segment, against stated tolerances. `firmware-sim check` and the
+//! protocol's report both call [`compare`]; nothing else decides whether a quantised policy
+//! passes.
+
+use std::fmt::Write as _;
+
+use acc_core::metrics::Segment;
+use acc_host::{
+    eval_files::EvalMetrics,
+    policy::HostPolicy,
+    profiles::LevelProfiles,
+    rollout::{self, Rollout},
+    rows::ROWS,
+};
+
+use crate::{FirmwareRun, QPolicy, Result, run_firmware};
+
+/// How far the fixed-point run may stray from the float run.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Tolerances {
+    /// Largest safe-zone difference in any segment, percentage points.
+    pub safe_zone_pct: f64,
+    /// Largest MAE difference in any segment, m/s.
+    pub mae: f64,
+    /// Largest per-step action difference on the float trajectory's observations, m/s².
+    pub action: f64,
+    /// Whether collisions that the float policy does not have are accepted.
+    pub allow_new_collisions: bool,
+}
+
+impl Default for Tolerances {
+    fn default() -> Self {
+        Tolerances { safe_zone_pct: 0.5, mae: 0.05, action: 0.1, allow_new_collisions: false }
+    }
+}
+
+/// What the check found.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CheckReport {
+    /// Metrics of the float run.
+    pub float: EvalMetrics,
+    /// Metrics of the fixed-point run.
+    pub fixed: EvalMetrics,
+    /// Largest per-step action difference on the float trajectory's observations, m/s².
+    pub max_action_diff: f64,
+    /// Trace hash of the fixed-point run.
+    pub hash: u64,
+    /// The tolerances it was checked against.
+    pub tolerances: Tolerances,
+    /// Every tolerance exceeded, in words (empty: the check passed).
+    pub failures: Vec<String>,
+}
+
+impl CheckReport {
+    /// Whether every tolerance held.
+    pub fn passed(&self) -> bool {
+        self.failures.is_empty()
+    }
+
+    /// The per-segment table the command line prints: every metric row, float, fixed, difference.
+    pub fn table(&self) -> String {
+        let fmt = |v: Option<f64>| v.map_or("n/a".to_string(), |v| format!("{v:.4}"));
+        let mut s = String::new();
+        for seg in Segment::ALL {
+            let _ = writeln!(s, "{seg}:\n  {:<16} {:>12} {:>12} {:>10}", "metric", "float", "fixed", "diff");
+            for row in ROWS {
+                let (a, b) = ((row.get)(self.float.get(seg)), (row.get)(self.fixed.get(seg)));
+                let d = match (a, b) {
+                    (Some(a), Some(b)) => format!("{:+.4}", b - a),
+                    _ => "n/a".into(),
+                };
+                let _ = writeln!(s, "  {:<16} {:>12} {:>12} {:>10}", row.label, fmt(a), fmt(b), d);
+            }
+        }
+        s
+    }
+}
+
+/// The largest per-step action difference (m/s²) between the float policy and its quantised twin
+/// on the given observations (normally the float trajectory's).
+pub fn max_action_difference(float: &HostPolicy, q: &QPolicy, observations: &[[f32; 3]]) -> f64 {
+    observations.iter().map(|&o| (float.act(o) as f64 - q.act_mm(o) as f64 / 1000.0).abs()).fold(0.0, f64::max)
+}
+
+/// Compares a float run and a fixed-point run of the same policy over the same test sequence.
+pub fn compare(
+    float: &HostPolicy,
+    float_run: &Rollout,
+    q: &QPolicy,
+    fixed_run: &FirmwareRun,
+    tol: Tolerances,
+) -> CheckReport {
+    let (f, x) = (EvalMetrics::from_rollout(float_run), EvalMetrics::from_rollout(&fixed_run.rollout));
+    let mut failures = Vec::new();
+    for seg in Segment::ALL {
+        let (a, b) = (f.get(seg), x.get(seg));
+        if (a.safe_zone_pct - b.safe_zone_pct).abs() > tol.safe_zone_pct {
+            failures.push(format!(
+                "{seg}: safe zone differs by {:.2} points (tolerance {})",
+                b.safe_zone_pct - a.safe_zone_pct,
+                tol.safe_zone_pct
+            ));
+        }
+        if (a.mae - b.mae).abs() > tol.mae {
+            failures.push(format!("{seg}: MAE differs by {:.4} m/s (tolerance {})", b.mae - a.mae, tol.mae));
+        }
+        if !tol.allow_new_collisions && b.collisions > a.collisions && seg != Segment::Overall {
+            failures.push(format!("{seg}: {} collisions in fixed point, {} in float", b.collisions, a.collisions));
+        }
+    }
+    let max_action_diff = max_action_difference(float, q, &float_run.observations);
+    if max_action_diff > tol.action {
+        failures.push(format!("action difference {max_action_diff:.4} m/s² exceeds {}", tol.action));
+    }
+    CheckReport { float: f, fixed: x, max_action_diff, hash: fixed_run.summary.hash.0, tolerances: tol, failures }
+}
+
+/// Runs both policies over the test sequence of `profiles` and compares them; also returns the
+/// two runs.
+pub fn check(
+    float: &HostPolicy,
+    q: &QPolicy,
+    profiles: &LevelProfiles,
+    tol: Tolerances,
+) -> Result<(CheckReport, Rollout, FirmwareRun)> {
+    let lead = profiles.test_sequence();
+    let float_run = rollout::run(&lead, profiles.lengths(), |o| float.act(o))?;
+    let fixed_run = run_firmware(q, profiles)?;
+    Ok((compare(float, &float_run, q, &fixed_run, tol), float_run, fixed_run))
+}

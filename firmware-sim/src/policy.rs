@@ -1,0 +1,134 @@
+//! Quantised policies of any supported shape ([`QPolicy`], the integer twin of
+//! [`acc_host::policy::HostPolicy`]), and post-training quantisation of a float policy:
+//! calibration on closed-loop rollouts, then acc-core's quantiser.
+
+use std::path::Path;
+
+use acc_core::{
+    closed_loop::{LoopSummary, closed_loop},
+    dynamics::StepRecord,
+    guard::frame_of,
+    model::{self, Metadata, NumberFormat},
+    policy::Mlp,
+    profile,
+    quant::{self, Calibration, QMlp},
+};
+use acc_host::{
+    files,
+    policy::{self, HostPolicy},
+    profiles::LevelProfiles,
+    rollout,
+};
+
+use crate::{Error, Result};
+
+macro_rules! shapes {
+    ($($variant:ident => ($h1:literal, $h2:literal)),* $(,)?) => {
+        /// A quantised actor of one of the supported shapes.
+        #[derive(Debug, Clone)]
+        pub enum QPolicy {
+            $(
+                #[doc = concat!("`3 → ", stringify!($h1), " → ", stringify!($h2), " → 1`.")]
+                $variant(Box<QMlp<3, $h1, $h2, 1>>),
+            )*
+        }
+
+        impl QPolicy {
+            /// Decodes a quantised model file.
+            pub fn decode(path: &Path, bytes: &[u8]) -> Result<Self> {
+                let err = |error| acc_host::Error::Model { path: path.to_path_buf(), error };
+                let header = model::read_header(bytes).map_err(err)?;
+                header.expect(NumberFormat::Q8, header.shape).map_err(err)?;
+                $(
+                    if header.shape == QMlp::<3, $h1, $h2, 1>::SHAPE {
+                        let mut q = Box::new(QMlp::<3, $h1, $h2, 1>::zeroed());
+                        q.decode_into(bytes).map_err(err)?;
+                        return Ok(QPolicy::$variant(q));
+                    }
+                )*
+                Err(acc_host::Error::UnsupportedShape { path: path.to_path_buf(), shape: header.shape, supported: policy::supported_list() }.into())
+            }
+
+            /// The closed loop over `lead` (see [`closed_loop`]).
+            pub fn closed_loop(
+                &self,
+                lead: &[f32],
+                lengths: [usize; 3],
+                sensor: impl FnMut(usize, [f32; 3]) -> [f32; 3],
+                on_step: impl FnMut(&StepRecord, i32),
+            ) -> Result<LoopSummary> {
+                let r = match self {
+                    $(QPolicy::$variant(q) => closed_loop(q, lead, lengths, sensor, on_step),)*
+                };
+                r.map_err(Error::LeadProfile)
+            }
+
+            /// The action (mm/s²) for one observation, through the sensor conversion.
+            pub fn act_mm(&self, obs: [f32; 3]) -> i32 {
+                let f = frame_of(&obs);
+                let raw = [f.v, f.v_lead, f.d];
+                match self {
+                    $(QPolicy::$variant(q) => q.forward(&raw)[0],)*
+                }
+            }
+
+            /// The C header of this policy.
+            pub fn c_header(&self, guard: &str) -> String {
+                match self {
+                    $(QPolicy::$variant(q) => crate::c_header::c_header(q, guard),)*
+                }
+            }
+        }
+
+        /// Quantises a float policy of a supported shape.
+        pub fn quantize_policy(float: &HostPolicy, profiles: &LevelProfiles, meta: &Metadata<'_>) -> Result<(Vec<u8>, u64)> {
+            match float {
+                $(HostPolicy::$variant(m) => quantize_mlp(m, profiles, meta),)*
+            }
+        }
+    };
+}
+
+acc_host::for_supported_shapes!(shapes);
+
+impl QPolicy {
+    /// Reads and decodes a quantised model file.
+    pub fn load(path: &Path) -> Result<Self> {
+        Self::decode(path, &files::read(path)?)
+    }
+}
+
+/// Calibration data: closed-loop rollouts of the float policy (a) over the test sequence of
+/// `profiles` and (b) over every training chunk of every level from the episode reset state.
+/// Returns the calibration and the number of observations.
+pub fn calibrate<const H1: usize, const H2: usize>(
+    m: &Mlp<3, H1, H2, 1>,
+    profiles: &LevelProfiles,
+) -> Result<Calibration<3>> {
+    let mut cal = Calibration::default();
+    let test = profiles.test_sequence();
+    let mut episodes: Vec<&[f32]> = vec![&test];
+    for level in profile::Level::ALL {
+        let p = profiles.level(level);
+        episodes.extend((0..profile::chunk_count(p.len())).filter_map(|i| profile::chunk(p, i)));
+    }
+    for lead in episodes {
+        let lengths = [lead.len(), 0, 0];
+        rollout::run(lead, lengths, |o| {
+            cal.observe(m, &o);
+            m.forward(&o)[0]
+        })?;
+    }
+    Ok(cal)
+}
+
+fn quantize_mlp<const H1: usize, const H2: usize>(
+    m: &Mlp<3, H1, H2, 1>,
+    profiles: &LevelProfiles,
+    meta: &Metadata<'_>,
+) -> Result<(Vec<u8>, u64)> {
+    let cal = calibrate(m, profiles)?;
+    let mut q = Box::new(QMlp::<3, H1, H2, 1>::zeroed());
+    quant::quantize(m, &cal, &mut q).map_err(Error::Quantise)?;
+    Ok((q.to_model_bytes(meta).map_err(Error::Quantise)?, cal.count))
+}
