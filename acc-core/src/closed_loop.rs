@@ -5,6 +5,7 @@ use crate::{
     Error,
     controller::Controller,
     dynamics::{Env, Observation, StepRecord},
+    envelope::Envelope,
     guard::{FaultCounts, frame_of},
     metrics::SegmentedAccumulator,
     quant::QMlp,
@@ -24,8 +25,8 @@ pub struct LoopSummary {
     pub steps: usize,
 }
 
-/// Runs the firmware controller in closed loop with the f32 plant over `lead` (segments of the
-/// given lengths). `sensor` may alter each observation before it is converted to a frame (fault
+/// Runs the firmware controller (with the safety envelope `envelope`, or none) in closed loop
+/// with the f32 plant over `lead` (segments of the given lengths). `sensor` may alter each observation before it is converted to a frame (fault
 /// injection; the identity for a clean run). `on_step` sees each step's record and action.
 ///
 /// # Errors
@@ -34,13 +35,14 @@ pub struct LoopSummary {
 /// command is a finite integer, and the loop ends at the episode's end).
 pub fn closed_loop<const H1: usize, const H2: usize>(
     policy: &QMlp<3, H1, H2, 1>,
+    envelope: Option<Envelope>,
     lead: &[f32],
     lengths: [usize; 3],
     mut sensor: impl FnMut(usize, Observation) -> Observation,
     mut on_step: impl FnMut(&StepRecord, i32),
 ) -> Result<LoopSummary, Error> {
     let (mut env, mut obs) = Env::reset(lead)?;
-    let mut ctl = Controller::new(policy);
+    let mut ctl = Controller::new(policy, envelope);
     let mut metrics = SegmentedAccumulator::with_lengths(lengths);
     let mut hash = TraceHash::default();
     let mut k = 0;
@@ -70,8 +72,8 @@ mod tests {
     fn closed_loop_is_deterministic() {
         let q = quantized(&toy_policy());
         let t = TestSequence::generate(0);
-        let a = closed_loop(&q, t.as_slice(), [1200; 3], |_, o| o, |_, _| {}).unwrap();
-        let b = closed_loop(&q, t.as_slice(), [1200; 3], |_, o| o, |_, _| {}).unwrap();
+        let a = closed_loop(&q, None, t.as_slice(), [1200; 3], |_, o| o, |_, _| {}).unwrap();
+        let b = closed_loop(&q, None, t.as_slice(), [1200; 3], |_, o| o, |_, _| {}).unwrap();
         assert_eq!(a.hash, b.hash);
         assert_eq!(a.steps, 3600);
     }

@@ -1,35 +1,48 @@
-//! The deployed control step: the sensor guard, the quantised policy, output saturation.
+//! The deployed control step: the sensor guard, the quantised policy, output saturation and,
+//! when configured, the safety envelope.
 
 use crate::{
     dynamics::A_MAX,
+    envelope::Envelope,
     guard::{Guard, GuardReport, SensorFrame, Verdict},
     quant::QMlp,
 };
 
-/// The firmware controller: sensor guard, quantised policy, output saturation.
+/// The firmware controller: sensor guard, quantised policy, output saturation, envelope.
 #[derive(Debug, Clone)]
 pub struct Controller<'p, const H1: usize, const H2: usize> {
     policy: &'p QMlp<3, H1, H2, 1>,
+    envelope: Option<Envelope>,
     /// The sensor guard and its fault counts.
     pub guard: Guard,
 }
 
 impl<'p, const H1: usize, const H2: usize> Controller<'p, H1, H2> {
-    /// A controller over a decoded policy.
-    pub fn new(policy: &'p QMlp<3, H1, H2, 1>) -> Self {
-        Controller { policy, guard: Guard::new() }
+    /// A controller over a decoded policy, with the safety envelope `envelope` (or none).
+    pub fn new(policy: &'p QMlp<3, H1, H2, 1>, envelope: Option<Envelope>) -> Self {
+        Controller { policy, envelope, guard: Guard::new() }
     }
 
-    /// One control step: the commanded acceleration (mm/s², within ±2000) and what the guard did
-    /// (see [`Guard::check`]). Never panics, for any frame.
+    /// One control step: the commanded acceleration (mm/s², within ±2000) and what the guard and
+    /// the envelope did (see [`Guard::check`], [`Envelope::apply`]). Never panics, for any frame.
+    ///
+    /// The envelope acts on the guard's values (readings or estimates), after the policy or the
+    /// guard's fallback: it only ever lowers the command.
     pub fn step(&mut self, f: &SensorFrame) -> (i32, GuardReport) {
-        let (verdict, rep) = self.guard.check(f);
+        let (verdict, mut rep) = self.guard.check(f);
         let a = match verdict {
             Verdict::Trust(x) => self.policy.forward(&x)[0],
             Verdict::Fallback(a) => a,
         };
         let a_max = (A_MAX as i32) * 1000;
-        let a = a.clamp(-a_max, a_max);
+        let mut a = a.clamp(-a_max, a_max);
+        if let Some(e) = &self.envelope {
+            let [v, v_lead, d] = self.guard.values();
+            let (capped, changed) = e.apply(a, v, v_lead, d);
+            rep.envelope = changed;
+            self.guard.faults.envelope_steps += u64::from(changed);
+            a = capped;
+        }
         self.guard.commanded(a);
         (a, rep)
     }

@@ -46,6 +46,9 @@ pub const MAX_NEGATIVE_SPEED_MM: i32 = 500;
 /// A reading equal to the unit to its predecessor is a stuck sensor when its estimate moved by
 /// more than this (mm/s or mm): the readings' own rounding, with room to spare.
 pub const STUCK_MARGIN: i32 = 50;
+/// A lead-speed reading repeated exactly is a stuck sensor when the gap, over the frames it has
+/// been repeated, has moved this much (mm) more than the repeated speed explains.
+pub const STUCK_DRIFT_MM: i32 = 500;
 /// Largest plausible distance (mm) of a gap reading from `d_prev + (v_lead − v)·dt`.
 pub const MAX_GAP_SURPRISE_MM: i32 = 2_000;
 
@@ -61,6 +64,8 @@ pub struct GuardReport {
     pub implausible: u8,
     /// Whether the safe action replaced the policy's.
     pub safe_action: bool,
+    /// Whether the safety envelope lowered the command (set by the controller, after the guard).
+    pub envelope: bool,
 }
 
 /// Running counts of sensor faults, for reports.
@@ -74,6 +79,9 @@ pub struct FaultCounts {
     pub implausible: u64,
     /// Steps answered with the safe action.
     pub safe_actions: u64,
+    /// Steps whose command the safety envelope lowered (not a sensor fault: counted here so that
+    /// one report holds what the controller overrode).
+    pub envelope_steps: u64,
 }
 
 /// Index of the ego-speed channel in [`SensorFrame::valid`] and in the guard's arrays.
@@ -98,6 +106,9 @@ struct Channel {
     previous_valid: bool,
     /// Frames in a row whose reading was not accepted.
     rejected: u8,
+    /// While the reading repeats exactly and is accepted: the summed distance of the reading
+    /// from its estimate over those frames (how far the channel should have moved); 0 otherwise.
+    drift: i32,
 }
 
 impl Channel {
@@ -107,11 +118,18 @@ impl Channel {
         self.previous_valid && reading == self.previous
     }
 
-    /// Whether an accepted reading is implausible: it fails against its estimate (or is stuck),
+    /// The channel's drift after this reading: the summed distance from the estimate over the
+    /// frames the reading has repeated, 0 when it did not repeat.
+    fn drift_after(&self, reading: i32, against_estimate: i32) -> i32 {
+        if self.frozen(reading) { self.drift.saturating_add(against_estimate) } else { 0 }
+    }
+
+    /// Whether an accepted reading is implausible: it fails against its estimate (or is stuck:
+    /// repeated while the estimate moved on by more than [`STUCK_MARGIN`] in all, `drift`),
     /// unless it is re-acquired against its own previous reading.
-    fn implausible(&self, reading: i32, against_estimate: i32, against_previous: i32, limit: i32) -> bool {
+    fn implausible(&self, reading: i32, against_estimate: i32, against_previous: i32, limit: i32, drift: i32) -> bool {
         let fine = |err: i32| err.saturating_abs() <= limit;
-        let stuck = self.frozen(reading) && against_estimate.saturating_abs() > STUCK_MARGIN;
+        let stuck = self.frozen(reading) && drift.saturating_abs() > STUCK_MARGIN;
         // Only an aged estimate may have drifted: an exact one is never overruled.
         let reacquired =
             self.stale > 0 && self.rejected >= RECKON_STEPS && self.previous_valid && fine(against_previous) && !stuck;
@@ -131,6 +149,10 @@ struct Readings {
     x: [i32; 3],
     /// Accepted readings.
     ok: [bool; 3],
+    /// Each channel's drift after this frame (see `Channel::drift`).
+    drift: [i32; 3],
+    /// The stuck-lead rule's drift after this frame (see `Guard::lead_gap_drift`).
+    lead_gap_drift: i32,
 }
 
 /// What the guard tells the controller to do with a frame.
@@ -148,6 +170,9 @@ pub struct Guard {
     channels: [Channel; 3],
     /// The last command (mm/s²), which the ego-speed prediction integrates.
     a_prev: i32,
+    /// While the lead reading repeats exactly and the gap is read: the summed distance of the gap
+    /// readings from what the repeated lead speed predicts (mm).
+    lead_gap_drift: i32,
     /// Fault counts since start.
     pub faults: FaultCounts,
 }
@@ -184,10 +209,11 @@ impl Guard {
     ///    passed 2, so that a gap/speed inconsistency is blamed on the gap; without a lead reading
     ///    the lead may have changed speed, and the bound widens by [`MAX_LEAD_SPEED_STEP_MM`].
     ///
-    /// Two rules catch stuck sensors, whose readings stay plausible: a reading equal to its
-    /// predecessor while its estimate moved by more than [`STUCK_MARGIN`] is implausible, and a lead
-    /// reading equal to its predecessor while the gap moves as only a changed lead speed explains
-    /// is blamed (not the gap).
+    /// Two rules catch stuck sensors, whose readings stay plausible: a reading repeated exactly
+    /// while its estimate moved on by more than [`STUCK_MARGIN`] (in one frame or summed over the
+    /// frames it has repeated) is implausible, and a lead reading repeated exactly while the gap
+    /// moves as only a changed lead speed explains (by more than [`MAX_GAP_SURPRISE_MM`] in one
+    /// frame, or [`STUCK_DRIFT_MM`] summed) is blamed (not the gap).
     ///
     /// A channel that is invalid or implausible is estimated: `v = max(0, v_prev + a_prev)`,
     /// `v_lead = v + (d − d_prev)` when the gap is good (else its previous value),
@@ -197,8 +223,9 @@ impl Guard {
     /// estimate has aged and that was rejected for [`RECKON_STEPS`] steps in a row is re-acquired
     /// when two successive readings agree with each other by the same rules (the estimate may have
     /// drifted). After [`RECKON_STEPS`] steps of aged estimates, the verdict is a fallback (see
-    /// [`SAFE_ACTION_MM`]), flagged `safe_action`. A stuck reading within [`STUCK_MARGIN`] of the
-    /// truth, or a slow drift within the bounds, is not detected.
+    /// [`SAFE_ACTION_MM`]), flagged `safe_action`. Not detected: a stuck reading whose channel
+    /// truly moves by less than [`STUCK_MARGIN`] in all (for the lead: moves the gap by less
+    /// than [`STUCK_DRIFT_MM`]), and a slow drift within the bounds.
     pub fn check(&mut self, f: &SensorFrame) -> (Verdict, GuardReport) {
         let mut rep = GuardReport::default();
         let mut r = saturate(f, &mut rep);
@@ -219,15 +246,24 @@ impl Guard {
         let x = r.x;
         let v_pred = ego.value.saturating_add(self.a_prev).max(0);
         let ego_previous = x[EGO] - ego.previous.saturating_add(self.a_prev).max(0);
-        if r.ok[EGO] && ego.implausible(x[EGO], x[EGO] - v_pred, ego_previous, MAX_EGO_SPEED_SURPRISE_MM) {
-            reject(r, rep, EGO);
+        if r.ok[EGO] {
+            r.drift[EGO] = ego.drift_after(x[EGO], x[EGO] - v_pred);
+            if ego.implausible(x[EGO], x[EGO] - v_pred, ego_previous, MAX_EGO_SPEED_SURPRISE_MM, r.drift[EGO]) {
+                reject(r, rep, EGO);
+            }
         }
         let lead_step = (x[LEAD] - lead.value, x[LEAD] - lead.previous);
-        if r.ok[LEAD] && lead.implausible(x[LEAD], lead_step.0, lead_step.1, MAX_LEAD_SPEED_STEP_MM) {
-            reject(r, rep, LEAD);
+        if r.ok[LEAD] {
+            r.drift[LEAD] = lead.drift_after(x[LEAD], lead_step.0);
+            if lead.implausible(x[LEAD], lead_step.0, lead_step.1, MAX_LEAD_SPEED_STEP_MM, r.drift[LEAD]) {
+                reject(r, rep, LEAD);
+            }
         }
         if r.ok[EGO] {
             x[EGO]
+        } else if r.drift[EGO] != 0 {
+            // Caught stuck: the reading less the motion it missed while it repeated.
+            x[EGO].saturating_sub(r.drift[EGO]).clamp(0, SPEED_MAX_MM)
         } else if let Some(step) = self.gap_step(r).filter(|_| !ego.seen && r.ok[LEAD] && gap.seen) {
             // Before any ego reading, the other two channels give it: v = v_lead − (d − d_prev).
             x[LEAD].saturating_sub(step).clamp(0, SPEED_MAX_MM)
@@ -237,14 +273,22 @@ impl Guard {
     }
 
     /// A lead reading frozen at its previous value while the gap moves in a way that only a
-    /// changed lead speed explains (within that change's bound) is a stuck lead sensor: blame
-    /// the lead, not the gap, so that the gap reconstructs it.
+    /// changed lead speed explains is a stuck lead sensor: blame the lead, not the gap, so that
+    /// the gap reconstructs it. Either in one step (the gap is off the repeated speed's
+    /// prediction by more than [`MAX_GAP_SURPRISE_MM`], within a lead's change of speed), or
+    /// over the frames the reading has repeated (the gap is off by more than [`STUCK_DRIFT_MM`]
+    /// in all: a lead that changed speed slowly behind a stuck sensor).
     fn check_stuck_lead(&self, r: &mut Readings, rep: &mut GuardReport, v: i32) {
         let [_, lead, gap] = &self.channels;
         let x = r.x;
+        let gap_exact = gap.seen && gap.stale == 0;
         if r.ok[LEAD] && r.ok[GAP] && lead.seen && gap.seen && lead.frozen(x[LEAD]) && !gap.frozen(x[GAP]) {
-            let err = x[GAP].saturating_sub(gap_after(gap.value, x[LEAD], v)).saturating_abs();
-            if err > MAX_GAP_SURPRISE_MM && err <= MAX_GAP_SURPRISE_MM + MAX_LEAD_SPEED_STEP_MM {
+            let signed = x[GAP].saturating_sub(gap_after(gap.value, x[LEAD], v));
+            let err = signed.saturating_abs();
+            r.lead_gap_drift = if gap_exact { self.lead_gap_drift.saturating_add(signed) } else { 0 };
+            let one_step = err > MAX_GAP_SURPRISE_MM;
+            let slow = r.lead_gap_drift.saturating_abs() > STUCK_DRIFT_MM;
+            if (one_step || slow) && err <= MAX_GAP_SURPRISE_MM + MAX_LEAD_SPEED_STEP_MM {
                 reject(r, rep, LEAD);
             }
         }
@@ -261,16 +305,22 @@ impl Guard {
         // since the value `d_pred` uses: a gap that moved by that much more is still plausible
         // (and is what reconstructs the lead speed below).
         let limit = if r.ok[LEAD] { MAX_GAP_SURPRISE_MM } else { MAX_GAP_SURPRISE_MM + MAX_LEAD_SPEED_STEP_MM };
-        if r.ok[GAP] && gap.implausible(x[GAP], x[GAP].saturating_sub(d_pred), x[GAP].saturating_sub(d_self), limit) {
-            reject(r, rep, GAP);
+        if r.ok[GAP] {
+            let against_estimate = x[GAP].saturating_sub(d_pred);
+            r.drift[GAP] = gap.drift_after(x[GAP], against_estimate);
+            if gap.implausible(x[GAP], against_estimate, x[GAP].saturating_sub(d_self), limit, r.drift[GAP]) {
+                reject(r, rep, GAP);
+            }
         }
     }
 
-    /// The gap's change since the last step, when the gap reading is accepted and has a
-    /// predecessor.
+    /// The gap's change since the last step, when the gap reading is accepted and its
+    /// predecessor is exact (a reading, or estimates from readings only): only then does the
+    /// change give a speed. A step from an aged estimate would turn the estimate's drift into a
+    /// bogus lead speed, which the guard would then trust.
     fn gap_step(&self, r: &Readings) -> Option<i32> {
         let gap = &self.channels[GAP];
-        (r.ok[GAP] && gap.seen).then(|| r.x[GAP].saturating_sub(gap.value))
+        (r.ok[GAP] && gap.seen && gap.stale == 0).then(|| r.x[GAP].saturating_sub(gap.value))
     }
 
     /// Takes the accepted readings, estimates the rest, and ages the estimates that do not
@@ -282,15 +332,23 @@ impl Guard {
             (false, Some(step)) => v.saturating_add(step).clamp(0, SPEED_MAX_MM),
             (false, None) => self.channels[LEAD].value,
         };
-        let d = if ok[GAP] { x[GAP] } else { gap_after(self.channels[GAP].value, lead, v).clamp(0, GAP_MAX_MM) };
+        let d = if ok[GAP] {
+            x[GAP]
+        } else if r.drift[GAP] != 0 {
+            // Caught stuck: the reading less the motion it missed while it repeated.
+            x[GAP].saturating_sub(r.drift[GAP]).clamp(0, GAP_MAX_MM)
+        } else {
+            gap_after(self.channels[GAP].value, lead, v).clamp(0, GAP_MAX_MM)
+        };
         let estimate = [v, lead, d];
         // An estimate is exact (in this plant) when the channels it comes from were accepted, so
         // it does not age: the ego speed from our own command (or from lead and gap), the lead
         // speed from ego and gap, the gap from both speeds.
-        let gap_seen = self.channels[GAP].seen;
+        // The gap's step gives a speed only from an exact predecessor (see `gap_step`).
+        let gap_exact = self.channels[GAP].seen && self.channels[GAP].stale == 0;
         let supported = [
-            self.channels[EGO].seen || (ok[LEAD] && ok[GAP] && gap_seen),
-            ok[EGO] && ok[GAP] && gap_seen,
+            self.channels[EGO].seen || (ok[LEAD] && ok[GAP] && gap_exact),
+            ok[EGO] && ok[GAP] && gap_exact,
             ok[EGO] && ok[LEAD],
         ];
         for (c, ch) in self.channels.iter_mut().enumerate() {
@@ -308,7 +366,11 @@ impl Guard {
             }
             ch.previous_valid = f.valid[c];
             ch.previous = x[c];
+            // Drift sums over accepted repeats only: once a stuck reading is rejected, its
+            // estimate holds the motion it missed, and the next frame's distance says it all.
+            ch.drift = if ok[c] { r.drift[c] } else { 0 };
         }
+        self.lead_gap_drift = if ok[LEAD] { r.lead_gap_drift } else { 0 };
     }
 
     /// Trust the values when every channel is fresh; otherwise the fallback of
@@ -334,7 +396,7 @@ impl Guard {
 fn saturate(f: &SensorFrame, rep: &mut GuardReport) -> Readings {
     let raw = [f.v, f.v_lead, f.d];
     let hi = [SPEED_MAX_MM, SPEED_MAX_MM, GAP_MAX_MM];
-    let mut r = Readings { x: [0; 3], ok: [false; 3] };
+    let mut r = Readings { x: [0; 3], ok: [false; 3], drift: [0; 3], lead_gap_drift: 0 };
     // `0..3`, not `[EGO, LEAD, GAP]`: LLVM keeps a bounds check on an array of indices (a panic
     // path the panic-never image refuses).
     for c in 0..3 {
@@ -398,7 +460,7 @@ mod tests {
     #[test]
     fn guard_holds_saturates_and_falls_back_to_the_safe_action() {
         let q = quantized(&toy_policy());
-        let mut c = Controller::new(&q);
+        let mut c = Controller::new(&q, None);
         // no valid reading yet: safe action
         let (a, rep) = c.step(&SensorFrame { valid: [false; 3], ..Default::default() });
         assert_eq!((a, rep.safe_action), (SAFE_ACTION_MM, true));
@@ -437,7 +499,7 @@ mod tests {
     #[test]
     fn implausible_jumps_are_held_like_dropouts() {
         let q = quantized(&toy_policy());
-        let mut c = Controller::new(&q);
+        let mut c = Controller::new(&q, None);
         let good = SensorFrame { v: 10_000, v_lead: 10_000, d: 17_500, valid: [true; 3] };
         let (a_good, _) = c.step(&good);
         // the plant integrates the command: the next ego speed is v + a
@@ -474,7 +536,7 @@ mod tests {
     #[test]
     fn lost_stuck_and_sign_flipped_readings_are_rebuilt_from_the_other_channels() {
         let q = quantized(&toy_policy());
-        let mut c = Controller::new(&q);
+        let mut c = Controller::new(&q, None);
         let mut plant = IntPlant { v: 10_000, d: 200_000 };
         let (mut a, _) = c.step(&SensorFrame { v: 10_000, v_lead: 10_000, d: 200_000, valid: [true; 3] });
         // (true lead speed, what the sensors report instead) per step; after every step the
@@ -512,9 +574,53 @@ mod tests {
             assert_eq!((rep.implausible, rep.safe_action), (expected, false), "step {k}: {frame:?}");
         }
         // a little below zero is standstill noise and saturates; further below is a fault
-        let mut c = Controller::new(&q);
+        let mut c = Controller::new(&q, None);
         let (_, rep) = c.step(&SensorFrame { v: -300, v_lead: -9_000, d: 17_500, valid: [true; 3] });
         assert_eq!((rep.saturated, rep.implausible), (2, 1));
+    }
+
+    #[test]
+    fn stuck_readings_of_slowly_moving_channels_are_caught_per_channel() {
+        // Each channel in turn sticks while the truth moves by less than any one-frame bound
+        // (ego +20 mm/s per step, lead +100 mm/s, gap −20 mm): the summed drift catches it within
+        // a few frames, and from then on the guard's view is the truth, rebuilt from the others.
+        for stuck in [EGO, LEAD, GAP] {
+            let mut g = Guard::new();
+            let mut plant = IntPlant { v: 10_000, d: 20_000 };
+            let a = if stuck == EGO { 20 } else { 0 };
+            let mut lead = if stuck == GAP { 9_980 } else { 10_000 };
+            let (mut frozen, mut caught) = (None, None);
+            for k in 0..12 {
+                if stuck == LEAD {
+                    lead += 100;
+                }
+                let mut f = plant.frame(a, lead);
+                if k >= 2 {
+                    let value = *frozen.get_or_insert([f.v, f.v_lead, f.d][stuck]);
+                    match stuck {
+                        EGO => f.v = value,
+                        LEAD => f.v_lead = value,
+                        _ => f.d = value,
+                    }
+                }
+                let (verdict, rep) = g.check(&f);
+                g.commanded(a);
+                assert!(matches!(verdict, Verdict::Trust(_)), "channel {stuck} frame {k}");
+                if rep.implausible > 0 && caught.is_none() {
+                    caught = Some(k);
+                }
+                if caught.is_some() {
+                    assert_eq!(g.values(), [plant.v, lead, plant.d], "channel {stuck} frame {k}");
+                }
+            }
+            assert!(caught.is_some_and(|k| (3..=6).contains(&k)), "channel {stuck}: caught at {caught:?}");
+        }
+        // A reading that repeats while its channel truly stays put is no fault.
+        let mut g = Guard::new();
+        for _ in 0..10 {
+            let (_, rep) = g.check(&SensorFrame { v: 10_000, v_lead: 10_000, d: 20_000, valid: [true; 3] });
+            assert_eq!(rep, GuardReport::default());
+        }
     }
 
     #[test]

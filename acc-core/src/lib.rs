@@ -13,7 +13,8 @@
 //! * [`quant`]: its integer-only twin (int8 weights, int32 accumulators, integer tanh), the
 //!   calibration and quantiser that make it, and its file codec;
 //! * [`guard`]: the sensor guard, which validates and rebuilds the readings;
-//! * [`controller`]: the deployed control step (guard → quantised policy → saturation);
+//! * [`controller`]: the deployed control step (guard → quantised policy → saturation →
+//!   [`envelope`], the safety envelope that bounds the command from the gap and the speeds);
 //! * [`closed_loop`] and [`trace`]: that step in closed loop with the plant, and the trace hash
 //!   that host and target must agree on;
 //! * [`classical`]: the IDM and constant-time-headway baselines;
@@ -59,6 +60,7 @@ pub mod classical;
 pub mod closed_loop;
 pub mod controller;
 pub mod dynamics;
+pub mod envelope;
 mod error;
 pub mod guard;
 pub mod metrics;

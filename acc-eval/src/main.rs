@@ -2,9 +2,12 @@
 
 use std::{path::PathBuf, process::ExitCode};
 
-use acc_core::classical::{Cth, Idm};
+use acc_core::{
+    classical::{Cth, Idm},
+    envelope::Envelope,
+};
 use acc_eval::{compare, figures};
-use acc_host::{eval_files, files, policy::HostPolicy, profiles::LevelProfiles, rollout, run_dir};
+use acc_host::{cli::Switch, eval_files, files, policy::HostPolicy, profiles::LevelProfiles, rollout, run_dir};
 use anyhow::{Result, bail};
 use clap::{Parser, Subcommand, ValueEnum};
 
@@ -47,6 +50,10 @@ enum Command {
         /// Seed of generated test profiles (held-out evaluation: use another seed than training).
         #[arg(long, default_value_t = 0)]
         profile_seed: u64,
+        /// The safety envelope after the policy (docs/SEMANTICS.md §8): off evaluates the policy
+        /// alone, on as the firmware deploys it (what `firmware-sim check` compares with).
+        #[arg(long, value_enum, default_value = "off")]
+        envelope: Switch,
     },
     /// Tables across run directories (each holding eval/metrics.json), one column per schedule, with
     /// bootstrap intervals and IQM across seeds: comparison.md and combined figures.
@@ -62,7 +69,9 @@ enum Command {
 
 fn run(cli: Cli) -> Result<()> {
     match cli.command {
-        Command::Run { model, controller, out, profiles, profile_seed } => {
+        Command::Run { model, controller, out, profiles, profile_seed, envelope } => {
+            let envelope = envelope.then(Envelope::DEFAULT);
+            let limit = |o: [f32; 3], a: f32| envelope.map_or(a, |e| e.apply_si(a, &o));
             let profiles = LevelProfiles::from_args(profiles.as_deref(), profile_seed)?;
             let lead = profiles.test_sequence();
             let training_log = model.as_ref().and_then(|m| m.parent()).map(|d| d.join(run_dir::TRAINING_LOG));
@@ -71,16 +80,16 @@ fn run(cli: Cli) -> Result<()> {
                     let policy = HostPolicy::load(&path)?;
                     (
                         format!("{} ({})", path.display(), policy.shape()),
-                        rollout::run(&lead, profiles.lengths(), |o| policy.act(o))?,
+                        rollout::run(&lead, profiles.lengths(), |o| limit(o, policy.act(o)))?,
                     )
                 }
                 (None, Some(Controller::Idm)) => {
                     let c = Idm::default();
-                    ("IDM (defaults)".into(), rollout::run(&lead, profiles.lengths(), |o| c.accel(o))?)
+                    ("IDM (defaults)".into(), rollout::run(&lead, profiles.lengths(), |o| limit(o, c.accel(o)))?)
                 }
                 (None, Some(Controller::Cth)) => {
                     let c = Cth::default();
-                    ("CTH (defaults)".into(), rollout::run(&lead, profiles.lengths(), |o| c.accel(o))?)
+                    ("CTH (defaults)".into(), rollout::run(&lead, profiles.lengths(), |o| limit(o, c.accel(o)))?)
                 }
                 (None, None) => bail!("give --model or --controller"),
             };

@@ -22,3 +22,19 @@ pub fn main<C: clap::Parser, E: Display>(run: impl FnOnce(C) -> Result<u8, E>) -
         }
     }
 }
+
+/// A command-line switch, `on` or `off` (e.g. `--envelope on`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Switch {
+    /// Enabled.
+    On,
+    /// Disabled.
+    Off,
+}
+
+impl Switch {
+    /// `Some(value)` when on.
+    pub fn then<T>(self, value: T) -> Option<T> {
+        (self == Switch::On).then_some(value)
+    }
+}

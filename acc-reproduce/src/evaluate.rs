@@ -3,7 +3,10 @@
 
 use std::path::Path;
 
-use acc_core::classical::{Cth, Idm};
+use acc_core::{
+    classical::{Cth, Idm},
+    envelope::Envelope,
+};
 use acc_eval::{compare::RunResult, figures};
 use acc_host::{eval_files, files, policy::HostPolicy, profiles::LevelProfiles, rollout, run_dir::RunDir};
 use firmware_sim::{
@@ -39,9 +42,13 @@ pub fn evaluate_run(dir: &Path, profiles: &LevelProfiles) -> Result<(RunResult, 
     let qpath = run.quantised_policy();
     files::write_atomic(&qpath, &q8)?;
     let q = QPolicy::decode(&qpath, &q8)?;
-    let fw = firmware_sim::run_firmware(&q, profiles)?;
+    // The deployment: the integer loop behind the safety envelope, as the firmware runs it.
+    let envelope = Some(Envelope::DEFAULT);
+    let fw = firmware_sim::run_firmware(&q, profiles, envelope)?;
     eval_files::write_eval(&run.firmware(), &format!("{} (integer loop)", qpath.display()), &fw.rollout)?;
-    let check = check::compare(&policy, &fr, &q, &fw, Tolerances::default());
+    // Like for like: the float policy behind the same envelope.
+    let float_enveloped = rollout::run(&lead, profiles.lengths(), |o| check::float_action(&policy, envelope, o))?;
+    let check = check::compare(&policy, &float_enveloped, &q, &fw, envelope, Tolerances::default());
     let result = RunResult {
         dir: dir.display().to_string(),
         schedule: meta.schedule.to_string(),

@@ -1,9 +1,11 @@
-//! Bakes the quantised model (`ACC_MODEL`, default: the golden test fixture), the test sequence
-//! and the host's trace hash into the image as `static` data, and picks the memory map.
+//! Bakes the quantised model (`ACC_MODEL`, default: the golden test fixture), the test sequence,
+//! the safety envelope setting (`ACC_ENVELOPE=on|off`, default on, as deployed) and the host's
+//! trace hash into the image as `static` data, and picks the memory map.
 
 use std::{env, fmt::Write as _, fs, path::PathBuf};
 
 use acc_core::{
+    envelope::Envelope,
     model,
     profile::TestSequence,
     quant::{QDense, QMlp, Requant},
@@ -29,10 +31,17 @@ fn dense<const I: usize, const O: usize>(d: &QDense<I, O>) -> String {
     )
 }
 
-fn emit<const H1: usize, const H2: usize>(bytes: &[u8], lead: &[f32], out: &mut String) {
+fn emit<const H1: usize, const H2: usize>(bytes: &[u8], lead: &[f32], envelope: bool, out: &mut String) {
     let mut q = Box::new(QMlp::<3, H1, H2, 1>::zeroed());
     q.decode_into(bytes).expect("a quantised model file");
-    let expected = acc_core::closed_loop::closed_loop(&q, lead, [1200; 3], |_, o| o, |_, _| {}).expect("host loop");
+    let env = envelope.then_some(Envelope::DEFAULT);
+    let expected =
+        acc_core::closed_loop::closed_loop(&q, env, lead, [1200; 3], |_, o| o, |_, _| {}).expect("host loop");
+    let _ = writeln!(
+        out,
+        "pub const ENVELOPE: Option<acc_core::envelope::Envelope> = {};",
+        if envelope { "Some(acc_core::envelope::Envelope::DEFAULT)" } else { "None" }
+    );
     let _ = writeln!(out, "pub const H1: usize = {H1};\npub const H2: usize = {H2};");
     let _ = writeln!(out, "pub const EXPECTED_HASH: u64 = 0x{:016x};", expected.hash.0);
     let _ = writeln!(
@@ -53,6 +62,12 @@ fn main() {
         .unwrap_or_else(|_| manifest.join("../../tests/fixtures/golden-16x16.q8.accp"));
     println!("cargo:rerun-if-env-changed=ACC_MODEL");
     println!("cargo:rerun-if-env-changed=ACC_BENCH_STEPS");
+    println!("cargo:rerun-if-env-changed=ACC_ENVELOPE");
+    let envelope = match env::var("ACC_ENVELOPE").as_deref() {
+        Ok("off") => false,
+        Ok("on") | Err(_) => true,
+        Ok(other) => panic!("ACC_ENVELOPE={other}: expected on or off"),
+    };
     println!("cargo:rerun-if-changed={}", model_path.display());
     let bytes = fs::read(&model_path).unwrap_or_else(|e| panic!("{}: {e}", model_path.display()));
     let shape = model::read_header(&bytes).expect("model header").shape;
@@ -61,11 +76,11 @@ fn main() {
 
     let mut out = String::from("use acc_core::quant::{QDense, QMlp, Requant};\n");
     match (shape.hidden1, shape.hidden2) {
-        (16, 16) => emit::<16, 16>(&bytes, lead, &mut out),
-        (32, 32) => emit::<32, 32>(&bytes, lead, &mut out),
-        (64, 64) => emit::<64, 64>(&bytes, lead, &mut out),
-        (128, 128) => emit::<128, 128>(&bytes, lead, &mut out),
-        (256, 256) => emit::<256, 256>(&bytes, lead, &mut out),
+        (16, 16) => emit::<16, 16>(&bytes, lead, envelope, &mut out),
+        (32, 32) => emit::<32, 32>(&bytes, lead, envelope, &mut out),
+        (64, 64) => emit::<64, 64>(&bytes, lead, envelope, &mut out),
+        (128, 128) => emit::<128, 128>(&bytes, lead, envelope, &mut out),
+        (256, 256) => emit::<256, 256>(&bytes, lead, envelope, &mut out),
         other => panic!("no firmware build for hidden widths {other:?}"),
     }
     let bench: usize = env::var("ACC_BENCH_STEPS").ok().and_then(|v| v.parse().ok()).unwrap_or(0);

@@ -5,7 +5,7 @@
 
 use std::fmt::Write as _;
 
-use acc_core::metrics::Segment;
+use acc_core::{envelope::Envelope, metrics::Segment};
 use acc_host::{
     eval_files::EvalMetrics,
     policy::HostPolicy,
@@ -77,18 +77,35 @@ impl CheckReport {
     }
 }
 
-/// The largest per-step action difference (m/s²) between the float policy and its quantised twin
-/// on the given observations (normally the float trajectory's).
-pub fn max_action_difference(float: &HostPolicy, q: &QPolicy, observations: &[[f32; 3]]) -> f64 {
-    observations.iter().map(|&o| (float.act(o) as f64 - q.act_mm(o) as f64 / 1000.0).abs()).fold(0.0, f64::max)
+/// The float policy's action (m/s²) behind the envelope `envelope` (or none): what the float
+/// evaluation of a deployment with that envelope commands.
+pub fn float_action(float: &HostPolicy, envelope: Option<Envelope>, obs: [f32; 3]) -> f32 {
+    let a = float.act(obs);
+    envelope.map_or(a, |e| e.apply_si(a, &obs))
 }
 
-/// Compares a float run and a fixed-point run of the same policy over the same test sequence.
+/// The largest per-step action difference (m/s²) between the float policy and its quantised twin
+/// on the given observations (normally the float trajectory's), both behind `envelope`.
+pub fn max_action_difference(
+    float: &HostPolicy,
+    q: &QPolicy,
+    envelope: Option<Envelope>,
+    observations: &[[f32; 3]],
+) -> f64 {
+    observations
+        .iter()
+        .map(|&o| (float_action(float, envelope, o) as f64 - q.act_mm(o, envelope) as f64 / 1000.0).abs())
+        .fold(0.0, f64::max)
+}
+
+/// Compares a float run and a fixed-point run of the same policy over the same test sequence,
+/// both made behind the envelope `envelope` (or none).
 pub fn compare(
     float: &HostPolicy,
     float_run: &Rollout,
     q: &QPolicy,
     fixed_run: &FirmwareRun,
+    envelope: Option<Envelope>,
     tol: Tolerances,
 ) -> CheckReport {
     let (f, x) = (EvalMetrics::from_rollout(float_run), EvalMetrics::from_rollout(&fixed_run.rollout));
@@ -109,23 +126,24 @@ pub fn compare(
             failures.push(format!("{seg}: {} collisions in fixed point, {} in float", b.collisions, a.collisions));
         }
     }
-    let max_action_diff = max_action_difference(float, q, &float_run.observations);
+    let max_action_diff = max_action_difference(float, q, envelope, &float_run.observations);
     if max_action_diff > tol.action {
         failures.push(format!("action difference {max_action_diff:.4} m/s² exceeds {}", tol.action));
     }
     CheckReport { float: f, fixed: x, max_action_diff, hash: fixed_run.summary.hash.0, tolerances: tol, failures }
 }
 
-/// Runs both policies over the test sequence of `profiles` and compares them; also returns the
-/// two runs.
+/// Runs both policies over the test sequence of `profiles`, both behind the envelope `envelope`
+/// (or none), and compares them; also returns the two runs.
 pub fn check(
     float: &HostPolicy,
     q: &QPolicy,
     profiles: &LevelProfiles,
+    envelope: Option<Envelope>,
     tol: Tolerances,
 ) -> Result<(CheckReport, Rollout, FirmwareRun)> {
     let lead = profiles.test_sequence();
-    let float_run = rollout::run(&lead, profiles.lengths(), |o| float.act(o))?;
-    let fixed_run = run_firmware(q, profiles)?;
-    Ok((compare(float, &float_run, q, &fixed_run, tol), float_run, fixed_run))
+    let float_run = rollout::run(&lead, profiles.lengths(), |o| float_action(float, envelope, o))?;
+    let fixed_run = run_firmware(q, profiles, envelope)?;
+    Ok((compare(float, &float_run, q, &fixed_run, envelope, tol), float_run, fixed_run))
 }

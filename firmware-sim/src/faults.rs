@@ -4,7 +4,7 @@
 
 use std::panic::{AssertUnwindSafe, catch_unwind};
 
-use acc_core::{metrics::Metrics, random};
+use acc_core::{envelope::Envelope, metrics::Metrics, random};
 use acc_host::profiles::LevelProfiles;
 use rand_chacha::ChaCha8Rng;
 
@@ -108,6 +108,8 @@ pub struct CampaignReport {
     pub mean_safe_zone_pct: f64,
     /// Lowest overall safe-zone % of a faulted episode.
     pub min_safe_zone_pct: f64,
+    /// Mean overall average reward of the faulted episodes.
+    pub mean_avg_reward: f64,
     /// Readings held by the guard, summed.
     pub held: u64,
     /// Readings saturated by the guard, summed.
@@ -116,24 +118,42 @@ pub struct CampaignReport {
     pub implausible: u64,
     /// Steps answered with the safe action, summed.
     pub safe_actions: u64,
+    /// Steps whose command the safety envelope lowered, summed.
+    pub envelope_steps: u64,
     /// The same policy without faults.
     pub clean: Metrics,
+    /// Steps of the clean run whose command the envelope lowered.
+    pub clean_envelope_steps: u64,
 }
 
-/// Runs `episodes` faulted episodes of the test sequence, seeded by `seed`.
-pub fn campaign(q: &QPolicy, profiles: &LevelProfiles, episodes: usize, seed: u64) -> Result<CampaignReport> {
+/// Runs `episodes` faulted episodes of the test sequence, seeded by `seed`, with the safety
+/// envelope `envelope` (or none).
+pub fn campaign(
+    q: &QPolicy,
+    profiles: &LevelProfiles,
+    envelope: Option<Envelope>,
+    episodes: usize,
+    seed: u64,
+) -> Result<CampaignReport> {
     let lead = profiles.test_sequence();
-    let clean = q.closed_loop(&lead, profiles.lengths(), |_, o| o, |_, _| {})?.metrics.overall().finish();
+    let clean_run = q.closed_loop(envelope, &lead, profiles.lengths(), |_, o| o, |_, _| {})?;
+    let clean = clean_run.metrics.overall().finish();
     // Stream 0 of the seed: what `ChaCha8Rng::seed_from_u64(seed)` gives.
     let mut rng = random::stream(seed, 0);
-    let mut rep = CampaignReport { episodes, clean, min_safe_zone_pct: 100.0, ..Default::default() };
-    let mut safe_sum = 0.0;
+    let mut rep = CampaignReport {
+        episodes,
+        clean,
+        clean_envelope_steps: clean_run.faults.envelope_steps,
+        min_safe_zone_pct: 100.0,
+        ..Default::default()
+    };
+    let (mut safe_sum, mut reward_sum) = (0.0, 0.0);
     for _ in 0..episodes {
         let faults = draw_faults(&mut rng, lead.len(), 5, 20);
         rep.faults += faults.len();
         let mut stuck = vec![None; faults.len()];
         let result = catch_unwind(AssertUnwindSafe(|| {
-            q.closed_loop(&lead, profiles.lengths(), |k, o| apply(&faults, &mut stuck, k, o), |_, _| {})
+            q.closed_loop(envelope, &lead, profiles.lengths(), |k, o| apply(&faults, &mut stuck, k, o), |_, _| {})
         }));
         match result {
             Err(_) => rep.panics += 1,
@@ -143,15 +163,19 @@ pub fn campaign(q: &QPolicy, profiles: &LevelProfiles, episodes: usize, seed: u6
                 rep.collisions += m.collisions;
                 rep.episodes_with_collision += usize::from(m.collisions > 0);
                 safe_sum += m.safe_zone_pct;
+                reward_sum += m.avg_reward;
                 rep.min_safe_zone_pct = rep.min_safe_zone_pct.min(m.safe_zone_pct);
                 rep.held += s.faults.held;
                 rep.saturated += s.faults.saturated;
                 rep.implausible += s.faults.implausible;
                 rep.safe_actions += s.faults.safe_actions;
+                rep.envelope_steps += s.faults.envelope_steps;
             }
         }
     }
-    rep.mean_safe_zone_pct = safe_sum / (episodes - rep.panics - rep.non_finite_actions).max(1) as f64;
+    let finished = (episodes - rep.panics - rep.non_finite_actions).max(1) as f64;
+    rep.mean_safe_zone_pct = safe_sum / finished;
+    rep.mean_avg_reward = reward_sum / finished;
     Ok(rep)
 }
 

@@ -1,7 +1,7 @@
 //! The firmware loop on the host: the quantised policy in closed loop over the test sequence,
 //! with every step recorded.
 
-use acc_core::closed_loop::LoopSummary;
+use acc_core::{closed_loop::LoopSummary, envelope::Envelope};
 use acc_host::{profiles::LevelProfiles, rollout::Rollout};
 
 use crate::{QPolicy, Result};
@@ -17,12 +17,14 @@ pub struct FirmwareRun {
     pub summary: LoopSummary,
 }
 
-/// Runs the quantised policy over the test sequence of `profiles`.
-pub fn run_firmware(q: &QPolicy, profiles: &LevelProfiles) -> Result<FirmwareRun> {
+/// Runs the quantised policy over the test sequence of `profiles`, with the safety envelope
+/// `envelope` (or none).
+pub fn run_firmware(q: &QPolicy, profiles: &LevelProfiles, envelope: Option<Envelope>) -> Result<FirmwareRun> {
     let lead = profiles.test_sequence();
     let mut records = Vec::with_capacity(lead.len());
     let mut actions_mm = Vec::with_capacity(lead.len());
     let summary = q.closed_loop(
+        envelope,
         &lead,
         profiles.lengths(),
         |_, o| o,

@@ -3,8 +3,11 @@
 
 use std::{path::PathBuf, process::ExitCode};
 
-use acc_core::model::{self, Metadata};
-use acc_host::{eval_files, files, policy::HostPolicy, profiles::LevelProfiles};
+use acc_core::{
+    envelope::Envelope,
+    model::{self, Metadata},
+};
+use acc_host::{cli::Switch, eval_files, files, policy::HostPolicy, profiles::LevelProfiles};
 use anyhow::{Context, Result};
 use clap::{Args, Parser, Subcommand};
 use firmware_sim::{
@@ -40,6 +43,20 @@ impl ProfileArgs {
     }
 }
 
+#[derive(Args, Clone)]
+struct EnvelopeArgs {
+    /// The safety envelope after the policy (docs/SEMANTICS.md §8): on, the deployed default, or
+    /// off, the policy alone. The float side of `check` uses the same setting.
+    #[arg(long, value_enum, default_value = "on")]
+    envelope: Switch,
+}
+
+impl EnvelopeArgs {
+    fn get(&self) -> Option<Envelope> {
+        self.envelope.then(Envelope::DEFAULT)
+    }
+}
+
 #[derive(Subcommand)]
 enum Command {
     /// Post-training quantisation of an f32 model file (calibrated on closed-loop rollouts of the
@@ -64,6 +81,8 @@ enum Command {
         out: PathBuf,
         #[command(flatten)]
         profiles: ProfileArgs,
+        #[command(flatten)]
+        envelope: EnvelopeArgs,
     },
     /// Float vs fixed point, per segment; exit status 1 when a difference exceeds a tolerance.
     Check {
@@ -87,6 +106,8 @@ enum Command {
         /// Accept collisions that the float policy does not have.
         #[arg(long)]
         allow_new_collisions: bool,
+        #[command(flatten)]
+        envelope: EnvelopeArgs,
     },
     /// A seeded sensor-fault campaign through the controller's guard: NaN, ±inf, spikes, stuck
     /// values, dropouts, negative readings in random channels, steps and durations.
@@ -102,6 +123,8 @@ enum Command {
         seed: u64,
         #[command(flatten)]
         profiles: ProfileArgs,
+        #[command(flatten)]
+        envelope: EnvelopeArgs,
     },
     /// Print a C header with the quantised weights, scales and shapes.
     ExportC {
@@ -137,11 +160,11 @@ fn run(cli: Cli) -> Result<u8> {
                 q.len()
             );
         }
-        Command::Run { model, out, profiles } => {
+        Command::Run { model, out, profiles, envelope } => {
             let (bytes, seed) = read_header_seed(&model)?;
             let q = QPolicy::decode(&model, &bytes)?;
             let profiles = profiles.load(seed)?;
-            let fw = run_firmware(&q, &profiles)?;
+            let fw = run_firmware(&q, &profiles, envelope.get())?;
             eval_files::write_eval(
                 &out,
                 &format!("{} (integer firmware loop) on profiles {}", model.display(), profiles.source),
@@ -150,24 +173,44 @@ fn run(cli: Cli) -> Result<u8> {
             let o = fw.summary.metrics.overall().finish();
             println!("trace hash (FNV-1a 64): {:016x}", fw.summary.hash.0);
             println!(
-                "steps {}  safe zone {:.2}%  collisions {}  sensor faults: held {} saturated {} safe actions {}",
+                "steps {}  safe zone {:.2}%  collisions {}  avg reward {:.4}  sensor faults: held {} saturated {} safe actions {}  envelope: {}",
                 fw.summary.steps,
                 o.safe_zone_pct,
                 o.collisions,
+                o.avg_reward,
                 fw.summary.faults.held,
                 fw.summary.faults.saturated,
-                fw.summary.faults.safe_actions
+                fw.summary.faults.safe_actions,
+                match envelope.get() {
+                    Some(_) => format!("on, lowered {} commands", fw.summary.faults.envelope_steps),
+                    None => "off".into(),
+                }
             );
         }
-        Command::Check { float, quant, profiles, safe_zone_tol, mae_tol, action_tol, allow_new_collisions } => {
+        Command::Check {
+            float,
+            quant,
+            profiles,
+            safe_zone_tol,
+            mae_tol,
+            action_tol,
+            allow_new_collisions,
+            envelope,
+        } => {
             let (fbytes, seed) = read_header_seed(&float)?;
             let f = HostPolicy::decode(&float, &fbytes)?;
             let q = QPolicy::load(&quant)?;
             let profiles = profiles.load(seed)?;
             let tol =
                 Tolerances { safe_zone_pct: safe_zone_tol, mae: mae_tol, action: action_tol, allow_new_collisions };
-            let (report, _, _) = check::check(&f, &q, &profiles, tol)?;
-            println!("float {}  vs  fixed {}  (profiles {})", float.display(), quant.display(), profiles.source);
+            let (report, _, _) = check::check(&f, &q, &profiles, envelope.get(), tol)?;
+            println!(
+                "float {}  vs  fixed {}  (profiles {}, envelope {})",
+                float.display(),
+                quant.display(),
+                profiles.source,
+                if envelope.get().is_some() { "on" } else { "off" }
+            );
             print!("{}", report.table());
             println!("largest per-step action difference on the float trajectory: {:.4} m/s²", report.max_action_diff);
             println!("trace hash of the fixed-point run: {:016x}", report.hash);
@@ -179,11 +222,11 @@ fn run(cli: Cli) -> Result<u8> {
             }
             println!("PASS: within tolerances");
         }
-        Command::Faults { model, episodes, seed, profiles } => {
+        Command::Faults { model, episodes, seed, profiles, envelope } => {
             let (bytes, pseed) = read_header_seed(&model)?;
             let q = QPolicy::decode(&model, &bytes)?;
             let profiles = profiles.load(pseed)?;
-            let r = firmware_sim::faults::campaign(&q, &profiles, episodes, seed)?;
+            let r = firmware_sim::faults::campaign(&q, &profiles, envelope.get(), episodes, seed)?;
             println!(
                 "fault campaign: {} episodes of {} steps, {} faults injected (seed {seed})",
                 r.episodes,
@@ -200,6 +243,14 @@ fn run(cli: Cli) -> Result<u8> {
                 "  safe zone %            mean {:.2}, worst {:.2} (clean run: {:.2})",
                 r.mean_safe_zone_pct, r.min_safe_zone_pct, r.clean.safe_zone_pct
             );
+            println!("  avg reward             mean {:.4} (clean run: {:.4})", r.mean_avg_reward, r.clean.avg_reward);
+            match envelope.get() {
+                Some(_) => println!(
+                    "  envelope               on: lowered {} commands (clean run: {})",
+                    r.envelope_steps, r.clean_envelope_steps
+                ),
+                None => println!("  envelope               off"),
+            }
             println!(
                 "  guard                  held {} invalid readings, rejected {} implausible, saturated {}, safe action (-1.5 m/s²) on {} steps",
                 r.held, r.implausible, r.saturated, r.safe_actions

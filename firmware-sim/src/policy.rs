@@ -7,6 +7,7 @@ use std::path::Path;
 use acc_core::{
     closed_loop::{LoopSummary, closed_loop},
     dynamics::StepRecord,
+    envelope::Envelope,
     guard::frame_of,
     model::{self, Metadata, NumberFormat},
     policy::Mlp,
@@ -49,27 +50,31 @@ macro_rules! shapes {
                 Err(acc_host::Error::UnsupportedShape { path: path.to_path_buf(), shape: header.shape, supported: policy::supported_list() }.into())
             }
 
-            /// The closed loop over `lead` (see [`closed_loop`]).
+            /// The closed loop over `lead` with the safety envelope `envelope` or none (see
+            /// [`closed_loop`]).
             pub fn closed_loop(
                 &self,
+                envelope: Option<Envelope>,
                 lead: &[f32],
                 lengths: [usize; 3],
                 sensor: impl FnMut(usize, [f32; 3]) -> [f32; 3],
                 on_step: impl FnMut(&StepRecord, i32),
             ) -> Result<LoopSummary> {
                 let r = match self {
-                    $(QPolicy::$variant(q) => closed_loop(q, lead, lengths, sensor, on_step),)*
+                    $(QPolicy::$variant(q) => closed_loop(q, envelope, lead, lengths, sensor, on_step),)*
                 };
                 r.map_err(Error::LeadProfile)
             }
 
-            /// The action (mm/s²) for one observation, through the sensor conversion.
-            pub fn act_mm(&self, obs: [f32; 3]) -> i32 {
+            /// The action (mm/s²) for one observation, through the sensor conversion and the
+            /// envelope `envelope` (or none); no sensor guard.
+            pub fn act_mm(&self, obs: [f32; 3], envelope: Option<Envelope>) -> i32 {
                 let f = frame_of(&obs);
                 let raw = [f.v, f.v_lead, f.d];
-                match self {
+                let a = match self {
                     $(QPolicy::$variant(q) => q.forward(&raw)[0],)*
-                }
+                };
+                envelope.map_or(a, |e| e.apply(a, f.v, f.v_lead, f.d).0)
             }
 
             /// The C header of this policy.

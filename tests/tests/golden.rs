@@ -23,7 +23,7 @@ fn quantising_the_float_fixture_gives_the_committed_bytes() {
 #[test]
 fn trace_hash_and_first_actions_are_golden() {
     let q = QPolicy::load(&acc_tests::fixture("golden-16x16.q8.accp")).unwrap();
-    let run = run_firmware(&q, &LevelProfiles::generate(0)).unwrap();
+    let run = run_firmware(&q, &LevelProfiles::generate(0), None).unwrap();
     assert_eq!(run.actions_mm[..5], GOLDEN_FIRST_ACTIONS);
     assert_eq!(run.summary.hash.0, GOLDEN_TRACE_HASH, "trace hash {:016x}", run.summary.hash.0);
     assert_eq!(run.summary.steps, 3600);

@@ -65,10 +65,12 @@ proptest! {
         let q = golden_q();
         let a = q.forward(&[v, l, d])[0];
         prop_assert!(a.abs() <= 2000);
-        let mut c = Controller::new(&q);
-        for _ in 0..3 {
-            let (a, _) = c.step(&SensorFrame { v, v_lead: l, d, valid });
-            prop_assert!(a.abs() <= 2000);
+        for envelope in [None, Some(acc_core::envelope::Envelope::DEFAULT)] {
+            let mut c = Controller::new(&q, envelope);
+            for _ in 0..3 {
+                let (a, _) = c.step(&SensorFrame { v, v_lead: l, d, valid });
+                prop_assert!(a.abs() <= 2000);
+            }
         }
     }
 

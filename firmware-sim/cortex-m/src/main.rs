@@ -11,7 +11,7 @@ mod generated {
     #![allow(clippy::all, missing_docs)]
     include!(concat!(env!("OUT_DIR"), "/generated.rs"));
 }
-use generated::{BENCH_STEPS, EXPECTED_HASH, H1, H2, LEAD, POLICY};
+use generated::{BENCH_STEPS, ENVELOPE, EXPECTED_HASH, H1, H2, LEAD, POLICY};
 
 /// The deepest stack use so far, in bytes: cortex-m-rt paints the stack with 0xCCCCCCCC at boot
 /// (`paint-stack`); the lowest overwritten word marks the high-water mark.
@@ -57,7 +57,7 @@ fn main() -> ! {
     if BENCH_STEPS > 0 {
         // The instruction-count build: only the control step (guard + quantised forward), on
         // the first observations of the test sequence, so QEMU's instruction log measures it.
-        let mut ctl = acc_core::controller::Controller::new(&POLICY);
+        let mut ctl = acc_core::controller::Controller::new(&POLICY, ENVELOPE);
         let mut acc = 0i32;
         for k in 0..BENCH_STEPS {
             let v = LEAD[k % LEAD.len()];
@@ -67,13 +67,14 @@ fn main() -> ! {
         core::hint::black_box(acc);
         debug::exit(debug::EXIT_SUCCESS);
     }
-    match acc_core::closed_loop::closed_loop(&POLICY, &LEAD, [1200; 3], |_, o| o, |_, _| {}) {
+    match acc_core::closed_loop::closed_loop(&POLICY, ENVELOPE, &LEAD, [1200; 3], |_, o| o, |_, _| {}) {
         Ok(s) => {
             let ok = s.hash.0 == EXPECTED_HASH;
             hprintln!(
-                "acc-firmware 3-{}-{}-1: {} steps, trace hash {:016x}, host {:016x}: {}; stack high-water {} bytes",
+                "acc-firmware 3-{}-{}-1 (envelope {}): {} steps, trace hash {:016x}, host {:016x}: {}; stack high-water {} bytes",
                 H1,
                 H2,
+                if ENVELOPE.is_some() { "on" } else { "off" },
                 s.steps,
                 s.hash.0,
                 EXPECTED_HASH,

@@ -1,5 +1,5 @@
 //! Proof that the firmware control step cannot panic: decode the sensor frame, run the sensor
-//! guard and the quantised forward pass, saturate, output — on inputs the optimiser cannot see
+//! guard and the quantised forward pass, saturate, the safety envelope (as the image is built), output — on inputs the optimiser cannot see
 //! (`black_box`). The panic handler calls a function that exists nowhere, so if any panic path
 //! survives optimisation the link fails (the `panic-never` technique). Built in CI for
 //! thumbv7em-none-eabihf; it is never run.
@@ -32,7 +32,7 @@ fn panic(_: &core::panic::PanicInfo) -> ! {
 
 #[cortex_m_rt::entry]
 fn main() -> ! {
-    let mut ctl = Controller::new(&generated::POLICY);
+    let mut ctl = Controller::new(&generated::POLICY, generated::ENVELOPE);
     loop {
         let frame: SensorFrame = black_box(SensorFrame::default());
         let out = ctl.step(&frame);
