@@ -11,7 +11,11 @@ use std::{
     time::{Duration, Instant},
 };
 
-use acc_host::{files, run_dir::RunDir, training_log};
+use std::io::IsTerminal;
+
+use acc_host::{files, run_dir::RunDir};
+use acc_train::train::last_progress;
+use indicatif::{ProgressBar, ProgressStyle};
 
 use crate::{Error, Result};
 
@@ -106,11 +110,21 @@ pub fn parse_shard(s: &str) -> std::result::Result<(usize, usize), String> {
     Ok((i, n))
 }
 
+impl Job {
+    /// The training process's stderr log (beside the run directory, so that a new run's
+    /// directory starts empty).
+    pub fn log(&self, plan: &Plan) -> PathBuf {
+        plan.out.join(format!("{}-s{}.log", dir_name(&self.schedule), self.seed))
+    }
+}
+
+/// How often a training process reports its step (`acc-train train --progress-lines`).
+const PROGRESS_EVERY: u64 = 500;
+
 fn spawn(plan: &Plan, job: &Job) -> Result<Child> {
-    let log = std::fs::File::create(plan.out.join(format!("{}-s{}.log", dir_name(&job.schedule), job.seed)))
-        .map_err(files::io_err(&plan.out))?;
+    let log = std::fs::File::create(job.log(plan)).map_err(files::io_err(&plan.out))?;
     let mut cmd = Command::new(&plan.exe);
-    cmd.args([TRAIN_CHILD, "train", "-q"]);
+    cmd.args([TRAIN_CHILD, "train", "-q", "--progress-lines", &PROGRESS_EVERY.to_string()]);
     if RunDir::new(&job.dir).config().exists() {
         cmd.arg("--resume").arg(&job.dir);
     } else {
@@ -121,21 +135,71 @@ fn spawn(plan: &Plan, job: &Job) -> Result<Child> {
     cmd.spawn().map_err(|error| Error::Spawn { exe: plan.exe.clone(), error })
 }
 
-/// Trains every job of this shard that has no `policy.accp` yet, `plan.jobs` at a time.
+/// The step a running job has reported (0 before its first report).
+fn reported_step(plan: &Plan, job: &Job) -> u64 {
+    std::fs::read_to_string(job.log(plan)).ok().and_then(|t| last_progress(&t)).map_or(0, |(step, _)| step)
+}
+
+/// One line for all the jobs of this call: steps done of the total, steps/s, ETA. A live bar on
+/// a terminal; otherwise a plain line a minute.
+struct Overall {
+    bar: ProgressBar,
+    total: u64,
+    plain: bool,
+    last: (Instant, u64),
+}
+
+impl Overall {
+    fn new(total: u64) -> Self {
+        let plain = !std::io::stderr().is_terminal();
+        let bar = if plain { ProgressBar::hidden() } else { ProgressBar::new(total) };
+        bar.set_style(
+            ProgressStyle::with_template(
+                "{elapsed_precise} [{bar:30}] {pos}/{len} steps, all runs  {per_sec}  ETA {eta}  {msg}",
+            )
+            .expect("static template")
+            .progress_chars("=> "),
+        );
+        Overall { bar, total, plain, last: (Instant::now(), 0) }
+    }
+
+    fn update(&mut self, done: u64, running: &str, say: &mut dyn FnMut(&str)) {
+        self.bar.set_position(done);
+        self.bar.set_message(running.to_string());
+        let (t, d) = self.last;
+        if self.plain && t.elapsed() >= Duration::from_secs(60) {
+            let rate = done.saturating_sub(d) as f64 / t.elapsed().as_secs_f64();
+            let eta = if rate > 0.0 {
+                format!("{:.0} min", self.total.saturating_sub(done) as f64 / rate / 60.0)
+            } else {
+                "?".into()
+            };
+            say(&format!("{done}/{} steps, all runs ({rate:.0} steps/s, ETA {eta}); running: {running}", self.total));
+            self.last = (Instant::now(), done);
+        }
+    }
+}
+
+/// Trains every job of this shard that has no `policy.accp` yet, `plan.jobs` at a time, with one
+/// progress line for all of them.
 pub fn train_all(plan: &Plan, say: &mut dyn FnMut(&str)) -> Result<()> {
     let pending: Vec<Job> = plan.my_jobs().into_iter().filter(|j| !RunDir::new(&j.dir).policy().exists()).collect();
     let done = plan.my_jobs().len() - pending.len();
     if done > 0 {
         say(&format!("{done} run(s) already trained, kept"));
     }
+    let mut overall = Overall::new(pending.len() as u64 * plan.steps);
+    let mut finished_steps = 0;
     let mut queue = pending.into_iter();
     let mut running: Vec<(Job, Child, Instant)> = Vec::new();
     let mut failures = Vec::new();
-    let mut last_report = Instant::now();
     loop {
         while running.len() < plan.jobs.max(1) {
             let Some(job) = queue.next() else { break };
-            say(&format!("training {} seed {} -> {}", job.schedule, job.seed, job.dir.display()));
+            overall.bar.println(format!("training {} seed {} -> {}", job.schedule, job.seed, job.dir.display()));
+            if overall.plain {
+                say(&format!("training {} seed {} -> {}", job.schedule, job.seed, job.dir.display()));
+            }
             let child = spawn(plan, &job)?;
             running.push((job, child, Instant::now()));
         }
@@ -149,31 +213,23 @@ pub fn train_all(plan: &Plan, say: &mut dyn FnMut(&str)) -> Result<()> {
                 running[i].1.try_wait().map_err(|error| Error::Spawn { exe: plan.exe.clone(), error })?
             {
                 let (job, _, t0) = running.remove(i);
-                if status.success() {
-                    say(&format!("finished {} seed {} in {:.0} s", job.schedule, job.seed, t0.elapsed().as_secs_f64()));
+                finished_steps += plan.steps;
+                let line = if status.success() {
+                    format!("finished {} seed {} in {:.0} s", job.schedule, job.seed, t0.elapsed().as_secs_f64())
                 } else {
-                    say(&format!("FAILED {} seed {} ({status}); see its .log", job.schedule, job.seed));
                     failures.push(job.dir.display().to_string());
-                }
+                    format!("FAILED {} seed {} ({status}); see {}", job.schedule, job.seed, job.log(plan).display())
+                };
+                overall.bar.suspend(|| say(&line));
             } else {
                 i += 1;
             }
         }
-        if last_report.elapsed() > Duration::from_secs(60) {
-            last_report = Instant::now();
-            let status: Vec<String> = running
-                .iter()
-                .map(|(j, _, _)| {
-                    format!(
-                        "{}-s{} at step ≥{}",
-                        j.schedule,
-                        j.seed,
-                        training_log::last_step(&RunDir::new(&j.dir).training_log())
-                    )
-                })
-                .collect();
-            say(&format!("running: {}", status.join(", ")));
-        }
+        let steps: Vec<u64> = running.iter().map(|(j, _, _)| reported_step(plan, j).min(plan.steps)).collect();
+        let names: Vec<String> =
+            running.iter().zip(&steps).map(|((j, _, _), s)| format!("{}-s{} {s}", j.schedule, j.seed)).collect();
+        overall.update(finished_steps + steps.iter().sum::<u64>(), &names.join(", "), say);
     }
+    overall.bar.finish_and_clear();
     if failures.is_empty() { Ok(()) } else { Err(Error::TrainingFailed(failures)) }
 }

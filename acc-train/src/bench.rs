@@ -1,9 +1,12 @@
-//! `acc-train bench`: training throughput (environment step + one SAC update) at several
-//! network sizes, beside a reference timed in the same run: the update's matrix products alone.
+//! `acc-train bench`: training throughput (environment step + one SAC update) over a whole
+//! run at several network sizes, in windows (the loop's speed changes as training goes on), and
+//! beside it a reference timed in the same run: the update's matrix products alone on
+//! preallocated buffers with the `gemm` crate's kernels. The sustained figure is the median of
+//! the late windows.
 
 use std::{path::PathBuf, time::Instant};
 
-use burn::tensor::{Device, Tensor, TensorData};
+use burn::tensor::Device;
 
 use crate::{
     Result,
@@ -66,67 +69,148 @@ pub fn update_gemms(c: &SacConfig) -> Vec<Gemm> {
     v
 }
 
-/// Steps/s of the training loop at each hidden width, single thread, in this process, beside its
-/// reference measured in the same run: the time of the update's matrix products alone
-/// ([`update_gemms`]) on the same backend, which no update on that backend can beat.
-pub fn run(steps: u64, sizes: &[usize], device: &Device) -> Result<()> {
-    println!("training throughput (env step + one SAC update, batch 256), burn flex CPU, 1 thread");
-    println!("reference, timed in this run: the update's matrix products alone on the same backend (ceiling/s)");
-    println!(
-        "{:>8} {:>7} {:>9} {:>9} {:>10} {:>9} {:>8} {:>10} {:>8}",
-        "hidden", "steps", "steps/s", "ms/step", "GEMM MACs", "GEMM ms", "GMAC/s", "ceiling/s", "reached"
-    );
-    for &h in sizes {
+/// What `acc-train bench` measures.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BenchConfig {
+    /// Environment steps of each run (one per width), from a fresh agent.
+    pub steps: u64,
+    /// Steps per timing window.
+    pub window: u64,
+    /// Hidden widths (actor and critics alike).
+    pub sizes: Vec<usize>,
+}
+
+/// One width's figures.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BenchRow {
+    /// The hidden width.
+    pub width: usize,
+    /// Steps/s of each window, in order (`(last step of the window, steps/s)`).
+    pub windows: Vec<(u64, f64)>,
+    /// The median steps/s of the windows in the second half of the run (all windows when there
+    /// are fewer than two).
+    pub sustained: f64,
+    /// Multiply-accumulates of the update's matrix products.
+    pub macs: u64,
+    /// Seconds the update's matrix products take alone, on preallocated buffers.
+    pub reference_secs: f64,
+}
+
+/// Times `cfg.steps` steps at each width in windows of `cfg.window` steps, and the reference.
+pub fn measure(cfg: &BenchConfig, device: &Device) -> Result<Vec<BenchRow>> {
+    let mut rows = Vec::new();
+    for &h in &cfg.sizes {
         let dir = tempdir()?;
-        let mut cfg = TrainConfig { steps: 2 * steps + 100, checkpoint_every: u64::MAX / 2, ..TrainConfig::default() };
-        cfg.sac = SacConfig::default().with_hidden(h);
-        struct Timer {
-            warm: u64,
-            started: Option<Instant>,
+        let run = TrainConfig {
+            steps: cfg.steps,
+            checkpoint_every: u64::MAX / 2,
+            sac: SacConfig::default().with_hidden(h),
+            ..TrainConfig::default()
+        };
+        struct Windows {
+            window: u64,
+            last: Instant,
+            rates: Vec<(u64, f64)>,
         }
-        impl train::Observer for Timer {
+        impl train::Observer for Windows {
             fn on_step(&mut self, step: u64) {
-                if step == self.warm {
-                    self.started = Some(Instant::now());
+                if step.is_multiple_of(self.window) {
+                    let now = Instant::now();
+                    self.rates.push((step, self.window as f64 / (now - self.last).as_secs_f64()));
+                    self.last = now;
                 }
             }
         }
-        let mut t = Timer { warm: steps + 100, started: None };
-        train::train(&dir, &cfg, Mode::Force, device, &mut t)?;
-        let secs = t.started.map(|s| s.elapsed().as_secs_f64()).unwrap_or(f64::NAN);
+        let mut w = Windows { window: cfg.window.max(1), last: Instant::now(), rates: Vec::new() };
+        train::train(&dir, &run, Mode::Force, device, &mut w)?;
         let _ = std::fs::remove_dir_all(&dir);
-        let gemms = update_gemms(&cfg.sac);
-        let macs: u64 = gemms.iter().map(Gemm::macs).sum();
-        let gemm_secs = time_gemms(&gemms, steps.clamp(1, 200));
+        let late: Vec<f64> = w.rates.iter().skip(w.rates.len() / 2).map(|r| r.1).collect();
+        let gemms = update_gemms(&run.sac);
+        rows.push(BenchRow {
+            width: h,
+            sustained: median(&late),
+            windows: w.rates,
+            macs: gemms.iter().map(Gemm::macs).sum(),
+            reference_secs: time_gemms(&gemms, 50),
+        });
+    }
+    Ok(rows)
+}
+
+/// Runs [`measure`] and prints every window, then a summary row per width: the sustained
+/// steps/s beside the reference's updates/s, with the CPU model.
+pub fn run(cfg: &BenchConfig, device: &Device) -> Result<()> {
+    println!("CPU: {}", cpu_model());
+    println!(
+        "training throughput (env step + one SAC update, batch 256), burn flex, 1 thread, {} steps per width in windows of {}",
+        cfg.steps, cfg.window
+    );
+    let rows = measure(cfg, device)?;
+    for r in &rows {
+        let cells: Vec<String> = r.windows.iter().map(|(s, v)| format!("{s}: {v:.0}")).collect();
+        println!("{:>8} windows (last step: steps/s): {}", format!("{0}x{0}", r.width), cells.join(", "));
+    }
+    println!(
+        "reference, timed in this run: the update's matrix products alone on preallocated buffers (faer -> gemm crate)"
+    );
+    println!(
+        "{:>8} {:>7} {:>10} {:>10} {:>10} {:>9} {:>8} {:>12} {:>9}",
+        "hidden", "steps", "sustained", "first", "GEMM MACs", "GEMM ms", "GMAC/s", "reference/s", "of ref."
+    );
+    for r in &rows {
         println!(
-            "{:>8} {:>7} {:>9.1} {:>9.2} {:>9.1}M {:>9.2} {:>8.1} {:>10.1} {:>7.0}%",
-            format!("{h}x{h}"),
-            steps,
-            steps as f64 / secs,
-            1e3 * secs / steps as f64,
-            macs as f64 / 1e6,
-            1e3 * gemm_secs,
-            macs as f64 / gemm_secs / 1e9,
-            1.0 / gemm_secs,
-            100.0 * gemm_secs / (secs / steps as f64),
+            "{:>8} {:>7} {:>10.1} {:>10.1} {:>9.1}M {:>9.2} {:>8.1} {:>12.1} {:>8.0}%",
+            format!("{0}x{0}", r.width),
+            cfg.steps,
+            r.sustained,
+            r.windows.first().map_or(f64::NAN, |w| w.1),
+            r.macs as f64 / 1e6,
+            1e3 * r.reference_secs,
+            r.macs as f64 / r.reference_secs / 1e9,
+            1.0 / r.reference_secs,
+            100.0 * r.sustained * r.reference_secs,
         );
     }
     Ok(())
 }
 
-/// Seconds per pass over `gemms` on burn's flex backend (no autodiff), averaged over `reps` passes
-/// after one warm-up pass.
+fn median(v: &[f64]) -> f64 {
+    let mut v = v.to_vec();
+    v.sort_by(f64::total_cmp);
+    match v.len() {
+        0 => f64::NAN,
+        n if n % 2 == 1 => v[n / 2],
+        n => 0.5 * (v[n / 2 - 1] + v[n / 2]),
+    }
+}
+
+/// The CPU's model name (Linux: `/proc/cpuinfo`), or "unknown".
+pub fn cpu_model() -> String {
+    std::fs::read_to_string("/proc/cpuinfo")
+        .ok()
+        .and_then(|t| {
+            t.lines()
+                .find(|l| l.starts_with("model name"))
+                .map(|l| l.split(':').nth(1).unwrap_or("").trim().to_string())
+        })
+        .unwrap_or_else(|| "unknown".into())
+}
+
+/// Seconds per pass over `gemms`, each product written into its own preallocated output by
+/// faer's matmul (the `gemm` crate's kernels, one thread), averaged over `reps` passes after one
+/// warm-up pass.
 fn time_gemms(gemms: &[Gemm], reps: u64) -> f64 {
-    let device = Device::flex();
+    use faer::{Accum, Mat, Par, linalg::matmul::matmul};
     let operand = |rows: usize, cols: usize| {
-        let values = (0..rows * cols).map(|i| ((i * 7919) % 1000) as f32 * 1e-3 - 0.5).collect::<Vec<_>>();
-        Tensor::<2>::from_data(TensorData::new(values, [rows, cols]), &device)
+        Mat::<f32>::from_fn(rows, cols, |i, j| ((i * 31 + j * 7) % 1000) as f32 * 1e-3 - 0.5)
     };
-    let operands: Vec<_> = gemms.iter().map(|g| (operand(g.m, g.k), operand(g.k, g.n))).collect();
-    let pass = || {
-        for (a, b) in &operands {
-            std::hint::black_box(a.clone().matmul(b.clone()));
+    let mut bufs: Vec<_> =
+        gemms.iter().map(|g| (operand(g.m, g.k), operand(g.k, g.n), Mat::<f32>::zeros(g.m, g.n))).collect();
+    let mut pass = || {
+        for (a, b, c) in &mut bufs {
+            matmul(c.as_mut(), Accum::Replace, a.as_ref(), b.as_ref(), 1.0, Par::Seq);
         }
+        std::hint::black_box(&bufs);
     };
     pass();
     let start = Instant::now();

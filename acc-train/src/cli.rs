@@ -67,11 +67,15 @@ pub enum Command {
         #[arg(long, default_value = "imported")]
         schedule: String,
     },
-    /// Measure training throughput (environment step + one SAC update) at several network sizes.
+    /// Measure training throughput (environment step + one SAC update) over a run at several
+    /// network sizes, in windows, beside the update's matrix products timed alone.
     Bench {
-        /// Timed steps per size (after a warm-up of the same length).
-        #[arg(long, default_value_t = 300)]
+        /// Environment steps of each run (one run per size, from a fresh agent).
+        #[arg(long, default_value_t = 20_000)]
         steps: u64,
+        /// Steps per timing window.
+        #[arg(long, default_value_t = 2_000)]
+        window: u64,
         /// Hidden widths to measure (actor and critics alike).
         #[arg(long, value_delimiter = ',', default_value = "256,64")]
         sizes: Vec<usize>,
@@ -127,6 +131,10 @@ pub struct TrainArgs {
     /// No progress bar.
     #[arg(long, short)]
     pub quiet: bool,
+    /// Print a plain `progress STEP/TOTAL` line to stderr every N steps (for a program that
+    /// watches the run; `acc-reproduce` does).
+    #[arg(long, value_name = "N")]
+    pub progress_lines: Option<u64>,
     /// The settings.
     #[command(flatten)]
     pub settings: SettingFlags,
@@ -182,9 +190,17 @@ pub fn run(cli: Cli, device: &Device) -> Result<()> {
                 (None, Some(d)) => (d.clone(), if args.force { Mode::Force } else { Mode::New }),
                 (None, None) => return Err(Error::Usage("--out is required".into())),
             };
-            let cfg = if mode == Mode::Resume { TrainConfig::default() } else { args.resolve()? };
+            // On resume the run's own config.toml rules (train reads it); the bar needs its steps.
+            let cfg = if mode == Mode::Resume {
+                TrainConfig::from_toml_file(&RunDir::new(&dir).config()).unwrap_or_default()
+            } else {
+                args.resolve()?
+            };
             let quiet = args.quiet || !std::io::stderr().is_terminal();
             let mut progress = Progress::new(cfg.steps, quiet);
+            if let Some(n) = args.progress_lines {
+                progress = progress.with_lines(n);
+            }
             let start = Instant::now();
             let out = train::train(&dir, &cfg, mode, device, &mut progress)?;
             progress.bar.finish_and_clear();
@@ -213,7 +229,7 @@ pub fn run(cli: Cli, device: &Device) -> Result<()> {
             files::write_atomic(&out, &bytes)?;
             eprintln!("wrote {}", out.display());
         }
-        Command::Bench { steps, sizes } => bench::run(steps, &sizes, device)?,
+        Command::Bench { steps, window, sizes } => bench::run(&bench::BenchConfig { steps, window, sizes }, device)?,
     }
     Ok(())
 }

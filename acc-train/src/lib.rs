@@ -14,6 +14,8 @@ pub mod replay;
 pub mod schedule;
 
 #[cfg(feature = "engine")]
+pub mod adam;
+#[cfg(feature = "engine")]
 pub mod bench;
 #[cfg(feature = "engine")]
 pub mod checkpoint;

@@ -12,12 +12,12 @@ use acc_core::random::{self, Gaussian};
 use burn::{
     module::{Module, Param, ParamId},
     nn::Linear,
-    optim::{AdamConfig, GradientsParams, ModuleOptimizer},
+    optim::{GradientsParams, ModuleOptimizer},
     tensor::{Device, Tensor, TensorData, activation::relu},
 };
 use rand_chacha::ChaCha8Rng;
 
-use crate::{config::SacConfig, replay::Batch};
+use crate::{adam::FlushingAdam, config::SacConfig, replay::Batch};
 
 /// `ln(sqrt(2π))`, the Gaussian log-density's constant.
 const HALF_LN_2PI: f32 = 0.918_938_5;
@@ -25,8 +25,15 @@ const HALF_LN_2PI: f32 = 0.918_938_5;
 const SQUASH_EPS: f32 = 1e-6;
 
 impl SacConfig {
-    /// Builds the agent on `device` (an autodiff device), with weights drawn from `rng`.
+    /// Builds the agent on `device` (an autodiff device), with weights drawn from `rng`; its
+    /// optimisers are [`FlushingAdam`] (burn's Adam, subnormal moments flushed to zero).
     pub fn init(&self, device: &Device, rng: &mut ChaCha8Rng) -> Sac {
+        self.init_with(device, rng, FlushingAdam::new(self.adam_epsilon))
+    }
+
+    /// [`SacConfig::init`] with the given optimiser for the actor, the critics and `log α`
+    /// (e.g. with flushing off, for comparisons).
+    pub fn init_with(&self, device: &Device, rng: &mut ChaCha8Rng, adam: FlushingAdam) -> Sac {
         let mut ids = IdGen(1);
         let actor = Actor::new(self, device, rng, &mut ids);
         let critic = TwinCritic::new(self, device, rng, &mut ids);
@@ -38,16 +45,15 @@ impl SacConfig {
                 Tensor::from_data(TensorData::new(vec![self.init_log_ent_coef], [1]), device).require_grad(),
             ),
         };
-        let adam = AdamConfig::new().with_epsilon(self.adam_epsilon);
         Sac {
             config: self.clone(),
             actor,
             critic,
             critic_target,
             ent,
-            actor_opt: adam.init(),
-            critic_opt: adam.init(),
-            ent_opt: adam.init(),
+            actor_opt: ModuleOptimizer::from(adam.clone()),
+            critic_opt: ModuleOptimizer::from(adam.clone()),
+            ent_opt: ModuleOptimizer::from(adam),
             device: device.clone(),
         }
     }

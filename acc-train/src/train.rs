@@ -21,6 +21,7 @@ use rand_chacha::ChaCha8Rng;
 
 use crate::{
     Error, Result,
+    adam::FlushingAdam,
     checkpoint::{self, Checkpoint},
     config::TrainConfig,
     export,
@@ -110,8 +111,8 @@ struct State {
 }
 
 impl State {
-    fn fresh(cfg: &TrainConfig, device: &Device) -> Self {
-        let sac = cfg.sac.init(device, &mut random::stream(cfg.seed, stream::INIT));
+    fn fresh(cfg: &TrainConfig, device: &Device, adam: &FlushingAdam) -> Self {
+        let sac = cfg.sac.init_with(device, &mut random::stream(cfg.seed, stream::INIT), adam.clone());
         State {
             step: 0,
             episode: 0,
@@ -147,12 +148,18 @@ impl State {
         })
     }
 
-    fn from_checkpoint(cfg: &TrainConfig, device: &Device, ck: Checkpoint, path: &Path) -> Result<Self> {
+    fn from_checkpoint(
+        cfg: &TrainConfig,
+        device: &Device,
+        adam: &FlushingAdam,
+        ck: Checkpoint,
+        path: &Path,
+    ) -> Result<Self> {
         let bad = |message: String| Error::BadCheckpoint { path: path.into(), message };
         if TrainConfig::from_toml(&ck.config_toml).ok().as_ref() != Some(cfg) {
             return Err(bad("its configuration differs from the run's config.toml".into()));
         }
-        let mut s = State::fresh(cfg, device);
+        let mut s = State::fresh(cfg, device, adam);
         let sac = &mut s.sac;
         sac.actor = checkpoint::load_params(sac.actor.clone(), &ck.actor).map_err(&bad)?;
         sac.critic = checkpoint::load_params(sac.critic.clone(), &ck.critic).map_err(&bad)?;
@@ -199,15 +206,35 @@ pub trait Observer {
 pub struct Silent;
 impl Observer for Silent {}
 
-/// A progress bar: step, steps/s, ETA, level, recent episode return.
+/// A progress bar: step, steps/s, ETA, level, recent episode return; and, when asked, plain
+/// `progress STEP/TOTAL` lines on stderr for a program that watches the run (the protocol).
 #[derive(Debug)]
 pub struct Progress {
     /// The bar (hidden when stderr is not a terminal).
     pub bar: ProgressBar,
     recent: std::collections::VecDeque<f64>,
+    lines_every: Option<u64>,
+    total: u64,
+}
+
+/// The prefix of a progress line ([`Progress::with_lines`]): `progress STEP/TOTAL`.
+pub const PROGRESS_LINE: &str = "progress ";
+
+/// The last `(step, total)` of the progress lines in `text` (a run's stderr log), if any.
+pub fn last_progress(text: &str) -> Option<(u64, u64)> {
+    text.lines().rev().find_map(|l| {
+        let (s, t) = l.strip_prefix(PROGRESS_LINE)?.split_once('/')?;
+        Some((s.trim().parse().ok()?, t.trim().parse().ok()?))
+    })
 }
 
 impl Progress {
+    /// Also prints a `progress STEP/TOTAL` line to stderr every `every` steps (and at the end).
+    pub fn with_lines(mut self, every: u64) -> Self {
+        self.lines_every = Some(every.max(1));
+        self
+    }
+
     /// A bar for `total` steps.
     pub fn new(total: u64, quiet: bool) -> Self {
         let bar = if quiet { ProgressBar::hidden() } else { ProgressBar::new(total) };
@@ -218,7 +245,7 @@ impl Progress {
             .expect("static template")
             .progress_chars("=> "),
         );
-        Progress { bar, recent: Default::default() }
+        Progress { bar, recent: Default::default(), lines_every: None, total }
     }
 }
 
@@ -226,6 +253,9 @@ impl Observer for Progress {
     fn on_step(&mut self, step: u64) {
         if step.is_multiple_of(50) {
             self.bar.set_position(step);
+        }
+        if self.lines_every.is_some_and(|n| step.is_multiple_of(n) || step == self.total) {
+            eprintln!("{PROGRESS_LINE}{step}/{}", self.total);
         }
     }
     fn on_episode(&mut self, row: &LogRow) {
@@ -247,6 +277,19 @@ impl Observer for Progress {
 
 /// Trains `cfg` into `dir`. With [`Mode::Resume`], `cfg` is replaced by the run's own.
 pub fn train(dir: &Path, cfg: &TrainConfig, mode: Mode, device: &Device, obs: &mut dyn Observer) -> Result<Outcome> {
+    train_with(dir, cfg, mode, device, obs, &FlushingAdam::new(cfg.sac.adam_epsilon))
+}
+
+/// [`train`] with the given optimiser (e.g. flushing off, or counting subnormals): for
+/// measurements; the run's files are the same kind.
+pub fn train_with(
+    dir: &Path,
+    cfg: &TrainConfig,
+    mode: Mode,
+    device: &Device,
+    obs: &mut dyn Observer,
+    adam: &FlushingAdam,
+) -> Result<Outcome> {
     let cfg = prepare(dir, cfg, mode)?;
     let schedule = cfg.schedule()?;
     let profiles = profiles_for(&cfg)?;
@@ -258,14 +301,14 @@ pub fn train(dir: &Path, cfg: &TrainConfig, mode: Mode, device: &Device, obs: &m
         Mode::Resume => match checkpoint::load_latest(dir, |w| obs.warn(w))? {
             Some((path, ck)) => {
                 obs.message(&format!("resuming from step {}", ck.step));
-                State::from_checkpoint(&cfg, device, ck, &path)?
+                State::from_checkpoint(&cfg, device, adam, ck, &path)?
             }
             None => {
                 obs.message("no checkpoint yet: starting from step 0");
-                State::fresh(&cfg, device)
+                State::fresh(&cfg, device, adam)
             }
         },
-        _ => State::fresh(&cfg, device),
+        _ => State::fresh(&cfg, device, adam),
     };
     let resumed_from = s.step;
     let total = cfg.steps;
@@ -354,4 +397,17 @@ pub fn train(dir: &Path, cfg: &TrainConfig, mode: Mode, device: &Device, obs: &m
     training_log::write(&RunDir::new(dir).training_log(), &s.log)?;
     files::write_atomic(&RunDir::new(dir).policy(), &policy)?;
     Ok(Outcome { dir: dir.into(), policy, log: s.log, resumed_from })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_last_progress_line_of_a_log_is_found() {
+        let log = "warning: x\nprogress 500/2000\nprogress 1000/2000\nprogress 15\ntrained 1000 steps\n";
+        assert_eq!(last_progress(log), Some((1000, 2000)));
+        assert_eq!(last_progress("no progress here\n"), None);
+        assert_eq!(last_progress(""), None);
+    }
 }

@@ -252,12 +252,18 @@ fn resume_removes_interrupted_checkpoint_writes() {
 }
 
 #[test]
-fn bench_prints_steps_per_second_beside_its_gemm_reference() {
-    let o = run(ACC_TRAIN, &["bench", "--steps", "3", "--sizes", "8"]);
+fn bench_prints_windows_and_the_sustained_rate_beside_its_gemm_reference() {
+    let o = run(ACC_TRAIN, &["bench", "--steps", "300", "--window", "100", "--sizes", "8"]);
     assert!(o.status.success(), "{}", text(&o));
     let out = String::from_utf8_lossy(&o.stdout);
-    assert!(out.contains("ceiling/s"), "{out}");
-    let row = out.lines().find(|l| l.trim_start().starts_with("8x8")).unwrap_or_else(|| panic!("no 8x8 row: {out}"));
+    assert!(out.contains("CPU: ") && out.contains("reference/s"), "{out}");
+    let windows = out.lines().find(|l| l.contains("windows (last step")).unwrap_or_else(|| panic!("no windows: {out}"));
+    assert_eq!(windows.matches("steps/s").count(), 1, "{windows}");
+    assert_eq!(windows.split(", ").count(), 3, "{windows}");
+    let row = out
+        .lines()
+        .find(|l| l.trim_start().starts_with("8x8") && !l.contains("windows"))
+        .unwrap_or_else(|| panic!("no 8x8 row: {out}"));
     let numbers: Vec<f64> =
         row.split_whitespace().skip(1).map(|f| f.trim_end_matches(['M', '%']).parse().unwrap()).collect();
     assert_eq!(numbers.len(), 8, "{row}");
