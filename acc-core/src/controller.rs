@@ -29,21 +29,32 @@ impl<'p, const H1: usize, const H2: usize> Controller<'p, H1, H2> {
     /// The envelope acts on the guard's values (readings or estimates), after the policy or the
     /// guard's fallback: it only ever lowers the command.
     pub fn step(&mut self, f: &SensorFrame) -> (i32, GuardReport) {
-        let (verdict, mut rep) = self.guard.check(f);
-        let a = match verdict {
-            Verdict::Trust(x) => self.policy.forward(&x)[0],
-            Verdict::Fallback(a) => a,
-        };
-        let a_max = (A_MAX as i32) * 1000;
-        let mut a = a.clamp(-a_max, a_max);
-        if let Some(e) = &self.envelope {
-            let [v, v_lead, d] = self.guard.values();
-            let (capped, changed) = e.apply(a, v, v_lead, d);
-            rep.envelope = changed;
-            self.guard.faults.envelope_steps += u64::from(changed);
-            a = capped;
-        }
-        self.guard.commanded(a);
-        (a, rep)
+        step(self.policy, self.envelope.as_ref(), &mut self.guard, f)
     }
+}
+
+/// [`Controller::step`] over parts the caller owns (the C API keeps them in caller-provided
+/// storage): the policy, the envelope (or none) and the guard's state.
+pub fn step<const H1: usize, const H2: usize>(
+    policy: &QMlp<3, H1, H2, 1>,
+    envelope: Option<&Envelope>,
+    guard: &mut Guard,
+    f: &SensorFrame,
+) -> (i32, GuardReport) {
+    let (verdict, mut rep) = guard.check(f);
+    let a = match verdict {
+        Verdict::Trust(x) => policy.forward(&x)[0],
+        Verdict::Fallback(a) => a,
+    };
+    let a_max = (A_MAX as i32) * 1000;
+    let mut a = a.clamp(-a_max, a_max);
+    if let Some(e) = envelope {
+        let [v, v_lead, d] = guard.values();
+        let (capped, changed) = e.apply(a, v, v_lead, d);
+        rep.envelope = changed;
+        guard.faults.envelope_steps += u64::from(changed);
+        a = capped;
+    }
+    guard.commanded(a);
+    (a, rep)
 }

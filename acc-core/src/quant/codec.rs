@@ -81,6 +81,10 @@ fn encode_dense<const I: usize, const O: usize>(w: &mut model::Writer<'_>, d: &Q
 
 fn decode_dense<const I: usize, const O: usize>(b: &mut model::Blobs<'_>, d: &mut QDense<I, O>) -> Result<(), Error> {
     b.read_i8(d.weight.as_flattened_mut())?;
+    // The accumulator bound behind `MAX_WIDTH` assumes |w| ≤ 127; the quantiser never writes −128.
+    if d.weight.as_flattened().contains(&i8::MIN) {
+        return Err(Error::BadWeights);
+    }
     b.read_i32(&mut d.bias)?;
     if d.bias.iter().any(|v| !(-infer::BIAS_MAX..=infer::BIAS_MAX).contains(v)) {
         return Err(Error::BadWeights);

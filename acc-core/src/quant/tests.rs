@@ -131,3 +131,15 @@ fn the_integer_path_has_no_float_type() {
         assert!(!code.contains("f32") && !code.contains("f64"), "float type on line {}: {line}", n + 1);
     }
 }
+
+#[test]
+fn a_weight_of_minus_128_is_refused_at_decode() {
+    // The accumulator bound behind MAX_WIDTH holds for |w| ≤ 127 only.
+    let mut q = quantized(&toy_policy());
+    q.l2.weight[3][7] = i8::MIN;
+    let bytes = q.to_model_bytes(&Metadata::default()).unwrap();
+    assert_eq!(QMlp::<3, 16, 16, 1>::zeroed().decode_into(&bytes), Err(Error::BadWeights));
+    q.l2.weight[3][7] = -127;
+    let bytes = q.to_model_bytes(&Metadata::default()).unwrap();
+    assert!(QMlp::<3, 16, 16, 1>::zeroed().decode_into(&bytes).is_ok());
+}

@@ -1,0 +1,51 @@
+#!/usr/bin/env bash
+# Builds the C-callable controller library (libacc_controller.a) for Cortex-M4F and Cortex-M0,
+# links the C test program (c/main.c, `arm-none-eabi-gcc -std=c99 -Wall -Wextra -Werror`) against
+# it, runs the whole test sequence under QEMU on both machines, and fails unless each prints the
+# host's trace hash (`firmware-sim run` on the same model, envelope on).
+#   ACC_MODEL=path/to/policy.q8.accp ACC_HIDDEN=64 firmware-sim/c-lib/run-c.sh   (default: the 16x16 golden fixture)
+set -euo pipefail
+cd "$(dirname "$0")"
+root=$(cd ../.. && pwd)
+model=${ACC_MODEL:-$root/tests/fixtures/golden-16x16.q8.accp}
+hidden=${ACC_HIDDEN:-16}
+for tool in arm-none-eabi-gcc qemu-system-arm python3; do
+  command -v $tool >/dev/null || { echo "$tool not installed (apt-get install -y gcc-arm-none-eabi qemu-system-arm)"; exit 2; }
+done
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+(cd "$root" && cargo build --quiet --release -p firmware-sim)
+host=$("$root/target/release/firmware-sim" run --model "$model" --out "$work/host" --envelope on)
+hash=$(echo "$host" | sed -n 's/^trace hash (FNV-1a 64): //p')
+# Storage for the controller (the decoded policy and the guard): about 1.25 H^2 + 60 H + 200
+# bytes; rounded up here, and checked against acc_controller_size() by the program.
+words=$(( (hidden * hidden * 10 / 8 + 64 * hidden + 512) / 8 ))
+python3 c/gen_test_data.py "$model" "$work/host/trajectory.csv" "$hash" 1 "$words" "$work/acc_test_data.h"
+status=0
+run() { # target machine cpu gcc-flags...
+  local target=$1 machine=$2 cpu=$3; shift 3
+  ACC_HIDDEN=$hidden cargo build --quiet --release --target "$target"
+  local lib="target/$target/release/libacc_controller.a" elf="$work/acc-c-$cpu.elf"
+  arm-none-eabi-gcc -std=c99 -Wall -Wextra -Werror -O2 -ffp-contract=off -ffreestanding -nostdlib \
+    -mthumb -mcpu="$cpu" "$@" -Iinclude -Ic -I"$work" -T "c/link-${cpu#cortex-}.ld" \
+    c/startup.c c/main.c "$lib" -lgcc -Wl,-z,noexecstack -o "$elf"
+  echo "-- $cpu ($machine), C program + libacc_controller.a, $(basename "$model")"
+  arm-none-eabi-size "$elf" | awk 'NR == 2 {printf "   text %d, data %d, bss %d bytes\n", $1, $2, $3}'
+  if timeout 600 qemu-system-arm -machine "$machine" -cpu "$cpu" -nographic -monitor none \
+      -semihosting-config enable=on,target=native -kernel "$elf" | sed 's/^/   /'; then
+    echo "   exit 0: the C program's trace hash is the host's ($hash)"
+  else
+    echo "   FAILED: trace hash differs from the host's, an error code was wrong, or the program did not finish"
+    status=1
+  fi
+}
+rustup target add thumbv7em-none-eabihf thumbv6m-none-eabi >/dev/null 2>&1 || true
+run thumbv7em-none-eabihf mps2-an386 cortex-m4 -mfloat-abi=hard -mfpu=fpv4-sp-d16
+# The controller keeps a decoded copy of the policy in the caller's RAM: the micro:bit's 16 KiB
+# hold it up to 64x64.
+if (( words * 8 <= 12 * 1024 )); then
+  run thumbv6m-none-eabi microbit cortex-m0 -mfloat-abi=soft
+else
+  echo "-- cortex-m0 (microbit): skipped, the ${hidden}x${hidden} controller needs $(( words * 8 )) bytes of RAM, the machine has 16 KiB"
+fi
+exit $status

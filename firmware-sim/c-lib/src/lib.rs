@@ -1,0 +1,190 @@
+//! The deployable ACC controller as a C-callable static library: the sensor guard, the int8
+//! policy and the safety envelope of `acc-core`, behind four functions (see
+//! `include/acc_controller.h`). No heap and no global state: the controller lives in storage the
+//! caller provides. The policy shape is fixed at build time (`ACC_HIDDEN`, default 16); the
+//! weights come from a quantised model file given to `acc_controller_init`.
+//!
+//! Every function checks its pointers and the storage before touching them, and returns an
+//! error code; a NaN, infinite or out-of-range reading goes through the sensor guard exactly as
+//! in Rust (`acc_core::guard::frame_of`), so the step never traps.
+#![no_std]
+#![deny(unsafe_op_in_unsafe_fn, missing_docs)]
+
+use core::{mem, ptr};
+
+use acc_core::{
+    controller,
+    envelope::Envelope,
+    guard::{Guard, SensorFrame, to_milli},
+    model,
+    quant::QMlp,
+};
+
+mod shape {
+    include!(concat!(env!("OUT_DIR"), "/shape.rs"));
+}
+use shape::{H1, H2};
+
+/// Success.
+pub const ACC_OK: i32 = 0;
+/// A pointer argument is null.
+pub const ACC_ERR_NULL: i32 = -1;
+/// The storage is too small or not 8-byte aligned (see `acc_controller_size`).
+pub const ACC_ERR_STORAGE: i32 = -2;
+/// The model file is corrupt or not a quantised (int8) model.
+pub const ACC_ERR_MODEL: i32 = -3;
+/// The model's shape is not the one this library was built for.
+pub const ACC_ERR_SHAPE: i32 = -4;
+/// The storage does not hold an initialised controller.
+pub const ACC_ERR_UNINIT: i32 = -5;
+
+/// Marks initialised storage ("ACC1").
+const MAGIC: u32 = 0x3143_4341;
+
+/// What the caller's storage holds.
+#[repr(C)]
+struct State {
+    magic: u32,
+    envelope: Option<Envelope>,
+    guard: Guard,
+    policy: QMlp<3, H1, H2, 1>,
+}
+
+/// What one step did, for the caller's diagnostics (`acc_report_t`).
+#[repr(C)]
+pub struct Report {
+    /// Channels flagged invalid (or NaN/inf) and held.
+    pub held: u8,
+    /// Channels saturated into range.
+    pub saturated: u8,
+    /// Readings rejected as implausible.
+    pub implausible: u8,
+    /// 1 when the guard's fallback replaced the policy.
+    pub safe_action: u8,
+    /// 1 when the safety envelope lowered the command.
+    pub envelope: u8,
+}
+
+/// Bytes of storage a controller needs (8-byte aligned).
+#[unsafe(no_mangle)]
+pub extern "C" fn acc_controller_size() -> usize {
+    mem::size_of::<State>()
+}
+
+/// Hidden width this library serves (both layers).
+#[unsafe(no_mangle)]
+pub extern "C" fn acc_controller_hidden() -> usize {
+    H1
+}
+
+/// Initialises a controller in `storage` from a quantised model file, with the safety envelope
+/// on (`envelope != 0`, the deployed default) or off.
+///
+/// # Safety
+/// `storage` must be valid for writes of `storage_len` bytes, and `model` for reads of
+/// `model_len` bytes, for the duration of the call (null pointers are refused).
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn acc_controller_init(
+    storage: *mut u8,
+    storage_len: usize,
+    model: *const u8,
+    model_len: usize,
+    envelope: i32,
+) -> i32 {
+    if storage.is_null() || model.is_null() {
+        return ACC_ERR_NULL;
+    }
+    if storage_len < mem::size_of::<State>() || !(storage as usize).is_multiple_of(mem::align_of::<State>()) {
+        return ACC_ERR_STORAGE;
+    }
+    // SAFETY: the caller promises `model_len` readable bytes at `model`, which is not null.
+    let bytes = unsafe { core::slice::from_raw_parts(model, model_len) };
+    match model::read_header(bytes) {
+        Ok(h) if h.shape != QMlp::<3, H1, H2, 1>::SHAPE => return ACC_ERR_SHAPE,
+        Ok(_) => {}
+        Err(_) => return ACC_ERR_MODEL,
+    }
+    let state = storage.cast::<State>();
+    // SAFETY: `state` is non-null, aligned and points to at least size_of::<State>() writable
+    // bytes (checked above). All-zero bytes are a valid `Guard` and `QMlp` (integers and bools
+    // only); the `Option<Envelope>` field is written before any reference to the state exists.
+    unsafe {
+        ptr::write_bytes(storage, 0, mem::size_of::<State>());
+        ptr::addr_of_mut!((*state).envelope).write((envelope != 0).then_some(Envelope::DEFAULT));
+        ptr::addr_of_mut!((*state).guard).write(Guard::new());
+    }
+    // SAFETY: every field is now initialised; the caller gave us exclusive use of the storage.
+    let s = unsafe { &mut *state };
+    if s.policy.decode_into(bytes).is_err() {
+        return ACC_ERR_MODEL;
+    }
+    s.magic = MAGIC;
+    ACC_OK
+}
+
+/// One control step: readings in SI units (m/s, m/s, m), `valid` a bit mask of the channels the
+/// sensors flag valid (bit 0 ego speed, bit 1 lead speed, bit 2 gap; a NaN or infinite reading is
+/// invalid whatever its bit). Writes the commanded acceleration (mm/s², within ±2000) and, if
+/// `report` is not null, what the guard and the envelope did.
+///
+/// # Safety
+/// `storage` must be the storage given to a successful `acc_controller_init` (or zeroed memory,
+/// which is refused), valid for reads and writes of `acc_controller_size()` bytes; `accel_mm_s2`
+/// must be valid for a write; `report` null or valid for a write.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn acc_controller_step(
+    storage: *mut u8,
+    v: f32,
+    v_lead: f32,
+    gap: f32,
+    valid: u32,
+    accel_mm_s2: *mut i32,
+    report: *mut Report,
+) -> i32 {
+    if storage.is_null() || accel_mm_s2.is_null() {
+        return ACC_ERR_NULL;
+    }
+    if !(storage as usize).is_multiple_of(mem::align_of::<State>()) {
+        return ACC_ERR_STORAGE;
+    }
+    let state = storage.cast::<State>();
+    // SAFETY: aligned, non-null, and the caller promises the storage of an init call (which the
+    // magic word confirms before any other field is read).
+    if unsafe { ptr::addr_of!((*state).magic).read() } != MAGIC {
+        return ACC_ERR_UNINIT;
+    }
+    // SAFETY: initialised by `acc_controller_init` (magic set last); exclusive for this call.
+    let s = unsafe { &mut *state };
+    let reading = |x: f32, bit: u32| to_milli(x).filter(|_| valid & (1 << bit) != 0);
+    let (rv, rl, rd) = (reading(v, 0), reading(v_lead, 1), reading(gap, 2));
+    let frame = SensorFrame {
+        v: rv.unwrap_or(0),
+        v_lead: rl.unwrap_or(0),
+        d: rd.unwrap_or(0),
+        valid: [rv.is_some(), rl.is_some(), rd.is_some()],
+    };
+    let (a, rep) = controller::step(&s.policy, s.envelope.as_ref(), &mut s.guard, &frame);
+    // SAFETY: non-null (checked), valid for a write per the contract.
+    unsafe { accel_mm_s2.write(a) };
+    if !report.is_null() {
+        let r = Report {
+            held: rep.held,
+            saturated: rep.saturated,
+            implausible: rep.implausible,
+            safe_action: u8::from(rep.safe_action),
+            envelope: u8::from(rep.envelope),
+        };
+        // SAFETY: non-null, valid for a write per the contract.
+        unsafe { report.write(r) };
+    }
+    ACC_OK
+}
+
+#[panic_handler]
+fn panic(_: &core::panic::PanicInfo) -> ! {
+    // The control step has no reachable panic (firmware-sim/cortex-m's panic_never image proves
+    // it for the same code); nothing else here can panic.
+    loop {
+        core::hint::spin_loop();
+    }
+}
