@@ -1,6 +1,6 @@
 //! Adam as burn's own (the same state type, the same operations in the same order), except that
-//! after each update the moments whose magnitude fell below the smallest normal `f32` are set to
-//! zero.
+//! every [`FLUSH_EVERY`] updates the moments whose magnitude fell below the smallest normal `f32`
+//! are set to zero.
 //!
 //! Why: a parameter whose gradient is exactly zero (a dead ReLU unit) keeps its moments, which
 //! decay by `β₁ = 0.9` and `β₂ = 0.999` per step and cross into the subnormal range after about
@@ -30,6 +30,12 @@ use burn::{
 
 /// Magnitudes below this (the smallest normal `f32`) are flushed to zero in the moments.
 pub const FLUSH_BELOW: f32 = f32::MIN_POSITIVE;
+
+/// The flush runs on every `FLUSH_EVERY`-th step of a parameter (its Adam time). A moment that
+/// decays without a gradient spends about 150 steps in the subnormal range before it underflows
+/// to 0 by itself; flushing every 8th step cuts that to at most 8, at an eighth of the flush's
+/// cost (three elementwise passes per moment, ≈ 4 % of a 256×256 step when run every step).
+pub const FLUSH_EVERY: usize = 8;
 
 /// Counts of subnormal values that [`FlushingAdam`] saw, summed over its steps (copied to the
 /// host each step: for measurements only, never in a run that is timed).
@@ -118,7 +124,7 @@ impl Optimizer for FlushingAdam {
             c.moment_1.fetch_add(subnormals(&m.moment_1).0 as u64, Relaxed);
             c.moment_2.fetch_add(subnormals(&m.moment_2).0 as u64, Relaxed);
         }
-        if self.flush {
+        if self.flush && m.time.is_multiple_of(FLUSH_EVERY) {
             m.moment_1 = flushed(m.moment_1);
             m.moment_2 = flushed(m.moment_2);
         }
