@@ -42,6 +42,7 @@ fn reproduce_end_to_end_on_tiny_runs() {
         "Float vs fixed",
         "Reading",
         "IQM",
+        "Probability of improvement",
         "cth",
         "idm",
         "combined_distance.png",
