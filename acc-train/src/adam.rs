@@ -100,7 +100,7 @@ impl Optimizer for FlushingAdam {
         grad: Tensor<D>,
         state: Option<Self::State<D>>,
     ) -> (Tensor<D>, Option<Self::State<D>>) {
-        let grad_seen = if self.census.is_some() { grad.clone() } else { Tensor::empty([0; D], &grad.device()) };
+        let grad_seen = self.census.as_ref().map(|_| grad.clone());
         // burn's AdaptiveMomentum::transform, operation for operation.
         let mut m = match state {
             Some(AdamState { momentum: mut s }) => {
@@ -116,8 +116,8 @@ impl Optimizer for FlushingAdam {
                 max_moment_2: None,
             },
         };
-        if let Some(c) = &self.census {
-            let (g, n) = subnormals(&grad_seen);
+        if let (Some(c), Some(grad_seen)) = (&self.census, &grad_seen) {
+            let (g, n) = subnormals(grad_seen);
             c.steps.fetch_add(1, Relaxed);
             c.elements.fetch_add(n as u64, Relaxed);
             c.grad.fetch_add(g as u64, Relaxed);
