@@ -136,6 +136,11 @@ impl Channel {
         self.seen && (!fine(against_estimate) || stuck) && !reacquired
     }
 
+    /// Whether the value is exact: a reading, or estimates from readings only since one.
+    fn exact(&self) -> bool {
+        self.seen && self.stale == 0
+    }
+
     /// Whether the value is recent enough to act on.
     fn fresh(&self) -> bool {
         self.seen && self.stale <= RECKON_STEPS
@@ -281,11 +286,10 @@ impl Guard {
     fn check_stuck_lead(&self, r: &mut Readings, rep: &mut GuardReport, v: i32) {
         let [_, lead, gap] = &self.channels;
         let x = r.x;
-        let gap_exact = gap.seen && gap.stale == 0;
         if r.ok[LEAD] && r.ok[GAP] && lead.seen && gap.seen && lead.frozen(x[LEAD]) && !gap.frozen(x[GAP]) {
             let signed = x[GAP].saturating_sub(gap_after(gap.value, x[LEAD], v));
             let err = signed.saturating_abs();
-            r.lead_gap_drift = if gap_exact { self.lead_gap_drift.saturating_add(signed) } else { 0 };
+            r.lead_gap_drift = if gap.exact() { self.lead_gap_drift.saturating_add(signed) } else { 0 };
             let one_step = err > MAX_GAP_SURPRISE_MM;
             let slow = r.lead_gap_drift.saturating_abs() > STUCK_DRIFT_MM;
             if (one_step || slow) && err <= MAX_GAP_SURPRISE_MM + MAX_LEAD_SPEED_STEP_MM {
@@ -320,7 +324,7 @@ impl Guard {
     /// bogus lead speed, which the guard would then trust.
     fn gap_step(&self, r: &Readings) -> Option<i32> {
         let gap = &self.channels[GAP];
-        (r.ok[GAP] && gap.seen && gap.stale == 0).then(|| r.x[GAP].saturating_sub(gap.value))
+        (r.ok[GAP] && gap.exact()).then(|| r.x[GAP].saturating_sub(gap.value))
     }
 
     /// Takes the accepted readings, estimates the rest, and ages the estimates that do not
@@ -345,7 +349,7 @@ impl Guard {
         // it does not age: the ego speed from our own command (or from lead and gap), the lead
         // speed from ego and gap, the gap from both speeds.
         // The gap's step gives a speed only from an exact predecessor (see `gap_step`).
-        let gap_exact = self.channels[GAP].seen && self.channels[GAP].stale == 0;
+        let gap_exact = self.channels[GAP].exact();
         let supported = [
             self.channels[EGO].seen || (ok[LEAD] && ok[GAP] && gap_exact),
             ok[EGO] && ok[GAP] && gap_exact,
