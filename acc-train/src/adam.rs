@@ -206,6 +206,7 @@ mod tests {
         let cfg = TrainConfig {
             steps: 1_500,
             checkpoint_every: 1_000_000,
+            engine: crate::config::Engine::Burn.to_string(),
             sac: SacConfig { batch_size: 32, ..SacConfig::default().with_hidden(16) },
             ..TrainConfig::default()
         };

@@ -10,7 +10,7 @@ use burn::tensor::Device;
 
 use crate::{
     Result,
-    config::{SacConfig, TrainConfig},
+    config::{Engine, SacConfig, TrainConfig},
     train::{self, Mode},
 };
 
@@ -32,11 +32,13 @@ impl Gemm {
     }
 }
 
-/// Every matrix product of one [`crate::sac::Sac::update`]: the forward passes of the actor, the critics and
-/// the target critics, and the backward passes that the update needs (weight gradients of the
-/// networks it trains, input gradients only where a gradient must flow further down). No
-/// update can do less matrix work, so their time alone is the floor of an update's cost:
-/// the bench times them as the reference for its steps/s.
+/// Every matrix product that one SAC update needs: the forward passes of the actor, the critics
+/// and the target critics, and the backward passes (weight gradients of the networks it trains,
+/// input gradients only where a gradient must flow further down; in the actor's step each
+/// sample's gradient through the one critic that gave `min(Q1, Q2)`, so one critic's worth of
+/// rows in all). The fused engine does exactly these; burn's update does one more critic
+/// backward (both critics on every row). No update can do less matrix work, so their time
+/// alone is the floor of an update's cost: the bench times them as the reference for its steps/s.
 pub fn update_gemms(c: &SacConfig) -> Vec<Gemm> {
     let b = c.batch_size;
     let (obs, act) = (acc_core::OBS_DIM, acc_core::ACT_DIM);
@@ -59,9 +61,10 @@ pub fn update_gemms(c: &SacConfig) -> Vec<Gemm> {
         }
     }
     // 3. Actor loss: the actor and both frozen critics forward; back: the critics' inputs only
-    //    (down to the action), then the actor's weights and inputs above its first layer.
+    //    (down to the action; each row through one critic), then the actor's weights and inputs
+    //    above its first layer.
     v.extend(actor.iter().chain(&critic).chain(&critic));
-    v.extend(critic.iter().chain(&critic).map(dx));
+    v.extend(critic.iter().map(dx));
     for (i, l) in actor.iter().enumerate() {
         v.push(dw(l));
         v.extend((i > 0).then(|| dx(l)));
@@ -78,11 +81,15 @@ pub struct BenchConfig {
     pub window: u64,
     /// Hidden widths (actor and critics alike).
     pub sizes: Vec<usize>,
+    /// The engines to time, each at every width.
+    pub engines: Vec<Engine>,
 }
 
 /// One width's figures.
 #[derive(Debug, Clone, PartialEq)]
 pub struct BenchRow {
+    /// The engine.
+    pub engine: Engine,
     /// The hidden width.
     pub width: usize,
     /// Steps/s of each window, in order (`(last step of the window, steps/s)`).
@@ -99,11 +106,12 @@ pub struct BenchRow {
 /// Times `cfg.steps` steps at each width in windows of `cfg.window` steps, and the reference.
 pub fn measure(cfg: &BenchConfig, device: &Device) -> Result<Vec<BenchRow>> {
     let mut rows = Vec::new();
-    for &h in &cfg.sizes {
+    for (&h, &engine) in cfg.sizes.iter().flat_map(|h| cfg.engines.iter().map(move |e| (h, e))) {
         let dir = tempdir()?;
         let run = TrainConfig {
             steps: cfg.steps,
             checkpoint_every: u64::MAX / 2,
+            engine: engine.to_string(),
             sac: SacConfig::default().with_hidden(h),
             ..TrainConfig::default()
         };
@@ -127,6 +135,7 @@ pub fn measure(cfg: &BenchConfig, device: &Device) -> Result<Vec<BenchRow>> {
         let late: Vec<f64> = w.rates.iter().skip(w.rates.len() / 2).map(|r| r.1).collect();
         let gemms = update_gemms(&run.sac);
         rows.push(BenchRow {
+            engine,
             width: h,
             sustained: median(&late),
             windows: w.rates,
@@ -142,25 +151,31 @@ pub fn measure(cfg: &BenchConfig, device: &Device) -> Result<Vec<BenchRow>> {
 pub fn run(cfg: &BenchConfig, device: &Device) -> Result<()> {
     println!("CPU: {}", cpu_model());
     println!(
-        "training throughput (env step + one SAC update, batch 256), burn flex, 1 thread, {} steps per width in windows of {}",
+        "training throughput (env step + one SAC update, batch 256), 1 thread, {} steps per width and engine in windows of {}",
         cfg.steps, cfg.window
     );
     let rows = measure(cfg, device)?;
     for r in &rows {
         let cells: Vec<String> = r.windows.iter().map(|(s, v)| format!("{s}: {v:.0}")).collect();
-        println!("{:>8} windows (last step: steps/s): {}", format!("{0}x{0}", r.width), cells.join(", "));
+        println!(
+            "{:>8} {:>6} windows (last step: steps/s): {}",
+            format!("{0}x{0}", r.width),
+            r.engine,
+            cells.join(", ")
+        );
     }
     println!(
         "reference, timed in this run: the update's matrix products alone on preallocated buffers (faer -> gemm crate)"
     );
     println!(
-        "{:>8} {:>7} {:>10} {:>10} {:>10} {:>9} {:>8} {:>12} {:>9}",
-        "hidden", "steps", "sustained", "first", "GEMM MACs", "GEMM ms", "GMAC/s", "reference/s", "of ref."
+        "{:>8} {:>6} {:>7} {:>10} {:>10} {:>10} {:>9} {:>8} {:>12} {:>9}",
+        "hidden", "engine", "steps", "sustained", "first", "GEMM MACs", "GEMM ms", "GMAC/s", "reference/s", "of ref."
     );
     for r in &rows {
         println!(
-            "{:>8} {:>7} {:>10.1} {:>10.1} {:>9.1}M {:>9.2} {:>8.1} {:>12.1} {:>8.0}%",
+            "{:>8} {:>6} {:>7} {:>10.1} {:>10.1} {:>9.1}M {:>9.2} {:>8.1} {:>12.1} {:>8.0}%",
             format!("{0}x{0}", r.width),
+            r.engine,
             cfg.steps,
             r.sustained,
             r.windows.first().map_or(f64::NAN, |w| w.1),
@@ -234,12 +249,12 @@ mod tests {
     fn update_gemms_count_the_papers_update_by_hand() {
         // Per sample at 256×256: a forward pass is 3·256 + 256² + 2·256 MACs (actor) or
         // 4·256 + 256² + 256 (critic); the critic loss's backward adds 256² + 256 over each forward,
-        // the actor's backward 2·256² + 7·256.
+        // the actor's: one critic's input gradients (fc) and its own 2·256² + 7·256.
         let (h, fa, fc) = (256u64, 3 * 256 + 256 * 256 + 2 * 256, 4 * 256 + 256 * 256 + 256);
-        let per_sample = (fa + 2 * fc) + (2 * fc + 2 * (fc + h * h + h)) + (fa + 2 * fc + 2 * fc + 2 * h * h + 7 * h);
+        let per_sample = (fa + 2 * fc) + (2 * fc + 2 * (fc + h * h + h)) + (fa + 2 * fc + fc + 2 * h * h + 7 * h);
         let gemms = update_gemms(&SacConfig::default());
-        assert_eq!(gemms.len(), 49);
+        assert_eq!(gemms.len(), 46);
         assert_eq!(gemms.iter().map(Gemm::macs).sum::<u64>(), 256 * per_sample);
-        assert_eq!(256 * per_sample, 272_957_440);
+        assert_eq!(256 * per_sample, 255_852_544);
     }
 }

@@ -16,7 +16,7 @@ use clap::{Args, Parser, Subcommand};
 
 use crate::{
     Error, Result, bench,
-    config::TrainConfig,
+    config::{Engine, TrainConfig},
     export,
     train::{self, Mode, Progress},
 };
@@ -79,6 +79,9 @@ pub enum Command {
         /// Hidden widths to measure (actor and critics alike).
         #[arg(long, value_delimiter = ',', default_value = "256,64")]
         sizes: Vec<usize>,
+        /// Engines to time, each at every size: `fused`, `burn` or both (`fused,burn`).
+        #[arg(long, value_delimiter = ',', default_value = "fused", value_parser = |s: &str| s.parse::<Engine>().map_err(|e| e.to_string()))]
+        engine: Vec<Engine>,
     },
 }
 
@@ -192,7 +195,7 @@ pub fn run(cli: Cli, device: &Device) -> Result<()> {
             };
             // On resume the run's own config.toml rules (train reads it); the bar needs its steps.
             let cfg = if mode == Mode::Resume {
-                TrainConfig::from_toml_file(&RunDir::new(&dir).config()).unwrap_or_default()
+                TrainConfig::from_run_toml_file(&RunDir::new(&dir).config()).unwrap_or_default()
             } else {
                 args.resolve()?
             };
@@ -229,7 +232,9 @@ pub fn run(cli: Cli, device: &Device) -> Result<()> {
             files::write_atomic(&out, &bytes)?;
             eprintln!("wrote {}", out.display());
         }
-        Command::Bench { steps, window, sizes } => bench::run(&bench::BenchConfig { steps, window, sizes }, device)?,
+        Command::Bench { steps, window, sizes, engine } => {
+            bench::run(&bench::BenchConfig { steps, window, sizes, engines: engine }, device)?
+        }
     }
     Ok(())
 }

@@ -182,6 +182,10 @@ settings! {
         pub steps: u64 = 100_000,
         /// Environment steps between checkpoints (taken at the next episode boundary).
         pub checkpoint_every: u64 = 10_000,
+        /// The engine of the gradient step: `fused` (the update written out by hand on
+        /// preallocated buffers, checked against burn) or `burn` (burn's autodiff, the
+        /// reference). A run's config.toml without this key was trained by burn.
+        pub engine: String = Engine::Fused.to_string(),
         /// A directory of profile_easy.csv, profile_medium.csv, profile_difficult.csv used instead
         /// of generated profiles.
         #[flag = "profiles"]
@@ -229,7 +233,60 @@ impl SacConfig {
     }
 }
 
+/// The engine of the gradient step (the `engine` setting).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Engine {
+    /// burn's autodiff update ([`crate::sac`]): the reference.
+    Burn,
+    /// The hand-written update on preallocated buffers (`crate::fused`), checked against burn.
+    Fused,
+}
+
+impl std::fmt::Display for Engine {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Engine::Burn => "burn",
+            Engine::Fused => "fused",
+        })
+    }
+}
+
+impl std::str::FromStr for Engine {
+    type Err = Error;
+    fn from_str(s: &str) -> Result<Self> {
+        match s {
+            "burn" => Ok(Engine::Burn),
+            "fused" => Ok(Engine::Fused),
+            other => Err(Error::BadConfig(format!("engine `{other}`: expected `fused` or `burn`"))),
+        }
+    }
+}
+
 impl TrainConfig {
+    /// Reads a run directory's config.toml (or a checkpoint's copy of it): as
+    /// [`TrainConfig::from_toml`], except that a file without the `engine` key is a run that
+    /// burn trained (the key came with the fused engine; every earlier run used burn).
+    pub fn from_run_toml(text: &str) -> std::result::Result<Self, String> {
+        let mut cfg = Self::from_toml(text)?;
+        let table: toml::Table = toml::from_str(text).map_err(|e| e.to_string())?;
+        if !table.contains_key("engine") {
+            cfg.engine = Engine::Burn.to_string();
+        }
+        Ok(cfg)
+    }
+
+    /// [`TrainConfig::from_run_toml`] of a file.
+    pub fn from_run_toml_file(path: &Path) -> Result<Self> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| Error::ConfigFile { path: path.into(), message: e.to_string() })?;
+        Self::from_run_toml(&text).map_err(|message| Error::ConfigFile { path: path.into(), message })
+    }
+
+    /// The engine setting, parsed.
+    pub fn engine(&self) -> Result<Engine> {
+        self.engine.parse()
+    }
+
     /// Reads a TOML file; missing keys keep their defaults.
     pub fn from_toml_file(path: &Path) -> Result<Self> {
         let text = std::fs::read_to_string(path)
@@ -259,6 +316,7 @@ impl TrainConfig {
     /// Checks every setting.
     pub fn validate(&self) -> Result<()> {
         self.schedule()?;
+        self.engine()?;
         if self.steps == 0 {
             return Err(Error::BadConfig("steps must be at least 1".into()));
         }
@@ -302,7 +360,7 @@ mod tests {
     #[test]
     fn the_toml_text_is_what_runs_have_always_written() {
         // The model file's metadata embeds this text: a change would change every policy.accp.
-        let expected = "schedule = \"curriculum\"\nseed = 0\nprofile_seed = 0\nsteps = 100000\ncheckpoint_every = 10000\n\n\
+        let expected = "schedule = \"curriculum\"\nseed = 0\nprofile_seed = 0\nsteps = 100000\ncheckpoint_every = 10000\nengine = \"fused\"\n\n\
             [sac]\nactor_hidden1 = 256\nactor_hidden2 = 256\ncritic_hidden1 = 256\ncritic_hidden2 = 256\n\
             learning_rate = 0.0003\nadam_epsilon = 0.00000001\nbatch_size = 256\nbuffer_size = 200000\ntau = 0.005\n\
             gamma = 0.99\nlearning_starts = 100\ngradient_steps = 1\ninit_log_ent_coef = 0.0\ntarget_entropy = -1.0\n\
@@ -314,7 +372,7 @@ mod tests {
     fn every_setting_has_a_flag_with_its_doc_and_default() {
         let cmd = TrainConfig::flags(clap::Command::new("t").allow_negative_numbers(true));
         let keys = TrainConfig::keys();
-        assert_eq!(keys.len(), 6 + 17);
+        assert_eq!(keys.len(), 7 + 17);
         let m = cmd
             .clone()
             .try_get_matches_from(["t", "--tau", "0.01", "--seed", "7", "--target-entropy", "-2", "--profiles", "p"])
@@ -336,6 +394,17 @@ mod tests {
             let _ = TrainConfig::from_toml(&text);
             let _ = TrainConfig::from_toml(&format!("{key} = {value}\n[sac]\n{key} = {value}\n"));
         }
+    }
+
+    #[test]
+    fn a_run_without_an_engine_key_was_trained_by_burn() -> Result<()> {
+        assert_eq!(TrainConfig::from_run_toml("seed = 1\n").unwrap().engine()?, Engine::Burn);
+        assert_eq!(TrainConfig::from_toml("seed = 1\n").unwrap().engine()?, Engine::Fused);
+        let fused = TrainConfig::default();
+        assert_eq!(TrainConfig::from_run_toml(&fused.to_toml()).unwrap(), fused);
+        let bad = TrainConfig::from_toml("engine = \"tch\"\n").unwrap().validate().unwrap_err().to_string();
+        assert!(bad.contains("engine `tch`"), "{bad}");
+        Ok(())
     }
 
     #[test]

@@ -16,6 +16,8 @@ pub mod schedule;
 #[cfg(feature = "engine")]
 pub mod adam;
 #[cfg(feature = "engine")]
+pub mod agent;
+#[cfg(feature = "engine")]
 pub mod bench;
 #[cfg(feature = "engine")]
 pub mod checkpoint;
@@ -23,6 +25,8 @@ pub mod checkpoint;
 pub mod cli;
 #[cfg(feature = "engine")]
 pub mod export;
+#[cfg(feature = "engine")]
+pub mod fused;
 #[cfg(feature = "engine")]
 pub mod sac;
 #[cfg(feature = "engine")]

@@ -22,11 +22,12 @@ use rand_chacha::ChaCha8Rng;
 use crate::{
     Error, Result,
     adam::FlushingAdam,
+    agent::Agent,
     checkpoint::{self, Checkpoint},
     config::TrainConfig,
     export,
     replay::{Batch, ReplayBuffer},
-    sac::{Sac, UpdateStats},
+    sac::UpdateStats,
 };
 
 /// How an existing run directory is treated.
@@ -71,7 +72,7 @@ pub fn prepare(dir: &Path, cfg: &TrainConfig, mode: Mode) -> Result<TrainConfig>
             if !config_path.exists() {
                 return Err(Error::NoCheckpoint(dir.into()));
             }
-            let cfg = TrainConfig::from_toml_file(&config_path)?;
+            let cfg = TrainConfig::from_run_toml_file(&config_path)?;
             cfg.validate()?;
             Ok(cfg)
         }
@@ -102,7 +103,7 @@ pub fn profiles_for(cfg: &TrainConfig) -> Result<LevelProfiles> {
 struct State {
     step: u64,
     episode: u64,
-    sac: Sac,
+    agent: Agent,
     env_rng: ChaCha8Rng,
     act_rng: Gaussian<ChaCha8Rng>,
     update_rng: Gaussian<ChaCha8Rng>,
@@ -111,35 +112,36 @@ struct State {
 }
 
 impl State {
-    fn fresh(cfg: &TrainConfig, device: &Device, adam: &FlushingAdam) -> Self {
+    fn fresh(cfg: &TrainConfig, device: &Device, adam: &FlushingAdam) -> Result<Self> {
         let sac = cfg.sac.init_with(device, &mut random::stream(cfg.seed, stream::INIT), adam.clone());
-        State {
+        Ok(State {
             step: 0,
             episode: 0,
-            sac,
+            agent: Agent::new(sac, cfg.engine()?)?,
             env_rng: random::stream(cfg.seed, stream::ENV),
             act_rng: Gaussian::new(random::stream(cfg.seed, stream::ACT)),
             update_rng: Gaussian::new(random::stream(cfg.seed, stream::UPDATE)),
             buffer: ReplayBuffer::new(cfg.sac.buffer_size),
             log: Vec::new(),
-        }
+        })
     }
 
-    fn to_checkpoint(&self, cfg: &TrainConfig) -> Result<Checkpoint> {
+    fn checkpoint(&mut self, cfg: &TrainConfig) -> Result<Checkpoint> {
         let opt = |o: &burn::optim::ModuleOptimizer| {
             o.into_bytes().map(checkpoint::bytes_vec).map_err(|e| Error::OptimiserState(format!("{e:?}")))
         };
+        let sac = self.agent.sac()?;
         Ok(Checkpoint {
             step: self.step,
             episode: self.episode,
             config_toml: cfg.to_toml(),
-            actor: checkpoint::params_of(&self.sac.actor),
-            critic: checkpoint::params_of(&self.sac.critic),
-            critic_target: checkpoint::params_of(&self.sac.critic_target),
-            ent: checkpoint::params_of(&self.sac.ent),
-            actor_opt: opt(&self.sac.actor_opt)?,
-            critic_opt: opt(&self.sac.critic_opt)?,
-            ent_opt: opt(&self.sac.ent_opt)?,
+            actor: checkpoint::params_of(&sac.actor),
+            critic: checkpoint::params_of(&sac.critic),
+            critic_target: checkpoint::params_of(&sac.critic_target),
+            ent: checkpoint::params_of(&sac.ent),
+            actor_opt: opt(&sac.actor_opt)?,
+            critic_opt: opt(&sac.critic_opt)?,
+            ent_opt: opt(&sac.ent_opt)?,
             env_rng: self.env_rng.clone(),
             act_rng: self.act_rng.clone().into_parts(),
             update_rng: self.update_rng.clone().into_parts(),
@@ -156,11 +158,10 @@ impl State {
         path: &Path,
     ) -> Result<Self> {
         let bad = |message: String| Error::BadCheckpoint { path: path.into(), message };
-        if TrainConfig::from_toml(&ck.config_toml).ok().as_ref() != Some(cfg) {
+        if TrainConfig::from_run_toml(&ck.config_toml).ok().as_ref() != Some(cfg) {
             return Err(bad("its configuration differs from the run's config.toml".into()));
         }
-        let mut s = State::fresh(cfg, device, adam);
-        let sac = &mut s.sac;
+        let mut sac = cfg.sac.init_with(device, &mut random::stream(cfg.seed, stream::INIT), adam.clone());
         sac.actor = checkpoint::load_params(sac.actor.clone(), &ck.actor).map_err(&bad)?;
         sac.critic = checkpoint::load_params(sac.critic.clone(), &ck.critic).map_err(&bad)?;
         sac.critic_target = checkpoint::load_params(sac.critic_target.clone(), &ck.critic_target).map_err(&bad)?;
@@ -171,6 +172,8 @@ impl State {
         sac.actor_opt = opt(sac.actor_opt.clone(), ck.actor_opt)?;
         sac.critic_opt = opt(sac.critic_opt.clone(), ck.critic_opt)?;
         sac.ent_opt = opt(sac.ent_opt.clone(), ck.ent_opt)?;
+        let mut s = State::fresh(cfg, device, adam)?;
+        s.agent = Agent::new(sac, cfg.engine()?)?;
         if ck.buffer.capacity() != cfg.sac.buffer_size {
             return Err(bad("replay buffer capacity differs from the configuration".into()));
         }
@@ -280,8 +283,8 @@ pub fn train(dir: &Path, cfg: &TrainConfig, mode: Mode, device: &Device, obs: &m
     train_with(dir, cfg, mode, device, obs, &FlushingAdam::new(cfg.sac.adam_epsilon))
 }
 
-/// [`train`] with the given optimiser (e.g. flushing off, or counting subnormals): for
-/// measurements; the run's files are the same kind.
+/// [`train`] with the given optimiser for the burn engine (e.g. flushing off, or counting
+/// subnormals; the fused engine has its own): for measurements; the run's files are the same kind.
 pub fn train_with(
     dir: &Path,
     cfg: &TrainConfig,
@@ -305,10 +308,10 @@ pub fn train_with(
             }
             None => {
                 obs.message("no checkpoint yet: starting from step 0");
-                State::fresh(&cfg, device, adam)
+                State::fresh(&cfg, device, adam)?
             }
         },
-        _ => State::fresh(&cfg, device, adam),
+        _ => State::fresh(&cfg, device, adam)?,
     };
     let resumed_from = s.step;
     let total = cfg.steps;
@@ -337,7 +340,7 @@ pub fn train_with(
             let a_unit = if s.step < cfg.sac.learning_starts {
                 2.0 * random::unit_f32_of_u64(s.act_rng.rng()) - 1.0
             } else {
-                s.sac.act(o, s.act_rng.sample_f32())
+                s.agent.act(o, s.act_rng.sample_f32())
             };
             let st = env.step(scale * a_unit)?;
             s.buffer.push(o, a_unit, st.reward, st.observation, false, st.truncated);
@@ -348,7 +351,8 @@ pub fn train_with(
             if s.step > cfg.sac.learning_starts {
                 for _ in 0..cfg.sac.gradient_steps {
                     s.buffer.sample_into(cfg.sac.batch_size, s.update_rng.rng(), &mut batch);
-                    let UpdateStats { critic_loss, actor_loss, ent_coef, .. } = s.sac.update(&batch, &mut s.update_rng);
+                    let UpdateStats { critic_loss, actor_loss, ent_coef, .. } =
+                        s.agent.update(&batch, &mut s.update_rng);
                     sums[0] += critic_loss as f64;
                     sums[1] += actor_loss as f64;
                     sums[2] += ent_coef as f64;
@@ -376,14 +380,14 @@ pub fn train_with(
         s.episode += 1;
 
         if s.step >= next_checkpoint && s.step < total {
-            let path = checkpoint::save(dir, &s.to_checkpoint(&cfg)?)?;
+            let path = checkpoint::save(dir, &s.checkpoint(&cfg)?)?;
             training_log::write(&RunDir::new(dir).training_log(), &s.log)?;
             obs.message(&format!("checkpoint {}", path.display()));
             next_checkpoint = (s.step / cfg.checkpoint_every + 1) * cfg.checkpoint_every;
         }
     }
 
-    let weights = export::actor_weights(&s.sac.actor, scale);
+    let weights = export::actor_weights(&s.agent.sac()?.actor, scale);
     let config_toml = cfg.to_toml();
     let schedule_name = schedule.to_string();
     let meta = Metadata {

@@ -146,6 +146,7 @@ fn acc_train_rejects_bad_input_cleanly() {
     assert_bad(&run(ACC_TRAIN, &["train", "--steps", "ten", "--out", s]), "ten");
     assert_bad(&run(ACC_TRAIN, &["train", "--out", s, "--bogus-flag"]), "--bogus-flag");
     assert_bad(&run(ACC_TRAIN, &["train", "--out", s, "--actor-hidden", "8"]), "two widths");
+    assert_bad(&run(ACC_TRAIN, &["train", "--out", s, "--engine", "tch"]), "engine `tch`");
     assert!(!out.join("policy.accp").exists());
     std::fs::create_dir_all(&out).unwrap();
     std::fs::write(out.join("notes.txt"), "keep me").unwrap();
@@ -253,21 +254,24 @@ fn resume_removes_interrupted_checkpoint_writes() {
 
 #[test]
 fn bench_prints_windows_and_the_sustained_rate_beside_its_gemm_reference() {
-    let o = run(ACC_TRAIN, &["bench", "--steps", "300", "--window", "100", "--sizes", "8"]);
+    let o = run(ACC_TRAIN, &["bench", "--steps", "300", "--window", "100", "--sizes", "8", "--engine", "fused,burn"]);
     assert!(o.status.success(), "{}", text(&o));
     let out = String::from_utf8_lossy(&o.stdout);
     assert!(out.contains("CPU: ") && out.contains("reference/s"), "{out}");
     let windows = out.lines().find(|l| l.contains("windows (last step")).unwrap_or_else(|| panic!("no windows: {out}"));
     assert_eq!(windows.matches("steps/s").count(), 1, "{windows}");
     assert_eq!(windows.split(", ").count(), 3, "{windows}");
-    let row = out
-        .lines()
-        .find(|l| l.trim_start().starts_with("8x8") && !l.contains("windows"))
-        .unwrap_or_else(|| panic!("no 8x8 row: {out}"));
-    let numbers: Vec<f64> =
-        row.split_whitespace().skip(1).map(|f| f.trim_end_matches(['M', '%']).parse().unwrap()).collect();
-    assert_eq!(numbers.len(), 8, "{row}");
-    assert!(numbers.iter().all(|v| v.is_finite() && *v > 0.0), "{row}");
-    // The MACs of one update at 8×8, batch 256, as bench::update_gemms counts them.
-    assert_eq!(numbers[3], 0.4, "{row}");
+    for engine in ["fused", "burn"] {
+        let row = out
+            .lines()
+            .find(|l| l.split_whitespace().take(2).eq(["8x8", engine]) && !l.contains("windows"))
+            .unwrap_or_else(|| panic!("no 8x8 {engine} row: {out}"));
+        let numbers: Vec<f64> =
+            row.split_whitespace().skip(2).map(|f| f.trim_end_matches(['M', '%']).parse().unwrap()).collect();
+        assert_eq!(numbers.len(), 8, "{row}");
+        assert!(numbers.iter().all(|v| v.is_finite() && *v > 0.0), "{row}");
+        // The MACs of one update at 8×8, batch 256, as bench::update_gemms counts them.
+        assert_eq!(numbers[3], 0.4, "{row}");
+    }
+    assert_bad(&run(ACC_TRAIN, &["bench", "--engine", "tch"]), "engine `tch`");
 }

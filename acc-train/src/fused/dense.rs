@@ -1,0 +1,104 @@
+//! The dense layer's forward and backward passes on preallocated buffers.
+//!
+//! Activations and their gradients are column-major `[batch × width]` (one column per unit, so a
+//! bias and a ReLU mask apply along a contiguous column); weights are burn's `weight[in][out]`
+//! row-major, viewed in place. The matrix products are faer's `matmul` on one thread (the `gemm`
+//! crate's kernels, as in burn's flex backend), writing into the output buffer directly.
+
+use faer::{Accum, MatMut, MatRef, Par, linalg::matmul::matmul};
+
+use super::layout::Dense;
+
+/// A column-major `[rows × cols]` view of `v`.
+pub fn view(v: &[f32], rows: usize, cols: usize) -> MatRef<'_, f32> {
+    MatRef::from_column_major_slice(&v[..rows * cols], rows, cols)
+}
+
+fn view_mut(v: &mut [f32], rows: usize, cols: usize) -> MatMut<'_, f32> {
+    MatMut::from_column_major_slice_mut(&mut v[..rows * cols], rows, cols)
+}
+
+fn weight<'a>(p: &'a [f32], l: &Dense) -> MatRef<'a, f32> {
+    MatRef::from_row_major_slice(&p[l.weight()], l.d_in, l.d_out)
+}
+
+/// `out = x · W + b`, then `max(·, 0)` when `relu`: `x` is `[n × d_in]`, `out` `[n × d_out]`.
+pub fn forward(x: MatRef<'_, f32>, p: &[f32], l: &Dense, out: &mut [f32], relu: bool) {
+    let n = x.nrows();
+    matmul(view_mut(out, n, l.d_out), Accum::Replace, x, weight(p, l), 1.0, Par::Seq);
+    for (col, &b) in out[..n * l.d_out].chunks_exact_mut(n).zip(&p[l.bias()]) {
+        if relu {
+            col.iter_mut().for_each(|z| *z = (*z + b).max(0.0));
+        } else {
+            col.iter_mut().for_each(|z| *z += b);
+        }
+    }
+}
+
+/// Zeroes the entries of `grad` whose unit was inactive (`activation ≤ 0`): ReLU's backward.
+pub fn relu_mask(grad: &mut [f32], activation: &[f32]) {
+    for (g, &a) in grad.iter_mut().zip(activation) {
+        if a <= 0.0 {
+            *g = 0.0;
+        }
+    }
+}
+
+/// The parameter gradients of a layer whose output gradient is `dz` (`[n × d_out]`, after the
+/// activation's backward) and whose input was `x` (`[n × d_in]`): `∂W = xᵀ · dz` and
+/// `∂b = Σ_rows dz`, written (not added) into `g` at the layer's place.
+pub fn param_grads(x: MatRef<'_, f32>, dz: &[f32], l: &Dense, g: &mut [f32]) {
+    let n = x.nrows();
+    let dw = MatMut::from_row_major_slice_mut(&mut g[l.weight()], l.d_in, l.d_out);
+    matmul(dw, Accum::Replace, x.transpose(), view(dz, n, l.d_out), 1.0, Par::Seq);
+    for (gb, col) in g[l.bias()].iter_mut().zip(dz.chunks_exact(n)) {
+        *gb = col.iter().sum();
+    }
+}
+
+/// The input gradient `dx = dz · Wᵀ` (`[n × d_in]`).
+pub fn input_grad(dz: &[f32], n: usize, p: &[f32], l: &Dense, dx: &mut [f32]) {
+    matmul(view_mut(dx, n, l.d_in), Accum::Replace, view(dz, n, l.d_out), weight(p, l).transpose(), 1.0, Par::Seq);
+}
+
+/// The gradient with respect to one input column `i` only: `dx_i = dz · W[i, :]ᵀ` (`[n]`), a
+/// matrix-vector product instead of the whole input gradient.
+pub fn input_column_grad(dz: &[f32], n: usize, p: &[f32], l: &Dense, i: usize, dx: &mut [f32]) {
+    let row = &p[l.w + i * l.d_out..l.w + (i + 1) * l.d_out];
+    let dx = MatMut::from_column_major_slice_mut(&mut dx[..n], n, 1);
+    matmul(dx, Accum::Replace, view(dz, n, l.d_out), MatRef::from_column_major_slice(row, l.d_out, 1), 1.0, Par::Seq);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::fused::layout::NetLayout;
+
+    /// A 2→3 layer on a batch of 2, every product by hand.
+    #[test]
+    fn forward_and_backward_by_hand() {
+        let l = NetLayout::default().dense(2, 3);
+        // weight[in][out] = [[1, 2, 3], [4, 5, 6]], bias [0.5, -100, 0]
+        let p = [1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 0.5, -100.0, 0.0];
+        // x rows: [1, 0], [0, 1] (column-major: x[:,0] = [1, 0], x[:,1] = [0, 1])
+        let x = [1.0, 0.0, 0.0, 1.0];
+        let mut out = [0.0; 6];
+        forward(view(&x, 2, 2), &p, &l, &mut out, true);
+        // row 0: [1.5, 0 (2-100 < 0), 3]; row 1: [4.5, 0, 6]; column-major
+        assert_eq!(out, [1.5, 4.5, 0.0, 0.0, 3.0, 6.0]);
+        let mut dz = [1.0, 2.0, 1.0, 1.0, -1.0, 0.5];
+        relu_mask(&mut dz, &out);
+        assert_eq!(dz, [1.0, 2.0, 0.0, 0.0, -1.0, 0.5]);
+        let mut g = [0.0; 9];
+        param_grads(view(&x, 2, 2), &dz, &l, &mut g);
+        // ∂W[i][o] = Σ_k x[k][i] dz[k][o]: i = 0 → row 0 of dz, i = 1 → row 1
+        assert_eq!(g, [1.0, 0.0, -1.0, 2.0, 0.0, 0.5, 3.0, 0.0, -0.5]);
+        let mut dx = [0.0; 4];
+        input_grad(&dz, 2, &p, &l, &mut dx);
+        // dx[k][i] = Σ_o dz[k][o] W[i][o]: row 0 = [1 - 3, 4 - 6], row 1 = [2 + 1.5, 8 + 3]
+        assert_eq!(dx, [-2.0, 3.5, -2.0, 11.0]);
+        let mut col = [0.0; 2];
+        input_column_grad(&dz, 2, &p, &l, 1, &mut col);
+        assert_eq!(col, [-2.0, 11.0]);
+    }
+}

@@ -1,0 +1,141 @@
+//! Where each layer's weight and bias live in a network's one flat parameter vector.
+//!
+//! The order is burn's visit order (for each layer: the weight, then the bias), and a weight is
+//! stored as burn stores it, `weight[in][out]` row-major. So a network's parameters, split at
+//! [`NetLayout::segments`], are exactly [`crate::checkpoint::params_of`] of the burn module.
+
+/// One dense layer's place in a flat parameter vector.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Dense {
+    /// Inputs.
+    pub d_in: usize,
+    /// Outputs.
+    pub d_out: usize,
+    /// Offset of `weight[in][out]` (row-major, `d_in · d_out` values).
+    pub w: usize,
+    /// Offset of `bias[out]`.
+    pub b: usize,
+}
+
+impl Dense {
+    /// The weight's range in the flat vector.
+    pub fn weight(&self) -> std::ops::Range<usize> {
+        self.w..self.w + self.d_in * self.d_out
+    }
+
+    /// The bias's range in the flat vector.
+    pub fn bias(&self) -> std::ops::Range<usize> {
+        self.b..self.b + self.d_out
+    }
+}
+
+/// Hands out consecutive layers.
+#[derive(Debug, Default)]
+pub struct NetLayout {
+    len: usize,
+    segments: Vec<usize>,
+}
+
+impl NetLayout {
+    /// The next layer, `d_in → d_out`.
+    pub fn dense(&mut self, d_in: usize, d_out: usize) -> Dense {
+        let w = self.len;
+        let b = w + d_in * d_out;
+        self.len = b + d_out;
+        self.segments.extend([d_in * d_out, d_out]);
+        Dense { d_in, d_out, w, b }
+    }
+
+    /// Values in the whole vector.
+    pub fn len(&self) -> usize {
+        self.len
+    }
+
+    /// Whether no layer was added.
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+
+    /// The lengths of the parameters in visit order (weight, bias, weight, bias, ...).
+    pub fn segments(&self) -> &[usize] {
+        &self.segments
+    }
+}
+
+/// The actor's layers: `obs → h1 → h2 → {mean, log_std}`.
+#[derive(Debug, Clone, Copy)]
+pub struct ActorLayout {
+    /// Observation to first hidden layer.
+    pub l1: Dense,
+    /// First to second hidden layer.
+    pub l2: Dense,
+    /// Mean head.
+    pub mean: Dense,
+    /// Log-std head.
+    pub log_std: Dense,
+}
+
+/// One critic's layers: `[obs, a] → h1 → h2 → Q`.
+#[derive(Debug, Clone, Copy)]
+pub struct CriticLayout {
+    /// Input to first hidden layer.
+    pub l1: Dense,
+    /// First to second hidden layer.
+    pub l2: Dense,
+    /// Second hidden layer to the value.
+    pub out: Dense,
+}
+
+impl ActorLayout {
+    /// The layout and its vector's bookkeeping for hidden widths `h1`, `h2`.
+    pub fn new(h1: usize, h2: usize) -> (Self, NetLayout) {
+        let mut n = NetLayout::default();
+        let l = ActorLayout {
+            l1: n.dense(acc_core::OBS_DIM, h1),
+            l2: n.dense(h1, h2),
+            mean: n.dense(h2, acc_core::ACT_DIM),
+            log_std: n.dense(h2, acc_core::ACT_DIM),
+        };
+        (l, n)
+    }
+}
+
+impl CriticLayout {
+    /// Both critics of the twin (`q1` then `q2`, one vector) for hidden widths `h1`, `h2`.
+    pub fn twin(h1: usize, h2: usize) -> ([Self; 2], NetLayout) {
+        let mut n = NetLayout::default();
+        let one = |n: &mut NetLayout| CriticLayout {
+            l1: n.dense(acc_core::OBS_DIM + acc_core::ACT_DIM, h1),
+            l2: n.dense(h1, h2),
+            out: n.dense(h2, 1),
+        };
+        let q1 = one(&mut n);
+        let q2 = one(&mut n);
+        ([q1, q2], n)
+    }
+}
+
+/// Splits a flat vector at `segments` (the checkpoint's `Vec<Vec<f32>>` form).
+pub fn split(flat: &[f32], segments: &[usize]) -> Vec<Vec<f32>> {
+    let mut at = 0;
+    segments
+        .iter()
+        .map(|&n| {
+            at += n;
+            flat[at - n..at].to_vec()
+        })
+        .collect()
+}
+
+/// Joins the checkpoint form back into a flat vector; fails when the sizes differ.
+pub fn join(parts: &[Vec<f32>], segments: &[usize]) -> Result<Vec<f32>, String> {
+    if parts.len() != segments.len() || parts.iter().zip(segments).any(|(p, &n)| p.len() != n) {
+        return Err(format!(
+            "{} parameters of sizes {:?} where {:?} expected",
+            parts.len(),
+            parts.iter().map(Vec::len).collect::<Vec<_>>(),
+            segments
+        ));
+    }
+    Ok(parts.concat())
+}
