@@ -3,8 +3,8 @@
 //! burn keeps a module optimiser's per-parameter states private; what it exposes is the step.
 //! So the bridge steps the module once with two tiny optimisers whose state type is burn's own
 //! `AdamState` (so the record, and a checkpoint's bytes, are exactly those of
-//! [`crate::adam::FlushingAdam`]): [`Extract`] reads each parameter's state as the step visits it
-//! (in the module's visit order, the fused layout's order), [`Inject`] hands each one a state
+//! [`crate::adam::FlushingAdam`]): `Extract` reads each parameter's state as the step visits it
+//! (in the module's visit order, the fused layout's order), `Inject` hands each one a state
 //! built from the flat moments. Neither changes a parameter.
 
 use std::sync::{Arc, Mutex};
