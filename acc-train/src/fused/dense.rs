@@ -38,10 +38,24 @@ pub fn forward(x: MatRef<'_, f32>, p: &[f32], l: &Dense, out: &mut [f32], relu: 
 /// Zeroes the entries of `grad` whose unit was inactive (`activation ≤ 0`): ReLU's backward.
 pub fn relu_mask(grad: &mut [f32], activation: &[f32]) {
     for (g, &a) in grad.iter_mut().zip(activation) {
-        if a <= 0.0 {
-            *g = 0.0;
+        // A select, not a branch: it vectorises.
+        *g = if a > 0.0 { *g } else { 0.0 };
+    }
+}
+
+/// `Σ v` in eight interleaved partial sums (so it vectorises; a strict left-to-right float sum
+/// cannot), then the partials pairwise.
+pub fn sum(v: &[f32]) -> f32 {
+    let mut lanes = [0.0f32; 8];
+    let mut chunks = v.chunks_exact(8);
+    for c in &mut chunks {
+        for (l, &x) in lanes.iter_mut().zip(c) {
+            *l += x;
         }
     }
+    let tail: f32 = chunks.remainder().iter().sum();
+    let [a, b, c, d, e, f, g, h] = lanes;
+    ((a + b) + (c + d)) + ((e + f) + (g + h)) + tail
 }
 
 /// The parameter gradients of a layer whose output gradient is `dz` (`[n × d_out]`, after the
@@ -52,7 +66,7 @@ pub fn param_grads(x: MatRef<'_, f32>, dz: &[f32], l: &Dense, g: &mut [f32]) {
     let dw = MatMut::from_row_major_slice_mut(&mut g[l.weight()], l.d_in, l.d_out);
     matmul(dw, Accum::Replace, x.transpose(), view(dz, n, l.d_out), 1.0, Par::Seq);
     for (gb, col) in g[l.bias()].iter_mut().zip(dz.chunks_exact(n)) {
-        *gb = col.iter().sum();
+        *gb = sum(col);
     }
 }
 
@@ -100,5 +114,7 @@ mod tests {
         let mut col = [0.0; 2];
         input_column_grad(&dz, 2, &p, &l, 1, &mut col);
         assert_eq!(col, [-2.0, 11.0]);
+        let v: Vec<f32> = (1..=19).map(|x| x as f32).collect();
+        assert_eq!(sum(&v), 190.0);
     }
 }
