@@ -11,7 +11,7 @@ use rand_chacha::ChaCha8Rng;
 use crate::{
     Error, Result,
     config::Engine,
-    fused::FusedSac,
+    fused::{FusedSac, dense::Kernel},
     replay::Batch,
     sac::{Sac, UpdateStats},
 };
@@ -28,7 +28,8 @@ impl Agent {
     pub fn new(sac: Sac, engine: Engine) -> Result<Self> {
         let fused = match engine {
             Engine::Burn => None,
-            Engine::Fused => Some(FusedSac::from_sac(&sac).map_err(Error::OptimiserState)?),
+            Engine::Fused => Some(FusedSac::from_sac(&sac, Kernel::Gemm).map_err(Error::OptimiserState)?),
+            Engine::Portable => Some(FusedSac::from_sac(&sac, Kernel::Portable).map_err(Error::OptimiserState)?),
         };
         Ok(Agent { sac, fused })
     }

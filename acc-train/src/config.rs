@@ -183,8 +183,9 @@ settings! {
         /// Environment steps between checkpoints (taken at the next episode boundary).
         pub checkpoint_every: u64 = 10_000,
         /// The engine of the gradient step: `fused` (the update written out by hand on
-        /// preallocated buffers, checked against burn) or `burn` (burn's autodiff, the
-        /// reference). A run's config.toml without this key was trained by burn.
+        /// preallocated buffers, checked against burn), `portable` (the same with plain-loop
+        /// matrix products: the same bits on every machine, slower) or `burn` (burn's autodiff,
+        /// the reference). A run's config.toml without this key was trained by burn.
         pub engine: String = Engine::Fused.to_string(),
         /// A directory of profile_easy.csv, profile_medium.csv, profile_difficult.csv used instead
         /// of generated profiles.
@@ -240,6 +241,9 @@ pub enum Engine {
     Burn,
     /// The hand-written update on preallocated buffers (`crate::fused`), checked against burn.
     Fused,
+    /// The fused update with plain-loop matrix products in a fixed order: the same bits on
+    /// every IEEE-754 machine (the others depend on the CPU's kernels and caches), slower.
+    Portable,
 }
 
 impl std::fmt::Display for Engine {
@@ -247,6 +251,7 @@ impl std::fmt::Display for Engine {
         f.write_str(match self {
             Engine::Burn => "burn",
             Engine::Fused => "fused",
+            Engine::Portable => "portable",
         })
     }
 }
@@ -257,7 +262,8 @@ impl std::str::FromStr for Engine {
         match s {
             "burn" => Ok(Engine::Burn),
             "fused" => Ok(Engine::Fused),
-            other => Err(Error::BadConfig(format!("engine `{other}`: expected `fused` or `burn`"))),
+            "portable" => Ok(Engine::Portable),
+            other => Err(Error::BadConfig(format!("engine `{other}`: expected `fused`, `portable` or `burn`"))),
         }
     }
 }

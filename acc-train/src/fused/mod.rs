@@ -33,7 +33,7 @@ use crate::{
     sac::{Sac, UpdateStats},
 };
 use adam::FlatAdam;
-use dense::{forward, input_column_grad, input_grad, param_grads, relu_mask, view};
+use dense::{Kernel, relu_mask};
 use layout::{ActorLayout, CriticLayout, NetLayout, join};
 
 /// `ln(sqrt(2π))`, the Gaussian log-density's constant (as in [`crate::sac`]).
@@ -130,6 +130,8 @@ pub struct FusedSac {
     actor_net: NetLayout,
     critic_layout: [CriticLayout; 2],
     critic_net: NetLayout,
+    /// How the matrix products are computed.
+    pub kernel: Kernel,
     /// The actor's parameters (burn's visit order and layout).
     pub actor: Vec<f32>,
     /// Both online critics' parameters (`q1` then `q2`).
@@ -157,8 +159,9 @@ fn observations_into(obs: &[f32], n: usize, x: &mut [f32]) {
 }
 
 impl FusedSac {
-    /// The fused twin of a burn agent: its parameters and its optimisers' states.
-    pub fn from_sac(sac: &Sac) -> Result<Self, String> {
+    /// The fused twin of a burn agent (its parameters and its optimisers' states), multiplying
+    /// with `kernel`.
+    pub fn from_sac(sac: &Sac, kernel: Kernel) -> Result<Self, String> {
         let c = &sac.config;
         let (actor_layout, actor_net) = ActorLayout::new(c.actor_hidden1, c.actor_hidden2);
         let (critic_layout, critic_net) = CriticLayout::twin(c.critic_hidden1, c.critic_hidden2);
@@ -168,6 +171,7 @@ impl FusedSac {
         let ent_adam = bridge::flat_from_burn(&sac.ent, opt(&sac.ent_opt)?, &[1])?;
         Ok(FusedSac {
             config: c.clone(),
+            kernel,
             actor: join(&checkpoint::params_of(&sac.actor), actor_net.segments())?,
             critic: join(&checkpoint::params_of(&sac.critic), critic_net.segments())?,
             critic_target: join(&checkpoint::params_of(&sac.critic_target), critic_net.segments())?,
@@ -208,18 +212,18 @@ impl FusedSac {
 
     /// The current `α`.
     pub fn ent_coef(&self) -> f32 {
-        self.log_ent_coef.exp()
+        libm::expf(self.log_ent_coef)
     }
 
     /// The actor's mean and raw log-std for the `n` observations in the first three columns of
     /// `s.x`.
-    fn actor_forward(actor: &[f32], l: &ActorLayout, s: &mut Scratch) {
+    fn actor_forward(kern: Kernel, actor: &[f32], l: &ActorLayout, s: &mut Scratch) {
         let n = s.n;
         let p = &mut s.actor;
-        forward(view(&s.x, n, 3), actor, &l.l1, &mut p.h1, true);
-        forward(view(&p.h1, n, l.l1.d_out), actor, &l.l2, &mut p.h2, true);
-        forward(view(&p.h2, n, l.l2.d_out), actor, &l.mean, &mut p.mean, false);
-        forward(view(&p.h2, n, l.l2.d_out), actor, &l.log_std, &mut p.log_std_raw, false);
+        kern.forward(&s.x, n, actor, &l.l1, &mut p.h1, true);
+        kern.forward(&p.h1, n, actor, &l.l2, &mut p.h2, true);
+        kern.forward(&p.h2, n, actor, &l.mean, &mut p.mean, false);
+        kern.forward(&p.h2, n, actor, &l.log_std, &mut p.log_std_raw, false);
     }
 
     /// `a = tanh(mean + std·ε)` and `log π(a)` for the noise in `s.eps` (as [`crate::sac::squashed_sample`]).
@@ -227,9 +231,9 @@ impl FusedSac {
         for k in 0..s.n {
             let log_std = s.actor.log_std_raw[k].clamp(c.log_std_min, c.log_std_max);
             let eps = s.eps[k];
-            let a = (s.actor.mean[k] + log_std.exp() * eps).tanh();
+            let a = libm::tanhf(s.actor.mean[k] + libm::expf(log_std) * eps);
             let gauss = (eps * eps) * -0.5 - log_std - HALF_LN_2PI;
-            let squash = (-(a * a) + (1.0 + SQUASH_EPS)).ln();
+            let squash = libm::logf(-(a * a) + (1.0 + SQUASH_EPS));
             s.log_std[k] = log_std;
             s.action[k] = a;
             s.log_pi[k] = gauss - squash;
@@ -237,12 +241,12 @@ impl FusedSac {
     }
 
     /// Both critics of `params` on `s.x` (its action column filled), activations kept.
-    fn critics_forward(params: &[f32], layout: &[CriticLayout; 2], s: &mut Scratch) {
+    fn critics_forward(kern: Kernel, params: &[f32], layout: &[CriticLayout; 2], s: &mut Scratch) {
         let n = s.n;
         for (l, c) in layout.iter().zip(&mut s.critic) {
-            forward(view(&s.x, n, 4), params, &l.l1, &mut c.a1, true);
-            forward(view(&c.a1, n, l.l1.d_out), params, &l.l2, &mut c.a2, true);
-            forward(view(&c.a2, n, l.l2.d_out), params, &l.out, &mut c.q, false);
+            kern.forward(&s.x, n, params, &l.l1, &mut c.a1, true);
+            kern.forward(&c.a1, n, params, &l.l2, &mut c.a2, true);
+            kern.forward(&c.a2, n, params, &l.out, &mut c.q, false);
         }
     }
 
@@ -251,7 +255,7 @@ impl FusedSac {
         let s = &mut self.single;
         s.resize(1, &self.config);
         s.x[..3].copy_from_slice(&obs);
-        Self::actor_forward(&self.actor, &self.actor_layout, s);
+        Self::actor_forward(self.kernel, &self.actor, &self.actor_layout, s);
         s.eps[0] = eps;
         Self::squashed_sample(&self.config, s);
         s.action[0]
@@ -263,6 +267,7 @@ impl FusedSac {
         let c = self.config.clone();
         let n = batch.len();
         let ent_coef = self.ent_coef();
+        let kern = self.kernel;
         let s = &mut self.batch;
         s.resize(n, &c);
         let (al, cl) = (self.actor_layout, self.critic_layout);
@@ -270,11 +275,11 @@ impl FusedSac {
 
         // 1. The soft TD target, y = r + γ (1 - terminated) (min Q'(s', a') - α log π(a'|s')).
         observations_into(&batch.next_obs, n, &mut s.x);
-        Self::actor_forward(&self.actor, &al, s);
+        Self::actor_forward(kern, &self.actor, &al, s);
         s.eps.iter_mut().for_each(|e| *e = rng.sample_f32());
         Self::squashed_sample(&c, s);
         s.x[3 * n..].copy_from_slice(&s.action);
-        Self::critics_forward(&self.critic_target, &cl, s);
+        Self::critics_forward(kern, &self.critic_target, &cl, s);
         for k in 0..n {
             let (q1, q2) = (s.critic[0].q[k], s.critic[1].q[k]);
             let min_q = if q2 < q1 { q2 } else { q1 };
@@ -285,7 +290,7 @@ impl FusedSac {
         // 2. Critic loss ½ Σ_i MSE(Q_i(s, a), y) and its gradient, then Adam.
         observations_into(&batch.obs, n, &mut s.x);
         s.x[3 * n..].copy_from_slice(&batch.actions);
-        Self::critics_forward(&self.critic, &cl, s);
+        Self::critics_forward(kern, &self.critic, &cl, s);
         let mut critic_loss = 0.0;
         for (l, i) in cl.iter().zip(0..2) {
             let mut sq = 0.0f32;
@@ -297,23 +302,23 @@ impl FusedSac {
             critic_loss += 0.5 * sq * inv_n;
             let pass = &s.critic[i];
             let (c1, c2) = (l.l1.d_out, l.l2.d_out);
-            param_grads(view(&pass.a2, n, c2), &s.dq, &l.out, &mut self.critic_grad);
-            input_grad(&s.dq, n, &self.critic, &l.out, &mut s.d2);
+            kern.param_grads(&pass.a2, n, &s.dq, &l.out, &mut self.critic_grad);
+            kern.input_grad(&s.dq, n, &self.critic, &l.out, &mut s.d2);
             relu_mask(&mut s.d2[..n * c2], &pass.a2);
-            param_grads(view(&pass.a1, n, c1), &s.d2, &l.l2, &mut self.critic_grad);
-            input_grad(&s.d2, n, &self.critic, &l.l2, &mut s.d1);
+            kern.param_grads(&pass.a1, n, &s.d2, &l.l2, &mut self.critic_grad);
+            kern.input_grad(&s.d2, n, &self.critic, &l.l2, &mut s.d1);
             relu_mask(&mut s.d1[..n * c1], &pass.a1);
-            param_grads(view(&s.x, n, 4), &s.d1, &l.l1, &mut self.critic_grad);
+            kern.param_grads(&s.x, n, &s.d1, &l.l1, &mut self.critic_grad);
         }
         self.critic_adam.step(&mut self.critic, &self.critic_grad, c.learning_rate, c.adam_epsilon);
 
         // 3. Actor loss mean(α log π(ã|s) - min Q(s, ã)), ã reparameterised, through the updated
         //    critics, whose weights get no gradient: only ∂Q/∂ã.
-        Self::actor_forward(&self.actor, &al, s);
+        Self::actor_forward(kern, &self.actor, &al, s);
         s.eps.iter_mut().for_each(|e| *e = rng.sample_f32());
         Self::squashed_sample(&c, s);
         s.x[3 * n..].copy_from_slice(&s.action);
-        Self::critics_forward(&self.critic, &cl, s);
+        Self::critics_forward(kern, &self.critic, &cl, s);
         let mut actor_loss = 0.0f32;
         let [r1, r2] = &mut s.rows;
         r1.clear();
@@ -342,11 +347,11 @@ impl FusedSac {
                 }
             }
             s.dq[..m].fill(-inv_n);
-            input_grad(&s.dq[..m], m, &self.critic, &l.out, &mut s.d2);
+            kern.input_grad(&s.dq[..m], m, &self.critic, &l.out, &mut s.d2);
             relu_mask(&mut s.d2[..m * c2], &s.sub_a2[..m * c2]);
-            input_grad(&s.d2, m, &self.critic, &l.l2, &mut s.d1);
+            kern.input_grad(&s.d2, m, &self.critic, &l.l2, &mut s.d1);
             relu_mask(&mut s.d1[..m * c1], &s.sub_a1[..m * c1]);
-            input_column_grad(&s.d1, m, &self.critic, &l.l1, acc_core::OBS_DIM, &mut s.da_q);
+            kern.input_column_grad(&s.d1, m, &self.critic, &l.l1, acc_core::OBS_DIM, &mut s.da_q);
             for (r, &k) in rows.iter().enumerate() {
                 s.da[k] = s.da_q[r];
             }
@@ -360,23 +365,23 @@ impl FusedSac {
             s.d_mean[k] = g_u;
             let raw = s.actor.log_std_raw[k];
             let inside = (c.log_std_min..=c.log_std_max).contains(&raw);
-            s.d_log_std[k] = if inside { g_u * s.log_std[k].exp() * s.eps[k] - d_log_pi } else { 0.0 };
+            s.d_log_std[k] = if inside { g_u * libm::expf(s.log_std[k]) * s.eps[k] - d_log_pi } else { 0.0 };
         }
         let (a1, a2) = (al.l1.d_out, al.l2.d_out);
         let p = &s.actor;
-        param_grads(view(&p.h2, n, a2), &s.d_mean, &al.mean, &mut self.actor_grad);
-        param_grads(view(&p.h2, n, a2), &s.d_log_std, &al.log_std, &mut self.actor_grad);
-        input_grad(&s.d_mean, n, &self.actor, &al.mean, &mut s.d2);
-        input_grad(&s.d_log_std, n, &self.actor, &al.log_std, &mut s.d1);
+        kern.param_grads(&p.h2, n, &s.d_mean, &al.mean, &mut self.actor_grad);
+        kern.param_grads(&p.h2, n, &s.d_log_std, &al.log_std, &mut self.actor_grad);
+        kern.input_grad(&s.d_mean, n, &self.actor, &al.mean, &mut s.d2);
+        kern.input_grad(&s.d_log_std, n, &self.actor, &al.log_std, &mut s.d1);
         for (d, &e) in s.d2[..n * a2].iter_mut().zip(&s.d1[..n * a2]) {
             *d += e;
         }
         relu_mask(&mut s.d2[..n * a2], &p.h2);
-        param_grads(view(&p.h1, n, a1), &s.d2, &al.l2, &mut self.actor_grad);
-        input_grad(&s.d2, n, &self.actor, &al.l2, &mut s.d1);
+        kern.param_grads(&p.h1, n, &s.d2, &al.l2, &mut self.actor_grad);
+        kern.input_grad(&s.d2, n, &self.actor, &al.l2, &mut s.d1);
         relu_mask(&mut s.d1[..n * a1], &p.h1);
         observations_into(&batch.obs, n, &mut s.x);
-        param_grads(view(&s.x, n, 3), &s.d1, &al.l1, &mut self.actor_grad);
+        kern.param_grads(&s.x, n, &s.d1, &al.l1, &mut self.actor_grad);
         self.actor_adam.step(&mut self.actor, &self.actor_grad, c.learning_rate, c.adam_epsilon);
 
         // 4. Entropy coefficient: -mean(log α · (log π + target_entropy)), log π detached.

@@ -42,9 +42,13 @@ impl Pair {
     }
 
     fn new_with(cfg: SacConfig) -> Self {
+        Self::with_kernel(cfg, dense::Kernel::Gemm)
+    }
+
+    fn with_kernel(cfg: SacConfig, kernel: dense::Kernel) -> Self {
         let n = cfg.batch_size;
         let burn = cfg.init(&Device::flex().autodiff(), &mut ChaCha8Rng::seed_from_u64(11));
-        let fused = FusedSac::from_sac(&burn).unwrap();
+        let fused = FusedSac::from_sac(&burn, kernel).unwrap();
         let g = || Gaussian::new(ChaCha8Rng::seed_from_u64(12));
         Pair { burn, fused, noise: (g(), g()), data: ChaCha8Rng::seed_from_u64(13), n }
     }
@@ -91,22 +95,51 @@ fn assert_agree(p: &Pair, stats: (UpdateStats, UpdateStats), after: usize) {
 
 #[test]
 fn the_fused_update_agrees_with_burns_after_1_and_50_updates() {
-    // Uneven widths, so a transposed layout would not pass by symmetry.
-    let mut p = Pair::new_with(SacConfig {
-        actor_hidden1: 24,
-        actor_hidden2: 40,
-        critic_hidden1: 32,
-        critic_hidden2: 48,
-        batch_size: 64,
-        ..SacConfig::default()
-    });
-    let first = p.step();
-    assert_agree(&p, first, 1);
-    let mut last = first;
-    for _ in 1..50 {
-        last = p.step();
+    for kernel in [dense::Kernel::Gemm, dense::Kernel::Portable] {
+        // Uneven widths, so a transposed layout would not pass by symmetry.
+        let cfg = SacConfig {
+            actor_hidden1: 24,
+            actor_hidden2: 40,
+            critic_hidden1: 32,
+            critic_hidden2: 48,
+            batch_size: 64,
+            ..SacConfig::default()
+        };
+        let mut p = Pair::with_kernel(cfg, kernel);
+        let first = p.step();
+        assert_agree(&p, first, 1);
+        let mut last = first;
+        for _ in 1..50 {
+            last = p.step();
+        }
+        assert_agree(&p, last, 50);
     }
-    assert_agree(&p, last, 50);
+}
+
+/// FNV-1a (64 bits) of the bit patterns of `values`.
+fn fnv1a(values: impl IntoIterator<Item = f32>) -> u64 {
+    values
+        .into_iter()
+        .flat_map(f32::to_le_bytes)
+        .fold(0xcbf2_9ce4_8422_2325, |h, b| (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3))
+}
+
+/// The portable engine's golden hash: every parameter (actor, critics, target critics, `log α`)
+/// after 200 updates from a fixed state on fixed minibatches. Its arithmetic is IEEE-754 basic
+/// operations in a fixed order and libm's functions, so the hash is the same on every machine
+/// this runs on; a change to it is a change of the engine's numbers.
+#[test]
+fn the_portable_engine_gives_the_golden_parameters_after_200_updates() {
+    const GOLDEN: u64 = 0x1479_62fc_9693_e138;
+    let cfg = SacConfig { batch_size: 32, ..SacConfig::default().with_hidden(16) };
+    let mut p = Pair::with_kernel(cfg, dense::Kernel::Portable);
+    for _ in 0..200 {
+        let b = batch(&mut p.data, p.n);
+        p.fused.update(&b, &mut p.noise.1);
+    }
+    let f = &p.fused;
+    let all = f.actor.iter().chain(&f.critic).chain(&f.critic_target).copied().chain([f.log_ent_coef]);
+    assert_eq!(fnv1a(all), GOLDEN, "the portable engine's parameters after 200 updates changed");
 }
 
 #[test]
@@ -121,7 +154,7 @@ fn a_burn_state_goes_through_the_fused_engine_and_back_unchanged() {
     for b in &batches[..20] {
         p.burn.update(b, &mut noise);
     }
-    let fused = FusedSac::from_sac(&p.burn).unwrap();
+    let fused = FusedSac::from_sac(&p.burn, dense::Kernel::Gemm).unwrap();
     let mut copy = p.burn.config.init(&Device::flex().autodiff(), &mut ChaCha8Rng::seed_from_u64(99));
     fused.write_into(&mut copy).unwrap();
     let mut noise_copy = noise.clone();
