@@ -167,6 +167,9 @@ pub fn run(cfg: &BenchConfig, device: &Device) -> Result<()> {
     println!(
         "reference, timed in this run: the update's matrix products alone on preallocated buffers (faer -> gemm crate)"
     );
+    for &w in &cfg.sizes {
+        println!("one {w}x{w}x{w} product on hot buffers: {:.1} GMAC/s", kernel_rate(w, 200) / 1e9);
+    }
     println!(
         "{:>8} {:>6} {:>7} {:>10} {:>10} {:>10} {:>9} {:>8} {:>12} {:>9}",
         "hidden", "engine", "steps", "sustained", "first", "GEMM MACs", "GEMM ms", "GMAC/s", "reference/s", "of ref."
@@ -211,18 +214,29 @@ pub fn cpu_model() -> String {
         .unwrap_or_else(|| "unknown".into())
 }
 
-/// Seconds per pass over `gemms`, each product written into its own preallocated output by
-/// faer's matmul (the `gemm` crate's kernels, one thread), averaged over `reps` passes after one
-/// warm-up pass.
+/// Seconds per pass over `gemms`, each product written into a preallocated output by faer's
+/// matmul (the `gemm` crate's kernels, one thread), averaged over `reps` passes after one
+/// warm-up pass. Products of the same shape share one set of buffers, as the update shares its
+/// weights and activations between passes: with a buffer set per product the pass touches
+/// ≈ 35 MB at 256×256 and times the memory, not the kernels (the fused loop then ran at 102 %
+/// of that "reference").
 fn time_gemms(gemms: &[Gemm], reps: u64) -> f64 {
     use faer::{Accum, Mat, Par, linalg::matmul::matmul};
     let operand = |rows: usize, cols: usize| {
         Mat::<f32>::from_fn(rows, cols, |i, j| ((i * 31 + j * 7) % 1000) as f32 * 1e-3 - 0.5)
     };
+    let mut shapes: Vec<Gemm> = gemms.to_vec();
+    shapes.sort_by_key(|g| (g.m, g.k, g.n));
+    shapes.dedup();
     let mut bufs: Vec<_> =
-        gemms.iter().map(|g| (operand(g.m, g.k), operand(g.k, g.n), Mat::<f32>::zeros(g.m, g.n))).collect();
+        shapes.iter().map(|g| (operand(g.m, g.k), operand(g.k, g.n), Mat::<f32>::zeros(g.m, g.n))).collect();
+    let order: Vec<usize> = gemms
+        .iter()
+        .map(|g| shapes.binary_search_by_key(&(g.m, g.k, g.n), |s| (s.m, s.k, s.n)).expect("a listed shape"))
+        .collect();
     let mut pass = || {
-        for (a, b, c) in &mut bufs {
+        for &i in &order {
+            let (a, b, c) = &mut bufs[i];
             matmul(c.as_mut(), Accum::Replace, a.as_ref(), b.as_ref(), 1.0, Par::Seq);
         }
         std::hint::black_box(&bufs);
@@ -233,6 +247,13 @@ fn time_gemms(gemms: &[Gemm], reps: u64) -> f64 {
         pass();
     }
     start.elapsed().as_secs_f64() / reps as f64
+}
+
+/// A second method for the floor: one `w × w × w` product, repeated on the same hot buffers, in
+/// multiply-accumulates per second (the kernel's best rate on this core).
+pub fn kernel_rate(w: usize, reps: u64) -> f64 {
+    let g = Gemm { m: w, k: w, n: w };
+    g.macs() as f64 / time_gemms(&[g], reps)
 }
 
 fn tempdir() -> Result<PathBuf> {
