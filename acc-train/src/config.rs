@@ -171,8 +171,8 @@ settings! {
 settings! {
     /// Everything that determines a training run.
     pub struct TrainConfig {
-        /// The schedule: `curriculum`, `anti`, `baseline`, `mixed` or a phase list such as
-        /// `easy:0.2,medium:0.3,difficult:0.5`.
+        /// The schedule: `curriculum`, `anti`, `baseline`, `mixed`, `adaptive` or a phase list
+        /// such as `easy:0.2,medium:0.3,difficult:0.5`.
         pub schedule: String = "curriculum".into(),
         /// Seed of the run's generators (weights, exploration, minibatches, chunk draws).
         pub seed: u64 = 0,
@@ -187,6 +187,10 @@ settings! {
         /// matrix products: the same bits on every machine, slower) or `burn` (burn's autodiff,
         /// the reference). A run's config.toml without this key was trained by burn.
         pub engine: String = Engine::Fused.to_string(),
+        /// The adaptive schedule's smoothing `α` of each level's learning progress, in (0, 1].
+        pub teacher_alpha: f64 = 0.1,
+        /// The adaptive schedule's exploration probability `ε` (a uniformly drawn level), in [0, 1].
+        pub teacher_epsilon: f64 = 0.1,
         /// A directory of profile_easy.csv, profile_medium.csv, profile_difficult.csv used instead
         /// of generated profiles.
         #[flag = "profiles"]
@@ -323,6 +327,11 @@ impl TrainConfig {
     pub fn validate(&self) -> Result<()> {
         self.schedule()?;
         self.engine()?;
+        let teacher_ok =
+            self.teacher_alpha > 0.0 && self.teacher_alpha <= 1.0 && (0.0..=1.0).contains(&self.teacher_epsilon);
+        if !teacher_ok {
+            return Err(Error::BadConfig("teacher_alpha must lie in (0, 1] and teacher_epsilon in [0, 1]".into()));
+        }
         if self.steps == 0 {
             return Err(Error::BadConfig("steps must be at least 1".into()));
         }
@@ -366,7 +375,8 @@ mod tests {
     #[test]
     fn the_toml_text_is_what_runs_have_always_written() {
         // The model file's metadata embeds this text: a change would change every policy.accp.
-        let expected = "schedule = \"curriculum\"\nseed = 0\nprofile_seed = 0\nsteps = 100000\ncheckpoint_every = 10000\nengine = \"fused\"\n\n\
+        let expected = "schedule = \"curriculum\"\nseed = 0\nprofile_seed = 0\nsteps = 100000\ncheckpoint_every = 10000\nengine = \"fused\"\n\
+            teacher_alpha = 0.1\nteacher_epsilon = 0.1\n\n\
             [sac]\nactor_hidden1 = 256\nactor_hidden2 = 256\ncritic_hidden1 = 256\ncritic_hidden2 = 256\n\
             learning_rate = 0.0003\nadam_epsilon = 0.00000001\nbatch_size = 256\nbuffer_size = 200000\ntau = 0.005\n\
             gamma = 0.99\nlearning_starts = 100\ngradient_steps = 1\ninit_log_ent_coef = 0.0\ntarget_entropy = -1.0\n\
@@ -378,7 +388,7 @@ mod tests {
     fn every_setting_has_a_flag_with_its_doc_and_default() {
         let cmd = TrainConfig::flags(clap::Command::new("t").allow_negative_numbers(true));
         let keys = TrainConfig::keys();
-        assert_eq!(keys.len(), 7 + 17);
+        assert_eq!(keys.len(), 9 + 17);
         let m = cmd
             .clone()
             .try_get_matches_from(["t", "--tau", "0.01", "--seed", "7", "--target-entropy", "-2", "--profiles", "p"])

@@ -12,6 +12,7 @@
 pub mod config;
 pub mod replay;
 pub mod schedule;
+pub mod teacher;
 
 #[cfg(feature = "engine")]
 pub mod adam;

@@ -8,7 +8,8 @@
 //! | `baseline` | difficult | difficult | difficult |
 //!
 //! With the paper's budget `T = 100,000` the boundaries are 33,333 and 66,666 (`⌊T/3⌋`,
-//! `⌊2T/3⌋`). Beyond the paper: `mixed` draws each episode's level uniformly, and a phase list
+//! `⌊2T/3⌋`). Beyond the paper: `mixed` draws each episode's level uniformly, `adaptive` lets a
+//! teacher pick it from the student's learning progress ([`crate::teacher`]), and a phase list
 //! `easy:0.2,medium:0.3,difficult:0.5` gives each level a fraction of the budget in order.
 
 use std::fmt;
@@ -38,13 +39,18 @@ pub enum Schedule {
     Baseline,
     /// Each episode's level drawn uniformly over the three.
     Mixed,
+    /// Each episode's level chosen by a Teacher-Student Curriculum Learning bandit
+    /// ([`crate::teacher::Teacher`]) from the scores of the episodes so far.
+    Adaptive,
     /// A user-defined list of phases whose fractions sum to 1.
     Phases(Vec<Phase>),
 }
 
 impl Schedule {
     /// The level of an episode that starts at global step `step` of a `total`-step run.
-    /// `uniform` is a draw in `[0, 1)`, used only by [`Schedule::Mixed`].
+    /// `uniform` is a draw in `[0, 1)`, used only by [`Schedule::Mixed`]. For
+    /// [`Schedule::Adaptive`] the level depends on the episodes so far, which only the training
+    /// loop knows: it asks the teacher instead, and this gives the teacher's first choice (easy).
     pub fn level_at(&self, step: u64, total: u64, uniform: f64) -> Level {
         use Level::*;
         let third = |k: u64| (total as u128 * k as u128 / 3) as u64;
@@ -59,6 +65,7 @@ impl Schedule {
             Schedule::Curriculum => [Easy, Medium, Difficult][phase],
             Schedule::Anti => [Difficult, Medium, Easy][phase],
             Schedule::Baseline => Difficult,
+            Schedule::Adaptive => Easy,
             Schedule::Mixed => Level::ALL[((uniform * 3.0) as usize).min(2)],
             Schedule::Phases(phases) => {
                 let mut end = 0.0;
@@ -77,6 +84,12 @@ impl Schedule {
     pub fn is_random(&self) -> bool {
         matches!(self, Schedule::Mixed)
     }
+
+    /// Whether the level sequence is fixed in advance by the step count (so phase changes can
+    /// be announced): not for `mixed` and `adaptive`.
+    pub fn is_fixed(&self) -> bool {
+        !matches!(self, Schedule::Mixed | Schedule::Adaptive)
+    }
 }
 
 impl FromStr for Schedule {
@@ -88,11 +101,12 @@ impl FromStr for Schedule {
             "anti" | "anti-curriculum" => return Ok(Schedule::Anti),
             "baseline" => return Ok(Schedule::Baseline),
             "mixed" => return Ok(Schedule::Mixed),
+            "adaptive" => return Ok(Schedule::Adaptive),
             _ => {}
         }
         if !s.contains(':') {
             return Err(Error::BadSchedule(format!(
-                "unknown schedule `{s}`: expected curriculum, anti, baseline, mixed or a phase list like easy:0.2,medium:0.3,difficult:0.5"
+                "unknown schedule `{s}`: expected curriculum, anti, baseline, mixed, adaptive or a phase list like easy:0.2,medium:0.3,difficult:0.5"
             )));
         }
         let mut phases = Vec::new();
@@ -127,6 +141,7 @@ impl fmt::Display for Schedule {
             Schedule::Anti => f.write_str("anti"),
             Schedule::Baseline => f.write_str("baseline"),
             Schedule::Mixed => f.write_str("mixed"),
+            Schedule::Adaptive => f.write_str("adaptive"),
             Schedule::Phases(phases) => {
                 for (i, p) in phases.iter().enumerate() {
                     if i > 0 {

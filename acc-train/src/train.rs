@@ -28,6 +28,8 @@ use crate::{
     export,
     replay::{Batch, ReplayBuffer},
     sac::UpdateStats,
+    schedule::Schedule,
+    teacher::Teacher,
 };
 
 /// How an existing run directory is treated.
@@ -319,12 +321,26 @@ pub fn train_with(
     let mut batch = Batch::default();
     let mut next_checkpoint = (s.step / cfg.checkpoint_every + 1) * cfg.checkpoint_every;
     let mut last_level = s.log.last().map(|r| r.level);
+    // The adaptive schedule's teacher, rebuilt on resume from the episodes of the log.
+    let mut teacher = (schedule == Schedule::Adaptive).then(|| {
+        let mut t = Teacher::new(cfg.teacher_alpha, cfg.teacher_epsilon);
+        s.log.iter().for_each(|r| t.observe(r.level, r.mean_reward));
+        t
+    });
 
     while s.step < total {
         // Reset: the schedule names the level, a chunk of it is drawn uniformly.
-        let uniform = if schedule.is_random() { random::unit_f64(&mut s.env_rng) } else { 0.0 };
-        let level = schedule.level_at(s.step, total, uniform);
-        if !schedule.is_random() && last_level != Some(level) {
+        let level = match &teacher {
+            Some(t) => {
+                let (u1, u2) = (random::unit_f64(&mut s.env_rng), random::unit_f64(&mut s.env_rng));
+                t.choose(u1, u2)
+            }
+            None => {
+                let uniform = if schedule.is_random() { random::unit_f64(&mut s.env_rng) } else { 0.0 };
+                schedule.level_at(s.step, total, uniform)
+            }
+        };
+        if schedule.is_fixed() && last_level != Some(level) {
             obs.on_phase(s.step, level);
         }
         last_level = Some(level);
@@ -376,6 +392,9 @@ pub fn train_with(
             ent_coef: mean(sums[2]),
         };
         obs.on_episode(&row);
+        if let Some(t) = &mut teacher {
+            t.observe(row.level, row.mean_reward);
+        }
         s.log.push(row);
         s.episode += 1;
 
@@ -406,6 +425,29 @@ pub fn train_with(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_adaptive_schedule_tries_every_level_and_resumes_exactly() {
+        let device = Device::flex().autodiff();
+        let cfg = TrainConfig {
+            schedule: "adaptive".into(),
+            steps: 1_500,
+            checkpoint_every: 500,
+            teacher_epsilon: 0.3,
+            sac: crate::config::SacConfig { batch_size: 16, ..crate::config::SacConfig::default().with_hidden(8) },
+            ..TrainConfig::default()
+        };
+        let dir = tempfile::tempdir().unwrap();
+        let first = train(dir.path(), &cfg, Mode::New, &device, &mut Silent).unwrap();
+        let levels: Vec<Level> = first.log.iter().map(|r| r.level).collect();
+        assert_eq!(levels[..3], Level::ALL, "the warm-up tries each level once, in order");
+        assert!(levels[3..].iter().any(|&l| l != levels[3]), "the teacher never changed its mind: {levels:?}");
+        // Resume from the newest checkpoint (mid-run): the teacher is rebuilt from the log.
+        let again = train(dir.path(), &cfg, Mode::Resume, &device, &mut Silent).unwrap();
+        assert!(again.resumed_from > 0 && again.resumed_from < 1_500);
+        assert_eq!(again.policy, first.policy);
+        assert_eq!(again.log, first.log);
+    }
 
     #[test]
     fn the_last_progress_line_of_a_log_is_found() {
