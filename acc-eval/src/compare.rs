@@ -28,8 +28,32 @@ pub struct RunResult {
     pub schedule: String,
     /// The training seed.
     pub seed: u64,
-    /// Its metrics.
+    /// Its metrics on the test sequence of its training profiles.
     pub metrics: EvalMetrics,
+    /// Its metrics on each held-out profile seed's test sequence
+    /// ([`acc_host::profiles::HELD_OUT_SEEDS`], in order), when all were evaluated; else empty.
+    pub held_out: Vec<EvalMetrics>,
+    /// The profile seed it trained on (0 for a controller).
+    pub profile_seed: u64,
+}
+
+impl RunResult {
+    /// The held-out score of `row` on `seg`: its mean over the held-out seeds.
+    pub fn held_out_score(&self, row: &rows::Row, seg: Segment) -> Option<f64> {
+        let v: Option<Vec<f64>> = self.held_out.iter().map(|m| (row.get)(m.get(seg))).collect();
+        v.filter(|v| !v.is_empty()).map(|v| v.iter().sum::<f64>() / v.len() as f64)
+    }
+}
+
+/// The held-out evaluations of a run directory, when every held-out seed has one.
+pub fn read_held_out(dir: &Path) -> Result<Vec<EvalMetrics>> {
+    let run = RunDir::new(dir);
+    let paths: Vec<_> =
+        acc_host::profiles::HELD_OUT_SEEDS.iter().map(|&s| run.held_out(s).join(run_dir::METRICS)).collect();
+    if !paths.iter().all(|p| p.exists()) {
+        return Ok(Vec::new());
+    }
+    Ok(paths.iter().map(|p| EvalMetrics::read(p)).collect::<std::result::Result<_, _>>()?)
 }
 
 /// Reads a run directory: `eval/metrics.json` (or `metrics.json`) and the schedule and seed
@@ -47,15 +71,16 @@ pub fn read_run(dir: &Path) -> Result<RunResult> {
             ),
         })?;
     let metrics = EvalMetrics::read(&metrics_path)?;
-    let (schedule, seed) = match std::fs::read(run.policy()) {
+    let (schedule, seed, profile_seed) = match std::fs::read(run.policy()) {
         Ok(bytes) => {
             let h = acc_core::model::read_header(&bytes)
                 .map_err(|error| acc_host::Error::Model { path: run.policy(), error })?;
-            (h.metadata.schedule.to_string(), h.metadata.seed)
+            (h.metadata.schedule.to_string(), h.metadata.seed, h.metadata.profile_seed)
         }
-        Err(_) => (run.name(), 0),
+        Err(_) => (run.name(), 0, 0),
     };
-    Ok(RunResult { dir: dir.display().to_string(), schedule, seed, metrics })
+    let held_out = read_held_out(dir)?;
+    Ok(RunResult { dir: dir.display().to_string(), schedule, seed, metrics, held_out, profile_seed })
 }
 
 /// Groups runs by schedule, in the paper's column order first.
@@ -64,10 +89,78 @@ pub fn group(runs: &[RunResult]) -> Vec<(String, Vec<&RunResult>)> {
     for r in runs {
         by.entry(r.schedule.clone()).or_default().push(r);
     }
-    let order = ["curriculum", "anti", "baseline", "mixed"];
+    let order = ["curriculum", "anti", "baseline", "mixed", "adaptive"];
     let mut out: Vec<_> = by.into_iter().collect();
     out.sort_by_key(|(s, _)| (order.iter().position(|o| o == s).unwrap_or(order.len()), s.clone()));
     out
+}
+
+/// The rows of the held-out table: the headline metrics.
+const HELD_OUT_ROWS: [&str; 4] = ["Avg. Reward", "MAE", "Safe Zone %", "Collisions"];
+
+/// Training-profile vs held-out scores (overall test sequence) per schedule: the mean over seeds
+/// of each, and the generalisation gap (training − held-out) with its 95 % bootstrap interval
+/// over seeds. Runs without held-out evaluations are left out; `None` when no run has them.
+pub fn held_out_md(runs: &[RunResult]) -> Option<String> {
+    let with: Vec<RunResult> = runs.iter().filter(|r| !r.held_out.is_empty()).cloned().collect();
+    if with.is_empty() {
+        return None;
+    }
+    let groups = group(&with);
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "Overall test sequence. Each cell: training profiles → held-out profiles (mean over the {} held-out seeds, then over training seeds); gap = training − held-out, mean [95 % bootstrap CI over seeds].\n",
+        acc_host::profiles::HELD_OUT_SEEDS.len()
+    );
+    let _ = writeln!(s, "| metric | {} |", groups.iter().map(|(k, _)| k.as_str()).collect::<Vec<_>>().join(" | "));
+    let _ = writeln!(s, "|---|{}", "---|".repeat(groups.len()));
+    for label in HELD_OUT_ROWS {
+        let row = ROWS.iter().find(|r| r.label == label).expect("the held-out rows are table rows");
+        let cells: Vec<String> = groups
+            .iter()
+            .map(|(_, rs)| {
+                let pairs: Vec<(f64, f64)> = rs
+                    .iter()
+                    .filter_map(|r| Some(((row.get)(&r.metrics.overall)?, r.held_out_score(row, Segment::Overall)?)))
+                    .collect();
+                if pairs.is_empty() {
+                    return "–".into();
+                }
+                let n = pairs.len() as f64;
+                let train = pairs.iter().map(|p| p.0).sum::<f64>() / n;
+                let held = pairs.iter().map(|p| p.1).sum::<f64>() / n;
+                let gaps: Vec<f64> = pairs.iter().map(|p| p.0 - p.1).collect();
+                let gap = gaps.iter().sum::<f64>() / n;
+                let mut cell = format!(
+                    "{} → {}; gap {}",
+                    rows::format_value(row, Some(train)),
+                    rows::format_value(row, Some(held)),
+                    rows::format_value(row, Some(gap))
+                );
+                if gaps.len() > 1 {
+                    let (lo, hi) = bootstrap_ci(&gaps, 10_000, 0);
+                    cell = format!(
+                        "{cell} [{}, {}]",
+                        rows::format_value(row, Some(lo)),
+                        rows::format_value(row, Some(hi))
+                    );
+                }
+                cell
+            })
+            .collect();
+        let _ = writeln!(s, "| {} | {} |", row.label, cells.join(" | "));
+    }
+    let flagged: Vec<&RunResult> =
+        with.iter().filter(|r| acc_host::profiles::HELD_OUT_SEEDS.contains(&r.profile_seed)).collect();
+    for r in flagged {
+        let _ = writeln!(
+            s,
+            "\n**Note**: `{}` trained on profile seed {}, one of the held-out seeds: its held-out score is not held out.",
+            r.dir, r.profile_seed
+        );
+    }
+    Some(s)
 }
 
 /// The comparison tables as Markdown; the best value of each row in **bold**.
@@ -179,4 +272,36 @@ pub fn write_combined_figures(out: &Path, runs: &[RunResult]) -> Result<()> {
         figures::write_panels(&out.join(format!("combined_{stem}")), &charts)?;
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use acc_core::metrics::Metrics;
+
+    fn metrics(avg_reward: f64) -> EvalMetrics {
+        let m = Metrics { avg_reward, ..Metrics::default() };
+        EvalMetrics { easy: m, medium: m, difficult: m, overall: m }
+    }
+
+    fn run(seed: u64, train: f64, held: f64, profile_seed: u64) -> RunResult {
+        RunResult {
+            dir: format!("x-s{seed}"),
+            schedule: "x".into(),
+            seed,
+            metrics: metrics(train),
+            held_out: vec![metrics(held); 5],
+            profile_seed,
+        }
+    }
+
+    #[test]
+    fn held_out_table_by_hand() {
+        assert_eq!(held_out_md(&[RunResult { held_out: Vec::new(), ..run(0, -1.0, -1.0, 0) }]), None);
+        // Training -1 and -2, held-out -1.5 and -3: means -1.5 → -2.25, gaps 0.5 and 1 (mean 0.75).
+        let md = held_out_md(&[run(0, -1.0, -1.5, 0), run(1, -2.0, -3.0, 1002)]).unwrap();
+        let reward = md.lines().find(|l| l.starts_with("| Avg. Reward")).unwrap();
+        assert!(reward.contains("-1.500 → -2.250; gap 0.750 ["), "{reward}");
+        assert!(md.contains("`x-s1` trained on profile seed 1002"), "{md}");
+    }
 }

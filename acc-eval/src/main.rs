@@ -109,7 +109,10 @@ fn run(cli: Cli) -> Result<()> {
         Command::Compare { runs, out } => {
             let results = runs.iter().map(|d| compare::read_run(d)).collect::<Result<Vec<_>, _>>()?;
             files::create_dir(&out)?;
-            let md = format!("# Comparison of {} runs\n\n{}", results.len(), compare::tables_md(&results));
+            let mut md = format!("# Comparison of {} runs\n\n{}", results.len(), compare::tables_md(&results));
+            if let Some(t) = compare::held_out_md(&results) {
+                md.push_str(&format!("\n## Held-out profiles (profile seeds 1001–1005)\n\n{t}"));
+            }
             files::write_atomic(&out.join("comparison.md"), md.as_bytes())?;
             compare::write_combined_figures(&out, &results)?;
             println!("{}", out.join("comparison.md").display());

@@ -16,6 +16,10 @@ pub struct LevelProfiles {
     pub source: String,
 }
 
+/// The held-out profile seeds (SPEC §12): no default run trains on them; every policy is also
+/// evaluated on each of their test sequences.
+pub const HELD_OUT_SEEDS: [u64; 5] = [1001, 1002, 1003, 1004, 1005];
+
 /// The file name of a level's profile CSV (the paper's names).
 pub fn file_name(level: Level) -> String {
     format!("profile_{}.csv", level.name())

@@ -9,6 +9,7 @@
 //! <run>/eval/                the float evaluation (trajectory.csv, metrics.json, metrics.md, figures)
 //! <run>/policy.q8.accp       the quantised actor
 //! <run>/firmware/            the integer loop's evaluation files
+//! <run>/eval-heldout/seed-N/  the float evaluation on held-out profile seed N (1001–1005)
 //! ```
 
 use std::path::{Path, PathBuf};
@@ -27,6 +28,8 @@ pub const EVAL: &str = "eval";
 pub const QUANTISED_POLICY: &str = "policy.q8.accp";
 /// Folder of the firmware loop's evaluation.
 pub const FIRMWARE: &str = "firmware";
+/// Folder of the held-out evaluations (one `seed-N` folder per held-out profile seed).
+pub const HELD_OUT: &str = "eval-heldout";
 /// An evaluation's metrics file (inside [`EVAL`] or [`FIRMWARE`]).
 pub const METRICS: &str = "metrics.json";
 /// An evaluation's trajectory file.
@@ -82,6 +85,11 @@ impl RunDir {
     /// `firmware/`.
     pub fn firmware(&self) -> PathBuf {
         self.0.join(FIRMWARE)
+    }
+
+    /// `eval-heldout/seed-<seed>/`: the float evaluation on held-out profile seed `seed`.
+    pub fn held_out(&self, seed: u64) -> PathBuf {
+        self.0.join(HELD_OUT).join(format!("seed-{seed}"))
     }
 
     /// The run's name: its directory's last component.

@@ -8,7 +8,14 @@ use acc_core::{
     envelope::Envelope,
 };
 use acc_eval::{compare::RunResult, figures};
-use acc_host::{eval_files, files, policy::HostPolicy, profiles::LevelProfiles, rollout, run_dir::RunDir};
+use acc_host::{
+    eval_files::{self, EvalMetrics},
+    files,
+    policy::HostPolicy,
+    profiles::{HELD_OUT_SEEDS, LevelProfiles},
+    rollout,
+    run_dir::RunDir,
+};
 use firmware_sim::{
     QPolicy,
     check::{self, CheckReport, Tolerances},
@@ -36,6 +43,7 @@ pub fn evaluate_run(dir: &Path, profiles: &LevelProfiles) -> Result<(RunResult, 
     let title = format!("{} on profiles {}", model.display(), profiles.source);
     let float = eval_files::write_eval(&run.eval(), &title, &fr)?;
     figures::write_eval_figures(&run.eval(), &run.name(), &fr, Some(&run.training_log()))?;
+    let held_out = evaluate_held_out(&run, &policy)?;
     let meta =
         acc_core::model::read_header(&bytes).map_err(|error| acc_host::Error::Model { path: model, error })?.metadata;
     let (q8, _) = firmware_sim::quantize_policy(&policy, profiles, &meta)?;
@@ -54,8 +62,24 @@ pub fn evaluate_run(dir: &Path, profiles: &LevelProfiles) -> Result<(RunResult, 
         schedule: meta.schedule.to_string(),
         seed: meta.seed,
         metrics: float,
+        held_out,
+        profile_seed: meta.profile_seed,
     };
     Ok((result, FixedResult { dir: dir.display().to_string(), check }))
+}
+
+/// The float policy on the test sequence of each held-out profile seed (SPEC §12), into
+/// `eval-heldout/seed-N/`.
+pub fn evaluate_held_out(run: &RunDir, policy: &HostPolicy) -> Result<Vec<EvalMetrics>> {
+    HELD_OUT_SEEDS
+        .iter()
+        .map(|&seed| {
+            let profiles = LevelProfiles::generate(seed);
+            let r = rollout::run(&profiles.test_sequence(), profiles.lengths(), |o| policy.act(o))?;
+            let title = format!("{} on held-out profiles (seed {seed})", run.policy().display());
+            Ok(eval_files::write_eval(&run.held_out(seed), &title, &r)?)
+        })
+        .collect()
 }
 
 /// Evaluates the classical controllers into `out/controllers/`.
@@ -69,7 +93,14 @@ pub fn evaluate_controllers(out: &Path, profiles: &LevelProfiles) -> Result<Vec<
     ] {
         let dir = RunDir::new(out.join("controllers").join(name));
         let metrics = eval_files::write_eval(&dir.eval(), &format!("{name} controller"), &r)?;
-        results.push(RunResult { dir: dir.path().display().to_string(), schedule: name.to_string(), seed: 0, metrics });
+        results.push(RunResult {
+            dir: dir.path().display().to_string(),
+            schedule: name.to_string(),
+            seed: 0,
+            metrics,
+            held_out: Vec::new(),
+            profile_seed: 0,
+        });
     }
     Ok(results)
 }

@@ -41,6 +41,10 @@ pub fn write_report(
     all.extend_from_slice(controllers);
     s.push_str(&compare::tables_md(&all));
 
+    if let Some(t) = compare::held_out_md(runs) {
+        let _ = writeln!(s, "## Held-out profiles (profile seeds 1001–1005)\n\n{t}");
+    }
+
     compare::write_combined_figures(&plan.out, &all)?;
     figures::write_chart(&plan.out.join("profiles"), &figures::profiles_chart(profiles))?;
     let _ = writeln!(s, "## Figures\n");
