@@ -249,6 +249,31 @@ pub fn improvement_md(groups: &[(String, Vec<&RunResult>)]) -> String {
     s
 }
 
+/// The across-seed figures of the overall average reward: `performance_profile` (fraction of
+/// runs above each threshold, per schedule) and `seeds_strip` (one dot per run), PNG and SVG.
+/// Controllers (runs without a training seed of their own) are left out.
+pub fn write_seed_figures(out: &Path, runs: &[RunResult]) -> Result<()> {
+    let learned: Vec<RunResult> =
+        runs.iter().filter(|r| !["idm", "cth"].contains(&r.schedule.as_str())).cloned().collect();
+    let groups = group(&learned);
+    if groups.is_empty() {
+        return Ok(());
+    }
+    let scores: Vec<(String, Vec<f64>)> =
+        groups.iter().map(|(k, rs)| (k.clone(), rs.iter().map(|r| r.metrics.overall.avg_reward).collect())).collect();
+    figures::write_chart(
+        &out.join("performance_profile"),
+        &figures::performance_profile_chart("overall avg. reward", &scores),
+    )?;
+    let mut seeds: Vec<(String, Vec<(u64, f64)>)> = groups
+        .iter()
+        .map(|(k, rs)| (k.clone(), rs.iter().map(|r| (r.seed, r.metrics.overall.avg_reward)).collect()))
+        .collect();
+    seeds.iter_mut().for_each(|(_, v)| v.sort_by_key(|p| p.0));
+    figures::write_chart(&out.join("seeds_strip"), &figures::strip_chart("overall avg. reward", &seeds))?;
+    Ok(())
+}
+
 /// Combined figures, one panel per schedule (its first seed), as the paper's combined plots:
 /// `combined_distance`, `combined_speed`, `combined_speed_difference`, `combined_jerk`.
 pub fn write_combined_figures(out: &Path, runs: &[RunResult]) -> Result<()> {

@@ -35,6 +35,8 @@ pub struct Series {
     pub label: String,
     /// `(x, y)` points.
     pub points: Vec<(f64, f64)>,
+    /// Draw each point as a dot instead of joining them with a line (a strip plot).
+    pub dots: bool,
 }
 
 /// A line chart's content.
@@ -52,6 +54,8 @@ pub struct Chart {
     pub hlines: Vec<(f64, String)>,
     /// Vertical markers (segment boundaries).
     pub vlines: Vec<f64>,
+    /// The x range, when it is not the data's.
+    pub x_range: Option<(f64, f64)>,
 }
 
 fn plot_err(path: &Path, e: impl std::fmt::Display) -> Error {
@@ -65,7 +69,7 @@ fn bounds(c: &Chart) -> ((f64, f64), (f64, f64)) {
     let (y0, y1) =
         ys.filter(|y| y.is_finite()).fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), y| (a.min(y), b.max(y)));
     let pad = ((y1 - y0) * 0.05).max(1e-3);
-    ((x0.min(x1), x1.max(x0 + 1.0)), (y0 - pad, y1 + pad))
+    (c.x_range.unwrap_or((x0.min(x1), x1.max(x0 + 1.0))), (y0 - pad, y1 + pad))
 }
 
 fn draw<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, c: &Chart) -> std::result::Result<(), String> {
@@ -82,7 +86,11 @@ fn draw<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, c: &Chart) -> std::re
         .configure_mesh()
         .x_desc(&c.x_label)
         .y_desc(&c.y_label)
-        .x_label_formatter(&|x| format!("{x:.0}"))
+        .x_label_formatter(&|x| match x1 - x0 {
+            span if span >= 50.0 => format!("{x:.0}"),
+            span if span >= 1.0 => format!("{x:.1}"),
+            _ => format!("{x:.3}"),
+        })
         .label_style((FONT, 13))
         .axis_desc_style((FONT, 14))
         .light_line_style(RGBColor(235, 235, 235))
@@ -103,8 +111,12 @@ fn draw<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, c: &Chart) -> std::re
     }
     for (i, s) in c.series.iter().enumerate() {
         let color = PALETTE[i % PALETTE.len()];
-        chart
-            .draw_series(LineSeries::new(s.points.iter().copied(), color.stroke_width(1)))
+        let drawn = if s.dots {
+            chart.draw_series(s.points.iter().map(|&p| Circle::new(p, 4, color.filled())))
+        } else {
+            chart.draw_series(LineSeries::new(s.points.iter().copied(), color.stroke_width(1)))
+        };
+        drawn
             .map_err(|e| e.to_string())?
             .label(s.label.clone())
             .legend(move |(x, y)| PathElement::new([(x, y), (x + 18, y)], color.stroke_width(2)));
@@ -157,6 +169,7 @@ fn series(label: &str, r: &Rollout, f: impl Fn(&acc_core::dynamics::StepRecord) 
     Series {
         label: label.into(),
         points: r.records.iter().enumerate().map(|(k, rec)| (k as f64, f(rec) as f64)).collect(),
+        dots: false,
     }
 }
 
@@ -170,6 +183,7 @@ pub fn rollout_charts(name: &str, r: &Rollout) -> [(&'static str, Chart); 4] {
         series: s,
         hlines: h,
         vlines: v.clone(),
+        x_range: None,
     };
     [
         (
@@ -233,9 +247,10 @@ pub fn training_reward_chart(log: &Path, window: usize) -> Result<Chart> {
         title: format!("Mean step reward during training (rolling mean of {window} episodes)"),
         x_label: "training step".into(),
         y_label: "mean step reward".into(),
-        series: vec![Series { label: "rolling mean".into(), points: rolling[start..].to_vec() }],
+        series: vec![Series { label: "rolling mean".into(), points: rolling[start..].to_vec(), dots: false }],
         hlines: vec![],
         vlines: vec![33_333.0, 66_666.0],
+        x_range: None,
     })
 }
 
@@ -250,9 +265,98 @@ pub fn profiles_chart(p: &LevelProfiles) -> Chart {
             .map(|&l| Series {
                 label: l.name().into(),
                 points: p.level(l).iter().enumerate().map(|(t, &v)| (t as f64, v as f64)).collect(),
+                dots: false,
             })
             .collect(),
         hlines: vec![],
         vlines: vec![],
+        x_range: None,
+    }
+}
+
+/// A performance profile (rliable): for each schedule, the fraction of its runs whose score
+/// exceeds each threshold `τ`, over the range of the scores. `groups` are `(schedule, scores)`.
+pub fn performance_profile_chart(metric: &str, groups: &[(String, Vec<f64>)]) -> Chart {
+    let all: Vec<f64> = groups.iter().flat_map(|g| g.1.iter().copied()).filter(|v| v.is_finite()).collect();
+    let (lo, hi) = all.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
+    let pad = ((hi - lo) * 0.05).max(1e-3);
+    let taus: Vec<f64> = (0..=200).map(|i| lo - pad + (hi - lo + 2.0 * pad) * i as f64 / 200.0).collect();
+    Chart {
+        title: format!("Performance profile: fraction of runs with {metric} > τ"),
+        x_label: format!("threshold τ ({metric})"),
+        y_label: "fraction of runs".into(),
+        series: groups
+            .iter()
+            .map(|(name, v)| Series {
+                label: format!("{name} ({} run{})", v.len(), if v.len() == 1 { "" } else { "s" }),
+                points: taus
+                    .iter()
+                    .map(|&t| (t, v.iter().filter(|&&x| x > t).count() as f64 / v.len().max(1) as f64))
+                    .collect(),
+                dots: false,
+            })
+            .collect(),
+        hlines: vec![],
+        vlines: vec![],
+        x_range: Some((taus[0], taus[taus.len() - 1])),
+    }
+}
+
+/// A strip plot: one dot per run, schedules side by side at x = 1, 2, ... (spread by seed within
+/// ±0.3 so equal scores stay visible; a single run at the centre). `groups` are `(schedule, [(seed, score)])`.
+pub fn strip_chart(metric: &str, groups: &[(String, Vec<(u64, f64)>)]) -> Chart {
+    Chart {
+        title: format!("{metric} of each run (one dot per seed)"),
+        x_label: format!(
+            "schedule: {}",
+            groups.iter().enumerate().map(|(i, g)| format!("{} = {}", i + 1, g.0)).collect::<Vec<_>>().join(", ")
+        ),
+        y_label: metric.into(),
+        series: groups
+            .iter()
+            .enumerate()
+            .map(|(i, (name, v))| {
+                let spread = |k: usize| match v.len() {
+                    1 => 0.0,
+                    n => -0.3 + 0.6 * k as f64 / (n - 1) as f64,
+                };
+                Series {
+                    label: name.clone(),
+                    points: v.iter().enumerate().map(|(k, &(_, y))| ((i + 1) as f64 + spread(k), y)).collect(),
+                    dots: true,
+                }
+            })
+            .collect(),
+        hlines: vec![],
+        vlines: vec![],
+        x_range: Some((0.5, groups.len() as f64 + 0.5)),
+    }
+}
+
+#[cfg(test)]
+mod seed_figure_tests {
+    use super::*;
+
+    #[test]
+    fn performance_profile_and_strip_by_hand() {
+        let c = performance_profile_chart("r", &[("a".into(), vec![1.0, 2.0, 3.0]), ("b".into(), vec![2.0])]);
+        let a = &c.series[0].points;
+        assert_eq!(
+            (a[0].1, a[a.len() - 1].1),
+            (1.0, 0.0),
+            "all runs above the lowest threshold, none above the highest"
+        );
+        let at = |pts: &[(f64, f64)], t: f64| pts.iter().find(|p| p.0 > t).unwrap().1;
+        assert_eq!(at(a, 2.5), 1.0 / 3.0);
+        assert_eq!(at(a, 1.5), 2.0 / 3.0);
+        assert_eq!(at(&c.series[1].points, 1.5), 1.0);
+        let s = strip_chart("r", &[("a".into(), vec![(0, 1.0), (1, 2.0), (2, 3.0)]), ("b".into(), vec![(0, 5.0)])]);
+        assert!(s.series.iter().all(|x| x.dots));
+        let near = |pts: &[(f64, f64)], expected: &[(f64, f64)]| {
+            pts.len() == expected.len()
+                && pts.iter().zip(expected).all(|(p, e)| (p.0 - e.0).abs() < 1e-12 && p.1 == e.1)
+        };
+        assert!(near(&s.series[0].points, &[(0.7, 1.0), (1.0, 2.0), (1.3, 3.0)]), "{:?}", s.series[0].points);
+        assert!(near(&s.series[1].points, &[(2.0, 5.0)]), "{:?}", s.series[1].points);
     }
 }

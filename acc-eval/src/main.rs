@@ -115,6 +115,7 @@ fn run(cli: Cli) -> Result<()> {
             }
             files::write_atomic(&out.join("comparison.md"), md.as_bytes())?;
             compare::write_combined_figures(&out, &results)?;
+            compare::write_seed_figures(&out, &results)?;
             println!("{}", out.join("comparison.md").display());
         }
     }

@@ -46,6 +46,7 @@ pub fn write_report(
     }
 
     compare::write_combined_figures(&plan.out, &all)?;
+    compare::write_seed_figures(&plan.out, runs)?;
     figures::write_chart(&plan.out.join("profiles"), &figures::profiles_chart(profiles))?;
     let _ = writeln!(s, "## Figures\n");
     for (f, what) in [
@@ -54,6 +55,11 @@ pub fn write_report(
         ("combined_speed", "ego and lead speed"),
         ("combined_speed_difference", "speed difference"),
         ("combined_jerk", "jerk"),
+        (
+            "performance_profile",
+            "performance profile: the fraction of each schedule's runs whose overall reward exceeds each threshold",
+        ),
+        ("seeds_strip", "overall reward of every run, one dot per seed"),
     ] {
         let _ = writeln!(s, "![{what}]({f}.png)\n");
     }

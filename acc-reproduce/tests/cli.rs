@@ -60,6 +60,9 @@ fn reproduce_end_to_end_on_tiny_runs() {
         "anti-s0/eval/distance.png",
         "anti-s0/eval/training_reward.png",
         "combined_distance.png",
+        "performance_profile.png",
+        "performance_profile.svg",
+        "seeds_strip.svg",
         "profiles/profile_easy.csv",
         "controllers/cth/eval/metrics.json",
     ] {
