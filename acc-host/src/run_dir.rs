@@ -6,6 +6,7 @@
 //! <run>/config.toml          the resolved training configuration
 //! <run>/training_log.csv     one row per episode (see `training_log`)
 //! <run>/checkpoints/         crash-safe training state
+//! <run>/machine.txt          the CPU each training invocation ran on, one line per start
 //! <run>/eval/                the float evaluation (trajectory.csv, metrics.json, metrics.md, figures)
 //! <run>/policy.q8.accp       the quantised actor
 //! <run>/firmware/            the integer loop's evaluation files
@@ -20,6 +21,8 @@ pub const POLICY: &str = "policy.accp";
 pub const CONFIG: &str = "config.toml";
 /// File name of the training log.
 pub const TRAINING_LOG: &str = "training_log.csv";
+/// File name of the machine record.
+pub const MACHINE: &str = "machine.txt";
 /// Folder of the checkpoints.
 pub const CHECKPOINTS: &str = "checkpoints";
 /// Folder of the float evaluation.
@@ -85,6 +88,11 @@ impl RunDir {
     /// `firmware/`.
     pub fn firmware(&self) -> PathBuf {
         self.0.join(FIRMWARE)
+    }
+
+    /// `machine.txt`.
+    pub fn machine(&self) -> PathBuf {
+        self.0.join(MACHINE)
     }
 
     /// `eval-heldout/seed-<seed>/`: the float evaluation on held-out profile seed `seed`.

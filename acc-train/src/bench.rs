@@ -6,6 +6,7 @@
 
 use std::{path::PathBuf, time::Instant};
 
+use acc_host::machine::cpu_model;
 use burn::tensor::Device;
 
 use crate::{
@@ -149,7 +150,7 @@ pub fn measure(cfg: &BenchConfig, device: &Device) -> Result<Vec<BenchRow>> {
 /// Runs [`measure`] and prints every window, then a summary row per width: the sustained
 /// steps/s beside the reference's updates/s, with the CPU model.
 pub fn run(cfg: &BenchConfig, device: &Device) -> Result<()> {
-    println!("CPU: {}", cpu_model());
+    println!("CPU: {} ({})", cpu_model(), acc_host::machine::caches());
     println!(
         "training throughput (env step + one SAC update, batch 256), 1 thread, {} steps per width and engine in windows of {}",
         cfg.steps, cfg.window
@@ -200,18 +201,6 @@ fn median(v: &[f64]) -> f64 {
         n if n % 2 == 1 => v[n / 2],
         n => 0.5 * (v[n / 2 - 1] + v[n / 2]),
     }
-}
-
-/// The CPU's model name (Linux: `/proc/cpuinfo`), or "unknown".
-pub fn cpu_model() -> String {
-    std::fs::read_to_string("/proc/cpuinfo")
-        .ok()
-        .and_then(|t| {
-            t.lines()
-                .find(|l| l.starts_with("model name"))
-                .map(|l| l.split(':').nth(1).unwrap_or("").trim().to_string())
-        })
-        .unwrap_or_else(|| "unknown".into())
 }
 
 /// Seconds per pass over `gemms`, each product written into a preallocated output by faer's

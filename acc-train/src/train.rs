@@ -84,7 +84,7 @@ pub fn prepare(dir: &Path, cfg: &TrainConfig, mode: Mode) -> Result<TrainConfig>
                 if mode == Mode::New {
                     return Err(Error::RunExists(dir.into()));
                 }
-                for f in [run.policy(), run.config(), run.training_log()] {
+                for f in [run.policy(), run.config(), run.training_log(), run.machine()] {
                     let _ = std::fs::remove_file(f);
                 }
                 let _ = std::fs::remove_dir_all(run.checkpoints());
@@ -316,6 +316,15 @@ pub fn train_with(
         _ => State::fresh(&cfg, device, adam)?,
     };
     let resumed_from = s.step;
+    // Where this part of the run was computed (results depend on the CPU: docs/SEMANTICS.md §7).
+    let record = format!(
+        "from step {resumed_from}: {} ({}), engine {}\n",
+        acc_host::machine::cpu_model(),
+        acc_host::machine::caches(),
+        cfg.engine
+    );
+    let previous = std::fs::read_to_string(RunDir::new(dir).machine()).unwrap_or_default();
+    files::write_atomic(&RunDir::new(dir).machine(), format!("{previous}{record}").as_bytes())?;
     let total = cfg.steps;
     let scale = cfg.sac.action_scale;
     let mut batch = Batch::default();

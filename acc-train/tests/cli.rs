@@ -31,9 +31,11 @@ fn train_writes_every_file_and_is_reproducible() {
     let a = dir.path().join("a");
     let o = train(&a, "300", &["--schedule", "easy:0.5,difficult:0.5"]);
     assert!(o.status.success(), "{}", text(&o));
-    for f in ["policy.accp", "config.toml", "training_log.csv"] {
+    for f in ["policy.accp", "config.toml", "training_log.csv", "machine.txt"] {
         assert!(a.join(f).is_file(), "{f} missing");
     }
+    let machine = std::fs::read_to_string(a.join("machine.txt")).unwrap();
+    assert!(machine.starts_with("from step 0: ") && machine.contains("engine fused"), "{machine}");
     assert!(!checkpoints(&a).is_empty(), "no checkpoint written");
     let log = std::fs::read_to_string(a.join("training_log.csv")).unwrap();
     let mut lines = log.lines();
