@@ -8,7 +8,7 @@ use crate::{
     envelope::Envelope,
     guard::{FaultCounts, frame_of},
     metrics::SegmentedAccumulator,
-    quant::QMlp,
+    quant::{DenseKernel, QMlp, Reference},
     trace::TraceHash,
 };
 
@@ -38,11 +38,29 @@ pub fn closed_loop<const H1: usize, const H2: usize>(
     envelope: Option<Envelope>,
     lead: &[f32],
     lengths: [usize; 3],
+    sensor: impl FnMut(usize, Observation) -> Observation,
+    on_step: impl FnMut(&StepRecord, i32),
+) -> Result<LoopSummary, Error> {
+    closed_loop_with(Reference, policy, envelope, lead, lengths, sensor, on_step)
+}
+
+/// [`closed_loop`] with the layers' products computed by `kernel` (a target's optimised kernel;
+/// the trace hash must come out the same).
+///
+/// # Errors
+///
+/// As [`closed_loop`].
+pub fn closed_loop_with<const H1: usize, const H2: usize, K: DenseKernel>(
+    kernel: K,
+    policy: &QMlp<3, H1, H2, 1>,
+    envelope: Option<Envelope>,
+    lead: &[f32],
+    lengths: [usize; 3],
     mut sensor: impl FnMut(usize, Observation) -> Observation,
     mut on_step: impl FnMut(&StepRecord, i32),
 ) -> Result<LoopSummary, Error> {
     let (mut env, mut obs) = Env::reset(lead)?;
-    let mut ctl = Controller::new(policy, envelope);
+    let mut ctl = Controller::with_kernel(policy, envelope, kernel);
     let mut metrics = SegmentedAccumulator::with_lengths(lengths);
     let mut hash = TraceHash::default();
     let mut k = 0;

@@ -5,14 +5,16 @@ use crate::{
     dynamics::A_MAX,
     envelope::Envelope,
     guard::{Guard, GuardReport, SensorFrame, Verdict},
-    quant::QMlp,
+    quant::{DenseKernel, QMlp, Reference},
 };
 
-/// The firmware controller: sensor guard, quantised policy, output saturation, envelope.
+/// The firmware controller: sensor guard, quantised policy (its products by the kernel `K`),
+/// output saturation, envelope.
 #[derive(Debug, Clone)]
-pub struct Controller<'p, const H1: usize, const H2: usize> {
+pub struct Controller<'p, const H1: usize, const H2: usize, K: DenseKernel = Reference> {
     policy: &'p QMlp<3, H1, H2, 1>,
     envelope: Option<Envelope>,
+    kernel: K,
     /// The sensor guard and its fault counts.
     pub guard: Guard,
 }
@@ -20,7 +22,14 @@ pub struct Controller<'p, const H1: usize, const H2: usize> {
 impl<'p, const H1: usize, const H2: usize> Controller<'p, H1, H2> {
     /// A controller over a decoded policy, with the safety envelope `envelope` (or none).
     pub fn new(policy: &'p QMlp<3, H1, H2, 1>, envelope: Option<Envelope>) -> Self {
-        Controller { policy, envelope, guard: Guard::new() }
+        Controller::with_kernel(policy, envelope, Reference)
+    }
+}
+
+impl<'p, const H1: usize, const H2: usize, K: DenseKernel> Controller<'p, H1, H2, K> {
+    /// [`Controller::new`] with the layers' products computed by `kernel`.
+    pub fn with_kernel(policy: &'p QMlp<3, H1, H2, 1>, envelope: Option<Envelope>, kernel: K) -> Self {
+        Controller { policy, envelope, kernel, guard: Guard::new() }
     }
 
     /// One control step: the commanded acceleration (mm/s², within ±2000) and what the guard and
@@ -29,7 +38,7 @@ impl<'p, const H1: usize, const H2: usize> Controller<'p, H1, H2> {
     /// The envelope acts on the guard's values (readings or estimates), after the policy or the
     /// guard's fallback: it only ever lowers the command.
     pub fn step(&mut self, f: &SensorFrame) -> (i32, GuardReport) {
-        step(self.policy, self.envelope.as_ref(), &mut self.guard, f)
+        step_with(&self.kernel, self.policy, self.envelope.as_ref(), &mut self.guard, f)
     }
 }
 
@@ -41,9 +50,20 @@ pub fn step<const H1: usize, const H2: usize>(
     guard: &mut Guard,
     f: &SensorFrame,
 ) -> (i32, GuardReport) {
+    step_with(&Reference, policy, envelope, guard, f)
+}
+
+/// [`step`] with the layers' products computed by `kernel`.
+pub fn step_with<const H1: usize, const H2: usize, K: DenseKernel>(
+    kernel: &K,
+    policy: &QMlp<3, H1, H2, 1>,
+    envelope: Option<&Envelope>,
+    guard: &mut Guard,
+    f: &SensorFrame,
+) -> (i32, GuardReport) {
     let (verdict, mut rep) = guard.check(f);
     let a = match verdict {
-        Verdict::Trust(x) => policy.forward(&x)[0],
+        Verdict::Trust(x) => policy.forward_with(kernel, &x)[0],
         Verdict::Fallback(a) => a,
     };
     let a_max = (A_MAX as i32) * 1000;

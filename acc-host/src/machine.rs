@@ -20,7 +20,8 @@ pub fn caches() -> String {
     let dir = std::path::Path::new("/sys/devices/system/cpu/cpu0/cache");
     let mut out = Vec::new();
     for i in 0..8 {
-        let read = |f: &str| std::fs::read_to_string(dir.join(format!("index{i}/{f}"))).ok().map(|s| s.trim().to_string());
+        let read =
+            |f: &str| std::fs::read_to_string(dir.join(format!("index{i}/{f}"))).ok().map(|s| s.trim().to_string());
         let (Some(level), Some(kind), Some(size)) = (read("level"), read("type"), read("size")) else { continue };
         let kind = match kind.as_str() {
             "Data" => "d",

@@ -38,15 +38,25 @@ sizes() { # model target feature
   echo "Stack: the high-water mark of the painted stack over the whole closed-loop run (which also"
   echo "keeps the segment metrics and prints through semihosting), an upper bound for the control step."
   echo
+  echo "Kernels: on Cortex-M4 the layers' products run on the DSP kernel (\`src/dsp.rs\`: two rows per"
+  echo "pass, four columns per iteration, \`SXTB16\` + \`SMLAD\`, 13 instructions per 8 multiply-accumulates"
+  echo "in its inner loop, i.e. 1.63 per MAC); the image checks it against acc-core's portable"
+  echo "reference kernel on 3,000 seeded random layers (extreme weights and activations included) before"
+  echo "it runs the test sequence, and the trace hash must be the host's. The \`reference kernel\` rows"
+  echo "are the same image built with \`--features reference-kernel\`. The M0 runs the reference kernel."
+  echo "At 256×256 the whole control step takes 2.19 instructions per MAC on the DSP kernel (the rest:"
+  echo "≈ 60 instructions per output for the bias and requantisation, the 3-input first layer and the"
+  echo "1-output last layer on the scalar loop, the guard), against 6.5 on the reference."
+  echo
   echo "| model | target | flash (bytes) | static RAM (bytes) | stack high-water (bytes) | instructions / control step |"
   echo "|---|---|---|---|---|---|"
   for m in "$small" $large; do
     name=$(basename "$m")
-    for t in "thumbv7em-none-eabihf m4 mps2-an386 cortex-m4" "thumbv6m-none-eabi m0 microbit cortex-m0"; do
+    for t in "thumbv7em-none-eabihf m4 mps2-an386 cortex-m4 DSP" "thumbv7em-none-eabihf m4,reference-kernel mps2-an386 cortex-m4 reference" "thumbv6m-none-eabi m0 microbit cortex-m0 reference"; do
       set -- $t
       n=10; case "$name" in *256*) n=1;; esac
       a=$(insns "$m" "$1" "$2" "$3" "$4" 1); b=$(insns "$m" "$1" "$2" "$3" "$4" $((n + 1)))
-      echo "| $name | $4 ($3) | $(sizes "$m" "$1" "$2") | $(stack "$m" "$1" "$2" "$3" "$4") | $(( (b - a) / n )) |"
+      echo "| $name | $4 ($3), $5 kernel | $(sizes "$m" "$1" "$2") | $(stack "$m" "$1" "$2" "$3" "$4") | $(( (b - a) / n )) |"
     done
   done
 } > MEASUREMENTS.md

@@ -12,6 +12,8 @@
 //!   saturation to the target range;
 //! * the pre-tanh mean in Q3.12 (`i32`, 1.0 = 4096), the integer tanh in Q15, the action in mm/s².
 
+use super::kernel::{DenseKernel, Reference};
+
 /// One requantisation step `x · M / 2^s`, rounded half toward +∞.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct Requant {
@@ -116,19 +118,11 @@ impl<const I: usize, const O: usize> QDense<I, O> {
         QDense { weight: [[0; I]; O], bias: [0; O], requant: [Requant { multiplier: 0, shift: 31 }; O] }
     }
 
-    /// `acc_o = bias_o + Σ_i w_oi x_i` in `i32`, then requantised into `[lo, hi]`.
+    /// `acc_o = bias_o + Σ_i w_oi x_i` in `i32`, then requantised into `[lo, hi]` (the
+    /// [`Reference`] kernel's products).
     #[inline]
     pub fn forward(&self, x: &[i16; I], y: &mut [i32; O], lo: i32, hi: i32) {
-        const { assert!(I <= MAX_WIDTH, "layer too wide for i32 accumulators") };
-        for (((yo, row), &b), rq) in y.iter_mut().zip(&self.weight).zip(&self.bias).zip(&self.requant) {
-            // |b| ≤ 2^30 and |Σ| ≤ I · 127 · 32767: no overflow for I ≤ MAX_WIDTH; saturate anyway.
-            let b = b.clamp(-BIAS_MAX, BIAS_MAX);
-            let mut acc: i32 = 0;
-            for (&w, &xi) in row.iter().zip(x) {
-                acc += w as i32 * xi as i32;
-            }
-            *yo = rq.apply_clamped(acc.saturating_add(b), lo, hi);
-        }
+        self.forward_with(&Reference, x, y, lo, hi);
     }
 }
 
@@ -161,19 +155,24 @@ impl<const IN: usize, const H1: usize, const H2: usize, const OUT: usize> QMlp<I
 
     /// The action in mm/s² for sensor readings in mm/s and mm: `round(scale · tanh(mean) / 2^15)`.
     pub fn forward(&self, raw: &[i32; IN]) -> [i32; OUT] {
+        self.forward_with(&Reference, raw)
+    }
+
+    /// [`QMlp::forward`] with `kernel`'s products (which give the reference's, by contract).
+    pub fn forward_with<K: DenseKernel>(&self, kernel: &K, raw: &[i32; IN]) -> [i32; OUT] {
         let mut x = [0i16; IN];
         for ((xi, &r), rq) in x.iter_mut().zip(raw).zip(&self.input) {
             *xi = rq.apply_clamped(r, -ACT_MAX, ACT_MAX) as i16;
         }
         let mut h1 = [0i32; H1];
-        self.l1.forward(&x, &mut h1, 0, ACT_MAX);
+        self.l1.forward_with(kernel, &x, &mut h1, 0, ACT_MAX);
         let h1 = h1.map(|v| v as i16);
         let mut h2 = [0i32; H2];
-        self.l2.forward(&h1, &mut h2, 0, ACT_MAX);
+        self.l2.forward_with(kernel, &h1, &mut h2, 0, ACT_MAX);
         let h2 = h2.map(|v| v as i16);
         let mut mean = [0i32; OUT];
         // Beyond ±8 the tanh is saturated: clamp there, so nothing overflows downstream.
-        self.l3.forward(&h2, &mut mean, -(8 << TANH_IN_FRAC_BITS), 8 << TANH_IN_FRAC_BITS);
+        self.l3.forward_with(kernel, &h2, &mut mean, -(8 << TANH_IN_FRAC_BITS), 8 << TANH_IN_FRAC_BITS);
         let scale = self.action_scale_mm.clamp(0, 1 << 16);
         mean.map(|m| (scale * tanh_q15(m) + (TANH_ONE >> 1)) >> 15)
     }

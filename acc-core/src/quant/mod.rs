@@ -3,6 +3,8 @@
 //!
 //! * [`infer`]: the integer inference path ([`QMlp`], [`QDense`], [`Requant`], [`tanh_q15`]),
 //!   free of any float type; the reference every optimised kernel must match bit for bit.
+//! * [`kernel`]: [`DenseKernel`], the layer's dot products as a choice, and [`Reference`], the
+//!   portable kernel that defines them (a target may bring a faster one that must agree).
 //! * [`calibrate`]: [`Calibration`], the ranges the scales come from.
 //! * [`quantise`]: [`quantize`], weights and scales to integers (host only, uses floats).
 //! * [`codec`]: the quantised model file.
@@ -12,10 +14,12 @@
 pub mod calibrate;
 pub mod codec;
 pub mod infer;
+pub mod kernel;
 pub mod quantise;
 
 pub use calibrate::{Calibration, HEADROOM};
 pub use infer::{QDense, QMlp, Requant, tanh_q15};
+pub use kernel::{DenseKernel, Reference};
 pub use quantise::{quantize, requant_of};
 
 #[cfg(test)]

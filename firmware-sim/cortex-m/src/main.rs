@@ -7,6 +7,16 @@
 use cortex_m_rt::entry;
 use cortex_m_semihosting::{debug, hprintln};
 
+#[cfg(feature = "m4")]
+mod dsp;
+
+/// The kernel of the quantised layers: the DSP one on Cortex-M4, the portable reference on M0
+/// (and on M4 with the `reference-kernel` feature, for measurements).
+#[cfg(all(feature = "m4", not(feature = "reference-kernel")))]
+type Kernel = dsp::Dsp;
+#[cfg(any(not(feature = "m4"), feature = "reference-kernel"))]
+type Kernel = acc_core::quant::Reference;
+
 mod generated {
     #![allow(clippy::all, missing_docs)]
     include!(concat!(env!("OUT_DIR"), "/generated.rs"));
@@ -57,7 +67,7 @@ fn main() -> ! {
     if BENCH_STEPS > 0 {
         // The instruction-count build: only the control step (guard + quantised forward), on
         // the first observations of the test sequence, so QEMU's instruction log measures it.
-        let mut ctl = acc_core::controller::Controller::new(&POLICY, ENVELOPE);
+        let mut ctl = acc_core::controller::Controller::with_kernel(&POLICY, ENVELOPE, Kernel::default());
         let mut acc = 0i32;
         for k in 0..BENCH_STEPS {
             let v = LEAD[k % LEAD.len()];
@@ -67,9 +77,21 @@ fn main() -> ! {
         core::hint::black_box(acc);
         debug::exit(debug::EXIT_SUCCESS);
     }
-    match acc_core::closed_loop::closed_loop(&POLICY, ENVELOPE, &LEAD, [1200; 3], |_, o| o, |_, _| {}) {
+    #[cfg(feature = "m4")]
+    let kernel_ok = selftest::run();
+    #[cfg(not(feature = "m4"))]
+    let kernel_ok = true;
+    match acc_core::closed_loop::closed_loop_with(
+        Kernel::default(),
+        &POLICY,
+        ENVELOPE,
+        &LEAD,
+        [1200; 3],
+        |_, o| o,
+        |_, _| {},
+    ) {
         Ok(s) => {
-            let ok = s.hash.0 == EXPECTED_HASH;
+            let ok = s.hash.0 == EXPECTED_HASH && kernel_ok;
             hprintln!(
                 "acc-firmware 3-{}-{}-1 (envelope {}): {} steps, trace hash {:016x}, host {:016x}: {}; stack high-water {} bytes",
                 H1,
@@ -78,7 +100,7 @@ fn main() -> ! {
                 s.steps,
                 s.hash.0,
                 EXPECTED_HASH,
-                if ok { "MATCH" } else { "MISMATCH" },
+                if s.hash.0 == EXPECTED_HASH { "MATCH" } else { "MISMATCH" },
                 stack_high_water()
             );
             debug::exit(if ok { debug::EXIT_SUCCESS } else { debug::EXIT_FAILURE });
@@ -89,4 +111,87 @@ fn main() -> ! {
         }
     }
     halt()
+}
+
+/// The DSP kernel against the reference on seeded random layers, extreme values included.
+#[cfg(feature = "m4")]
+mod selftest {
+    use acc_core::quant::{DenseKernel, Reference};
+    use cortex_m_semihosting::hprintln;
+
+    use super::{POLICY, dsp};
+
+    /// Weights word-aligned, as a decoded model's are.
+    #[repr(C, align(4))]
+    struct Aligned<const I: usize, const O: usize>([[i8; I]; O]);
+
+    /// xorshift32: a fixed sequence, no dependency.
+    struct Rng(u32);
+    impl Rng {
+        fn next(&mut self) -> u32 {
+            self.0 ^= self.0 << 13;
+            self.0 ^= self.0 >> 17;
+            self.0 ^= self.0 << 5;
+            self.0
+        }
+        /// A weight in [-127, 127], the extremes one time in four.
+        fn weight(&mut self) -> i8 {
+            match self.next() % 8 {
+                0 => 127,
+                1 => -127,
+                _ => ((self.next() % 255) as i32 - 127) as i8,
+            }
+        }
+        /// An activation over the whole `i16` range, the extremes one time in four.
+        fn activation(&mut self) -> i16 {
+            match self.next() % 8 {
+                0 => i16::MAX,
+                1 => i16::MIN,
+                _ => self.next() as i16,
+            }
+        }
+    }
+
+    /// One random layer through both kernels: the number of differing outputs.
+    fn layer<const I: usize, const O: usize>(rng: &mut Rng) -> usize {
+        let mut w = Aligned([[0i8; I]; O]);
+        w.0.iter_mut().flatten().for_each(|v| *v = rng.weight());
+        let mut x = [0i16; I];
+        x.iter_mut().for_each(|v| *v = rng.activation());
+        let (mut a, mut b) = ([0i32; O], [0i32; O]);
+        Reference.accumulate(&w.0, &x, &mut a);
+        dsp::Dsp.accumulate(&w.0, &x, &mut b);
+        a.iter().zip(&b).filter(|(p, q)| p != q).count()
+    }
+
+    /// Runs the comparison; prints and returns whether every output agreed and the policy's
+    /// hidden layers are served by the DSP kernel.
+    pub fn run() -> bool {
+        let mut rng = Rng(0x2545_f491);
+        let (mut layers, mut outputs, mut differ) = (0usize, 0usize, 0usize);
+        for _ in 0..500 {
+            for (d, o) in [
+                (layer::<4, 1>(&mut rng), 1),
+                (layer::<8, 3>(&mut rng), 3),
+                (layer::<16, 16>(&mut rng), 16),
+                (layer::<64, 5>(&mut rng), 5),
+                (layer::<256, 2>(&mut rng), 2),
+                (layer::<258, 2>(&mut rng), 2),
+            ] {
+                layers += 1;
+                outputs += o;
+                differ += d;
+            }
+        }
+        let (l2, l3) = (dsp::serves(&POLICY.l2.weight), dsp::serves(&POLICY.l3.weight));
+        hprintln!(
+            "dsp kernel vs reference: {} random layers, {} outputs, {} differ; policy layers 2/3 on the DSP kernel: {}/{}",
+            layers,
+            outputs,
+            differ,
+            l2,
+            l3
+        );
+        differ == 0 && l2 && l3
+    }
 }
