@@ -10,8 +10,8 @@ use cortex_m_semihosting::{debug, hprintln};
 #[cfg(feature = "m4")]
 mod dsp;
 
-/// The kernel of the quantised layers: the DSP one on Cortex-M4, the portable reference on M0
-/// (and on M4 with the `reference-kernel` feature, for measurements).
+/// The kernel of the quantised layers: the DSP one on Cortex-M4; acc-core's portable reference
+/// on M0, and on M4 with the `reference-kernel` feature (for measurements).
 #[cfg(all(feature = "m4", not(feature = "reference-kernel")))]
 type Kernel = dsp::Dsp;
 #[cfg(any(not(feature = "m4"), feature = "reference-kernel"))]
@@ -119,7 +119,9 @@ mod selftest {
     use acc_core::quant::{DenseKernel, Reference};
     use cortex_m_semihosting::hprintln;
 
-    use super::{POLICY, dsp};
+    use super::POLICY;
+
+    use super::dsp::{Dsp, serves};
 
     /// Weights word-aligned, as a decoded model's are.
     #[repr(C, align(4))]
@@ -160,7 +162,7 @@ mod selftest {
         x.iter_mut().for_each(|v| *v = rng.activation());
         let (mut a, mut b) = ([0i32; O], [0i32; O]);
         Reference.accumulate(&w.0, &x, &mut a);
-        dsp::Dsp.accumulate(&w.0, &x, &mut b);
+        Dsp.accumulate(&w.0, &x, &mut b);
         a.iter().zip(&b).filter(|(p, q)| p != q).count()
     }
 
@@ -183,9 +185,9 @@ mod selftest {
                 differ += d;
             }
         }
-        let (l2, l3) = (dsp::serves(&POLICY.l2.weight), dsp::serves(&POLICY.l3.weight));
+        let (l2, l3) = (serves(&POLICY.l2.weight), serves(&POLICY.l3.weight));
         hprintln!(
-            "dsp kernel vs reference: {} random layers, {} outputs, {} differ; policy layers 2/3 on the DSP kernel: {}/{}",
+            "dsp kernel vs reference: {} random layers, {} outputs, {} differ; policy layers 2/3 on the DSP kernel: {}/{} (layer 3's one row runs the scalar loop)",
             layers,
             outputs,
             differ,

@@ -1,5 +1,5 @@
 //! Proof that the firmware control step cannot panic: decode the sensor frame, run the sensor
-//! guard and the quantised forward pass, saturate, the safety envelope (as the image is built), output — on inputs the optimiser cannot see
+//! guard and the quantised forward pass (on the target's deployed kernel), saturate, the safety envelope (as the image is built), output — on inputs the optimiser cannot see
 //! (`black_box`). The panic handler calls a function that exists nowhere, so if any panic path
 //! survives optimisation the link fails (the `panic-never` technique). Built in CI for
 //! thumbv7em-none-eabihf; it is never run.
@@ -9,6 +9,16 @@
 use core::hint::black_box;
 
 use acc_core::{controller::Controller, guard::SensorFrame};
+
+#[cfg(feature = "m4")]
+#[path = "../dsp.rs"]
+mod dsp;
+
+/// The kernel the image deploys on this target (see `main.rs`).
+#[cfg(all(feature = "m4", not(feature = "reference-kernel")))]
+type Kernel = dsp::Dsp;
+#[cfg(any(not(feature = "m4"), feature = "reference-kernel"))]
+type Kernel = acc_core::quant::Reference;
 
 mod generated {
     #![allow(dead_code, clippy::all, missing_docs)]
@@ -32,7 +42,7 @@ fn panic(_: &core::panic::PanicInfo) -> ! {
 
 #[cortex_m_rt::entry]
 fn main() -> ! {
-    let mut ctl = Controller::new(&generated::POLICY, generated::ENVELOPE);
+    let mut ctl = Controller::with_kernel(&generated::POLICY, generated::ENVELOPE, Kernel::default());
     loop {
         let frame: SensorFrame = black_box(SensorFrame::default());
         let out = ctl.step(&frame);
