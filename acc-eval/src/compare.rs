@@ -16,7 +16,7 @@ use acc_host::{
 use crate::{
     Result,
     figures::{self, Chart},
-    stats::{bootstrap_ci, iqm, probability_of_improvement, probability_of_improvement_ci},
+    stats::{bootstrap_ci, iqm, mean, probability_of_improvement, probability_of_improvement_ci},
 };
 
 /// One evaluated run.
@@ -41,7 +41,7 @@ impl RunResult {
     /// The held-out score of `row` on `seg`: its mean over the held-out seeds.
     pub fn held_out_score(&self, row: &rows::Row, seg: Segment) -> Option<f64> {
         let v: Option<Vec<f64>> = self.held_out.iter().map(|m| (row.get)(m.get(seg))).collect();
-        v.filter(|v| !v.is_empty()).map(|v| v.iter().sum::<f64>() / v.len() as f64)
+        v.filter(|v| !v.is_empty()).map(|v| mean(&v))
     }
 }
 
@@ -127,11 +127,10 @@ pub fn held_out_md(runs: &[RunResult]) -> Option<String> {
                 if pairs.is_empty() {
                     return "–".into();
                 }
-                let n = pairs.len() as f64;
-                let train = pairs.iter().map(|p| p.0).sum::<f64>() / n;
-                let held = pairs.iter().map(|p| p.1).sum::<f64>() / n;
+                let train = mean(&pairs.iter().map(|p| p.0).collect::<Vec<_>>());
+                let held = mean(&pairs.iter().map(|p| p.1).collect::<Vec<_>>());
                 let gaps: Vec<f64> = pairs.iter().map(|p| p.0 - p.1).collect();
-                let gap = gaps.iter().sum::<f64>() / n;
+                let gap = mean(&gaps);
                 let mut cell = format!(
                     "{} → {}; gap {}",
                     rows::format_value(row, Some(train)),

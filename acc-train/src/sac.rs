@@ -20,9 +20,9 @@ use rand_chacha::ChaCha8Rng;
 use crate::{adam::FlushingAdam, config::SacConfig, replay::Batch};
 
 /// `ln(sqrt(2π))`, the Gaussian log-density's constant.
-const HALF_LN_2PI: f32 = 0.918_938_5;
+pub(crate) const HALF_LN_2PI: f32 = 0.918_938_5;
 /// Added inside `log(1 - tanh(u)²)` as stable-baselines3 does.
-const SQUASH_EPS: f32 = 1e-6;
+pub(crate) const SQUASH_EPS: f32 = 1e-6;
 
 impl SacConfig {
     /// Builds the agent on `device` (an autodiff device), with weights drawn from `rng`; its

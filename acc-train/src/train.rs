@@ -174,19 +174,19 @@ impl State {
         sac.actor_opt = opt(sac.actor_opt.clone(), ck.actor_opt)?;
         sac.critic_opt = opt(sac.critic_opt.clone(), ck.critic_opt)?;
         sac.ent_opt = opt(sac.ent_opt.clone(), ck.ent_opt)?;
-        let mut s = State::fresh(cfg, device, adam)?;
-        s.agent = Agent::new(sac, cfg.engine()?)?;
         if ck.buffer.capacity() != cfg.sac.buffer_size {
             return Err(bad("replay buffer capacity differs from the configuration".into()));
         }
-        s.step = ck.step;
-        s.episode = ck.episode;
-        s.env_rng = ck.env_rng;
-        s.act_rng = Gaussian::from_parts(ck.act_rng.0, ck.act_rng.1);
-        s.update_rng = Gaussian::from_parts(ck.update_rng.0, ck.update_rng.1);
-        s.buffer = ck.buffer;
-        s.log = ck.log;
-        Ok(s)
+        Ok(State {
+            step: ck.step,
+            episode: ck.episode,
+            agent: Agent::new(sac, cfg.engine()?)?,
+            env_rng: ck.env_rng,
+            act_rng: Gaussian::from_parts(ck.act_rng.0, ck.act_rng.1),
+            update_rng: Gaussian::from_parts(ck.update_rng.0, ck.update_rng.1),
+            buffer: ck.buffer,
+            log: ck.log,
+        })
     }
 }
 

@@ -30,16 +30,11 @@ use crate::{
     checkpoint,
     config::SacConfig,
     replay::Batch,
-    sac::{Sac, UpdateStats},
+    sac::{HALF_LN_2PI, SQUASH_EPS, Sac, UpdateStats},
 };
 use adam::FlatAdam;
 use dense::{Kernel, relu_mask};
 use layout::{ActorLayout, CriticLayout, NetLayout, join};
-
-/// `ln(sqrt(2π))`, the Gaussian log-density's constant (as in [`crate::sac`]).
-const HALF_LN_2PI: f32 = 0.918_938_5;
-/// Added inside `log(1 - tanh(u)²)` as stable-baselines3 does.
-const SQUASH_EPS: f32 = 1e-6;
 
 /// The actor's activations for a batch of `n`.
 #[derive(Debug, Default)]
@@ -380,7 +375,8 @@ impl FusedSac {
         kern.param_grads(&p.h1, n, &s.d2, &al.l2, &mut self.actor_grad);
         kern.input_grad(&s.d2, n, &self.actor, &al.l2, &mut s.d1);
         relu_mask(&mut s.d1[..n * a1], &p.h1);
-        observations_into(&batch.obs, n, &mut s.x);
+        // The first three columns of `s.x` still hold the observations (only the action column
+        // changed since the critic step).
         kern.param_grads(&s.x, n, &s.d1, &al.l1, &mut self.actor_grad);
         self.actor_adam.step(&mut self.actor, &self.actor_grad, c.learning_rate, c.adam_epsilon);
 

@@ -85,13 +85,11 @@ impl DenseKernel for Dsp {
             out[0] = a0;
             out[1] = a1;
         }
-        // An odd last row: the reference's loop.
-        for (row, a) in rows.remainder().iter().zip(sums.into_remainder()) {
-            let mut s: i32 = 0;
-            for (&w, &xi) in row.iter().zip(x) {
-                s += w as i32 * xi as i32;
-            }
-            *a = s;
+        // An odd last row: the reference.
+        if let (Some(row), Some(a)) = (rows.remainder().first(), sums.into_remainder().first_mut()) {
+            let mut s = [0i32; 1];
+            Reference.accumulate(core::array::from_ref(row), x, &mut s);
+            *a = s[0];
         }
     }
 }
