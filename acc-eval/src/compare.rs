@@ -16,7 +16,7 @@ use acc_host::{
 use crate::{
     Result,
     figures::{self, Chart},
-    stats::{bootstrap_ci, iqm, mean, probability_of_improvement, probability_of_improvement_ci},
+    stats::{bootstrap_ci, iqm, mean},
 };
 
 /// One evaluated run.
@@ -212,39 +212,6 @@ pub fn tables_md(runs: &[RunResult]) -> String {
         }
         s.push('\n');
     }
-    s.push_str(&improvement_md(&groups));
-    s
-}
-
-/// `P(row > column)` of the overall average reward for every pair of schedules with at least two
-/// seeds each, with its 95 % stratified-bootstrap interval (empty when fewer than two such).
-pub fn improvement_md(groups: &[(String, Vec<&RunResult>)]) -> String {
-    let reward = |rs: &[&RunResult]| rs.iter().map(|r| r.metrics.overall.avg_reward).collect::<Vec<f64>>();
-    let many: Vec<(&String, Vec<f64>)> =
-        groups.iter().filter(|(_, rs)| rs.len() > 1).map(|(k, rs)| (k, reward(rs))).collect();
-    if many.len() < 2 {
-        return String::new();
-    }
-    let mut s = String::from(
-        "### Probability of improvement, overall average reward\n\nCell: P(row > column) that a run of the row's schedule scores a higher reward than one of the column's (ties count half; 0.5 = no difference) [95 % stratified bootstrap].\n\n",
-    );
-    let _ = writeln!(s, "| | {} |", many.iter().map(|(k, _)| k.as_str()).collect::<Vec<_>>().join(" | "));
-    let _ = writeln!(s, "|---|{}", "---|".repeat(many.len()));
-    for (a, x) in &many {
-        let cells: Vec<String> = many
-            .iter()
-            .map(|(b, y)| {
-                if a == b {
-                    "–".into()
-                } else {
-                    let (lo, hi) = probability_of_improvement_ci(x, y, 10_000, 0);
-                    format!("{:.2} [{lo:.2}, {hi:.2}]", probability_of_improvement(x, y))
-                }
-            })
-            .collect();
-        let _ = writeln!(s, "| {a} | {} |", cells.join(" | "));
-    }
-    s.push('\n');
     s
 }
 

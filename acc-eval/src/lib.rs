@@ -4,9 +4,12 @@
 //!
 //! * [`figures`]: PNG and SVG charts with an embedded font;
 //! * [`compare`]: the paper's tables with one column per schedule, across seeds;
-//! * [`stats`]: IQM and bootstrap intervals;
+//! * [`answer`]: what the runs say about the schedules: aggregates with intervals, the
+//!   probability of improvement of every pair, and the verdict on each;
+//! * [`stats`]: mean, median, IQM, bootstrap intervals and the probability of improvement;
 //! * [`paper`]: the paper's Tables I–IV.
 
+pub mod answer;
 pub mod compare;
 pub mod figures;
 pub mod paper;

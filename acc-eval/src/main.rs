@@ -6,7 +6,7 @@ use acc_core::{
     classical::{Cth, Idm},
     envelope::Envelope,
 };
-use acc_eval::{compare, figures};
+use acc_eval::{answer, compare, figures};
 use acc_host::{cli::Switch, eval_files, files, policy::HostPolicy, profiles::LevelProfiles, rollout, run_dir};
 use anyhow::{Result, bail};
 use clap::{Parser, Subcommand, ValueEnum};
@@ -109,7 +109,12 @@ fn run(cli: Cli) -> Result<()> {
         Command::Compare { runs, out } => {
             let results = runs.iter().map(|d| compare::read_run(d)).collect::<Result<Vec<_>, _>>()?;
             files::create_dir(&out)?;
-            let mut md = format!("# Comparison of {} runs\n\n{}", results.len(), compare::tables_md(&results));
+            let mut md = format!("# Comparison of {} runs\n\n", results.len());
+            let verdicts = answer::section_md(&results);
+            if !verdicts.is_empty() {
+                md.push_str(&format!("## What the runs say\n\n{verdicts}"));
+            }
+            md.push_str(&compare::tables_md(&results));
             if let Some(t) = compare::held_out_md(&results) {
                 md.push_str(&format!("\n## Held-out profiles (profile seeds 1001–1005)\n\n{t}"));
             }

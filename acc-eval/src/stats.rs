@@ -111,6 +111,64 @@ pub fn probability_of_improvement_ci(x: &[f64], y: &[f64], resamples: usize, see
     )
 }
 
+/// Relabelings a permutation test enumerates exactly; above this it draws [`PERMUTATION_DRAWS`].
+const EXACT_PERMUTATIONS: u64 = 200_000;
+/// Random relabelings of a permutation test too large to enumerate.
+const PERMUTATION_DRAWS: usize = 20_000;
+
+/// The two-sided permutation p-value of `P(X > Y) = 0.5` (the Mann–Whitney test with ties
+/// counted half): the share of the ways of splitting the pooled runs into sets of `x`'s and
+/// `y`'s sizes whose [`probability_of_improvement`] lies at least as far from 0.5 as the
+/// observed one. Exact (every split) up to 200,000 splits, else 20,000 random splits from stream
+/// 2 of `seed`. The bootstrap interval of `P(X > Y)` alone is overconfident on a few runs (three
+/// against three that all win gives [1, 1]); this test says how often chance alone would do as
+/// well (that case: 2 of 20 splits, p = 0.1).
+///
+/// # Panics
+/// If either set is empty.
+pub fn permutation_p_value(x: &[f64], y: &[f64], seed: u64) -> f64 {
+    assert!(!x.is_empty() && !y.is_empty(), "a permutation test needs values on both sides");
+    let pooled: Vec<f64> = x.iter().chain(y).copied().collect();
+    let (n, total) = (x.len(), pooled.len());
+    let distance = |p: f64| (p - 0.5).abs();
+    let observed = distance(probability_of_improvement(x, y)) - 1e-12;
+    let (mut a, mut b) = (Vec::with_capacity(n), Vec::with_capacity(total - n));
+    let mut split = |pick: &dyn Fn(usize) -> bool| {
+        a.clear();
+        b.clear();
+        for (i, &v) in pooled.iter().enumerate() {
+            if pick(i) { a.push(v) } else { b.push(v) }
+        }
+        distance(probability_of_improvement(&a, &b)) >= observed
+    };
+    let splits = (0..n as u64).fold(1u64, |c, k| c.saturating_mul(total as u64 - k) / (k + 1));
+    if splits <= EXACT_PERMUTATIONS && total < 64 {
+        // Every n-subset of the pooled indices as a bit mask, in increasing order (Gosper's hack).
+        let (mut mask, end) = ((1u64 << n) - 1, 1u64 << total);
+        let mut extreme = 0u64;
+        while mask < end {
+            extreme += u64::from(split(&|i| (mask >> i) & 1 == 1));
+            let low = mask & mask.wrapping_neg();
+            let ripple = mask + low;
+            mask = (((ripple ^ mask) >> 2) / low) | ripple;
+        }
+        extreme as f64 / splits as f64
+    } else {
+        let mut rng = random::stream(seed, 2);
+        let mut order: Vec<usize> = (0..total).collect();
+        let mut extreme = 0usize;
+        for _ in 0..PERMUTATION_DRAWS {
+            for i in (1..total).rev() {
+                order.swap(i, random::index(&mut rng, i + 1));
+            }
+            let mut chosen = vec![false; total];
+            order[..n].iter().for_each(|&i| chosen[i] = true);
+            extreme += usize::from(split(&|i| chosen[i]));
+        }
+        extreme as f64 / PERMUTATION_DRAWS as f64
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -144,6 +202,27 @@ mod tests {
         assert_eq!(bootstrap_ci_of(&v, mean, 1000, 9), bootstrap_ci(&v, 1000, 9));
         let (lo, hi) = bootstrap_ci_of(&v, median, 1000, 9);
         assert!(lo >= 1.0 && hi <= 10.0 && lo <= 3.0 && 3.0 <= hi);
+    }
+
+    #[test]
+    fn permutation_p_values_by_hand() {
+        // {3, 4} vs {1, 2}: of the 6 splits of {1, 2, 3, 4} into pairs, only {3, 4} | {1, 2} and
+        // {1, 2} | {3, 4} are as extreme (P = 1 and P = 0): p = 2 / 6.
+        assert!((permutation_p_value(&[3.0, 4.0], &[1.0, 2.0], 0) - 2.0 / 6.0).abs() < 1e-12);
+        // Three against three that all win: 2 of C(6, 3) = 20 splits.
+        assert!((permutation_p_value(&[4.0, 5.0, 6.0], &[1.0, 2.0, 3.0], 0) - 0.1).abs() < 1e-12);
+        // Five against five that all win: 2 / 252.
+        let (x, y) = ([6.0, 7.0, 8.0, 9.0, 10.0], [1.0, 2.0, 3.0, 4.0, 5.0]);
+        assert!((permutation_p_value(&x, &y, 0) - 2.0 / 252.0).abs() < 1e-12);
+        // All tied: every split is as extreme as P = 0.5 itself.
+        assert_eq!(permutation_p_value(&[1.0, 1.0], &[1.0, 1.0], 0), 1.0);
+        // Too many splits to enumerate (C(40, 20)): random splits, and all-win stays rare.
+        let x: Vec<f64> = (20..40).map(f64::from).collect();
+        let y: Vec<f64> = (0..20).map(f64::from).collect();
+        assert!(permutation_p_value(&x, &y, 0) < 1e-3);
+        let mixed: Vec<f64> = (0..20).map(|i| f64::from(2 * i)).collect();
+        let other: Vec<f64> = (0..20).map(|i| f64::from(2 * i + 1)).collect();
+        assert!(permutation_p_value(&mixed, &other, 0) > 0.5);
     }
 
     #[test]

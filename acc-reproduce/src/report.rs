@@ -5,6 +5,7 @@ use std::{fmt::Write as _, path::PathBuf};
 
 use acc_core::metrics::Segment;
 use acc_eval::{
+    answer,
     compare::{self, RunResult},
     figures, paper,
 };
@@ -36,6 +37,10 @@ pub fn write_report(
         plan.schedules.len(),
         plan.steps
     );
+    let answer = answer::section_md(runs);
+    if !answer.is_empty() {
+        let _ = writeln!(s, "## What the runs say\n\n{answer}");
+    }
     let _ = writeln!(s, "## Our tables (learned policies and classical controllers)\n");
     let mut all = runs.to_vec();
     all.extend_from_slice(controllers);
@@ -152,14 +157,18 @@ fn reading(runs: &[RunResult], controllers: &[RunResult], fixed: &[FixedResult],
             runs.len()
         ));
     }
-    let worst = fixed
-        .iter()
-        .map(|f| (f.check.float.overall.safe_zone_pct - f.check.fixed.overall.safe_zone_pct).abs())
-        .fold(0.0, f64::max);
-    out.push(format!(
-        "Quantisation moved the overall safe-zone share by at most {worst:.2} points across {} policies.",
-        fixed.len()
-    ));
+    let moved: Vec<f64> =
+        fixed.iter().map(|f| f.check.fixed.overall.safe_zone_pct - f.check.float.overall.safe_zone_pct).collect();
+    if !moved.is_empty() {
+        let worst = moved.iter().map(|d| d.abs()).fold(0.0, f64::max);
+        let mean = moved.iter().sum::<f64>() / moved.len() as f64;
+        out.push(format!(
+            "Quantisation moved the overall safe-zone share by at most {worst:.2} points across {} policies \
+             (fixed − float: mean {mean:+.3} points; {} unchanged).",
+            moved.len(),
+            moved.iter().filter(|d| **d == 0.0).count()
+        ));
+    }
     let tol = Tolerances::default();
     let failed = fixed.iter().filter(|f| !f.check.passed()).count();
     out.push(format!(
@@ -170,9 +179,10 @@ fn reading(runs: &[RunResult], controllers: &[RunResult], fixed: &[FixedResult],
         tol.mae,
         tol.action
     ));
-    if seeds < 5 {
+    if seeds < 10 {
         out.push(format!(
-            "With {seeds} seed(s) per schedule, differences between schedules are anecdotes, not evidence: the paper's ordering cannot be confirmed or refuted here. Run `--seeds 0..10` for intervals."
+            "{seeds} seed(s) per schedule: fewer than the 10 of the planned sweep, so the intervals above are wide and \
+             a difference they do not detect may still exist."
         ));
     }
     out
