@@ -274,8 +274,8 @@ pub fn aggregates_md(runs: &[RunResult]) -> String {
 /// The paper's claim, pair by pair: curriculum ≥ anti ≥ baseline.
 const PAPER_ORDER: [(&str, &str); 3] = [("curriculum", "anti"), ("anti", "baseline"), ("curriculum", "baseline")];
 
-/// Plain statements on `scores`: the paper's three pairs, then every pair whose interval
-/// excludes 0.5, then how many pairs showed no detectable difference.
+/// Plain statements, two per score: the paper's three pairs with their verdicts, then every pair
+/// that differs detectably ([`Verdict`]) and how many do not.
 pub fn answer(runs: &[RunResult], scores: &[Score]) -> Vec<String> {
     let mut out = Vec::new();
     for &score in scores {
