@@ -314,8 +314,14 @@ pub fn answer(runs: &[RunResult], scores: &[Score]) -> Vec<String> {
                 all.len()
             ));
         } else {
+            let differ = if found.len() == 1 { "differs" } else { "differ" };
+            let rest = match none {
+                0 => String::new(),
+                1 => "; the other shows no detectable difference".into(),
+                n => format!("; the other {n} show no detectable difference"),
+            };
             out.push(format!(
-                "On the {}, {} of {} pairs differ detectably ({}); the other {none} show no detectable difference.",
+                "On the {}, {} of {} pairs {differ} detectably ({}){rest}.",
                 score.describe(),
                 found.len(),
                 all.len(),
@@ -431,7 +437,8 @@ mod tests {
         // anti against baseline: -3.0 beats -3.1 and -3.3, -3.2 beats -3.3: 3 / 16.
         assert!(lines[0].contains("P(anti > baseline) = 0.19"), "{}", lines[0]);
         assert!(lines[1].starts_with("On the overall average reward, training profiles, 1 of 3 pairs"), "{}", lines[1]);
-        assert!(lines[1].contains("curriculum beats anti"), "{}", lines[1]);
+        assert!(lines[1].contains("1 of 3 pairs differs detectably (curriculum beats anti: "), "{}", lines[1]);
+        assert!(lines[1].ends_with("; the other 2 show no detectable difference."), "{}", lines[1]);
     }
 
     #[test]
