@@ -275,12 +275,15 @@ pub fn profiles_chart(p: &LevelProfiles) -> Chart {
 }
 
 /// A performance profile (rliable): for each schedule, the fraction of its runs whose score
-/// exceeds each threshold `τ`, over the range of the scores. `groups` are `(schedule, scores)`.
+/// exceeds each threshold `τ`, over the range of the scores and a quarter of it more on the right
+/// (where every curve is 0, room for the legend). `groups` are `(schedule, scores)`.
 pub fn performance_profile_chart(metric: &str, groups: &[(String, Vec<f64>)]) -> Chart {
     let all: Vec<f64> = groups.iter().flat_map(|g| g.1.iter().copied()).filter(|v| v.is_finite()).collect();
     let (lo, hi) = all.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
     let pad = ((hi - lo) * 0.05).max(1e-3);
-    let taus: Vec<f64> = (0..=200).map(|i| lo - pad + (hi - lo + 2.0 * pad) * i as f64 / 200.0).collect();
+    // A quarter of the span more on the right, where every curve is 0: room for the legend.
+    let (t0, t1) = (lo - pad, hi + pad + 0.25 * (hi - lo));
+    let taus: Vec<f64> = (0..=200).map(|i| t0 + (t1 - t0) * i as f64 / 200.0).collect();
     Chart {
         title: format!("Performance profile: fraction of runs with {metric} > τ"),
         x_label: format!("threshold τ ({metric})"),
@@ -303,7 +306,8 @@ pub fn performance_profile_chart(metric: &str, groups: &[(String, Vec<f64>)]) ->
 }
 
 /// A strip plot: one dot per run, schedules side by side at x = 1, 2, ... (spread by seed within
-/// ±0.3 so equal scores stay visible; a single run at the centre). `groups` are `(schedule, [(seed, score)])`.
+/// ±0.3 so equal scores stay visible; a single run at the centre), and an empty column on the
+/// right for the legend. `groups` are `(schedule, [(seed, score)])`.
 pub fn strip_chart(metric: &str, groups: &[(String, Vec<(u64, f64)>)]) -> Chart {
     Chart {
         title: format!("{metric} of each run (one dot per seed)"),
@@ -329,7 +333,8 @@ pub fn strip_chart(metric: &str, groups: &[(String, Vec<(u64, f64)>)]) -> Chart 
             .collect(),
         hlines: vec![],
         vlines: vec![],
-        x_range: Some((0.5, groups.len() as f64 + 0.5)),
+        // One empty column on the right for the legend.
+        x_range: Some((0.5, groups.len() as f64 + 1.5)),
     }
 }
 
