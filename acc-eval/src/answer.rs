@@ -158,29 +158,30 @@ fn scored(runs: &[RunResult], score: Score) -> Vec<(String, Vec<f64>)> {
         .collect()
 }
 
+/// `P(X > Y)` of two sets of oriented scores and its interval, from stream 1 of seed 0.
+fn improvement(x: &[f64], y: &[f64]) -> (f64, (f64, f64)) {
+    (probability_of_improvement(x, y), probability_of_improvement_ci(x, y, RESAMPLES, 0))
+}
+
+/// The comparison of two scored schedules.
+fn pair((x, a): &(String, Vec<f64>), (y, b): &(String, Vec<f64>)) -> Pair {
+    let (p, ci) = improvement(a, b);
+    Pair { x: x.clone(), y: y.clone(), p, ci, p_value: permutation_p_value(a, b, 0), n: (a.len(), b.len()) }
+}
+
 /// Compares schedule `x` with `y` on `score`; `None` unless both have two scored runs or more.
 pub fn compare(runs: &[RunResult], score: Score, x: &str, y: &str) -> Option<Pair> {
     let all = scored(runs, score);
-    let find = |name: &str| all.iter().find(|(k, _)| k == name).map(|(_, v)| v);
-    let (a, b) = (find(x)?, find(y)?);
-    Some(Pair {
-        x: x.into(),
-        y: y.into(),
-        p: probability_of_improvement(a, b),
-        ci: probability_of_improvement_ci(a, b, RESAMPLES, 0),
-        p_value: permutation_p_value(a, b, 0),
-        n: (a.len(), b.len()),
-    })
+    let find = |name: &str| all.iter().find(|(k, _)| k == name);
+    Some(pair(find(x)?, find(y)?))
 }
 
-/// Every unordered pair of schedules (column order) compared on `score`.
+/// Every unordered pair of schedules (column order: `x` before `y`) compared on `score`.
 pub fn pairs(runs: &[RunResult], score: Score) -> Vec<Pair> {
-    let names: Vec<String> = scored(runs, score).into_iter().map(|(k, _)| k).collect();
+    let all = scored(runs, score);
     let mut out = Vec::new();
-    for (i, x) in names.iter().enumerate() {
-        for y in &names[i + 1..] {
-            out.extend(compare(runs, score, x, y));
-        }
+    for (i, x) in all.iter().enumerate() {
+        out.extend(all[i + 1..].iter().map(|y| pair(x, y)));
     }
     out
 }
@@ -188,8 +189,8 @@ pub fn pairs(runs: &[RunResult], score: Score) -> Vec<Pair> {
 /// The matrix `P(row > column)` on `score` for every schedule with two runs or more (empty when
 /// fewer than two such schedules).
 pub fn improvement_md(runs: &[RunResult], score: Score) -> String {
-    let names: Vec<String> = scored(runs, score).into_iter().map(|(k, _)| k).collect();
-    if names.len() < 2 {
+    let all = scored(runs, score);
+    if all.len() < 2 {
         return String::new();
     }
     let better = if score.row().best == Best::Max { "higher" } else { "better (lower)" };
@@ -197,14 +198,17 @@ pub fn improvement_md(runs: &[RunResult], score: Score) -> String {
         "### Probability of improvement, {}\n\nCell: P(row > column), the chance that a run of the row's schedule scores {better} than one of the column's (ties count half; 0.5 = no difference) [95 % stratified bootstrap].\n\n",
         score.describe()
     );
-    let _ = writeln!(s, "| | {} |", names.join(" | "));
-    let _ = writeln!(s, "|---|{}", "---|".repeat(names.len()));
-    for x in &names {
-        let cells: Vec<String> = names
+    let _ = writeln!(s, "| | {} |", all.iter().map(|(k, _)| k.as_str()).collect::<Vec<_>>().join(" | "));
+    let _ = writeln!(s, "|---|{}", "---|".repeat(all.len()));
+    for (x, a) in &all {
+        let cells: Vec<String> = all
             .iter()
-            .map(|y| match compare(runs, score, x, y) {
-                Some(p) if x != y => format!("{:.2} [{:.2}, {:.2}]", p.p, p.ci.0, p.ci.1),
-                _ => "–".into(),
+            .map(|(y, b)| {
+                if x == y {
+                    return "–".into();
+                }
+                let (p, (lo, hi)) = improvement(a, b);
+                format!("{p:.2} [{lo:.2}, {hi:.2}]")
             })
             .collect();
         let _ = writeln!(s, "| {x} | {} |", cells.join(" | "));
@@ -271,7 +275,8 @@ pub fn aggregates_md(runs: &[RunResult]) -> String {
     s
 }
 
-/// The paper's claim, pair by pair: curriculum ≥ anti ≥ baseline.
+/// The paper's claim, pair by pair: curriculum ≥ anti ≥ baseline (each pair in the column order
+/// of [`group`]).
 const PAPER_ORDER: [(&str, &str); 3] = [("curriculum", "anti"), ("anti", "baseline"), ("curriculum", "baseline")];
 
 /// Plain statements, two per score: the paper's three pairs with their verdicts, then every pair
@@ -283,9 +288,10 @@ pub fn answer(runs: &[RunResult], scores: &[Score]) -> Vec<String> {
         if all.is_empty() {
             continue;
         }
+        // The paper's pairs are in column order, so each is one of `all` as it stands.
         let paper: Vec<String> = PAPER_ORDER
             .iter()
-            .filter_map(|(x, y)| compare(runs, score, x, y))
+            .filter_map(|(x, y)| all.iter().find(|p| p.x == *x && p.y == *y))
             .map(|p| {
                 let what = match p.verdict() {
                     Verdict::Better => "as the paper claims",
@@ -340,15 +346,15 @@ pub const VERDICT_SCORES: [Score; 4] = [
     Score { metric: "Safe Zone %", held_out: true },
 ];
 
-/// The whole comparison as Markdown: the verdicts on [`VERDICT_SCORES`] as a list, the aggregate
-/// tables, and the matrices of `P(X > Y)` on the reward, training and held-out. Empty when fewer
-/// than two schedules have two runs or more.
+/// The whole comparison as a Markdown section, "What the runs say": the verdicts on
+/// [`VERDICT_SCORES`] as a list, the aggregate tables, and the matrices of `P(X > Y)` on the
+/// reward, training and held-out. Empty when fewer than two schedules have two runs or more.
 pub fn section_md(runs: &[RunResult]) -> String {
     let lines = answer(runs, &VERDICT_SCORES);
     if lines.is_empty() {
         return String::new();
     }
-    let mut s = String::new();
+    let mut s = String::from("## What the runs say\n\n");
     for line in lines {
         let _ = writeln!(s, "- {line}");
     }
@@ -361,6 +367,7 @@ pub fn section_md(runs: &[RunResult]) -> String {
     s.push_str(&aggregates_md(runs));
     s.push_str(&improvement_md(runs, Score::REWARD));
     s.push_str(&improvement_md(runs, Score::HELD_OUT_REWARD));
+    s.push('\n');
     s
 }
 

@@ -109,11 +109,7 @@ fn run(cli: Cli) -> Result<()> {
         Command::Compare { runs, out } => {
             let results = runs.iter().map(|d| compare::read_run(d)).collect::<Result<Vec<_>, _>>()?;
             files::create_dir(&out)?;
-            let mut md = format!("# Comparison of {} runs\n\n", results.len());
-            let verdicts = answer::section_md(&results);
-            if !verdicts.is_empty() {
-                md.push_str(&format!("## What the runs say\n\n{verdicts}"));
-            }
+            let mut md = format!("# Comparison of {} runs\n\n{}", results.len(), answer::section_md(&results));
             md.push_str(&compare::tables_md(&results));
             if let Some(t) = compare::held_out_md(&results) {
                 md.push_str(&format!("\n## Held-out profiles (profile seeds 1001–1005)\n\n{t}"));

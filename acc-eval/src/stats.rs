@@ -156,12 +156,13 @@ pub fn permutation_p_value(x: &[f64], y: &[f64], seed: u64) -> f64 {
     } else {
         let mut rng = random::stream(seed, 2);
         let mut order: Vec<usize> = (0..total).collect();
+        let mut chosen = vec![false; total];
         let mut extreme = 0usize;
         for _ in 0..PERMUTATION_DRAWS {
             for i in (1..total).rev() {
                 order.swap(i, random::index(&mut rng, i + 1));
             }
-            let mut chosen = vec![false; total];
+            chosen.fill(false);
             order[..n].iter().for_each(|&i| chosen[i] = true);
             extreme += usize::from(split(&|i| chosen[i]));
         }

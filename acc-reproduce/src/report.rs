@@ -7,7 +7,7 @@ use acc_core::metrics::Segment;
 use acc_eval::{
     answer,
     compare::{self, RunResult},
-    figures, paper,
+    figures, paper, stats,
 };
 use acc_host::{
     files,
@@ -37,10 +37,7 @@ pub fn write_report(
         plan.schedules.len(),
         plan.steps
     );
-    let answer = answer::section_md(runs);
-    if !answer.is_empty() {
-        let _ = writeln!(s, "## What the runs say\n\n{answer}");
-    }
+    s.push_str(&answer::section_md(runs));
     let _ = writeln!(s, "## Our tables (learned policies and classical controllers)\n");
     let mut all = runs.to_vec();
     all.extend_from_slice(controllers);
@@ -161,7 +158,7 @@ fn reading(runs: &[RunResult], controllers: &[RunResult], fixed: &[FixedResult],
         fixed.iter().map(|f| f.check.fixed.overall.safe_zone_pct - f.check.float.overall.safe_zone_pct).collect();
     if !moved.is_empty() {
         let worst = moved.iter().map(|d| d.abs()).fold(0.0, f64::max);
-        let mean = moved.iter().sum::<f64>() / moved.len() as f64;
+        let mean = stats::mean(&moved);
         out.push(format!(
             "Quantisation moved the overall safe-zone share by at most {worst:.2} points across {} policies \
              (fixed − float: mean {mean:+.3} points; {} unchanged).",
