@@ -98,16 +98,18 @@ pub fn group(runs: &[RunResult]) -> Vec<(String, Vec<&RunResult>)> {
 /// The rows of the held-out table: the headline metrics.
 const HELD_OUT_ROWS: [&str; 4] = ["Avg. Reward", "MAE", "Safe Zone %", "Collisions"];
 
-/// Training-profile vs held-out scores (overall test sequence) per schedule: the mean over seeds
-/// of each, and the generalisation gap (training − held-out) with its 95 % bootstrap interval
-/// over seeds. Runs without held-out evaluations are left out; `None` when no run has them.
+/// The section "Held-out profiles", heading included: training-profile vs held-out scores
+/// (overall test sequence) per schedule, the mean over seeds of each, and the generalisation gap
+/// (training − held-out) with its 95 % bootstrap interval over seeds. Runs without held-out
+/// evaluations are left out; `None` when no run has them.
 pub fn held_out_md(runs: &[RunResult]) -> Option<String> {
     let with: Vec<RunResult> = runs.iter().filter(|r| !r.held_out.is_empty()).cloned().collect();
     if with.is_empty() {
         return None;
     }
     let groups = group(&with);
-    let mut s = String::new();
+    let seeds = acc_host::profiles::HELD_OUT_SEEDS;
+    let mut s = format!("## Held-out profiles (profile seeds {}–{})\n\n", seeds[0], seeds[seeds.len() - 1]);
     let _ = writeln!(
         s,
         "Overall test sequence. Each cell: training profiles → held-out profiles (mean over the {} held-out seeds, then over training seeds); gap = training − held-out, mean [95 % bootstrap CI over seeds].\n",
@@ -291,6 +293,7 @@ mod tests {
         assert_eq!(held_out_md(&[RunResult { held_out: Vec::new(), ..run(0, -1.0, -1.0, 0) }]), None);
         // Training -1 and -2, held-out -1.5 and -3: means -1.5 → -2.25, gaps 0.5 and 1 (mean 0.75).
         let md = held_out_md(&[run(0, -1.0, -1.5, 0), run(1, -2.0, -3.0, 1002)]).unwrap();
+        assert!(md.starts_with("## Held-out profiles (profile seeds 1001–1005)\n\n"), "{md}");
         let reward = md.lines().find(|l| l.starts_with("| Avg. Reward")).unwrap();
         assert!(reward.contains("-1.500 → -2.250; gap 0.750 ["), "{reward}");
         assert!(md.contains("`x-s1` trained on profile seed 1002"), "{md}");

@@ -112,7 +112,8 @@ fn run(cli: Cli) -> Result<()> {
             let mut md = format!("# Comparison of {} runs\n\n{}", results.len(), answer::section_md(&results));
             md.push_str(&compare::tables_md(&results));
             if let Some(t) = compare::held_out_md(&results) {
-                md.push_str(&format!("\n## Held-out profiles (profile seeds 1001–1005)\n\n{t}"));
+                md.push('\n');
+                md.push_str(&t);
             }
             files::write_atomic(&out.join("comparison.md"), md.as_bytes())?;
             compare::write_combined_figures(&out, &results)?;

@@ -44,7 +44,7 @@ pub fn write_report(
     s.push_str(&compare::tables_md(&all));
 
     if let Some(t) = compare::held_out_md(runs) {
-        let _ = writeln!(s, "## Held-out profiles (profile seeds 1001–1005)\n\n{t}");
+        let _ = writeln!(s, "{t}");
     }
 
     compare::write_combined_figures(&plan.out, &all)?;
@@ -176,10 +176,16 @@ fn reading(runs: &[RunResult], controllers: &[RunResult], fixed: &[FixedResult],
         tol.mae,
         tol.action
     ));
-    if seeds < 10 {
+    if seeds == 1 {
+        out.push(
+            "One seed per schedule, as in the paper: no interval can separate the schedules. \
+             `--seeds 0..10` runs the ten-seed sweep (docs/results/sweep)."
+                .into(),
+        );
+    } else if seeds < 10 {
         out.push(format!(
-            "{seeds} seed(s) per schedule: fewer than the 10 of the planned sweep, so the intervals above are wide and \
-             a difference they do not detect may still exist."
+            "{seeds} seeds per schedule, fewer than the ten of the full sweep (`--seeds 0..10`): the intervals above \
+             are wide, and a difference they do not detect may still exist."
         ));
     }
     out
