@@ -168,16 +168,37 @@ pub fn run(cfg: &BenchConfig, device: &Device) -> Result<()> {
     println!(
         "reference, timed in this run: the update's matrix products alone on preallocated buffers (faer -> gemm crate)"
     );
+    let peak = fma_peak();
     for &w in &cfg.sizes {
-        println!("one {w}x{w}x{w} product on hot buffers: {:.1} GMAC/s", kernel_rate(w, 200) / 1e9);
+        let rate = kernel_rate(w, 200);
+        println!(
+            "one {w}x{w}x{w} product on hot buffers: {:.1} GMAC/s ({:.0} % of the core's FMA peak)",
+            rate / 1e9,
+            100.0 * rate / peak
+        );
     }
     println!(
-        "{:>8} {:>6} {:>7} {:>10} {:>10} {:>10} {:>9} {:>8} {:>12} {:>9}",
-        "hidden", "engine", "steps", "sustained", "first", "GEMM MACs", "GEMM ms", "GMAC/s", "reference/s", "of ref."
+        "the core's FMA peak ({FMA_CHAINS} chains of fused multiply-adds on registers): {:.1} GMAC/s; \
+         peak/s below: updates/s if every product ran at it",
+        peak / 1e9
     );
+    let head = [
+        ("hidden", 8),
+        ("engine", 6),
+        ("steps", 7),
+        ("sustained", 10),
+        ("first", 10),
+        ("GEMM MACs", 10),
+        ("GEMM ms", 9),
+        ("GMAC/s", 8),
+        ("reference/s", 12),
+        ("of ref.", 9),
+        ("peak/s", 9),
+    ];
+    println!("{}", head.map(|(h, w)| format!("{h:>w$}")).join(" "));
     for r in &rows {
         println!(
-            "{:>8} {:>6} {:>7} {:>10.1} {:>10.1} {:>9.1}M {:>9.2} {:>8.1} {:>12.1} {:>8.0}%",
+            "{:>8} {:>6} {:>7} {:>10.1} {:>10.1} {:>9.1}M {:>9.2} {:>8.1} {:>12.1} {:>8.0}% {:>9.1}",
             format!("{0}x{0}", r.width),
             r.engine,
             cfg.steps,
@@ -188,6 +209,7 @@ pub fn run(cfg: &BenchConfig, device: &Device) -> Result<()> {
             r.macs as f64 / r.reference_secs / 1e9,
             1.0 / r.reference_secs,
             100.0 * r.sustained * r.reference_secs,
+            peak / r.macs as f64,
         );
     }
     Ok(())
@@ -238,6 +260,52 @@ fn time_gemms(gemms: &[Gemm], reps: u64) -> f64 {
     start.elapsed().as_secs_f64() / reps as f64
 }
 
+/// Independent chains of fused multiply-adds kept in registers.
+const FMA_CHAINS: usize = 12;
+
+/// `iters` rounds of [`FMA_CHAINS`] fused multiply-adds at the widest vectors the core has.
+#[derive(Debug, Clone, Copy)]
+struct FmaChains {
+    iters: u64,
+}
+
+impl pulp::WithSimd for FmaChains {
+    /// (f32 lanes per vector, a checksum that keeps the chains alive).
+    type Output = (usize, f32);
+
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, simd: S) -> Self::Output {
+        // x ← 0.999999 x + 1e-7 converges to 0.1: no overflow, no subnormal.
+        let (a, b) = (simd.splat_f32s(0.999_999), simd.splat_f32s(1e-7));
+        let mut acc = [simd.splat_f32s(1.0); FMA_CHAINS];
+        for _ in 0..std::hint::black_box(self.iters) {
+            for x in &mut acc {
+                *x = simd.mul_add_f32s(*x, a, b);
+            }
+        }
+        (S::F32_LANES, acc.iter().map(|&x| simd.reduce_sum_f32s(x)).sum())
+    }
+}
+
+/// The core's peak rate of f32 multiply-accumulates, in MACs per second: [`FMA_CHAINS`]
+/// independent chains of fused multiply-adds on registers (enough to cover the FMA units'
+/// latency), at the widest SIMD the core offers (`pulp`'s run-time dispatch: AVX2+FMA or
+/// AVX-512 on x86-64), best of five repeats. No matrix product can run faster, so it checks the
+/// reference from above: a reference near or over it would be mismeasured.
+pub fn fma_peak() -> f64 {
+    let arch = pulp::Arch::new();
+    let iters = 20_000_000;
+    let best = (0..5)
+        .map(|_| {
+            let start = Instant::now();
+            let (lanes, sum) = arch.dispatch(FmaChains { iters });
+            std::hint::black_box(sum);
+            (iters * (FMA_CHAINS * lanes) as u64) as f64 / start.elapsed().as_secs_f64()
+        })
+        .fold(0.0, f64::max);
+    best
+}
+
 /// A second method for the floor: one `w × w × w` product, repeated on the same hot buffers, in
 /// multiply-accumulates per second (the kernel's best rate on this core).
 pub fn kernel_rate(w: usize, reps: u64) -> f64 {
@@ -254,6 +322,17 @@ fn tempdir() -> Result<PathBuf> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_fma_chains_compute_what_they_time() {
+        // One round: every lane of every chain is fma(1, 0.999999, 1e-7), rounded once.
+        let (lanes, sum) = pulp::Arch::new().dispatch(FmaChains { iters: 1 });
+        let one = 1.0f32.mul_add(0.999_999, 1e-7);
+        assert!(lanes >= 1);
+        // The checksum adds the lanes in a tree, not in a row: equal to within rounding.
+        let expected = (FMA_CHAINS * lanes) as f32 * one;
+        assert!((sum - expected).abs() <= 1e-5 * expected, "{sum} vs {expected}");
+    }
 
     #[test]
     fn update_gemms_count_the_papers_update_by_hand() {
