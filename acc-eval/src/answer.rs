@@ -118,6 +118,12 @@ impl Pair {
         }
     }
 
+    /// Whether the interval alone would give a verdict that the permutation test does not
+    /// confirm: the interval excludes 0.5, p ≥ [`ALPHA`].
+    pub fn interval_only(&self) -> bool {
+        self.p_value >= ALPHA && (self.ci.0 > 0.5 || self.ci.1 < 0.5)
+    }
+
     /// "P(curriculum > anti) = 0.30 [0.05, 0.62], p = 0.41".
     pub fn describe(&self) -> String {
         format!(
@@ -313,9 +319,22 @@ pub fn answer(runs: &[RunResult], scores: &[Score]) -> Vec<String> {
             })
             .collect();
         let none = all.len() - found.len();
+        // Each written the way round that its interval points.
+        let unconfirmed: Vec<String> = all
+            .iter()
+            .filter(|p| p.interval_only())
+            .map(|p| if p.ci.1 < 0.5 { p.flipped() } else { p.clone() }.describe())
+            .collect();
+        let unconfirmed = match unconfirmed.len() {
+            0 => String::new(),
+            _ => format!(
+                " Not called, the interval excluding 0.5 but the permutation test not confirming it: {}.",
+                unconfirmed.join("; ")
+            ),
+        };
         if found.is_empty() {
             out.push(format!(
-                "On the {}, none of the {} schedule pairs differs detectably.",
+                "On the {}, none of the {} schedule pairs differs detectably.{unconfirmed}",
                 score.describe(),
                 all.len()
             ));
@@ -327,7 +346,7 @@ pub fn answer(runs: &[RunResult], scores: &[Score]) -> Vec<String> {
                 n => format!("; the other {n} show no detectable difference"),
             };
             out.push(format!(
-                "On the {}, {} of {} pairs {differ} detectably ({}){rest}.",
+                "On the {}, {} of {} pairs {differ} detectably ({}){rest}.{unconfirmed}",
                 score.describe(),
                 found.len(),
                 all.len(),
@@ -423,6 +442,21 @@ mod tests {
         let few: Vec<RunResult> = r.iter().filter(|x| x.seed < 2).cloned().collect();
         let p = compare(&few, Score::REWARD, "curriculum", "anti").unwrap();
         assert_eq!((p.ci, p.verdict()), ((1.0, 1.0), Verdict::NoDifference));
+        assert!(p.interval_only() && !ca.interval_only() && !cb.interval_only());
+        // The answer names it, not as a verdict, and the right way round.
+        let lines = answer(&few, &[Score::REWARD]);
+        assert!(
+            lines[1].starts_with("On the overall average reward, training profiles, none of the 3"),
+            "{}",
+            lines[1]
+        );
+        assert!(
+            lines[1].ends_with(
+                "the permutation test not confirming it: P(curriculum > anti) = 1.00 [1.00, 1.00], p = 0.333."
+            ),
+            "{}",
+            lines[1]
+        );
     }
 
     #[test]
