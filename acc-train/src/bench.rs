@@ -295,15 +295,14 @@ impl pulp::WithSimd for FmaChains {
 pub fn fma_peak() -> f64 {
     let arch = pulp::Arch::new();
     let iters = 20_000_000;
-    let best = (0..5)
+    (0..5)
         .map(|_| {
             let start = Instant::now();
             let (lanes, sum) = arch.dispatch(FmaChains { iters });
             std::hint::black_box(sum);
             (iters * (FMA_CHAINS * lanes) as u64) as f64 / start.elapsed().as_secs_f64()
         })
-        .fold(0.0, f64::max);
-    best
+        .fold(0.0, f64::max)
 }
 
 /// A second method for the floor: one `w × w × w` product, repeated on the same hot buffers, in
