@@ -44,6 +44,12 @@ pub struct CheckReport {
     pub fixed: EvalMetrics,
     /// Largest per-step action difference on the float trajectory's observations, m/s².
     pub max_action_diff: f64,
+    /// The step of the float trajectory where it occurs.
+    pub max_action_step: usize,
+    /// The observation `[v, v_lead, d]` at that step.
+    pub max_action_obs: [f32; 3],
+    /// How many steps differ by more than the action tolerance.
+    pub steps_over_action_tol: usize,
     /// Trace hash of the fixed-point run.
     pub hash: u64,
     /// The tolerances it was checked against.
@@ -92,10 +98,20 @@ pub fn max_action_difference(
     envelope: Option<Envelope>,
     observations: &[[f32; 3]],
 ) -> f64 {
+    action_differences(float, q, envelope, observations).fold(0.0, f64::max)
+}
+
+/// The per-step action differences (m/s²) between the float policy and its quantised twin on the
+/// given observations, in their order, both behind `envelope`.
+pub fn action_differences<'a>(
+    float: &'a HostPolicy,
+    q: &'a QPolicy,
+    envelope: Option<Envelope>,
+    observations: &'a [[f32; 3]],
+) -> impl Iterator<Item = f64> + 'a {
     observations
         .iter()
-        .map(|&o| (float_action(float, envelope, o) as f64 - q.act_mm(o, envelope) as f64 / 1000.0).abs())
-        .fold(0.0, f64::max)
+        .map(move |&o| (float_action(float, envelope, o) as f64 - q.act_mm(o, envelope) as f64 / 1000.0).abs())
 }
 
 /// Compares a float run and a fixed-point run of the same policy over the same test sequence,
@@ -126,11 +142,31 @@ pub fn compare(
             failures.push(format!("{seg}: {} collisions in fixed point, {} in float", b.collisions, a.collisions));
         }
     }
-    let max_action_diff = max_action_difference(float, q, envelope, &float_run.observations);
-    if max_action_diff > tol.action {
-        failures.push(format!("action difference {max_action_diff:.4} m/s² exceeds {}", tol.action));
+    let obs = &float_run.observations;
+    let (mut max_action_step, mut max_action_diff, mut steps_over_action_tol) = (0, 0.0, 0);
+    for (step, d) in action_differences(float, q, envelope, obs).enumerate() {
+        if d > max_action_diff {
+            (max_action_step, max_action_diff) = (step, d);
+        }
+        steps_over_action_tol += usize::from(d > tol.action);
     }
-    CheckReport { float: f, fixed: x, max_action_diff, hash: fixed_run.summary.hash.0, tolerances: tol, failures }
+    if max_action_diff > tol.action {
+        failures.push(format!(
+            "action difference {max_action_diff:.4} m/s² exceeds {} (at step {max_action_step}; {steps_over_action_tol} step(s) over)",
+            tol.action
+        ));
+    }
+    CheckReport {
+        float: f,
+        fixed: x,
+        max_action_diff,
+        max_action_step,
+        max_action_obs: obs.get(max_action_step).copied().unwrap_or_default(),
+        steps_over_action_tol,
+        hash: fixed_run.summary.hash.0,
+        tolerances: tol,
+        failures,
+    }
 }
 
 /// Runs both policies over the test sequence of `profiles`, both behind the envelope `envelope`

@@ -212,7 +212,12 @@ fn run(cli: Cli) -> Result<u8> {
                 if envelope.get().is_some() { "on" } else { "off" }
             );
             print!("{}", report.table());
-            println!("largest per-step action difference on the float trajectory: {:.4} m/s²", report.max_action_diff);
+            let [v, v_lead, d] = report.max_action_obs;
+            println!(
+                "largest per-step action difference on the float trajectory: {:.4} m/s² at step {} \
+                 (v {v:.2} m/s, v_lead {v_lead:.2} m/s, d {d:.2} m); {} step(s) over the tolerance {} m/s²",
+                report.max_action_diff, report.max_action_step, report.steps_over_action_tol, tol.action
+            );
             println!("trace hash of the fixed-point run: {:016x}", report.hash);
             if !report.passed() {
                 for f in &report.failures {

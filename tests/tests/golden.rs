@@ -39,3 +39,27 @@ fn direct_forward_pass_matches_the_loop() {
     let f = acc_core::guard::frame_of(&[v0, v0, 17.5]);
     assert_eq!(q.forward(&[f.v, f.v_lead, f.d])[0], GOLDEN_FIRST_ACTIONS[0]);
 }
+
+#[test]
+fn the_check_names_the_worst_step_and_counts_the_steps_over() {
+    use firmware_sim::check::{self, Tolerances};
+    let fpath = acc_tests::fixture("golden-16x16.accp");
+    let float = HostPolicy::decode(&fpath, &std::fs::read(&fpath).unwrap()).unwrap();
+    let q = QPolicy::load(&acc_tests::fixture("golden-16x16.q8.accp")).unwrap();
+    let profiles = LevelProfiles::generate(0);
+    // A tolerance of one mm/s² fails, so the report must say where and how often.
+    let tol = Tolerances { action: 0.001, ..Tolerances::default() };
+    let (report, float_run, _) = check::check(&float, &q, &profiles, None, tol).unwrap();
+    let diffs: Vec<f64> = check::action_differences(&float, &q, None, &float_run.observations).collect();
+    assert_eq!(diffs.len(), 3600);
+    assert_eq!(report.max_action_diff, diffs[report.max_action_step]);
+    assert!(diffs.iter().all(|&d| d <= report.max_action_diff));
+    assert_eq!(report.max_action_obs, float_run.observations[report.max_action_step]);
+    assert_eq!(report.steps_over_action_tol, diffs.iter().filter(|&&d| d > 0.001).count());
+    assert!(report.steps_over_action_tol > 0 && !report.passed());
+    assert!(
+        report.failures.iter().any(|f| f.contains(&format!("at step {}", report.max_action_step))),
+        "{:?}",
+        report.failures
+    );
+}
