@@ -259,7 +259,7 @@ fn bench_prints_windows_and_the_sustained_rate_beside_its_gemm_reference() {
     let o = run(ACC_TRAIN, &["bench", "--steps", "300", "--window", "100", "--sizes", "8", "--engine", "fused,burn"]);
     assert!(o.status.success(), "{}", text(&o));
     let out = String::from_utf8_lossy(&o.stdout);
-    assert!(out.contains("CPU: ") && out.contains("reference/s"), "{out}");
+    assert!(out.contains("CPU: ") && out.contains("reference/s") && out.contains("the core's FMA peak"), "{out}");
     let windows = out.lines().find(|l| l.contains("windows (last step")).unwrap_or_else(|| panic!("no windows: {out}"));
     assert_eq!(windows.matches("steps/s").count(), 1, "{windows}");
     assert_eq!(windows.split(", ").count(), 3, "{windows}");
@@ -270,9 +270,9 @@ fn bench_prints_windows_and_the_sustained_rate_beside_its_gemm_reference() {
             .unwrap_or_else(|| panic!("no 8x8 {engine} row: {out}"));
         let numbers: Vec<f64> =
             row.split_whitespace().skip(2).map(|f| f.trim_end_matches(['M', '%']).parse().unwrap()).collect();
-        assert_eq!(numbers.len(), 8, "{row}");
+        assert_eq!(numbers.len(), 9, "{row}");
         assert!(numbers.iter().all(|v| v.is_finite() && *v > 0.0), "{row}");
-        // The MACs of one update at 8×8, batch 256, as bench::update_gemms counts them.
+        // The MACs of one update at 8×8, batch 256, as bench::floor::update_gemms counts them.
         assert_eq!(numbers[3], 0.4, "{row}");
     }
     assert_bad(&run(ACC_TRAIN, &["bench", "--engine", "tch"]), "engine `tch`");
