@@ -90,17 +90,6 @@ pub fn float_action(float: &HostPolicy, envelope: Option<Envelope>, obs: [f32; 3
     envelope.map_or(a, |e| e.apply_si(a, &obs))
 }
 
-/// The largest per-step action difference (m/s²) between the float policy and its quantised twin
-/// on the given observations (normally the float trajectory's), both behind `envelope`.
-pub fn max_action_difference(
-    float: &HostPolicy,
-    q: &QPolicy,
-    envelope: Option<Envelope>,
-    observations: &[[f32; 3]],
-) -> f64 {
-    action_differences(float, q, envelope, observations).fold(0.0, f64::max)
-}
-
 /// The per-step action differences (m/s²) between the float policy and its quantised twin on the
 /// given observations, in their order, both behind `envelope`.
 pub fn action_differences<'a>(
