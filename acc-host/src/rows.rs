@@ -63,11 +63,15 @@ pub fn table_title(s: Segment) -> &'static str {
     }
 }
 
-/// Formats a value of a row with its unit (3 decimals; 2 for percentages; integers as such).
+/// Formats a value of a row with its unit (3 decimals; 2 for percentages; a count as an
+/// integer, or with 2 decimals when it is a mean over runs that is not one: 7 collisions in 9
+/// runs print 0.78, not 1).
 pub fn format_value(row: &Row, v: Option<f64>) -> String {
     match v {
         None => "n/a".into(),
-        Some(v) if row.label == "Collisions" => format!("{v:.0}"),
+        // `+ 0.0` turns −0 (a zero gap) into 0.
+        Some(v) if row.label == "Collisions" && v.fract() == 0.0 => format!("{:.0}", v + 0.0),
+        Some(v) if row.label == "Collisions" => format!("{v:.2}"),
         Some(v) if row.unit == "%" => format!("{v:.2}%"),
         Some(v) => format!("{v:.3}{}", row.unit),
     }
@@ -118,5 +122,14 @@ mod tests {
         assert_eq!(best_indices(mae, &[Some(0.534), Some(0.518)]), vec![1]);
         let dist = ROWS.iter().find(|r| r.label == "Mean Distance").unwrap();
         assert!(best_indices(dist, &[Some(1.0)]).is_empty());
+    }
+
+    #[test]
+    fn a_count_prints_as_an_integer_and_a_mean_count_keeps_its_fraction() {
+        let collisions = ROWS.iter().find(|r| r.label == "Collisions").unwrap();
+        assert_eq!(format_value(collisions, Some(7.0)), "7");
+        assert_eq!(format_value(collisions, Some(-0.0)), "0");
+        assert_eq!(format_value(collisions, Some(7.0 / 9.0)), "0.78");
+        assert_eq!(format_value(collisions, Some(-1.0 / 9.0)), "-0.11");
     }
 }

@@ -96,6 +96,12 @@ pub fn write_report(
     let _ = writeln!(s, "## Float vs fixed point (integer firmware loop)\n");
     let _ = writeln!(
         s,
+        "Both sides run behind the safety envelope, as deployed (docs/SEMANTICS.md §8): the float side is the float \
+         policy behind the same integer bound, so where the envelope acts its figures differ from the bare policy's \
+         in the tables above. Collisions count the steps with a gap ≤ 0.\n"
+    );
+    let _ = writeln!(
+        s,
         "| run | safe zone % float → fixed (overall) | MAE float → fixed | collisions float → fixed | max action diff (m/s²) | trace hash | `firmware-sim check` |\n|---|---|---|---|---|---|---|"
     );
     for f in fixed {
@@ -131,11 +137,31 @@ fn reading(runs: &[RunResult], controllers: &[RunResult], fixed: &[FixedResult],
     let mut out = Vec::new();
     let ok: Vec<&RunResult> =
         runs.iter().filter(|r| r.metrics.overall.safe_zone_pct >= 90.0 && r.metrics.overall.collisions == 0).collect();
-    out.push(format!(
+    let mut line = format!(
         "{} of {} learned policies kept ≥ 90 % of the test in the safe zone with no collision.",
         ok.len(),
         runs.len()
-    ));
+    );
+    let others: Vec<String> = runs
+        .iter()
+        .filter(|r| !(r.metrics.overall.safe_zone_pct >= 90.0 && r.metrics.overall.collisions == 0))
+        .map(|r| {
+            let o = &r.metrics.overall;
+            format!(
+                "`{}` seed {} ({} collision{}, {:.2} % safe zone, closest approach {:.2} m)",
+                r.schedule,
+                r.seed,
+                o.collisions,
+                if o.collisions == 1 { "" } else { "s" },
+                o.safe_zone_pct,
+                o.min_distance
+            )
+        })
+        .collect();
+    if !others.is_empty() {
+        line.push_str(&format!(" The others: {}.", others.join("; ")));
+    }
+    out.push(line);
     if let Some(best) = runs.iter().max_by(|a, b| a.metrics.overall.avg_reward.total_cmp(&b.metrics.overall.avg_reward))
     {
         out.push(format!(
