@@ -6,7 +6,8 @@
 //! above 0.5 throughout (X is better) or below (Y is), and the permutation test of
 //! `P(X > Y) = 0.5` gives p < 0.05 (the bootstrap alone is overconfident on a few runs: three
 //! against three that all win gives the interval [1, 1] but p = 0.1). Anything else is no
-//! detectable difference. Neither is corrected for the number of pairs compared.
+//! detectable difference. Neither is corrected for the number of pairs compared; the answer says
+//! how many verdicts survive Holm's correction ([`holm`]).
 
 use std::fmt::Write as _;
 
@@ -16,7 +17,7 @@ use acc_host::rows::{self, Best, ROWS, Row};
 use crate::{
     compare::{RunResult, group},
     stats::{
-        bootstrap_ci_of, iqm, mean, median, permutation_p_value, probability_of_improvement,
+        bootstrap_ci_of, holm, iqm, mean, median, permutation_p_value, probability_of_improvement,
         probability_of_improvement_ci,
     },
 };
@@ -345,8 +346,26 @@ pub fn answer(runs: &[RunResult], scores: &[Score]) -> Vec<String> {
                 1 => "; the other shows no detectable difference".into(),
                 n => format!("; the other {n} show no detectable difference"),
             };
+            // How many verdicts survive Holm's correction for the pairs compared.
+            let adjusted = holm(&all.iter().map(|p| p.p_value).collect::<Vec<_>>());
+            let called: Vec<f64> = all
+                .iter()
+                .zip(&adjusted)
+                .filter(|(p, _)| p.verdict() != Verdict::NoDifference)
+                .map(|(_, &a)| a)
+                .collect();
+            let kept = called.iter().filter(|&&a| a < ALPHA).count();
+            let smallest = called.iter().copied().fold(1.0, f64::min);
+            let holm_text = match kept {
+                0 => format!(
+                    " Corrected for the {} pairs compared (Holm), none stays below {ALPHA}: the smallest adjusted p is {}.",
+                    all.len(),
+                    p_text(smallest)
+                ),
+                k => format!(" Corrected for the {} pairs compared (Holm), {k} of them stay below {ALPHA}.", all.len()),
+            };
             out.push(format!(
-                "On the {}, {} of {} pairs {differ} detectably ({}){rest}.{unconfirmed}",
+                "On the {}, {} of {} pairs {differ} detectably ({}){rest}.{holm_text}{unconfirmed}",
                 score.describe(),
                 found.len(),
                 all.len(),
@@ -381,7 +400,8 @@ pub fn section_md(runs: &[RunResult]) -> String {
         s,
         "\nA verdict needs the 95 % stratified-bootstrap interval of P(X > Y) to exclude 0.5 and the permutation test \
          of P(X > Y) = 0.5 to give p < {ALPHA}; otherwise there is no detectable difference (which is not proof of \
-         equality). Neither is corrected for the number of pairs compared.\n"
+         equality). Neither is corrected for the number of pairs compared; where there are verdicts, the line says how \
+         many survive Holm's correction for them.\n"
     );
     s.push_str(&aggregates_md(runs));
     s.push_str(&improvement_md(runs, Score::REWARD));
@@ -479,7 +499,15 @@ mod tests {
         assert!(lines[0].contains("P(anti > baseline) = 0.19"), "{}", lines[0]);
         assert!(lines[1].starts_with("On the overall average reward, training profiles, 1 of 3 pairs"), "{}", lines[1]);
         assert!(lines[1].contains("1 of 3 pairs differs detectably (curriculum beats anti: "), "{}", lines[1]);
-        assert!(lines[1].ends_with("; the other 2 show no detectable difference."), "{}", lines[1]);
+        // Holm over the 3 pairs: the smallest p, 2/70, times 3 is 0.086.
+        assert!(
+            lines[1].ends_with(
+                "; the other 2 show no detectable difference. Corrected for the 3 pairs compared (Holm), none stays \
+                 below 0.05: the smallest adjusted p is 0.086."
+            ),
+            "{}",
+            lines[1]
+        );
     }
 
     #[test]
