@@ -135,16 +135,15 @@ pub fn write_report(
 /// Plain statements the numbers support, and the caveats they carry.
 fn reading(runs: &[RunResult], controllers: &[RunResult], fixed: &[FixedResult], seeds: usize) -> Vec<String> {
     let mut out = Vec::new();
-    let ok: Vec<&RunResult> =
-        runs.iter().filter(|r| r.metrics.overall.safe_zone_pct >= 90.0 && r.metrics.overall.collisions == 0).collect();
+    let (ok, others): (Vec<&RunResult>, Vec<&RunResult>) =
+        runs.iter().partition(|r| r.metrics.overall.safe_zone_pct >= 90.0 && r.metrics.overall.collisions == 0);
     let mut line = format!(
         "{} of {} learned policies kept ≥ 90 % of the test in the safe zone with no collision.",
         ok.len(),
         runs.len()
     );
-    let others: Vec<String> = runs
+    let others: Vec<String> = others
         .iter()
-        .filter(|r| !(r.metrics.overall.safe_zone_pct >= 90.0 && r.metrics.overall.collisions == 0))
         .map(|r| {
             let o = &r.metrics.overall;
             format!(
