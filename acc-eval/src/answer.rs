@@ -176,11 +176,19 @@ fn pair((x, a): &(String, Vec<f64>), (y, b): &(String, Vec<f64>)) -> Pair {
     Pair { x: x.clone(), y: y.clone(), p, ci, p_value: permutation_p_value(a, b, 0), n: (a.len(), b.len()) }
 }
 
+/// The comparison of `all[i]` with `all[j]`, always resampled in column order (the earlier
+/// schedule first) and flipped when `i` comes after `j`: one bootstrap per unordered pair, so
+/// `P(X > Y)` and `P(Y > X)` sum to 1 and their intervals mirror each other wherever a pair is
+/// printed (the verdict lines and both halves of the matrix).
+fn pair_at(all: &[(String, Vec<f64>)], i: usize, j: usize) -> Pair {
+    if i < j { pair(&all[i], &all[j]) } else { pair(&all[j], &all[i]).flipped() }
+}
+
 /// Compares schedule `x` with `y` on `score`; `None` unless both have two scored runs or more.
 pub fn compare(runs: &[RunResult], score: Score, x: &str, y: &str) -> Option<Pair> {
     let all = scored(runs, score);
-    let find = |name: &str| all.iter().find(|(k, _)| k == name);
-    Some(pair(find(x)?, find(y)?))
+    let find = |name: &str| all.iter().position(|(k, _)| k == name);
+    Some(pair_at(&all, find(x)?, find(y)?))
 }
 
 /// Every unordered pair of schedules (column order: `x` before `y`) compared on `score`.
@@ -207,14 +215,13 @@ pub fn improvement_md(runs: &[RunResult], score: Score) -> String {
     );
     let _ = writeln!(s, "| | {} |", all.iter().map(|(k, _)| k.as_str()).collect::<Vec<_>>().join(" | "));
     let _ = writeln!(s, "|---|{}", "---|".repeat(all.len()));
-    for (x, a) in &all {
-        let cells: Vec<String> = all
-            .iter()
-            .map(|(y, b)| {
-                if x == y {
+    for (i, (x, _)) in all.iter().enumerate() {
+        let cells: Vec<String> = (0..all.len())
+            .map(|j| {
+                if i == j {
                     return "–".into();
                 }
-                let (p, (lo, hi)) = improvement(a, b);
+                let Pair { p, ci: (lo, hi), .. } = pair_at(&all, i, j);
                 format!("{p:.2} [{lo:.2}, {hi:.2}]")
             })
             .collect();
@@ -520,5 +527,23 @@ mod tests {
             assert!(line.contains("] (4) |"), "{line}");
         }
         assert!(md.contains("| MAE · IQM |") && md.contains("held-out profiles"), "{md}");
+    }
+
+    #[test]
+    fn the_matrix_and_the_verdicts_print_one_bootstrap_per_pair() {
+        let r = runs();
+        let md = improvement_md(&r, Score::REWARD);
+        let cell = |row: &str, col: usize| -> String {
+            let line = md.lines().find(|l| l.starts_with(&format!("| {row} |"))).unwrap();
+            line.split(" | ").nth(col).unwrap().trim_end_matches(" |").to_string()
+        };
+        // Column 1 curriculum, 2 anti, 3 baseline. Baseline against curriculum: 5 / 16, the
+        // mirror of curriculum's 11 / 16, and its interval the mirror of curriculum's.
+        let cb = compare(&r, Score::REWARD, "curriculum", "baseline").unwrap();
+        let bc = compare(&r, Score::REWARD, "baseline", "curriculum").unwrap();
+        assert_eq!(bc, cb.flipped());
+        assert_eq!(bc.p, 5.0 / 16.0);
+        assert_eq!(cell("baseline", 1), format!("{:.2} [{:.2}, {:.2}]", bc.p, bc.ci.0, bc.ci.1));
+        assert_eq!(cell("curriculum", 3), format!("{:.2} [{:.2}, {:.2}]", cb.p, cb.ci.0, cb.ci.1));
     }
 }
