@@ -218,7 +218,8 @@ pub fn tables_md(runs: &[RunResult]) -> String {
 }
 
 /// The across-seed figures of the overall average reward: `performance_profile` (fraction of
-/// runs above each threshold, per schedule) and `seeds_strip` (one dot per run), PNG and SVG.
+/// runs above each threshold, per schedule; with a second panel zoomed to the runs above the
+/// lower fence when some lie below it) and `seeds_strip` (one dot per run), PNG and SVG.
 /// Controllers (runs without a training seed of their own) are left out.
 pub fn write_seed_figures(out: &Path, runs: &[RunResult]) -> Result<()> {
     let learned: Vec<RunResult> =
@@ -229,10 +230,11 @@ pub fn write_seed_figures(out: &Path, runs: &[RunResult]) -> Result<()> {
     }
     let scores: Vec<(String, Vec<f64>)> =
         groups.iter().map(|(k, rs)| (k.clone(), rs.iter().map(|r| r.metrics.overall.avg_reward).collect())).collect();
-    figures::write_chart(
-        &out.join("performance_profile"),
-        &figures::performance_profile_chart("overall avg. reward", &scores),
-    )?;
+    let metric = "overall avg. reward";
+    let profiles: Vec<Chart> = std::iter::once(figures::performance_profile_chart(metric, &scores))
+        .chain(figures::performance_profile_bulk_chart(metric, &scores))
+        .collect();
+    figures::write_panels(&out.join("performance_profile"), &profiles)?;
     let mut seeds: Vec<(String, Vec<(u64, f64)>)> = groups
         .iter()
         .map(|(k, rs)| (k.clone(), rs.iter().map(|r| (r.seed, r.metrics.overall.avg_reward)).collect()))

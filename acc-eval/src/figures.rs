@@ -8,7 +8,7 @@ use plotters::{coord::Shift, prelude::*};
 
 use acc_host::{files, profiles::LevelProfiles, rollout::Rollout, training_log};
 
-use crate::{Error, Result};
+use crate::{Error, Result, stats};
 
 const FONT: &str = "sans-serif";
 const SIZE: (u32, u32) = (1100, 420);
@@ -40,7 +40,7 @@ pub struct Series {
 }
 
 /// A line chart's content.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, Default)]
 pub struct Chart {
     /// Title.
     pub title: String,
@@ -56,6 +56,9 @@ pub struct Chart {
     pub vlines: Vec<f64>,
     /// The x range, when it is not the data's.
     pub x_range: Option<(f64, f64)>,
+    /// Category names printed at x = 1, 2, ... in place of numbers (a strip plot); the axis then
+    /// names the series, and the legend is left out.
+    pub x_names: Vec<String>,
 }
 
 fn plot_err(path: &Path, e: impl std::fmt::Display) -> Error {
@@ -82,11 +85,23 @@ fn draw<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, c: &Chart) -> std::re
         .y_label_area_size(60)
         .build_cartesian_2d(x0..x1, y0..y1)
         .map_err(|e| e.to_string())?;
+    // Category names sit at the integers; asking for labels four to a unit makes plotters place
+    // its ticks at steps of 0.2 or 0.5, which include every integer.
+    let name_at = |x: f64| {
+        let i = x.round();
+        if (x - i).abs() > 1e-6 || i < 1.0 {
+            String::new()
+        } else {
+            c.x_names.get(i as usize - 1).cloned().unwrap_or_default()
+        }
+    };
     chart
         .configure_mesh()
         .x_desc(&c.x_label)
         .y_desc(&c.y_label)
+        .x_labels(if c.x_names.is_empty() { 10 } else { 4 * (c.x_names.len() + 1) })
         .x_label_formatter(&|x| match x1 - x0 {
+            _ if !c.x_names.is_empty() => name_at(*x),
             span if span >= 50.0 => format!("{x:.0}"),
             span if span >= 1.0 => format!("{x:.1}"),
             _ => format!("{x:.3}"),
@@ -120,6 +135,9 @@ fn draw<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, c: &Chart) -> std::re
             .map_err(|e| e.to_string())?
             .label(s.label.clone())
             .legend(move |(x, y)| PathElement::new([(x, y), (x + 18, y)], color.stroke_width(2)));
+    }
+    if !c.x_names.is_empty() {
+        return Ok(());
     }
     chart
         .configure_series_labels()
@@ -183,7 +201,7 @@ pub fn rollout_charts(name: &str, r: &Rollout) -> [(&'static str, Chart); 4] {
         series: s,
         hlines: h,
         vlines: v.clone(),
-        x_range: None,
+        ..Chart::default()
     };
     [
         (
@@ -248,9 +266,8 @@ pub fn training_reward_chart(log: &Path, window: usize) -> Result<Chart> {
         x_label: "training step".into(),
         y_label: "mean step reward".into(),
         series: vec![Series { label: "rolling mean".into(), points: rolling[start..].to_vec(), dots: false }],
-        hlines: vec![],
         vlines: vec![33_333.0, 66_666.0],
-        x_range: None,
+        ..Chart::default()
     })
 }
 
@@ -268,9 +285,7 @@ pub fn profiles_chart(p: &LevelProfiles) -> Chart {
                 dots: false,
             })
             .collect(),
-        hlines: vec![],
-        vlines: vec![],
-        x_range: None,
+        ..Chart::default()
     }
 }
 
@@ -278,14 +293,47 @@ pub fn profiles_chart(p: &LevelProfiles) -> Chart {
 /// exceeds each threshold `τ`, over the range of the scores and a quarter of it more on the right
 /// (where every curve is 0, room for the legend). `groups` are `(schedule, scores)`.
 pub fn performance_profile_chart(metric: &str, groups: &[(String, Vec<f64>)]) -> Chart {
-    let all: Vec<f64> = groups.iter().flat_map(|g| g.1.iter().copied()).filter(|v| v.is_finite()).collect();
-    let (lo, hi) = all.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
+    let (lo, hi) = range(&finite(groups));
+    profile(format!("Performance profile: fraction of runs with {metric} > τ"), metric, groups, lo, hi)
+}
+
+/// The same profile from Tukey's lower fence of all scores ([`stats::lower_fence`]) up, so that
+/// the curves of the bulk of the runs can be told apart when a few outliers stretch the full
+/// range; `None` when no score lies below the fence.
+pub fn performance_profile_bulk_chart(metric: &str, groups: &[(String, Vec<f64>)]) -> Option<Chart> {
+    let all = finite(groups);
+    let (lo, hi) = range(&all);
+    let fence = stats::lower_fence(&all);
+    let below = all.iter().filter(|&&v| v < fence).count();
+    (below > 0).then(|| {
+        let kept = all.iter().copied().filter(|&v| v >= fence).fold(hi, f64::min);
+        let title = format!(
+            "Zoomed to the runs above the lower fence {fence:.3} (Q1 − 1.5 IQR of all {}); {below} lie below, down to {lo:.3}",
+            all.len()
+        );
+        profile(title, metric, groups, kept, hi)
+    })
+}
+
+/// The finite scores of every group.
+fn finite(groups: &[(String, Vec<f64>)]) -> Vec<f64> {
+    groups.iter().flat_map(|g| g.1.iter().copied()).filter(|v| v.is_finite()).collect()
+}
+
+/// The smallest and the largest value.
+fn range(values: &[f64]) -> (f64, f64) {
+    values.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)))
+}
+
+/// The profile of `groups` over thresholds from just below `lo` to a quarter of the span past
+/// `hi`.
+fn profile(title: String, metric: &str, groups: &[(String, Vec<f64>)], lo: f64, hi: f64) -> Chart {
     let pad = ((hi - lo) * 0.05).max(1e-3);
     // A quarter of the span more on the right, where every curve is 0: room for the legend.
     let (t0, t1) = (lo - pad, hi + pad + 0.25 * (hi - lo));
     let taus: Vec<f64> = (0..=200).map(|i| t0 + (t1 - t0) * i as f64 / 200.0).collect();
     Chart {
-        title: format!("Performance profile: fraction of runs with {metric} > τ"),
+        title,
         x_label: format!("threshold τ ({metric})"),
         y_label: "fraction of runs".into(),
         series: groups
@@ -299,22 +347,18 @@ pub fn performance_profile_chart(metric: &str, groups: &[(String, Vec<f64>)]) ->
                 dots: false,
             })
             .collect(),
-        hlines: vec![],
-        vlines: vec![],
         x_range: Some((taus[0], taus[taus.len() - 1])),
+        ..Chart::default()
     }
 }
 
-/// A strip plot: one dot per run, schedules side by side at x = 1, 2, ... (spread by seed within
-/// ±0.3 so equal scores stay visible; a single run at the centre), and an empty column on the
-/// right for the legend. `groups` are `(schedule, [(seed, score)])`.
+/// A strip plot: one dot per run, schedules side by side at x = 1, 2, ..., named on the axis
+/// (spread by seed within ±0.3 so equal scores stay visible; a single run at the centre).
+/// `groups` are `(schedule, [(seed, score)])`.
 pub fn strip_chart(metric: &str, groups: &[(String, Vec<(u64, f64)>)]) -> Chart {
     Chart {
         title: format!("{metric} of each run (one dot per seed)"),
-        x_label: format!(
-            "schedule: {}",
-            groups.iter().enumerate().map(|(i, g)| format!("{} = {}", i + 1, g.0)).collect::<Vec<_>>().join(", ")
-        ),
+        x_label: "schedule".into(),
         y_label: metric.into(),
         series: groups
             .iter()
@@ -331,10 +375,9 @@ pub fn strip_chart(metric: &str, groups: &[(String, Vec<(u64, f64)>)]) -> Chart 
                 }
             })
             .collect(),
-        hlines: vec![],
-        vlines: vec![],
-        // One empty column on the right for the legend.
-        x_range: Some((0.5, groups.len() as f64 + 1.5)),
+        x_range: Some((0.5, groups.len() as f64 + 0.5)),
+        x_names: groups.iter().map(|g| g.0.clone()).collect(),
+        ..Chart::default()
     }
 }
 
@@ -363,5 +406,21 @@ mod seed_figure_tests {
         };
         assert!(near(&s.series[0].points, &[(0.7, 1.0), (1.0, 2.0), (1.3, 3.0)]), "{:?}", s.series[0].points);
         assert!(near(&s.series[1].points, &[(2.0, 5.0)]), "{:?}", s.series[1].points);
+        assert_eq!(s.x_names, ["a", "b"]);
+        assert_eq!(s.x_range, Some((0.5, 2.5)));
+    }
+
+    #[test]
+    fn the_bulk_panel_starts_above_the_fence_and_counts_what_it_leaves_out() {
+        // All scores 1 2 3 4 10 and -20: sorted -20 1 2 3 4 10, Q1 = 1.25, Q3 = 3.75, fence
+        // 1.25 - 3.75 = -2.5; -20 lies below it.
+        let g = [("a".to_string(), vec![1.0, 2.0, 3.0, -20.0]), ("b".to_string(), vec![4.0, 10.0])];
+        let bulk = performance_profile_bulk_chart("r", &g).expect("one score lies below the fence");
+        assert!(bulk.title.contains("-2.500") && bulk.title.contains("1 lie below, down to -20.000"), "{}", bulk.title);
+        // The thresholds start just below the lowest kept score, 1.0: there a's fraction is 3/4.
+        let (t0, _) = bulk.x_range.unwrap();
+        assert!(t0 < 1.0 && t0 > 0.0, "{t0}");
+        assert_eq!(bulk.series[0].points[0].1, 0.75);
+        assert!(performance_profile_bulk_chart("r", &[("a".into(), vec![1.0, 2.0, 3.0])]).is_none());
     }
 }

@@ -38,6 +38,26 @@ pub fn median(values: &[f64]) -> f64 {
     }
 }
 
+/// The `q`-quantile (`0 ≤ q ≤ 1`) by linear interpolation between the sorted values (numpy's
+/// default, R's type 7; NaN for no values).
+pub fn quantile(values: &[f64], q: f64) -> f64 {
+    let mut v = values.to_vec();
+    v.sort_by(f64::total_cmp);
+    if v.is_empty() {
+        return f64::NAN;
+    }
+    let h = q.clamp(0.0, 1.0) * (v.len() - 1) as f64;
+    let (i, frac) = (h.floor() as usize, h - h.floor());
+    if i + 1 < v.len() { v[i] + frac * (v[i + 1] - v[i]) } else { v[i] }
+}
+
+/// Tukey's lower fence: the first quartile less 1.5 interquartile ranges. Scores below it are
+/// the outliers of a box plot.
+pub fn lower_fence(values: &[f64]) -> f64 {
+    let (q1, q3) = (quantile(values, 0.25), quantile(values, 0.75));
+    q1 - 1.5 * (q3 - q1)
+}
+
 /// The 2.5 % and 97.5 % points of sorted bootstrap statistics (nearest rank).
 fn interval(mut stats: Vec<f64>) -> (f64, f64) {
     stats.sort_by(f64::total_cmp);
@@ -203,6 +223,18 @@ mod tests {
         assert_eq!(holm(&[0.6, 0.7]), vec![1.0, 1.0]);
         assert_eq!(holm(&[0.02]), vec![0.02]);
         assert!(holm(&[]).is_empty());
+    }
+
+    #[test]
+    fn quantiles_and_the_fence_by_hand() {
+        let v = [4.0, 1.0, 3.0, 2.0, 10.0];
+        // Sorted 1 2 3 4 10: q = 0.25 at h = 1 (2.0), q = 0.75 at h = 3 (4.0), the median 3.0,
+        // q = 0.1 at h = 0.4 (1.4); the fence 2 - 1.5 * 2 = -1.
+        assert_eq!([quantile(&v, 0.25), quantile(&v, 0.5), quantile(&v, 0.75)], [2.0, 3.0, 4.0]);
+        assert!((quantile(&v, 0.1) - 1.4).abs() < 1e-12);
+        assert_eq!((quantile(&v, 0.0), quantile(&v, 1.0)), (1.0, 10.0));
+        assert_eq!(lower_fence(&v), -1.0);
+        assert!(quantile(&[], 0.5).is_nan());
     }
 
     #[test]

@@ -59,7 +59,9 @@ pub fn write_report(
         ("combined_jerk", "jerk"),
         (
             "performance_profile",
-            "performance profile: the fraction of each schedule's runs whose overall reward exceeds each threshold",
+            "performance profile: the fraction of each schedule's runs whose overall reward exceeds each threshold \
+             (when a few runs lie far below the rest, a second panel zooms to the runs above the lower fence, \
+             Q1 − 1.5 IQR)",
         ),
         ("seeds_strip", "overall reward of every run, one dot per seed"),
     ] {
