@@ -95,22 +95,24 @@ fn draw<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, c: &Chart) -> std::re
             c.x_names.get(i as usize - 1).cloned().unwrap_or_default()
         }
     };
-    chart
-        .configure_mesh()
-        .x_desc(&c.x_label)
+    let x_label = |x: &f64| match x1 - x0 {
+        _ if !c.x_names.is_empty() => name_at(*x),
+        span if span >= 50.0 => format!("{x:.0}"),
+        span if span >= 1.0 => format!("{x:.1}"),
+        _ => format!("{x:.3}"),
+    };
+    let mut mesh = chart.configure_mesh();
+    mesh.x_desc(&c.x_label)
         .y_desc(&c.y_label)
-        .x_labels(if c.x_names.is_empty() { 10 } else { 4 * (c.x_names.len() + 1) })
-        .x_label_formatter(&|x| match x1 - x0 {
-            _ if !c.x_names.is_empty() => name_at(*x),
-            span if span >= 50.0 => format!("{x:.0}"),
-            span if span >= 1.0 => format!("{x:.1}"),
-            _ => format!("{x:.3}"),
-        })
+        .x_label_formatter(&x_label)
         .label_style((FONT, 13))
         .axis_desc_style((FONT, 14))
-        .light_line_style(RGBColor(235, 235, 235))
-        .draw()
-        .map_err(|e| e.to_string())?;
+        .light_line_style(RGBColor(235, 235, 235));
+    // Other charts keep plotters' own label count.
+    if !c.x_names.is_empty() {
+        mesh.x_labels(4 * (c.x_names.len() + 1));
+    }
+    mesh.draw().map_err(|e| e.to_string())?;
     for &x in &c.vlines {
         chart
             .draw_series(LineSeries::new([(x, y0), (x, y1)], BLACK.mix(0.35).stroke_width(1)))
