@@ -318,14 +318,17 @@ pub fn answer(runs: &[RunResult], scores: &[Score]) -> Vec<String> {
         if !paper.is_empty() {
             out.push(format!("The paper's ordering on the {}: {}.", score.describe(), paper.join("; ")));
         }
-        let found: Vec<String> = all
+        // Each verdict with its Holm-adjusted p over all the pairs compared.
+        let adjusted = holm(&all.iter().map(|p| p.p_value).collect::<Vec<_>>());
+        let (found, called): (Vec<String>, Vec<f64>) = all
             .iter()
-            .filter_map(|p| match p.verdict() {
-                Verdict::Better => Some(format!("{} beats {}: {}", p.x, p.y, p.describe())),
-                Verdict::Worse => Some(format!("{} beats {}: {}", p.y, p.x, p.flipped().describe())),
+            .zip(&adjusted)
+            .filter_map(|(p, &a)| match p.verdict() {
+                Verdict::Better => Some((format!("{} beats {}: {}", p.x, p.y, p.describe()), a)),
+                Verdict::Worse => Some((format!("{} beats {}: {}", p.y, p.x, p.flipped().describe()), a)),
                 Verdict::NoDifference => None,
             })
-            .collect();
+            .unzip();
         let none = all.len() - found.len();
         // Each written the way round that its interval points.
         let unconfirmed: Vec<String> = all
@@ -354,13 +357,6 @@ pub fn answer(runs: &[RunResult], scores: &[Score]) -> Vec<String> {
                 n => format!("; the other {n} show no detectable difference"),
             };
             // How many verdicts survive Holm's correction for the pairs compared.
-            let adjusted = holm(&all.iter().map(|p| p.p_value).collect::<Vec<_>>());
-            let called: Vec<f64> = all
-                .iter()
-                .zip(&adjusted)
-                .filter(|(p, _)| p.verdict() != Verdict::NoDifference)
-                .map(|(_, &a)| a)
-                .collect();
             let kept = called.iter().filter(|&&a| a < ALPHA).count();
             let smallest = called.iter().copied().fold(1.0, f64::min);
             let holm_text = match kept {
