@@ -68,9 +68,8 @@ fn plot_err(path: &Path, e: impl std::fmt::Display) -> Error {
 fn bounds(c: &Chart) -> ((f64, f64), (f64, f64)) {
     let xs = c.series.iter().flat_map(|s| s.points.iter().map(|p| p.0));
     let ys = c.series.iter().flat_map(|s| s.points.iter().map(|p| p.1)).chain(c.hlines.iter().map(|h| h.0));
-    let (x0, x1) = xs.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| (a.min(x), b.max(x)));
-    let (y0, y1) =
-        ys.filter(|y| y.is_finite()).fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), y| (a.min(y), b.max(y)));
+    let (x0, x1) = range(xs);
+    let (y0, y1) = range(ys.filter(|y| y.is_finite()));
     let pad = ((y1 - y0) * 0.05).max(1e-3);
     (c.x_range.unwrap_or((x0.min(x1), x1.max(x0 + 1.0))), (y0 - pad, y1 + pad))
 }
@@ -295,7 +294,7 @@ pub fn profiles_chart(p: &LevelProfiles) -> Chart {
 /// exceeds each threshold `τ`, over the range of the scores and a quarter of it more on the right
 /// (where every curve is 0, room for the legend). `groups` are `(schedule, scores)`.
 pub fn performance_profile_chart(metric: &str, groups: &[(String, Vec<f64>)]) -> Chart {
-    let (lo, hi) = range(&finite(groups));
+    let (lo, hi) = range(finite(groups));
     profile(format!("Performance profile: fraction of runs with {metric} > τ"), metric, groups, lo, hi)
 }
 
@@ -304,7 +303,7 @@ pub fn performance_profile_chart(metric: &str, groups: &[(String, Vec<f64>)]) ->
 /// range; `None` when no score lies below the fence.
 pub fn performance_profile_bulk_chart(metric: &str, groups: &[(String, Vec<f64>)]) -> Option<Chart> {
     let all = finite(groups);
-    let (lo, hi) = range(&all);
+    let (lo, hi) = range(all.iter().copied());
     let fence = stats::lower_fence(&all);
     let below = all.iter().filter(|&&v| v < fence).count();
     (below > 0).then(|| {
@@ -322,9 +321,9 @@ fn finite(groups: &[(String, Vec<f64>)]) -> Vec<f64> {
     groups.iter().flat_map(|g| g.1.iter().copied()).filter(|v| v.is_finite()).collect()
 }
 
-/// The smallest and the largest value.
-fn range(values: &[f64]) -> (f64, f64) {
-    values.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)))
+/// The smallest and the largest value (∞ and −∞ for none).
+fn range(values: impl IntoIterator<Item = f64>) -> (f64, f64) {
+    values.into_iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)))
 }
 
 /// The profile of `groups` over thresholds from just below `lo` to a quarter of the span past
