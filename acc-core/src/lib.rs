@@ -18,7 +18,8 @@
 //! * [`closed_loop`] and [`trace`]: that step in closed loop with the plant, and the trace hash
 //!   that host and target must agree on;
 //! * [`classical`]: the IDM and constant-time-headway baselines;
-//! * [`model`]: the versioned, CRC-checked, postcard-encoded model file.
+//! * [`model`]: the versioned, CRC-checked, postcard-encoded model file;
+//! * [`shapes`]: the actor shapes the project builds, listed once.
 //!
 //! Section names in the docs ("Dynamics", "Reward", ...) are those of docs/SEMANTICS.md.
 //!
@@ -70,6 +71,7 @@ pub mod profile;
 pub mod quant;
 pub mod random;
 pub mod reward;
+pub mod shapes;
 pub mod trace;
 
 pub use error::{CsvErrorKind, Error};

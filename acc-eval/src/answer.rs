@@ -12,7 +12,7 @@
 use std::fmt::Write as _;
 
 use acc_core::metrics::Segment;
-use acc_host::rows::{self, Best, ROWS, Row};
+use acc_host::rows::{self, Best, Row};
 
 use crate::{
     compare::{RunResult, group},
@@ -31,24 +31,21 @@ pub const ALPHA: f64 = 0.05;
 /// averaged over the held-out profile seeds.
 #[derive(Debug, Clone, Copy)]
 pub struct Score {
-    /// The metric's row label ([`acc_host::rows::ROWS`]).
-    pub metric: &'static str,
+    /// The metric's table row (one of [`acc_host::rows::ROWS`]).
+    pub metric: &'static Row,
     /// The held-out profiles' mean (`true`) or the training profiles' score.
     pub held_out: bool,
 }
 
 impl Score {
     /// The overall average reward on the training profiles.
-    pub const REWARD: Score = Score { metric: "Avg. Reward", held_out: false };
+    pub const REWARD: Score = Score { metric: &rows::AVG_REWARD, held_out: false };
     /// The overall average reward on the held-out profiles.
-    pub const HELD_OUT_REWARD: Score = Score { metric: "Avg. Reward", held_out: true };
+    pub const HELD_OUT_REWARD: Score = Score { metric: &rows::AVG_REWARD, held_out: true };
 
     /// The table row of the metric.
-    ///
-    /// # Panics
-    /// If `metric` is not a row label (a programmer error).
     pub fn row(&self) -> &'static Row {
-        ROWS.iter().find(|r| r.label == self.metric).expect("a Score names a table row")
+        self.metric
     }
 
     /// The run's score, when it has one (held-out scores need the held-out evaluations).
@@ -63,7 +60,7 @@ impl Score {
     /// "overall average reward, held-out profiles".
     pub fn describe(&self) -> String {
         let set = if self.held_out { "held-out profiles" } else { "training profiles" };
-        format!("overall {}, {set}", self.metric.to_lowercase().replace("avg.", "average"))
+        format!("overall {}, {set}", self.metric.label.to_lowercase().replace("avg.", "average"))
     }
 
     /// The run's score turned so that larger is better (MAE and the like negated).
@@ -238,7 +235,7 @@ type Statistic = fn(&[f64]) -> f64;
 const STATISTICS: [(&str, Statistic); 3] = [("mean", mean), ("median", median), ("IQM", iqm)];
 
 /// The headline metrics of the aggregate table.
-const AGGREGATE_METRICS: [&str; 4] = ["Avg. Reward", "Safe Zone %", "MAE", "Min Time Gap"];
+const AGGREGATE_METRICS: [&Row; 4] = [&rows::AVG_REWARD, &rows::SAFE_ZONE, &rows::MAE, &rows::MIN_TIME_GAP];
 
 /// Per schedule, the mean, median and IQM of each headline metric (overall test sequence) with
 /// their 95 % bootstrap intervals over seeds: one table on the training profiles and, when the
@@ -281,7 +278,7 @@ pub fn aggregates_md(runs: &[RunResult]) -> String {
                         }
                     })
                     .collect();
-                let _ = writeln!(s, "| {metric} · {name} | {} |", cells.join(" | "));
+                let _ = writeln!(s, "| {} · {name} | {} |", metric.label, cells.join(" | "));
             }
         }
         s.push('\n');
@@ -291,7 +288,10 @@ pub fn aggregates_md(runs: &[RunResult]) -> String {
 
 /// The paper's claim, pair by pair: curriculum ≥ anti ≥ baseline (each pair in the column order
 /// of [`group`]).
-const PAPER_ORDER: [(&str, &str); 3] = [("curriculum", "anti"), ("anti", "baseline"), ("curriculum", "baseline")];
+const PAPER_ORDER: [(&str, &str); 3] = {
+    use acc_host::schedule_names::{ANTI, BASELINE, CURRICULUM};
+    [(CURRICULUM, ANTI), (ANTI, BASELINE), (CURRICULUM, BASELINE)]
+};
 
 /// Plain statements, two per score: the paper's three pairs with their verdicts, then every pair
 /// that differs detectably ([`Verdict`]) and how many do not.
@@ -383,8 +383,8 @@ pub fn answer(runs: &[RunResult], scores: &[Score]) -> Vec<String> {
 pub const VERDICT_SCORES: [Score; 4] = [
     Score::REWARD,
     Score::HELD_OUT_REWARD,
-    Score { metric: "Safe Zone %", held_out: false },
-    Score { metric: "Safe Zone %", held_out: true },
+    Score { metric: &rows::SAFE_ZONE, held_out: false },
+    Score { metric: &rows::SAFE_ZONE, held_out: true },
 ];
 
 /// The whole comparison as a Markdown section, "What the runs say": the verdicts on
@@ -485,7 +485,7 @@ mod tests {
     #[test]
     fn smaller_is_better_metrics_are_turned() {
         // MAE: curriculum's is lower (better) than anti's throughout.
-        let p = compare(&runs(), Score { metric: "MAE", held_out: false }, "curriculum", "anti").unwrap();
+        let p = compare(&runs(), Score { metric: &rows::MAE, held_out: false }, "curriculum", "anti").unwrap();
         assert_eq!((p.p, p.verdict()), (1.0, Verdict::Better));
     }
 

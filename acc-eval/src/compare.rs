@@ -9,7 +9,7 @@ use std::{collections::BTreeMap, fmt::Write as _, path::Path};
 use acc_core::metrics::Segment;
 use acc_host::{
     eval_files::{self, EvalMetrics},
-    rows::{self, ROWS},
+    rows::{self, ROWS, Row},
     run_dir::{self, RunDir},
 };
 
@@ -96,7 +96,7 @@ pub fn group(runs: &[RunResult]) -> Vec<(String, Vec<&RunResult>)> {
 }
 
 /// The rows of the held-out table: the headline metrics.
-const HELD_OUT_ROWS: [&str; 4] = ["Avg. Reward", "MAE", "Safe Zone %", "Collisions"];
+const HELD_OUT_ROWS: [&Row; 4] = [&rows::AVG_REWARD, &rows::MAE, &rows::SAFE_ZONE, &rows::COLLISIONS];
 
 /// The section "Held-out profiles", heading included: training-profile vs held-out scores
 /// (overall test sequence) per schedule, the mean over seeds of each, and the generalisation gap
@@ -117,8 +117,7 @@ pub fn held_out_md(runs: &[RunResult]) -> Option<String> {
     );
     let _ = writeln!(s, "| metric | {} |", groups.iter().map(|(k, _)| k.as_str()).collect::<Vec<_>>().join(" | "));
     let _ = writeln!(s, "|---|{}", "---|".repeat(groups.len()));
-    for label in HELD_OUT_ROWS {
-        let row = ROWS.iter().find(|r| r.label == label).expect("the held-out rows are table rows");
+    for row in HELD_OUT_ROWS {
         let cells: Vec<String> = groups
             .iter()
             .map(|(_, rs)| {
@@ -234,18 +233,18 @@ pub fn write_seed_figures(out: &Path, runs: &[RunResult]) -> Result<()> {
     let profiles: Vec<Chart> = std::iter::once(figures::performance_profile_chart(metric, &scores))
         .chain(figures::performance_profile_bulk_chart(metric, &scores))
         .collect();
-    figures::write_panels(&out.join("performance_profile"), &profiles)?;
+    figures::write_panels(&out.join(figures::names::PERFORMANCE_PROFILE), &profiles)?;
     let mut seeds: Vec<(String, Vec<(u64, f64)>)> = groups
         .iter()
         .map(|(k, rs)| (k.clone(), rs.iter().map(|r| (r.seed, r.metrics.overall.avg_reward)).collect()))
         .collect();
     seeds.iter_mut().for_each(|(_, v)| v.sort_by_key(|p| p.0));
-    figures::write_chart(&out.join("seeds_strip"), &figures::strip_chart("overall avg. reward", &seeds))?;
+    figures::write_chart(&out.join(figures::names::SEEDS_STRIP), &figures::strip_chart("overall avg. reward", &seeds))?;
     Ok(())
 }
 
 /// Combined figures, one panel per schedule (its first seed), as the paper's combined plots:
-/// `combined_distance`, `combined_speed`, `combined_speed_difference`, `combined_jerk`.
+/// [`figures::names::COMBINED`].
 pub fn write_combined_figures(out: &Path, runs: &[RunResult]) -> Result<()> {
     let mut panels: Vec<[(&'static str, Chart); 4]> = Vec::new();
     for (schedule, rs) in group(runs) {
@@ -261,10 +260,9 @@ pub fn write_combined_figures(out: &Path, runs: &[RunResult]) -> Result<()> {
     if panels.is_empty() {
         return Ok(());
     }
-    for k in 0..4 {
-        let stem = panels[0][k].0;
+    for (k, name) in figures::names::COMBINED.into_iter().enumerate() {
         let charts: Vec<_> = panels.iter().map(|p| p[k].1.clone()).collect();
-        figures::write_panels(&out.join(format!("combined_{stem}")), &charts)?;
+        figures::write_panels(&out.join(name), &charts)?;
     }
     Ok(())
 }

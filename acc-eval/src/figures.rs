@@ -192,7 +192,23 @@ fn series(label: &str, r: &Rollout, f: impl Fn(&acc_core::dynamics::StepRecord) 
     }
 }
 
-/// The per-rollout charts: distance, speeds, speed difference, jerk.
+/// The file stems of the figures this crate writes, listed once: the writers and the reports
+/// that link them name these constants, so a renamed figure cannot leave a dangling link.
+pub mod names {
+    /// The three lead profiles.
+    pub const PROFILES: &str = "profiles";
+    /// The performance profile across seeds (and its zoomed panel).
+    pub const PERFORMANCE_PROFILE: &str = "performance_profile";
+    /// One dot per run and seed.
+    pub const SEEDS_STRIP: &str = "seeds_strip";
+    /// The per-rollout figures, in the order of [`super::rollout_charts`].
+    pub const ROLLOUT: [&str; 4] = ["distance", "speed", "speed_difference", "jerk"];
+    /// The combined figures (one panel per schedule) of [`ROLLOUT`], in its order.
+    pub const COMBINED: [&str; 4] =
+        ["combined_distance", "combined_speed", "combined_speed_difference", "combined_jerk"];
+}
+
+/// The per-rollout charts: distance, speeds, speed difference, jerk (stems [`names::ROLLOUT`]).
 pub fn rollout_charts(name: &str, r: &Rollout) -> [(&'static str, Chart); 4] {
     let v = boundaries(r);
     let mk = |title: &str, y: &str, s: Vec<Series>, h: Vec<(f64, String)>| Chart {
@@ -204,9 +220,10 @@ pub fn rollout_charts(name: &str, r: &Rollout) -> [(&'static str, Chart); 4] {
         vlines: v.clone(),
         ..Chart::default()
     };
+    let [distance, speed, speed_difference, jerk] = names::ROLLOUT;
     [
         (
-            "distance",
+            distance,
             mk(
                 "Following distance",
                 "gap d (m)",
@@ -214,9 +231,9 @@ pub fn rollout_charts(name: &str, r: &Rollout) -> [(&'static str, Chart); 4] {
                 vec![(5.0, "safe zone 5–30 m".into()), (30.0, String::new())],
             ),
         ),
-        ("speed", mk("Speed", "speed (m/s)", vec![series("lead", r, |x| x.v_lead), series("ego", r, |x| x.v)], vec![])),
+        (speed, mk("Speed", "speed (m/s)", vec![series("lead", r, |x| x.v_lead), series("ego", r, |x| x.v)], vec![])),
         (
-            "speed_difference",
+            speed_difference,
             mk(
                 "Speed difference",
                 "v_ego − v_lead (m/s)",
@@ -224,7 +241,7 @@ pub fn rollout_charts(name: &str, r: &Rollout) -> [(&'static str, Chart); 4] {
                 vec![(0.0, "zero".into())],
             ),
         ),
-        ("jerk", mk("Jerk", "jerk (m/s³)", vec![series("jerk", r, |x| x.jerk)], vec![])),
+        (jerk, mk("Jerk", "jerk (m/s³)", vec![series("jerk", r, |x| x.jerk)], vec![])),
     ]
 }
 

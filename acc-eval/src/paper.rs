@@ -2,23 +2,24 @@
 //! side-by-side reports. Its "Max Jerk" row is the largest |jerk|; its "Mean Jerk" is signed.
 
 use acc_core::metrics::Segment;
+use acc_host::rows::{self, Row};
 
-/// Row labels, in the order of the values below (the first eleven rows of [`acc_host::rows::ROWS`]).
-pub const LABELS: [&str; 11] = [
-    "Avg. Reward",
-    "MAE",
-    "RMSE",
-    "R2 Score",
-    "Mean Distance",
-    "Safe Zone %",
-    "Min Distance",
-    "Max Distance",
-    "Mean Jerk",
-    "Max Jerk",
-    "Jerk Variance",
+/// The paper's rows, in the order of the values below (the first eleven of [`acc_host::rows::ROWS`]).
+pub const ROWS: [&Row; 11] = [
+    &rows::AVG_REWARD,
+    &rows::MAE,
+    &rows::RMSE,
+    &rows::R2,
+    &rows::MEAN_DISTANCE,
+    &rows::SAFE_ZONE,
+    &rows::MIN_DISTANCE,
+    &rows::MAX_DISTANCE,
+    &rows::MEAN_JERK,
+    &rows::MAX_JERK,
+    &rows::JERK_VARIANCE,
 ];
 
-/// `[curriculum, anti, baseline]` per row of [`LABELS`], for one segment.
+/// `[curriculum, anti, baseline]` per row of [`ROWS`], for one segment.
 pub fn table(seg: Segment) -> [[f64; 3]; 11] {
     match seg {
         Segment::Easy => [
@@ -78,5 +79,5 @@ pub fn table(seg: Segment) -> [[f64; 3]; 11] {
 
 /// The column of a schedule name in [`table`], if the paper has it.
 pub fn column(schedule: &str) -> Option<usize> {
-    ["curriculum", "anti", "baseline"].iter().position(|s| *s == schedule)
+    acc_host::schedule_names::PAPER.iter().position(|s| *s == schedule)
 }

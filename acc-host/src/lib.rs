@@ -21,6 +21,7 @@ pub mod profiles;
 pub mod rollout;
 pub mod rows;
 pub mod run_dir;
+pub mod schedule_names;
 pub mod training_log;
 
 use std::path::PathBuf;

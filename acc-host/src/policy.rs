@@ -1,7 +1,8 @@
 //! Float policies of any shape this build supports, read from model files.
 //!
 //! acc-core's [`Mlp`] has its widths in its type, as firmware wants. The host reads files whose
-//! widths it learns at run time, so it dispatches over the list of shapes compiled in here.
+//! widths it learns at run time, so it dispatches over acc-core's one list of shapes
+//! ([`acc_core::for_supported_shapes!`]).
 
 use std::path::Path;
 
@@ -20,11 +21,8 @@ macro_rules! host_policy {
             )*
         }
 
-        /// The hidden widths `(H1, H2)` this build can load.
-        pub const SUPPORTED: &[(usize, usize)] = &[$(($h1, $h2)),*];
-
         impl HostPolicy {
-            /// Decodes an f32 model file whose shape is one of [`SUPPORTED`].
+            /// Decodes an f32 model file whose shape is one of [`acc_core::shapes::SUPPORTED`].
             pub fn decode(path: &Path, bytes: &[u8]) -> Result<Self> {
                 let header = model::read_header(bytes).map_err(|error| Error::Model { path: path.to_path_buf(), error })?;
                 header.expect(model::NumberFormat::F32, header.shape).map_err(|error| Error::Model { path: path.to_path_buf(), error })?;
@@ -56,27 +54,13 @@ macro_rules! host_policy {
     };
 }
 
-/// Calls `$m! { H256 => (256, 256), … }` with the hidden widths every host binary supports, so
-/// the float and the quantised dispatch enums list the same shapes.
-#[macro_export]
-macro_rules! for_supported_shapes {
-    ($m:ident) => {
-        $m! {
-            H256 => (256, 256),
-            H128 => (128, 128),
-            H64 => (64, 64),
-            H32 => (32, 32),
-            H16 => (16, 16),
-            H8 => (8, 8),
-        }
-    };
-}
+acc_core::for_supported_shapes!(host_policy);
 
-for_supported_shapes!(host_policy);
+pub use acc_core::shapes::SUPPORTED;
 
 /// The supported shapes as text, for error messages.
 pub fn supported_list() -> String {
-    SUPPORTED.iter().map(|(a, b)| format!("3→{a}→{b}→1")).collect::<Vec<_>>().join(", ")
+    acc_core::shapes::SupportedList.to_string()
 }
 
 impl HostPolicy {

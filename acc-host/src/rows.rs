@@ -35,22 +35,58 @@ pub enum Best {
     None,
 }
 
+/// Each row by name: a table that picks rows names them here, so a renamed row fails to
+/// compile instead of dropping out of a table at run time.
+/// The `Avg. Reward` row.
+pub const AVG_REWARD: Row = Row { label: "Avg. Reward", unit: "", get: |m| Some(m.avg_reward), best: Best::Max };
+/// The `MAE` row.
+pub const MAE: Row = Row { label: "MAE", unit: " m/s", get: |m| Some(m.mae), best: Best::Min };
+/// The `RMSE` row.
+pub const RMSE: Row = Row { label: "RMSE", unit: " m/s", get: |m| Some(m.rmse), best: Best::Min };
+/// The `R2 Score` row.
+pub const R2: Row = Row { label: "R2 Score", unit: "", get: |m| m.r2, best: Best::Max };
+/// The `Mean Distance` row.
+pub const MEAN_DISTANCE: Row =
+    Row { label: "Mean Distance", unit: " m", get: |m| Some(m.mean_distance), best: Best::None };
+/// The `Safe Zone %` row.
+pub const SAFE_ZONE: Row = Row { label: "Safe Zone %", unit: "%", get: |m| Some(m.safe_zone_pct), best: Best::Max };
+/// The `Min Distance` row.
+pub const MIN_DISTANCE: Row =
+    Row { label: "Min Distance", unit: " m", get: |m| Some(m.min_distance), best: Best::None };
+/// The `Max Distance` row.
+pub const MAX_DISTANCE: Row =
+    Row { label: "Max Distance", unit: " m", get: |m| Some(m.max_distance), best: Best::None };
+/// The `Mean Jerk` row.
+pub const MEAN_JERK: Row = Row { label: "Mean Jerk", unit: " m/s³", get: |m| Some(m.mean_jerk), best: Best::MinAbs };
+/// The `Max Jerk` row.
+pub const MAX_JERK: Row = Row { label: "Max Jerk", unit: " m/s³", get: |m| Some(m.max_abs_jerk), best: Best::Min };
+/// The `Jerk Variance` row.
+pub const JERK_VARIANCE: Row =
+    Row { label: "Jerk Variance", unit: " m²/s⁶", get: |m| Some(m.jerk_var), best: Best::Min };
+/// The `Mean Abs. Jerk` row.
+pub const MEAN_ABS_JERK: Row =
+    Row { label: "Mean Abs. Jerk", unit: " m/s³", get: |m| Some(m.mean_abs_jerk), best: Best::Min };
+/// The `Collisions` row.
+pub const COLLISIONS: Row = Row { label: "Collisions", unit: "", get: |m| Some(m.collisions as f64), best: Best::Min };
+/// The `Min Time Gap` row.
+pub const MIN_TIME_GAP: Row = Row { label: "Min Time Gap", unit: " s", get: |m| m.min_time_gap, best: Best::Max };
+
 /// The rows of the paper's Tables I–IV, then this project's extra rows.
 pub const ROWS: &[Row] = &[
-    Row { label: "Avg. Reward", unit: "", get: |m| Some(m.avg_reward), best: Best::Max },
-    Row { label: "MAE", unit: " m/s", get: |m| Some(m.mae), best: Best::Min },
-    Row { label: "RMSE", unit: " m/s", get: |m| Some(m.rmse), best: Best::Min },
-    Row { label: "R2 Score", unit: "", get: |m| m.r2, best: Best::Max },
-    Row { label: "Mean Distance", unit: " m", get: |m| Some(m.mean_distance), best: Best::None },
-    Row { label: "Safe Zone %", unit: "%", get: |m| Some(m.safe_zone_pct), best: Best::Max },
-    Row { label: "Min Distance", unit: " m", get: |m| Some(m.min_distance), best: Best::None },
-    Row { label: "Max Distance", unit: " m", get: |m| Some(m.max_distance), best: Best::None },
-    Row { label: "Mean Jerk", unit: " m/s³", get: |m| Some(m.mean_jerk), best: Best::MinAbs },
-    Row { label: "Max Jerk", unit: " m/s³", get: |m| Some(m.max_abs_jerk), best: Best::Min },
-    Row { label: "Jerk Variance", unit: " m²/s⁶", get: |m| Some(m.jerk_var), best: Best::Min },
-    Row { label: "Mean Abs. Jerk", unit: " m/s³", get: |m| Some(m.mean_abs_jerk), best: Best::Min },
-    Row { label: "Collisions", unit: "", get: |m| Some(m.collisions as f64), best: Best::Min },
-    Row { label: "Min Time Gap", unit: " s", get: |m| m.min_time_gap, best: Best::Max },
+    AVG_REWARD,
+    MAE,
+    RMSE,
+    R2,
+    MEAN_DISTANCE,
+    SAFE_ZONE,
+    MIN_DISTANCE,
+    MAX_DISTANCE,
+    MEAN_JERK,
+    MAX_JERK,
+    JERK_VARIANCE,
+    MEAN_ABS_JERK,
+    COLLISIONS,
+    MIN_TIME_GAP,
 ];
 
 /// The paper's table title of a segment.
@@ -70,8 +106,8 @@ pub fn format_value(row: &Row, v: Option<f64>) -> String {
     match v {
         None => "n/a".into(),
         // `+ 0.0` turns −0 (a zero gap) into 0.
-        Some(v) if row.label == "Collisions" && v.fract() == 0.0 => format!("{:.0}", v + 0.0),
-        Some(v) if row.label == "Collisions" => format!("{v:.2}"),
+        Some(v) if row.label == COLLISIONS.label && v.fract() == 0.0 => format!("{:.0}", v + 0.0),
+        Some(v) if row.label == COLLISIONS.label => format!("{v:.2}"),
         Some(v) if row.unit == "%" => format!("{v:.2}%"),
         Some(v) => format!("{v:.3}{}", row.unit),
     }

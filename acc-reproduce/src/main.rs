@@ -2,13 +2,13 @@
 
 use std::{path::PathBuf, process::ExitCode, time::Instant};
 
-use acc_host::{files, policy, profiles::LevelProfiles};
+use acc_host::{files, profiles::LevelProfiles};
 use acc_reproduce::{
     evaluate, plan,
     plan::{Plan, TRAIN_CHILD},
     report,
 };
-use anyhow::{Context, Result, bail};
+use anyhow::{Context, Result};
 use burn::tensor::Device;
 use clap::Parser;
 
@@ -50,18 +50,9 @@ struct Cli {
 
 /// Reads the extra training arguments as a training run will, before anything is trained: a
 /// bad flag, a bad value, or an actor that evaluation cannot load (hours of training lost at the
-/// first evaluation) is reported now.
+/// first evaluation) is reported now (`acc-train`'s own validation says all three).
 fn check_train_args(train_args: &[String]) -> Result<()> {
-    let sac = acc_train::cli::resolve_train_args(train_args).context("the arguments after --")?.sac;
-    let actor = (sac.actor_hidden1, sac.actor_hidden2);
-    if !policy::SUPPORTED.contains(&actor) {
-        bail!(
-            "an actor 3→{}→{}→1 would train but could not be evaluated (supported: {})",
-            actor.0,
-            actor.1,
-            policy::supported_list()
-        );
-    }
+    acc_train::cli::resolve_train_args(train_args).context("the arguments after --")?;
     Ok(())
 }
 

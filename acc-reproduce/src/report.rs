@@ -7,13 +7,10 @@ use acc_core::metrics::Segment;
 use acc_eval::{
     answer,
     compare::{self, RunResult},
-    figures, paper, stats,
+    figures::{self, names},
+    paper, stats,
 };
-use acc_host::{
-    files,
-    profiles::LevelProfiles,
-    rows::{self, ROWS},
-};
+use acc_host::{files, profiles::LevelProfiles, rows, schedule_names};
 use firmware_sim::check::Tolerances;
 
 use crate::{Result, evaluate::FixedResult, plan::Plan};
@@ -49,21 +46,21 @@ pub fn write_report(
 
     compare::write_combined_figures(&plan.out, &all)?;
     compare::write_seed_figures(&plan.out, runs)?;
-    figures::write_chart(&plan.out.join("profiles"), &figures::profiles_chart(profiles))?;
+    figures::write_chart(&plan.out.join(figures::names::PROFILES), &figures::profiles_chart(profiles))?;
     let _ = writeln!(s, "## Figures\n");
     for (f, what) in [
-        ("profiles", "the three lead profiles"),
-        ("combined_distance", "following distance, one panel per schedule (first seed), safe zone 5–30 m"),
-        ("combined_speed", "ego and lead speed"),
-        ("combined_speed_difference", "speed difference"),
-        ("combined_jerk", "jerk"),
+        (names::PROFILES, "the three lead profiles"),
+        (names::COMBINED[0], "following distance, one panel per schedule (first seed), safe zone 5–30 m"),
+        (names::COMBINED[1], "ego and lead speed"),
+        (names::COMBINED[2], "speed difference"),
+        (names::COMBINED[3], "jerk"),
         (
-            "performance_profile",
+            names::PERFORMANCE_PROFILE,
             "performance profile: the fraction of each schedule's runs whose overall reward exceeds each threshold \
              (when a few runs lie far below the rest, a second panel zooms to the runs above the lower fence, \
              Q1 − 1.5 IQR)",
         ),
-        ("seeds_strip", "overall reward of every run, one dot per seed"),
+        (names::SEEDS_STRIP, "overall reward of every run, one dot per seed"),
     ] {
         let _ = writeln!(s, "![{what}]({f}.png)\n");
     }
@@ -76,11 +73,10 @@ pub fn write_report(
             rows::table_title(seg)
         );
         let p = paper::table(seg);
-        for (ri, label) in paper::LABELS.iter().enumerate() {
-            let row = ROWS.iter().find(|r| r.label == *label).expect("paper rows are ours");
+        for (ri, &row) in paper::ROWS.iter().enumerate() {
             let cells: Vec<String> = (0..3)
                 .map(|col| {
-                    let name = ["curriculum", "anti", "baseline"][col];
+                    let name = schedule_names::PAPER[col];
                     let vals: Vec<f64> = runs
                         .iter()
                         .filter(|r| r.schedule == name)
@@ -90,7 +86,7 @@ pub fn write_report(
                     format!("{} / {}", rows::format_value(row, ours), rows::format_value(row, Some(p[ri][col])))
                 })
                 .collect();
-            let _ = writeln!(s, "| {label} | {} |", cells.join(" | "));
+            let _ = writeln!(s, "| {} | {} |", row.label, cells.join(" | "));
         }
         s.push('\n');
     }

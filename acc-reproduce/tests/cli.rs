@@ -84,7 +84,10 @@ fn reproduce_rejects_bad_training_arguments_before_training() {
         args.extend_from_slice(extra);
         run(ACC_REPRODUCE, &args)
     };
-    assert_bad(&reproduce(&["--actor-hidden", "100,100"]), "3→100→100→1 would train but could not be evaluated");
+    assert_bad(
+        &reproduce(&["--actor-hidden", "100,100"]),
+        "actor 3→100→100→1 cannot be evaluated or deployed (supported: 3→256→256→1",
+    );
     assert_bad(&reproduce(&["--tau", "7"]), "tau");
     assert_bad(&reproduce(&["--actor-hiden", "64,64"]), "--actor-hiden");
     assert!(!rep.exists(), "reproduce wrote {} before rejecting its arguments", rep.display());

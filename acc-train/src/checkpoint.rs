@@ -1,28 +1,28 @@
 //! Checkpoints: everything a run needs to continue as if it had never stopped.
 //!
-//! A checkpoint holds the networks, the target critics, `log α`, the three Adam states (burn's
-//! burnpack bytes), the replay buffer, the generators, the counters and the training log so far.
-//! It is taken at an episode boundary, so no environment state is needed.
+//! A checkpoint holds the engine-neutral [`SacState`] (the flat parameters of the networks and
+//! the target critics, `log α`, the three Adam states), the replay buffer, the generators, the
+//! counters and the training log so far. It is taken at an episode boundary, so no environment
+//! state is needed. Nothing in it belongs to an engine: a checkpoint of either resumes in the
+//! other.
 //!
-//! File: `checkpoints/ckpt-<step>.bin` = `"ACCK"`, a u32 version, postcard, CRC-32. Written to a
-//! temporary file, fsynced and renamed; the two newest are kept. On resume a damaged newest
-//! checkpoint is reported and the previous one is used.
+//! File: `checkpoints/ckpt-<step>.bin` = `"ACCK"`, a u32 version ([`VERSION`]), postcard,
+//! CRC-32. Written to a temporary file, fsynced and renamed; the two newest are kept. On resume a
+//! damaged newest checkpoint is reported and the previous one is used. Version 1 (burn's
+//! optimiser records in place of the flat Adam states) is refused with a message naming it.
 
 use std::path::{Path, PathBuf};
 
-use burn::{
-    module::{Module, ModuleMapper, ModuleVisitor, Param},
-    tensor::{Bytes, Tensor, TensorData},
-};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
 use acc_host::{run_dir::RunDir, training_log::LogRow};
 
-use crate::{Error, Result, replay::ReplayBuffer};
+use crate::{Error, Result, replay::ReplayBuffer, state::SacState};
 
 const MAGIC: &[u8; 4] = b"ACCK";
-const VERSION: u32 = 1;
+/// The format version this build writes and reads.
+pub const VERSION: u32 = 2;
 const CRC: crc::Crc<u32> = crc::Crc::<u32>::new(&crc::CRC_32_ISO_HDLC);
 /// How many checkpoints are kept.
 pub const KEEP: usize = 2;
@@ -39,20 +39,8 @@ pub struct Checkpoint {
     pub episode: u64,
     /// The run's resolved configuration (TOML).
     pub config_toml: String,
-    /// Actor parameters in visit order.
-    pub actor: Vec<Vec<f32>>,
-    /// Online critic parameters.
-    pub critic: Vec<Vec<f32>>,
-    /// Target critic parameters.
-    pub critic_target: Vec<Vec<f32>>,
-    /// `log α`.
-    pub ent: Vec<Vec<f32>>,
-    /// Adam state of the actor (burnpack).
-    pub actor_opt: Vec<u8>,
-    /// Adam state of the critics.
-    pub critic_opt: Vec<u8>,
-    /// Adam state of `log α`.
-    pub ent_opt: Vec<u8>,
+    /// Parameters and optimiser states.
+    pub sac: SacState,
     /// Episode-level draws (chunks, mixed levels).
     pub env_rng: ChaCha8Rng,
     /// Exploration noise.
@@ -63,67 +51,6 @@ pub struct Checkpoint {
     pub buffer: ReplayBuffer,
     /// The training log so far.
     pub log: Vec<LogRow>,
-}
-
-/// Every float parameter of a module, in visit order.
-pub fn params_of<M: Module>(m: &M) -> Vec<Vec<f32>> {
-    struct Collect(Vec<Vec<f32>>);
-    impl ModuleVisitor for Collect {
-        fn visit_float<const D: usize>(&mut self, p: &Param<Tensor<D>>) {
-            self.0.push(p.val().inner().into_data().convert::<f32>().try_to_vec::<f32>().expect("f32 data"));
-        }
-    }
-    let mut c = Collect(Vec::new());
-    m.visit(&mut c);
-    c.0
-}
-
-/// Replaces every float parameter of `m` (in visit order) with `values`, keeping ids, shapes
-/// and devices. Fails when the count or a size differs.
-pub fn load_params<M: Module>(m: M, values: &[Vec<f32>]) -> std::result::Result<M, String> {
-    struct Load<'a> {
-        values: std::slice::Iter<'a, Vec<f32>>,
-        error: Option<String>,
-    }
-    impl ModuleMapper for Load<'_> {
-        fn map_float<const D: usize>(&mut self, p: Param<Tensor<D>>) -> Param<Tensor<D>> {
-            let Some(v) = self.values.next() else {
-                self.error.get_or_insert_with(|| "fewer parameters than the network".into());
-                return p;
-            };
-            p.map(|t| {
-                let shape = t.shape();
-                if shape.num_elements() != v.len() {
-                    self.error.get_or_insert_with(|| {
-                        format!("parameter of {} values where {} expected", v.len(), shape.num_elements())
-                    });
-                    return t;
-                }
-                let device = t.device();
-                let fresh = Tensor::from_data(TensorData::new(v.clone(), shape), &device);
-                if t.is_require_grad() { fresh.require_grad() } else { fresh }
-            })
-        }
-    }
-    let mut l = Load { values: values.iter(), error: None };
-    let m = m.map(&mut l);
-    if l.values.next().is_some() {
-        l.error.get_or_insert_with(|| "more parameters than the network".into());
-    }
-    match l.error {
-        Some(e) => Err(e),
-        None => Ok(m),
-    }
-}
-
-/// burnpack bytes as a `Vec`.
-pub fn bytes_vec(b: Bytes) -> Vec<u8> {
-    b.to_vec()
-}
-
-/// A `Vec` as burnpack bytes.
-pub fn vec_bytes(v: Vec<u8>) -> Bytes {
-    Bytes::from_bytes_vec(v)
 }
 
 fn file_name(step: u64) -> String {
@@ -188,8 +115,9 @@ pub fn load(path: &Path) -> Result<Checkpoint> {
     if bytes.len() < 12 || &bytes[..4] != MAGIC {
         return Err(bad("not a checkpoint (too short or wrong magic)"));
     }
-    if bytes[4..8] != VERSION.to_le_bytes() {
-        return Err(bad("unknown checkpoint version"));
+    let version = u32::from_le_bytes([bytes[4], bytes[5], bytes[6], bytes[7]]);
+    if version != VERSION {
+        return Err(Error::CheckpointVersion { path: path.into(), version, expected: VERSION });
     }
     let (body, crc) = bytes.split_at(bytes.len() - 4);
     if CRC.checksum(body).to_le_bytes() != crc {
@@ -198,13 +126,44 @@ pub fn load(path: &Path) -> Result<Checkpoint> {
     postcard::from_bytes(&body[8..]).map_err(|e| bad(&format!("does not decode: {e}")))
 }
 
-/// The newest checkpoint that verifies; damaged newer ones are reported through `warn`.
+/// The newest checkpoint that verifies; damaged newer ones are reported through `warn`. A
+/// checkpoint of another format version is an error, not a damaged file: the run is not
+/// silently started over.
 pub fn load_latest(run: &Path, mut warn: impl FnMut(&str)) -> Result<Option<(PathBuf, Checkpoint)>> {
     for path in list(run) {
         match load(&path) {
             Ok(ck) => return Ok(Some((path, ck))),
+            Err(e @ Error::CheckpointVersion { .. }) => return Err(e),
             Err(e) => warn(&format!("{e}; falling back to the previous checkpoint")),
         }
     }
     Ok(None)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A file with the magic, `version` and a valid CRC over an arbitrary body.
+    fn file_of_version(version: u32) -> Vec<u8> {
+        let mut bytes = MAGIC.to_vec();
+        bytes.extend_from_slice(&version.to_le_bytes());
+        bytes.extend_from_slice(b"burnpack records of the old format");
+        let crc = CRC.checksum(&bytes);
+        bytes.extend_from_slice(&crc.to_le_bytes());
+        bytes
+    }
+
+    #[test]
+    fn a_checkpoint_of_another_version_is_refused_by_name_not_skipped() {
+        let run = tempfile::tempdir().unwrap();
+        std::fs::create_dir_all(dir(run.path())).unwrap();
+        let path = dir(run.path()).join(file_name(1000));
+        std::fs::write(&path, file_of_version(1)).unwrap();
+        let e = load_latest(run.path(), |w| panic!("warned instead of refusing: {w}")).unwrap_err().to_string();
+        assert!(e.contains("format version 1") && e.contains("reads version 2") && e.contains("--force"), "{e}");
+        std::fs::write(&path, file_of_version(7)).unwrap();
+        let e = load(&path).unwrap_err().to_string();
+        assert!(e.contains("format version 7; this build reads version 2") && !e.contains("--force"), "{e}");
+    }
 }

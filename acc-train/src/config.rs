@@ -209,6 +209,16 @@ impl SacConfig {
         if [self.actor_hidden1, self.actor_hidden2, self.critic_hidden1, self.critic_hidden2].contains(&0) {
             return bad("hidden layer widths must be at least 1");
         }
+        if !acc_core::shapes::is_supported(self.actor_hidden1, self.actor_hidden2) {
+            return Err(Error::BadConfig(format!(
+                "an actor {}→{}→{}→{} cannot be evaluated or deployed (supported: {})",
+                acc_core::OBS_DIM,
+                self.actor_hidden1,
+                self.actor_hidden2,
+                acc_core::ACT_DIM,
+                acc_core::shapes::SupportedList
+            )));
+        }
         if self.batch_size == 0 || self.buffer_size < self.batch_size {
             return bad("batch_size must be at least 1 and at most buffer_size");
         }

@@ -1,5 +1,6 @@
-//! Export of the deterministic actor: burn's `Actor` → acc-core's [`Weights`] → model file, and
-//! the JSON interop format (docs/SEMANTICS.md §10) both ways.
+//! Export of the deterministic actor: the flat actor of [`crate::state::SacState`] (burn's
+//! `[in, out]` weight layout) → acc-core's [`Weights`] → model file, and the JSON interop format
+//! (docs/SEMANTICS.md §10) both ways.
 
 use std::path::Path;
 
@@ -7,31 +8,28 @@ use acc_core::{
     model::Metadata,
     policy::{Activation, LayerWeights, Weights},
 };
-use burn::{nn::Linear, tensor::Tensor};
 
-use crate::{Error, Result, sac::Actor};
+use crate::{
+    Error, Result,
+    layout::{ActorLayout, Dense},
+};
 
-fn values<const D: usize>(t: Tensor<D>) -> Vec<f32> {
-    t.inner().into_data().convert::<f32>().try_to_vec::<f32>().expect("f32 tensor data")
+/// One layer as acc-core's `weight[out][in]`: the flat vector stores `weight[in][out]`, so
+/// transpose.
+fn layer(params: &[f32], l: &Dense, activation: Activation) -> LayerWeights {
+    let w = &params[l.weight()];
+    let weight = (0..l.d_out).map(|o| (0..l.d_in).map(|i| w[i * l.d_out + o]).collect()).collect();
+    LayerWeights { weight, bias: params[l.bias()].to_vec(), activation }
 }
 
-/// One burn layer as acc-core's `weight[out][in]`: burn stores `weight[in][out]`, so transpose.
-fn layer(l: &Linear, activation: Activation) -> LayerWeights {
-    let [d_in, d_out] = l.weight.val().dims();
-    let w = values(l.weight.val());
-    let weight = (0..d_out).map(|o| (0..d_in).map(|i| w[i * d_out + o]).collect()).collect();
-    let bias = l.bias.as_ref().map_or_else(|| vec![0.0; d_out], |b| values(b.val()));
-    LayerWeights { weight, bias, activation }
-}
-
-/// The deterministic path of the actor (`l1`, `l2`, the mean head; the log-std head is dropped)
-/// with output `action_scale · tanh(mean)`.
-pub fn actor_weights(actor: &Actor, action_scale: f32) -> Weights {
+/// The deterministic path of the actor `params` laid out as `layout` (`l1`, `l2`, the mean
+/// head; the log-std head is dropped), with output `action_scale · tanh(mean)`.
+pub fn actor_weights(params: &[f32], layout: &ActorLayout, action_scale: f32) -> Weights {
     Weights {
         layers: vec![
-            layer(&actor.l1, Activation::Relu),
-            layer(&actor.l2, Activation::Relu),
-            layer(&actor.mean, Activation::Tanh),
+            layer(params, &layout.l1, Activation::Relu),
+            layer(params, &layout.l2, Activation::Relu),
+            layer(params, &layout.mean, Activation::Tanh),
         ],
         action_scale,
     }

@@ -29,7 +29,11 @@ pub mod export;
 #[cfg(feature = "engine")]
 pub mod fused;
 #[cfg(feature = "engine")]
+pub mod layout;
+#[cfg(feature = "engine")]
 pub mod sac;
+#[cfg(feature = "engine")]
+pub mod state;
 #[cfg(feature = "engine")]
 pub mod train;
 
@@ -70,6 +74,20 @@ pub enum Error {
         /// What is wrong.
         message: String,
     },
+    /// A checkpoint of a format version this build does not read (version 1 held burn's
+    /// optimiser records): the file and its version.
+    #[error(
+        "checkpoint {path} has format version {version}; this build reads version {expected}{}",
+        if *version == 1 { " (version 1 held burn's optimiser records): start the run over with --force" } else { "" }
+    )]
+    CheckpointVersion {
+        /// The file.
+        path: PathBuf,
+        /// Its format version.
+        version: u32,
+        /// The version this build reads.
+        expected: u32,
+    },
     /// Weights JSON does not describe a supported actor: the file and what is wrong.
     #[error("{path}: {message}")]
     BadWeights {
@@ -78,9 +96,6 @@ pub enum Error {
         /// What is wrong.
         message: String,
     },
-    /// burn could not serialise an optimiser's state into a checkpoint: what burn said.
-    #[error("optimiser state: {0}")]
-    OptimiserState(String),
     /// A checkpoint could not be encoded: what postcard said.
     #[error("checkpoint encoding: {0}")]
     CheckpointEncoding(String),

@@ -1,91 +1,62 @@
-//! Soft Actor-Critic on burn, read top to bottom like CleanRL's `sac_continuous_action.py`:
-//! target under no grad, critic loss, actor loss, entropy coefficient, Polyak update.
+//! The burn engine: the SAC losses on burn's modules, their gradients by burn's autodiff. It is
+//! the reference the fused engine is checked against, and `--engine burn` trains with it.
 //!
-//! Actions live in `[-1, 1]` inside the agent (what the critics see and the replay buffer
-//! stores); the environment receives `action_scale · a`.
+//! The modules are built from the engine-neutral [`SacState`] for each loss (a copy of the flat
+//! parameters, burn's `[in, out]` weight layout), and the gradients are read back into flat
+//! vectors in burn's visit order, which is [`crate::layout`]'s; Adam and the Polyak average are
+//! [`crate::agent::Agent::update`]'s. Actions live in `[-1, 1]` inside the agent (what the
+//! critics see and the replay buffer stores); the environment receives `action_scale · a`.
 //!
 //! All randomness (initial weights, exploration noise, the reparameterisation noise of each
 //! update) comes from the run's ChaCha streams on the host, so a run is reproducible bit for bit
 //! on one machine and burn's own RNG is never used.
 
-use acc_core::random::{self, Gaussian};
+use acc_core::random::Gaussian;
 use burn::{
     module::{Module, Param, ParamId},
     nn::Linear,
-    optim::{GradientsParams, ModuleOptimizer},
+    optim::GradientsParams,
     tensor::{Device, Tensor, TensorData, activation::relu},
 };
 use rand_chacha::ChaCha8Rng;
 
-use crate::{adam::FlushingAdam, config::SacConfig, replay::Batch};
+use crate::{
+    agent::{ActorLoss, Gradients, Minibatch},
+    config::SacConfig,
+    layout::Dense,
+    state::{Layouts, SacState},
+};
 
 /// `ln(sqrt(2π))`, the Gaussian log-density's constant.
 pub(crate) const HALF_LN_2PI: f32 = 0.918_938_5;
 /// Added inside `log(1 - tanh(u)²)` as stable-baselines3 does.
 pub(crate) const SQUASH_EPS: f32 = 1e-6;
 
-impl SacConfig {
-    /// Builds the agent on `device` (an autodiff device), with weights drawn from `rng`; its
-    /// optimisers are [`FlushingAdam`] (burn's Adam, subnormal moments flushed to zero).
-    pub fn init(&self, device: &Device, rng: &mut ChaCha8Rng) -> Sac {
-        self.init_with(device, rng, FlushingAdam::new(self.adam_epsilon))
+/// A linear layer holding `params[layer]` (burn's layout: `weight[in][out]`), tracked by
+/// autodiff when `grad`.
+fn linear(params: &[f32], l: &Dense, device: &Device, grad: bool) -> Linear {
+    fn param<const D: usize>(v: &[f32], shape: [usize; D], device: &Device, grad: bool) -> Param<Tensor<D>> {
+        let t = Tensor::from_data(TensorData::new(v.to_vec(), shape), device);
+        Param::initialized(ParamId::new(), if grad { t.require_grad() } else { t })
     }
+    Linear {
+        weight: param(&params[l.weight()], [l.d_in, l.d_out], device, grad),
+        bias: Some(param(&params[l.bias()], [l.d_out], device, grad)),
+    }
+}
 
-    /// [`SacConfig::init`] with the given optimiser for the actor, the critics and `log α`
-    /// (e.g. with flushing off, for comparisons).
-    pub fn init_with(&self, device: &Device, rng: &mut ChaCha8Rng, adam: FlushingAdam) -> Sac {
-        let mut ids = IdGen(1);
-        let actor = Actor::new(self, device, rng, &mut ids);
-        let critic = TwinCritic::new(self, device, rng, &mut ids);
-        // The targets start as copies and are never differentiated: keep them off autodiff.
-        let critic_target = critic.valid();
-        let ent = EntCoef {
-            log_ent_coef: Param::initialized(
-                ids.next(),
-                Tensor::from_data(TensorData::new(vec![self.init_log_ent_coef], [1]), device).require_grad(),
-            ),
-        };
-        Sac {
-            config: self.clone(),
-            actor,
-            critic,
-            critic_target,
-            ent,
-            actor_opt: ModuleOptimizer::from(adam.clone()),
-            critic_opt: ModuleOptimizer::from(adam.clone()),
-            ent_opt: ModuleOptimizer::from(adam),
-            device: device.clone(),
+/// The gradient of every parameter of `layers` (a module's, in visit order) into `grad` at the
+/// layout's places (zero for a parameter the loss does not reach).
+fn gradients_into(grads: &GradientsParams, layers: &[(&Linear, Dense)], grad: &mut [f32]) {
+    fn copy<const D: usize>(t: Option<Tensor<D>>, out: &mut [f32]) {
+        match t {
+            Some(t) => out.copy_from_slice(&t.into_data().convert::<f32>().try_to_vec::<f32>().expect("f32 gradient")),
+            None => out.fill(0.0),
         }
     }
-}
-
-/// Hands out deterministic parameter ids, so a checkpoint's optimiser state (keyed by id)
-/// matches the parameters of an agent rebuilt on resume.
-struct IdGen(u64);
-
-impl IdGen {
-    fn next(&mut self) -> ParamId {
-        self.0 += 1;
-        ParamId::from(self.0)
-    }
-}
-
-/// A linear layer initialised as PyTorch does (`U(-1/√in, 1/√in)` for weights and biases),
-/// from the run's generator. burn's layout: `weight[in][out]`.
-fn linear(d_in: usize, d_out: usize, device: &Device, rng: &mut ChaCha8Rng, ids: &mut IdGen) -> Linear {
-    let bound = 1.0 / (d_in as f32).sqrt();
-    let mut uniform = |n: usize| -> Vec<f32> { (0..n).map(|_| (2.0 * random::unit_f32(rng) - 1.0) * bound).collect() };
-    let w = uniform(d_in * d_out);
-    let b = uniform(d_out);
-    Linear {
-        weight: Param::initialized(
-            ids.next(),
-            Tensor::from_data(TensorData::new(w, [d_in, d_out]), device).require_grad(),
-        ),
-        bias: Some(Param::initialized(
-            ids.next(),
-            Tensor::from_data(TensorData::new(b, [d_out]), device).require_grad(),
-        )),
+    for (lin, l) in layers {
+        copy(grads.get::<2>(lin.weight.id), &mut grad[l.weight()]);
+        copy(lin.bias.as_ref().and_then(|b| grads.get::<1>(b.id)), &mut grad[l.bias()]);
     }
 }
 
@@ -103,19 +74,23 @@ pub struct Actor {
 }
 
 impl Actor {
-    fn new(c: &SacConfig, device: &Device, rng: &mut ChaCha8Rng, ids: &mut IdGen) -> Self {
-        Actor {
-            l1: linear(acc_core::OBS_DIM, c.actor_hidden1, device, rng, ids),
-            l2: linear(c.actor_hidden1, c.actor_hidden2, device, rng, ids),
-            mean: linear(c.actor_hidden2, acc_core::ACT_DIM, device, rng, ids),
-            log_std: linear(c.actor_hidden2, acc_core::ACT_DIM, device, rng, ids),
-        }
+    /// The actor holding `params` (laid out as `layouts.actor`).
+    pub fn from_flat(params: &[f32], layouts: &Layouts, device: &Device, grad: bool) -> Self {
+        let l = &layouts.actor;
+        let lin = |d: &Dense| linear(params, d, device, grad);
+        Actor { l1: lin(&l.l1), l2: lin(&l.l2), mean: lin(&l.mean), log_std: lin(&l.log_std) }
     }
 
     /// Mean and clamped log-std of the pre-tanh Gaussian, each `[batch, 1]`.
     pub fn forward(&self, obs: Tensor<2>, log_std_min: f32, log_std_max: f32) -> (Tensor<2>, Tensor<2>) {
         let h = relu(self.l2.forward(relu(self.l1.forward(obs))));
         (self.mean.forward(h.clone()), self.log_std.forward(h).clamp(log_std_min, log_std_max))
+    }
+
+    /// Its layers beside their places in the flat vector, in visit order.
+    fn layers<'a>(&'a self, layouts: &Layouts) -> [(&'a Linear, Dense); 4] {
+        let l = &layouts.actor;
+        [(&self.l1, l.l1), (&self.l2, l.l2), (&self.mean, l.mean), (&self.log_std, l.log_std)]
     }
 }
 
@@ -142,14 +117,6 @@ pub struct Critic {
 }
 
 impl Critic {
-    fn new(c: &SacConfig, device: &Device, rng: &mut ChaCha8Rng, ids: &mut IdGen) -> Self {
-        Critic {
-            l1: linear(acc_core::OBS_DIM + acc_core::ACT_DIM, c.critic_hidden1, device, rng, ids),
-            l2: linear(c.critic_hidden1, c.critic_hidden2, device, rng, ids),
-            out: linear(c.critic_hidden2, 1, device, rng, ids),
-        }
-    }
-
     /// `Q(x)` for `x = [obs, a]`, `[batch, 1]`.
     pub fn forward(&self, x: Tensor<2>) -> Tensor<2> {
         self.out.forward(relu(self.l2.forward(relu(self.l1.forward(x)))))
@@ -166,8 +133,14 @@ pub struct TwinCritic {
 }
 
 impl TwinCritic {
-    fn new(c: &SacConfig, device: &Device, rng: &mut ChaCha8Rng, ids: &mut IdGen) -> Self {
-        TwinCritic { q1: Critic::new(c, device, rng, ids), q2: Critic::new(c, device, rng, ids) }
+    /// The twin critics holding `params` (laid out as `layouts.critic`).
+    pub fn from_flat(params: &[f32], layouts: &Layouts, device: &Device, grad: bool) -> Self {
+        let one = |l: &crate::layout::CriticLayout| {
+            let lin = |d: &Dense| linear(params, d, device, grad);
+            Critic { l1: lin(&l.l1), l2: lin(&l.l2), out: lin(&l.out) }
+        };
+        let [q1, q2] = &layouts.critic;
+        TwinCritic { q1: one(q1), q2: one(q2) }
     }
 
     /// Both values for observations `obs` and unit actions `a`.
@@ -181,6 +154,13 @@ impl TwinCritic {
         let (q1, q2) = self.forward(obs, a);
         q1.min_pair(q2)
     }
+
+    /// Its layers beside their places in the flat vector, in visit order.
+    fn layers<'a>(&'a self, layouts: &Layouts) -> [(&'a Linear, Dense); 6] {
+        let [a, b] = &layouts.critic;
+        let (q1, q2) = (&self.q1, &self.q2);
+        [(&q1.l1, a.l1), (&q1.l2, a.l2), (&q1.out, a.out), (&q2.l1, b.l1), (&q2.l2, b.l2), (&q2.out, b.out)]
+    }
 }
 
 /// The automatically tuned entropy coefficient `α = exp(log α)`.
@@ -190,44 +170,18 @@ pub struct EntCoef {
     pub log_ent_coef: Param<Tensor<1>>,
 }
 
-/// What one gradient step measured.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
-pub struct UpdateStats {
-    /// `½ (MSE(Q1, y) + MSE(Q2, y))`.
-    pub critic_loss: f32,
-    /// `mean(α log π - min Q)`.
-    pub actor_loss: f32,
-    /// `α` used in this step.
-    pub ent_coef: f32,
-    /// `-mean(log α · (log π + target_entropy))`.
-    pub ent_coef_loss: f32,
-}
-
-/// The agent: networks, targets, entropy coefficient and their optimisers.
-pub struct Sac {
-    /// The settings it was built with.
+/// The burn engine: the settings, the networks' layouts and the autodiff device.
+pub struct BurnSac {
+    /// The settings.
     pub config: SacConfig,
-    /// The policy.
-    pub actor: Actor,
-    /// The online critics.
-    pub critic: TwinCritic,
-    /// The Polyak-averaged target critics (not differentiated).
-    pub critic_target: TwinCritic,
-    /// The entropy coefficient.
-    pub ent: EntCoef,
-    /// Adam over the actor.
-    pub actor_opt: ModuleOptimizer,
-    /// Adam over both critics.
-    pub critic_opt: ModuleOptimizer,
-    /// Adam over `log α`.
-    pub ent_opt: ModuleOptimizer,
+    layouts: Layouts,
     /// The autodiff device.
     pub device: Device,
 }
 
-impl std::fmt::Debug for Sac {
+impl std::fmt::Debug for BurnSac {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("Sac").field("config", &self.config).field("device", &self.device).finish_non_exhaustive()
+        f.debug_struct("BurnSac").field("config", &self.config).field("device", &self.device).finish_non_exhaustive()
     }
 }
 
@@ -239,87 +193,81 @@ fn scalar(t: Tensor<1>) -> f32 {
     t.into_scalar::<f32>()
 }
 
-impl Sac {
-    /// The current `α`.
-    pub fn ent_coef(&self) -> f32 {
-        scalar(self.ent.log_ent_coef.val().inner().exp())
+/// `n` reparameterisation draws as a `[n, 1]` tensor.
+fn noise(rng: &mut Gaussian<ChaCha8Rng>, n: usize, device: &Device) -> Tensor<2> {
+    host_tensor(&(0..n).map(|_| rng.sample_f32()).collect::<Vec<_>>(), n, 1, device)
+}
+
+impl BurnSac {
+    /// The engine for networks of `config` on `device` (an autodiff device).
+    pub fn new(config: &SacConfig, device: &Device) -> Self {
+        BurnSac { config: config.clone(), layouts: Layouts::of(config), device: device.clone() }
+    }
+}
+
+impl Gradients for BurnSac {
+    fn ent_coef(&self, log_ent_coef: f32) -> f32 {
+        let inner = self.device.clone().inner();
+        scalar(Tensor::<1>::from_data(TensorData::new(vec![log_ent_coef], [1]), &inner).exp())
     }
 
-    /// Samples an exploration action in `[-1, 1]` for one observation, with noise `eps ~ N(0, 1)`.
-    pub fn act(&self, obs: [f32; 3], eps: f32) -> f32 {
+    fn act(&mut self, s: &SacState, obs: [f32; 3], eps: f32) -> f32 {
         let inner = self.device.clone().inner();
-        let actor = self.actor.valid();
+        let actor = Actor::from_flat(&s.actor, &self.layouts, &inner, false);
         let (mean, log_std) =
             actor.forward(host_tensor(&obs, 1, 3, &inner), self.config.log_std_min, self.config.log_std_max);
         let (a, _) = squashed_sample(mean, log_std, host_tensor(&[eps], 1, 1, &inner));
         a.into_scalar::<f32>()
     }
 
-    /// The deterministic action `tanh(mean)` in `[-1, 1]` for one observation.
-    pub fn act_deterministic(&self, obs: [f32; 3]) -> f32 {
-        let inner = self.device.clone().inner();
-        let (mean, _) = self.actor.valid().forward(
-            host_tensor(&obs, 1, 3, &inner),
-            self.config.log_std_min,
-            self.config.log_std_max,
-        );
-        mean.tanh().into_scalar::<f32>()
-    }
-
-    /// One gradient step on `batch`; `rng` supplies the reparameterisation noise.
-    pub fn update(&mut self, batch: &Batch, rng: &mut Gaussian<ChaCha8Rng>) -> UpdateStats {
-        let c = &self.config;
-        let n = batch.len();
-        let dev = &self.device;
+    fn critic_loss(&mut self, on: Minibatch<'_>, rng: &mut Gaussian<ChaCha8Rng>, grad: &mut [f32]) -> f32 {
+        let Minibatch { state: s, batch, ent_coef } = on;
+        let (c, l, dev, n) = (&self.config, &self.layouts, &self.device, batch.len());
         let inner = dev.clone().inner();
-        let noise = |rng: &mut Gaussian<ChaCha8Rng>, device: &Device| {
-            host_tensor(&(0..n).map(|_| rng.sample_f32()).collect::<Vec<_>>(), n, 1, device)
-        };
-        let obs = host_tensor(&batch.obs, n, 3, dev);
-        let actions = host_tensor(&batch.actions, n, 1, dev);
-        let ent_coef = self.ent_coef();
 
-        // 1. The soft TD target, under no grad: y = r + γ (1 - terminated) (min Q'(s', a') - α log π(a'|s')).
-        //    Truncation (the chunk's time limit) is not termination: the target bootstraps through it.
+        // The soft TD target, under no grad (on the inner backend).
         let target_q = {
+            let actor = Actor::from_flat(&s.actor, l, &inner, false);
+            let critic_target = TwinCritic::from_flat(&s.critic_target, l, &inner, false);
             let next_obs = host_tensor(&batch.next_obs, n, 3, &inner);
-            let (mean, log_std) = self.actor.valid().forward(next_obs.clone(), c.log_std_min, c.log_std_max);
-            let (next_a, next_log_pi) = squashed_sample(mean, log_std, noise(rng, &inner));
-            let min_q_next = self.critic_target.min_q(next_obs, next_a);
+            let (mean, log_std) = actor.forward(next_obs.clone(), c.log_std_min, c.log_std_max);
+            let (next_a, next_log_pi) = squashed_sample(mean, log_std, noise(rng, n, &inner));
+            let min_q_next = critic_target.min_q(next_obs, next_a);
             let rewards = host_tensor(&batch.rewards, n, 1, &inner);
             let terminated = host_tensor(&batch.terminated, n, 1, &inner);
             soft_target(rewards, terminated, min_q_next, next_log_pi, ent_coef, c.gamma)
         };
 
-        // 2. Critic loss: ½ Σ_i MSE(Q_i(s, a), y).
-        let (q1, q2) = self.critic.forward(obs.clone(), actions);
-        let critic_loss = critic_loss(q1, q2, target_q);
-        let grads = GradientsParams::from_grads(critic_loss.backward(), &self.critic);
-        self.critic = self.critic_opt.step(c.learning_rate, self.critic.clone(), grads);
+        // The critic loss and its gradient.
+        let critic = TwinCritic::from_flat(&s.critic, l, dev, true);
+        let (q1, q2) = critic.forward(host_tensor(&batch.obs, n, 3, dev), host_tensor(&batch.actions, n, 1, dev));
+        let loss = critic_loss(q1, q2, target_q);
+        let grads = GradientsParams::from_grads(loss.backward(), &critic);
+        gradients_into(&grads, &critic.layers(l), grad);
+        scalar(loss.inner())
+    }
 
-        // 3. Actor loss: mean(α log π(ã|s) - min Q(s, ã)), ã reparameterised. The critics are
-        //    frozen here: the gradient reaches ã, not their weights.
-        let (mean, log_std) = self.actor.forward(obs.clone(), c.log_std_min, c.log_std_max);
-        let (a_pi, log_pi) = squashed_sample(mean, log_std, noise(rng, dev));
-        let min_q_pi = self.critic.clone().no_grad().min_q(obs, a_pi);
+    fn actor_loss(&mut self, on: Minibatch<'_>, rng: &mut Gaussian<ChaCha8Rng>, grad: &mut [f32]) -> ActorLoss {
+        let Minibatch { state: s, batch, ent_coef } = on;
+        let (c, l, dev, n) = (&self.config, &self.layouts, &self.device, batch.len());
+        let obs = host_tensor(&batch.obs, n, 3, dev);
+
+        // The actor loss through critics whose weights are not tracked: the gradient reaches ã.
+        let actor = Actor::from_flat(&s.actor, l, dev, true);
+        let (mean, log_std) = actor.forward(obs.clone(), c.log_std_min, c.log_std_max);
+        let (a_pi, log_pi) = squashed_sample(mean, log_std, noise(rng, n, dev));
+        let min_q_pi = TwinCritic::from_flat(&s.critic, l, dev, false).min_q(obs, a_pi);
         let actor_loss = (log_pi.clone().mul_scalar(ent_coef) - min_q_pi).mean();
-        let grads = GradientsParams::from_grads(actor_loss.backward(), &self.actor);
-        self.actor = self.actor_opt.step(c.learning_rate, self.actor.clone(), grads);
+        let grads = GradientsParams::from_grads(actor_loss.backward(), &actor);
+        gradients_into(&grads, &actor.layers(l), grad);
 
-        // 4. Entropy coefficient: -mean(log α · (log π + target_entropy)), log π detached.
-        let ent_coef_loss = ent_coef_loss(self.ent.log_ent_coef.val(), log_pi.inner(), c.target_entropy);
-        let grads = GradientsParams::from_grads(ent_coef_loss.backward(), &self.ent);
-        self.ent = self.ent_opt.step(c.learning_rate, self.ent.clone(), grads);
-
-        // 5. Polyak update of the target critics.
-        self.critic_target = polyak(self.critic_target.clone(), &self.critic.valid(), c.tau);
-
-        UpdateStats {
-            critic_loss: scalar(critic_loss.inner()),
-            actor_loss: scalar(actor_loss.inner()),
-            ent_coef,
-            ent_coef_loss: scalar(ent_coef_loss.inner()),
-        }
+        // The entropy coefficient's loss, log π detached, and its gradient.
+        let log_alpha = Tensor::from_data(TensorData::new(vec![s.log_ent_coef], [1]), dev).require_grad();
+        let ent = EntCoef { log_ent_coef: Param::initialized(ParamId::new(), log_alpha) };
+        let ent_loss = ent_coef_loss(ent.log_ent_coef.val(), log_pi.inner(), c.target_entropy);
+        let ent_grads = GradientsParams::from_grads(ent_loss.backward(), &ent);
+        let ent_coef_grad = ent_grads.get::<1>(ent.log_ent_coef.id).map_or(0.0, scalar);
+        ActorLoss { actor_loss: scalar(actor_loss.inner()), ent_coef_loss: scalar(ent_loss.inner()), ent_coef_grad }
     }
 }
 
@@ -347,37 +295,23 @@ pub fn ent_coef_loss(log_ent_coef: Tensor<1>, log_pi: Tensor<2>, target_entropy:
     (log_ent_coef.unsqueeze_dim::<2>(0) * (log_pi.detach() + target_entropy)).mean().neg()
 }
 
-fn polyak_linear(target: Linear, online: &Linear, tau: f32) -> Linear {
-    let mix1 = |t: Tensor<1>, o: Tensor<1>| t.mul_scalar(1.0 - tau) + o.mul_scalar(tau);
-    let mix2 = |t: Tensor<2>, o: Tensor<2>| t.mul_scalar(1.0 - tau) + o.mul_scalar(tau);
-    let w = online.weight.val();
-    let b = online.bias.as_ref().map(Param::val);
-    Linear {
-        weight: target.weight.map(|t| mix2(t, w)),
-        bias: match (target.bias, b) {
-            (Some(t), Some(b)) => Some(t.map(|t| mix1(t, b))),
-            (t, _) => t,
-        },
+/// Every float parameter of a module, in burn's visit order.
+pub fn params_of<M: Module>(m: &M) -> Vec<Vec<f32>> {
+    struct Collect(Vec<Vec<f32>>);
+    impl burn::module::ModuleVisitor for Collect {
+        fn visit_float<const D: usize>(&mut self, p: &Param<Tensor<D>>) {
+            self.0.push(p.val().inner().into_data().convert::<f32>().try_to_vec::<f32>().expect("f32 data"));
+        }
     }
-}
-
-fn polyak_critic(target: Critic, online: &Critic, tau: f32) -> Critic {
-    Critic {
-        l1: polyak_linear(target.l1, &online.l1, tau),
-        l2: polyak_linear(target.l2, &online.l2, tau),
-        out: polyak_linear(target.out, &online.out, tau),
-    }
-}
-
-/// `θ' ← τ θ + (1 - τ) θ'` for every parameter of the twin critics.
-pub fn polyak(target: TwinCritic, online: &TwinCritic, tau: f32) -> TwinCritic {
-    TwinCritic { q1: polyak_critic(target.q1, &online.q1, tau), q2: polyak_critic(target.q2, &online.q2, tau) }
+    let mut c = Collect(Vec::new());
+    m.visit(&mut c);
+    c.0
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::checkpoint::params_of;
+    use crate::layout::split;
     use rand_core::SeedableRng;
 
     fn device() -> Device {
@@ -444,62 +378,62 @@ mod tests {
     }
 
     #[test]
-    fn ent_coef_adam_step_by_hand() {
-        // Adam's first step moves a parameter by -lr · g / (|g| + ε) ≈ -lr · sign(g).
-        let d = device();
+    fn burn_visits_the_parameters_in_the_layouts_order() {
+        // Distinct values at every place of the flat vectors: burn's visit order must give them
+        // back in order, parameter by parameter (weight, bias, weight, ...), each `[in, out]`.
         let cfg = SacConfig {
-            critic_hidden1: 2,
-            critic_hidden2: 2,
-            actor_hidden1: 2,
-            actor_hidden2: 2,
+            actor_hidden1: 5,
+            actor_hidden2: 7,
+            critic_hidden1: 6,
+            critic_hidden2: 4,
             ..SacConfig::default()
         };
-        let mut sac = cfg.init(&d, &mut ChaCha8Rng::seed_from_u64(0));
-        let loss = ent_coef_loss(sac.ent.log_ent_coef.val(), t2(&[0.5, 0.5], &d), -1.0);
-        // gradient = -mean(0.5 - 1) = 0.5 > 0, so log α goes down by lr
-        let grads = GradientsParams::from_grads(loss.backward(), &sac.ent);
-        sac.ent = sac.ent_opt.step(cfg.learning_rate, sac.ent.clone(), grads);
-        close(vals(sac.ent.log_ent_coef.val())[0], -3e-4, 1e-8);
-    }
-
-    #[test]
-    fn polyak_by_hand() {
+        let l = Layouts::of(&cfg);
         let d = device();
-        let cfg = SacConfig {
-            critic_hidden1: 3,
-            critic_hidden2: 2,
-            actor_hidden1: 2,
-            actor_hidden2: 2,
-            ..SacConfig::default()
-        };
-        let a = cfg.init(&d, &mut ChaCha8Rng::seed_from_u64(1));
-        let b = cfg.init(&d, &mut ChaCha8Rng::seed_from_u64(2));
-        let mixed = polyak(a.critic.valid(), &b.critic.valid(), 0.25);
-        let (pa, pb, pm) = (params_of(&a.critic), params_of(&b.critic), params_of(&mixed));
-        assert_eq!(pm.len(), 12);
-        for ((x, y), m) in pa.iter().zip(&pb).zip(&pm) {
-            for ((x, y), m) in x.iter().zip(y).zip(m) {
-                close(*m, 0.75 * *x as f64 + 0.25 * *y as f64, 1e-6);
+        for (what, net, visited) in [
+            ("actor", &l.actor_net, {
+                let v: Vec<f32> = (0..l.actor_net.len()).map(|i| i as f32).collect();
+                (v.clone(), params_of(&Actor::from_flat(&v, &l, &d, false)))
+            }),
+            ("twin critic", &l.critic_net, {
+                let v: Vec<f32> = (0..l.critic_net.len()).map(|i| i as f32).collect();
+                (v.clone(), params_of(&TwinCritic::from_flat(&v, &l, &d, false)))
+            }),
+        ] {
+            let (flat, params) = visited;
+            let expected = split(&flat, net.segments());
+            assert_eq!(
+                params.len(),
+                expected.len(),
+                "burn's {what} has {} parameters, the layout {}",
+                params.len(),
+                expected.len()
+            );
+            for (k, (p, e)) in params.iter().zip(&expected).enumerate() {
+                assert_eq!(
+                    p, e,
+                    "burn's visit order or weight layout changed: {what} parameter {k} is not the layout's"
+                );
             }
         }
+        // A weight is `[in, out]`: the first layer's first row is the weights out of input 0.
+        let actor = Actor::from_flat(&(0..l.actor_net.len()).map(|i| i as f32).collect::<Vec<_>>(), &l, &d, false);
+        assert_eq!(actor.l1.weight.val().dims(), [3, 5]);
     }
 
     #[test]
     fn actor_loss_leaves_critic_weights_without_gradient() {
         let d = device();
-        let cfg = SacConfig {
-            critic_hidden1: 4,
-            critic_hidden2: 4,
-            actor_hidden1: 4,
-            actor_hidden2: 4,
-            ..SacConfig::default()
-        };
-        let sac = cfg.init(&d, &mut ChaCha8Rng::seed_from_u64(3));
+        let cfg = SacConfig::default().with_hidden(4);
+        let l = Layouts::of(&cfg);
+        let s = SacState::init(&cfg, &mut ChaCha8Rng::seed_from_u64(3));
+        let (actor, critic) =
+            (Actor::from_flat(&s.actor, &l, &d, true), TwinCritic::from_flat(&s.critic, &l, &d, false));
         let obs = host_tensor(&[10.0, 10.0, 17.5, 9.0, 11.0, 20.0], 2, 3, &d);
-        let (mean, log_std) = sac.actor.forward(obs.clone(), -20.0, 2.0);
+        let (mean, log_std) = actor.forward(obs.clone(), -20.0, 2.0);
         let (a, _) = squashed_sample(mean, log_std, t2(&[0.1, -0.1], &d));
-        let loss = sac.critic.clone().no_grad().min_q(obs, a).mean().neg();
+        let loss = critic.min_q(obs, a).mean().neg();
         let grads = loss.backward();
-        assert_eq!(GradientsParams::from_grads(grads, &sac.critic).len(), 0, "critic weights got gradients");
+        assert_eq!(GradientsParams::from_grads(grads, &critic).len(), 0, "critic weights got gradients");
     }
 }

@@ -16,6 +16,7 @@ use std::fmt;
 use std::str::FromStr;
 
 use acc_core::profile::Level;
+use acc_host::schedule_names as names;
 
 use crate::Error;
 
@@ -97,11 +98,11 @@ impl FromStr for Schedule {
 
     fn from_str(s: &str) -> Result<Self, Error> {
         match s {
-            "curriculum" => return Ok(Schedule::Curriculum),
-            "anti" | "anti-curriculum" => return Ok(Schedule::Anti),
-            "baseline" => return Ok(Schedule::Baseline),
-            "mixed" => return Ok(Schedule::Mixed),
-            "adaptive" => return Ok(Schedule::Adaptive),
+            names::CURRICULUM => return Ok(Schedule::Curriculum),
+            names::ANTI | "anti-curriculum" => return Ok(Schedule::Anti),
+            names::BASELINE => return Ok(Schedule::Baseline),
+            names::MIXED => return Ok(Schedule::Mixed),
+            names::ADAPTIVE => return Ok(Schedule::Adaptive),
             _ => {}
         }
         if !s.contains(':') {
@@ -137,11 +138,11 @@ impl FromStr for Schedule {
 impl fmt::Display for Schedule {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
-            Schedule::Curriculum => f.write_str("curriculum"),
-            Schedule::Anti => f.write_str("anti"),
-            Schedule::Baseline => f.write_str("baseline"),
-            Schedule::Mixed => f.write_str("mixed"),
-            Schedule::Adaptive => f.write_str("adaptive"),
+            Schedule::Curriculum => f.write_str(names::CURRICULUM),
+            Schedule::Anti => f.write_str(names::ANTI),
+            Schedule::Baseline => f.write_str(names::BASELINE),
+            Schedule::Mixed => f.write_str(names::MIXED),
+            Schedule::Adaptive => f.write_str(names::ADAPTIVE),
             Schedule::Phases(phases) => {
                 for (i, p) in phases.iter().enumerate() {
                     if i > 0 {

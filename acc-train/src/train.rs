@@ -21,14 +21,13 @@ use rand_chacha::ChaCha8Rng;
 
 use crate::{
     Error, Result,
-    adam::FlushingAdam,
-    agent::Agent,
+    agent::{Agent, UpdateStats},
     checkpoint::{self, Checkpoint},
     config::TrainConfig,
     export,
     replay::{Batch, ReplayBuffer},
-    sac::UpdateStats,
     schedule::Schedule,
+    state::{Layouts, SacState},
     teacher::Teacher,
 };
 
@@ -114,12 +113,12 @@ struct State {
 }
 
 impl State {
-    fn fresh(cfg: &TrainConfig, device: &Device, adam: &FlushingAdam) -> Result<Self> {
-        let sac = cfg.sac.init_with(device, &mut random::stream(cfg.seed, stream::INIT), adam.clone());
+    fn fresh(cfg: &TrainConfig, device: &Device) -> Result<Self> {
+        let sac = SacState::init(&cfg.sac, &mut random::stream(cfg.seed, stream::INIT));
         Ok(State {
             step: 0,
             episode: 0,
-            agent: Agent::new(sac, cfg.engine()?)?,
+            agent: Agent::new(&cfg.sac, sac, cfg.engine()?, device),
             env_rng: random::stream(cfg.seed, stream::ENV),
             act_rng: Gaussian::new(random::stream(cfg.seed, stream::ACT)),
             update_rng: Gaussian::new(random::stream(cfg.seed, stream::UPDATE)),
@@ -128,59 +127,36 @@ impl State {
         })
     }
 
-    fn checkpoint(&mut self, cfg: &TrainConfig) -> Result<Checkpoint> {
-        let opt = |o: &burn::optim::ModuleOptimizer| {
-            o.into_bytes().map(checkpoint::bytes_vec).map_err(|e| Error::OptimiserState(format!("{e:?}")))
-        };
-        let sac = self.agent.sac()?;
-        Ok(Checkpoint {
+    fn checkpoint(&self, cfg: &TrainConfig) -> Checkpoint {
+        Checkpoint {
             step: self.step,
             episode: self.episode,
             config_toml: cfg.to_toml(),
-            actor: checkpoint::params_of(&sac.actor),
-            critic: checkpoint::params_of(&sac.critic),
-            critic_target: checkpoint::params_of(&sac.critic_target),
-            ent: checkpoint::params_of(&sac.ent),
-            actor_opt: opt(&sac.actor_opt)?,
-            critic_opt: opt(&sac.critic_opt)?,
-            ent_opt: opt(&sac.ent_opt)?,
+            sac: self.agent.state.clone(),
             env_rng: self.env_rng.clone(),
             act_rng: self.act_rng.clone().into_parts(),
             update_rng: self.update_rng.clone().into_parts(),
             buffer: self.buffer.clone(),
             log: self.log.clone(),
-        })
+        }
     }
 
-    fn from_checkpoint(
-        cfg: &TrainConfig,
-        device: &Device,
-        adam: &FlushingAdam,
-        ck: Checkpoint,
-        path: &Path,
-    ) -> Result<Self> {
+    /// The state of checkpoint `ck` for the run `cfg`. The engine may differ from the one that
+    /// wrote it (the state is engine-neutral); every other setting must be the checkpoint's.
+    fn from_checkpoint(cfg: &TrainConfig, device: &Device, ck: Checkpoint, path: &Path) -> Result<Self> {
         let bad = |message: String| Error::BadCheckpoint { path: path.into(), message };
-        if TrainConfig::from_run_toml(&ck.config_toml).ok().as_ref() != Some(cfg) {
+        let written = TrainConfig::from_run_toml(&ck.config_toml).ok();
+        if written.map(|w| TrainConfig { engine: cfg.engine.clone(), ..w }).as_ref() != Some(cfg) {
             return Err(bad("its configuration differs from the run's config.toml".into()));
         }
-        let mut sac = cfg.sac.init_with(device, &mut random::stream(cfg.seed, stream::INIT), adam.clone());
-        sac.actor = checkpoint::load_params(sac.actor.clone(), &ck.actor).map_err(&bad)?;
-        sac.critic = checkpoint::load_params(sac.critic.clone(), &ck.critic).map_err(&bad)?;
-        sac.critic_target = checkpoint::load_params(sac.critic_target.clone(), &ck.critic_target).map_err(&bad)?;
-        sac.ent = checkpoint::load_params(sac.ent.clone(), &ck.ent).map_err(&bad)?;
-        let opt = |o: burn::optim::ModuleOptimizer, b: Vec<u8>| {
-            o.from_bytes(checkpoint::vec_bytes(b)).map_err(|e| bad(format!("optimiser state: {e:?}")))
-        };
-        sac.actor_opt = opt(sac.actor_opt.clone(), ck.actor_opt)?;
-        sac.critic_opt = opt(sac.critic_opt.clone(), ck.critic_opt)?;
-        sac.ent_opt = opt(sac.ent_opt.clone(), ck.ent_opt)?;
+        ck.sac.check_shape(&cfg.sac).map_err(&bad)?;
         if ck.buffer.capacity() != cfg.sac.buffer_size {
             return Err(bad("replay buffer capacity differs from the configuration".into()));
         }
         Ok(State {
             step: ck.step,
             episode: ck.episode,
-            agent: Agent::new(sac, cfg.engine()?)?,
+            agent: Agent::new(&cfg.sac, ck.sac, cfg.engine()?, device),
             env_rng: ck.env_rng,
             act_rng: Gaussian::from_parts(ck.act_rng.0, ck.act_rng.1),
             update_rng: Gaussian::from_parts(ck.update_rng.0, ck.update_rng.1),
@@ -282,19 +258,6 @@ impl Observer for Progress {
 
 /// Trains `cfg` into `dir`. With [`Mode::Resume`], `cfg` is replaced by the run's own.
 pub fn train(dir: &Path, cfg: &TrainConfig, mode: Mode, device: &Device, obs: &mut dyn Observer) -> Result<Outcome> {
-    train_with(dir, cfg, mode, device, obs, &FlushingAdam::new(cfg.sac.adam_epsilon))
-}
-
-/// [`train`] with the given optimiser for the burn engine (e.g. flushing off, or counting
-/// subnormals; the fused engine has its own): for measurements; the run's files are the same kind.
-pub fn train_with(
-    dir: &Path,
-    cfg: &TrainConfig,
-    mode: Mode,
-    device: &Device,
-    obs: &mut dyn Observer,
-    adam: &FlushingAdam,
-) -> Result<Outcome> {
     let cfg = prepare(dir, cfg, mode)?;
     let schedule = cfg.schedule()?;
     let profiles = profiles_for(&cfg)?;
@@ -306,14 +269,14 @@ pub fn train_with(
         Mode::Resume => match checkpoint::load_latest(dir, |w| obs.warn(w))? {
             Some((path, ck)) => {
                 obs.message(&format!("resuming from step {}", ck.step));
-                State::from_checkpoint(&cfg, device, adam, ck, &path)?
+                State::from_checkpoint(&cfg, device, ck, &path)?
             }
             None => {
                 obs.message("no checkpoint yet: starting from step 0");
-                State::fresh(&cfg, device, adam)?
+                State::fresh(&cfg, device)?
             }
         },
-        _ => State::fresh(&cfg, device, adam)?,
+        _ => State::fresh(&cfg, device)?,
     };
     let resumed_from = s.step;
     // Where this part of the run was computed (results depend on the CPU: docs/SEMANTICS.md §7).
@@ -408,14 +371,14 @@ pub fn train_with(
         s.episode += 1;
 
         if s.step >= next_checkpoint && s.step < total {
-            let path = checkpoint::save(dir, &s.checkpoint(&cfg)?)?;
+            let path = checkpoint::save(dir, &s.checkpoint(&cfg))?;
             training_log::write(&RunDir::new(dir).training_log(), &s.log)?;
             obs.message(&format!("checkpoint {}", path.display()));
             next_checkpoint = (s.step / cfg.checkpoint_every + 1) * cfg.checkpoint_every;
         }
     }
 
-    let weights = export::actor_weights(&s.agent.sac()?.actor, scale);
+    let weights = export::actor_weights(&s.agent.state.actor, &Layouts::of(&cfg.sac).actor, scale);
     let config_toml = cfg.to_toml();
     let schedule_name = schedule.to_string();
     let meta = Metadata {
@@ -434,6 +397,7 @@ pub fn train_with(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::config::Engine;
 
     #[test]
     fn the_adaptive_schedule_tries_every_level_and_resumes_exactly() {
@@ -456,6 +420,34 @@ mod tests {
         assert!(again.resumed_from > 0 && again.resumed_from < 1_500);
         assert_eq!(again.policy, first.policy);
         assert_eq!(again.log, first.log);
+    }
+
+    #[test]
+    fn a_checkpoint_of_either_engine_resumes_in_the_other() {
+        let device = Device::flex().autodiff();
+        for (first, then) in [(Engine::Fused, Engine::Burn), (Engine::Burn, Engine::Fused)] {
+            let cfg = TrainConfig {
+                steps: 1_000,
+                checkpoint_every: 400,
+                engine: first.to_string(),
+                sac: crate::config::SacConfig { batch_size: 16, ..crate::config::SacConfig::default().with_hidden(8) },
+                ..TrainConfig::default()
+            };
+            let dir = tempfile::tempdir().unwrap();
+            let whole = train(dir.path(), &cfg, Mode::New, &device, &mut Silent).unwrap();
+            // The run's config now names the other engine; the checkpoint is the same file.
+            let other = TrainConfig { engine: then.to_string(), ..cfg.clone() };
+            files::write_atomic(&RunDir::new(dir.path()).config(), other.to_toml().as_bytes()).unwrap();
+            let resumed = train(dir.path(), &cfg, Mode::Resume, &device, &mut Silent).unwrap();
+            let at = resumed.resumed_from;
+            assert!(at > 0 && at < 1_000, "{first} → {then}: resumed from {at}");
+            let before = whole.log.iter().take_while(|r| r.step <= at).count();
+            assert_eq!(resumed.log[..before], whole.log[..before], "{first} → {then}: the log before the checkpoint");
+            assert_eq!(resumed.log.last().unwrap().step, 1_000);
+            let machine = std::fs::read_to_string(RunDir::new(dir.path()).machine()).unwrap();
+            assert!(machine.contains(&format!("engine {first}")) && machine.contains(&format!("from step {at}: ")));
+            assert!(machine.trim_end().ends_with(&format!("engine {then}")), "{machine}");
+        }
     }
 
     #[test]

@@ -149,7 +149,12 @@ fn acc_train_rejects_bad_input_cleanly() {
     assert_bad(&run(ACC_TRAIN, &["train", "--out", s, "--bogus-flag"]), "--bogus-flag");
     assert_bad(&run(ACC_TRAIN, &["train", "--out", s, "--actor-hidden", "8"]), "two widths");
     assert_bad(&run(ACC_TRAIN, &["train", "--out", s, "--engine", "tch"]), "engine `tch`");
-    assert!(!out.join("policy.accp").exists());
+    // A width no evaluation or firmware build supports is refused before anything trains.
+    assert_bad(
+        &run(ACC_TRAIN, &["train", "--out", s, "--actor-hidden", "100,100"]),
+        "actor 3→100→100→1 cannot be evaluated or deployed (supported: 3→256→256→1, 3→128→128→1",
+    );
+    assert!(!out.exists(), "train wrote {} before refusing the width", out.display());
     std::fs::create_dir_all(&out).unwrap();
     std::fs::write(out.join("notes.txt"), "keep me").unwrap();
     assert_bad(&run(ACC_TRAIN, &["train", "--out", s]), "already exists");

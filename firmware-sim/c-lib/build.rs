@@ -23,19 +23,27 @@ fn main() {
         println!("cargo:rustc-cfg=acc_builtin_model");
         let bytes = fs::read(&path).unwrap_or_else(|e| panic!("ACC_MODEL={path}: {e}"));
         let shape = model::read_header(&bytes).unwrap_or_else(|e| panic!("ACC_MODEL={path}: {e}")).shape;
-        match (shape.hidden1, shape.hidden2) {
-            (16, 16) => baked::<16, 16>(&bytes),
-            (32, 32) => baked::<32, 32>(&bytes),
-            (64, 64) => baked::<64, 64>(&bytes),
-            (128, 128) => baked::<128, 128>(&bytes),
-            (256, 256) => baked::<256, 256>(&bytes),
-            other => panic!("ACC_MODEL={path}: no library build for hidden widths {other:?}"),
+        // One arm per shape of acc-core's one list.
+        macro_rules! dispatch {
+            ($($variant:ident => ($h1:literal, $h2:literal)),* $(,)?) => {
+                match (shape.hidden1, shape.hidden2) {
+                    $(($h1, $h2) => baked::<$h1, $h2>(&bytes),)*
+                    other => panic!(
+                        "ACC_MODEL={path}: no library build for hidden widths {other:?} (supported: {})",
+                        acc_core::shapes::SupportedList
+                    ),
+                }
+            };
         }
+        acc_core::for_supported_shapes!(dispatch)
     } else {
         let h: usize = match env::var("ACC_HIDDEN") {
             Err(_) => 16,
             Ok(v) => v.parse().unwrap_or_else(|_| panic!("ACC_HIDDEN={v}: expected a width such as 16, 64 or 256")),
         };
+        if !acc_core::shapes::is_supported(h, h) {
+            panic!("ACC_HIDDEN={h}: not a supported width (supported: {})", acc_core::shapes::SupportedList);
+        }
         format!(
             "/// Hidden widths this build serves.\npub const H1: usize = {h};\n/// Second hidden width.\npub const H2: usize = {h};\n"
         )

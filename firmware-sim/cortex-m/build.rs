@@ -41,14 +41,16 @@ fn main() {
     let lead = test.as_slice();
 
     let mut out = String::from("use acc_core::quant::{QDense, QMlp, Requant};\n");
-    match (shape.hidden1, shape.hidden2) {
-        (16, 16) => emit::<16, 16>(&bytes, lead, envelope, &mut out),
-        (32, 32) => emit::<32, 32>(&bytes, lead, envelope, &mut out),
-        (64, 64) => emit::<64, 64>(&bytes, lead, envelope, &mut out),
-        (128, 128) => emit::<128, 128>(&bytes, lead, envelope, &mut out),
-        (256, 256) => emit::<256, 256>(&bytes, lead, envelope, &mut out),
-        other => panic!("no firmware build for hidden widths {other:?}"),
+    // One arm per shape of acc-core's one list.
+    macro_rules! dispatch {
+        ($($variant:ident => ($h1:literal, $h2:literal)),* $(,)?) => {
+            match (shape.hidden1, shape.hidden2) {
+                $(($h1, $h2) => emit::<$h1, $h2>(&bytes, lead, envelope, &mut out),)*
+                other => panic!("no firmware build for hidden widths {other:?} (supported: {})", acc_core::shapes::SupportedList),
+            }
+        };
     }
+    acc_core::for_supported_shapes!(dispatch);
     let bench: usize = env::var("ACC_BENCH_STEPS").ok().and_then(|v| v.parse().ok()).unwrap_or(0);
     let _ = writeln!(
         out,

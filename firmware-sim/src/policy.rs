@@ -94,7 +94,7 @@ macro_rules! shapes {
     };
 }
 
-acc_host::for_supported_shapes!(shapes);
+acc_core::for_supported_shapes!(shapes);
 
 impl QPolicy {
     /// Reads and decodes a quantised model file.

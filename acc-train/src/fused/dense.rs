@@ -8,7 +8,7 @@
 
 use faer::{Accum, MatMut, MatRef, Par, linalg::matmul::matmul};
 
-use super::layout::Dense;
+use crate::layout::Dense;
 
 /// How the matrix products are computed.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -160,7 +160,7 @@ pub fn sum(v: &[f32]) -> f32 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::fused::layout::NetLayout;
+    use crate::layout::NetLayout;
 
     /// A 2→3 layer on a batch of 2, every product by hand, with both kernels.
     #[test]

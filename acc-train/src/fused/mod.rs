@@ -1,40 +1,32 @@
-//! The fused engine: the SAC update of [`crate::sac::Sac::update`] written out by hand on
-//! preallocated buffers, with burn as its reference.
+//! The fused engine: the SAC losses and their gradients written out by hand on preallocated
+//! buffers, with burn's autodiff ([`crate::sac`]) as its reference.
 //!
 //! What is fused: the bias and the ReLU into each layer's forward pass (one pass over the
-//! output); the ReLU backward into the gradient products (a mask on the output gradient); Adam
-//! in one pass over each network's flat parameter vector; the Polyak average in place. The
+//! output); the ReLU backward into the gradient products (a mask on the output gradient). The
 //! actor's loss needs the critics' gradient with respect to the action only, so the critics'
 //! input gradient is computed for that one column (a matrix-vector product), and each sample's
 //! gradient flows through the one critic that gave `min(Q1, Q2)`: the critics' rows are split
 //! by which critic was the smaller, so the actor step back-propagates `n` rows through critics,
-//! not `2n`. No tensor is allocated in the update.
+//! not `2n`. No tensor is allocated in the update; Adam and the Polyak average are
+//! [`crate::agent::Agent::update`]'s, the same code as for burn.
 //!
-//! burn stays the owner of the modules: a fused agent is made from a burn [`Sac`] and written
-//! back into one ([`FusedSac::from_sac`], [`FusedSac::write_into`]), parameters and Adam states
-//! alike, so checkpoints, `export` and `policy.accp` are the same files whichever engine
-//! trained. The fused update computes what burn's does, in another order of floating-point
-//! operations: the engine test checks parameters, losses and `α` against burn after 1 and 50
-//! updates from the same state on the same minibatches (tolerances stated there).
+//! The fused engine computes what burn's does, in another order of floating-point operations:
+//! the engine test checks parameters, losses and `α` against burn after 1 and 50 updates from
+//! the same state on the same minibatches (tolerances stated there).
 
-pub mod adam;
-pub mod bridge;
 pub mod dense;
-pub mod layout;
 
 use acc_core::random::Gaussian;
-use burn::tensor::Bytes;
 use rand_chacha::ChaCha8Rng;
 
 use crate::{
-    checkpoint,
+    agent::{ActorLoss, Gradients, Minibatch},
     config::SacConfig,
-    replay::Batch,
-    sac::{HALF_LN_2PI, SQUASH_EPS, Sac, UpdateStats},
+    layout::{ActorLayout, CriticLayout},
+    sac::{HALF_LN_2PI, SQUASH_EPS},
+    state::{Layouts, SacState},
 };
-use adam::FlatAdam;
 use dense::{Kernel, relu_mask};
-use layout::{ActorLayout, CriticLayout, NetLayout, join};
 
 /// The actor's activations for a batch of `n`.
 #[derive(Debug, Default)]
@@ -82,10 +74,15 @@ struct Scratch {
 }
 
 impl Scratch {
-    fn resize(&mut self, n: usize, c: &SacConfig) {
-        if self.n == n {
-            return;
+    /// The buffers, sized for a batch of `n` (allocating only when `n` changed).
+    fn sized(&mut self, n: usize, c: &SacConfig) -> &mut Self {
+        if self.n != n {
+            self.resize(n, c);
         }
+        self
+    }
+
+    fn resize(&mut self, n: usize, c: &SacConfig) {
         let (a1, a2, c1, c2) = (c.actor_hidden1, c.actor_hidden2, c.critic_hidden1, c.critic_hidden2);
         self.n = n;
         self.x = vec![0.0; n * 4];
@@ -116,30 +113,14 @@ impl Scratch {
     }
 }
 
-/// The fused agent: flat parameters, flat Adam states, and the buffers of its update.
+/// The fused engine: the networks' layouts, the kernel, and the buffers of its update.
 #[derive(Debug)]
 pub struct FusedSac {
     /// The settings.
     pub config: SacConfig,
-    actor_layout: ActorLayout,
-    actor_net: NetLayout,
-    critic_layout: [CriticLayout; 2],
-    critic_net: NetLayout,
+    layouts: Layouts,
     /// How the matrix products are computed.
     pub kernel: Kernel,
-    /// The actor's parameters (burn's visit order and layout).
-    pub actor: Vec<f32>,
-    /// Both online critics' parameters (`q1` then `q2`).
-    pub critic: Vec<f32>,
-    /// The target critics' parameters.
-    pub critic_target: Vec<f32>,
-    /// `log α`.
-    pub log_ent_coef: f32,
-    actor_adam: FlatAdam,
-    critic_adam: FlatAdam,
-    ent_adam: FlatAdam,
-    actor_grad: Vec<f32>,
-    critic_grad: Vec<f32>,
     batch: Scratch,
     single: Scratch,
 }
@@ -154,60 +135,15 @@ fn observations_into(obs: &[f32], n: usize, x: &mut [f32]) {
 }
 
 impl FusedSac {
-    /// The fused twin of a burn agent (its parameters and its optimisers' states), multiplying
-    /// with `kernel`.
-    pub fn from_sac(sac: &Sac, kernel: Kernel) -> Result<Self, String> {
-        let c = &sac.config;
-        let (actor_layout, actor_net) = ActorLayout::new(c.actor_hidden1, c.actor_hidden2);
-        let (critic_layout, critic_net) = CriticLayout::twin(c.critic_hidden1, c.critic_hidden2);
-        let opt = |o: &burn::optim::ModuleOptimizer| o.into_bytes().map_err(|e| format!("{e:?}"));
-        let actor_adam = bridge::flat_from_burn(&sac.actor, opt(&sac.actor_opt)?, actor_net.segments())?;
-        let critic_adam = bridge::flat_from_burn(&sac.critic, opt(&sac.critic_opt)?, critic_net.segments())?;
-        let ent_adam = bridge::flat_from_burn(&sac.ent, opt(&sac.ent_opt)?, &[1])?;
-        Ok(FusedSac {
-            config: c.clone(),
+    /// The engine for networks of `config`, multiplying with `kernel`.
+    pub fn new(config: &SacConfig, kernel: Kernel) -> Self {
+        FusedSac {
+            config: config.clone(),
+            layouts: Layouts::of(config),
             kernel,
-            actor: join(&checkpoint::params_of(&sac.actor), actor_net.segments())?,
-            critic: join(&checkpoint::params_of(&sac.critic), critic_net.segments())?,
-            critic_target: join(&checkpoint::params_of(&sac.critic_target), critic_net.segments())?,
-            log_ent_coef: checkpoint::params_of(&sac.ent)[0][0],
-            actor_grad: vec![0.0; actor_net.len()],
-            critic_grad: vec![0.0; critic_net.len()],
-            actor_layout,
-            actor_net,
-            critic_layout,
-            critic_net,
-            actor_adam,
-            critic_adam,
-            ent_adam,
             batch: Scratch::default(),
             single: Scratch::default(),
-        })
-    }
-
-    /// Writes the parameters and the optimiser states into `sac` (built with the same config).
-    pub fn write_into(&self, sac: &mut Sac) -> Result<(), String> {
-        let split_a = |v: &[f32]| layout::split(v, self.actor_net.segments());
-        let split_c = |v: &[f32]| layout::split(v, self.critic_net.segments());
-        sac.actor = checkpoint::load_params(sac.actor.clone(), &split_a(&self.actor))?;
-        sac.critic = checkpoint::load_params(sac.critic.clone(), &split_c(&self.critic))?;
-        sac.critic_target = checkpoint::load_params(sac.critic_target.clone(), &split_c(&self.critic_target))?;
-        sac.ent = checkpoint::load_params(sac.ent.clone(), &[vec![self.log_ent_coef]])?;
-        let load = |o: burn::optim::ModuleOptimizer, b: Vec<u8>| {
-            o.from_bytes(Bytes::from_bytes_vec(b)).map_err(|e| format!("{e:?}"))
-        };
-        let actor = bridge::burn_from_flat(&sac.actor, &self.actor_adam, self.actor_net.segments())?;
-        let critic = bridge::burn_from_flat(&sac.critic, &self.critic_adam, self.critic_net.segments())?;
-        let ent = bridge::burn_from_flat(&sac.ent, &self.ent_adam, &[1])?;
-        sac.actor_opt = load(sac.actor_opt.clone(), actor)?;
-        sac.critic_opt = load(sac.critic_opt.clone(), critic)?;
-        sac.ent_opt = load(sac.ent_opt.clone(), ent)?;
-        Ok(())
-    }
-
-    /// The current `α`.
-    pub fn ent_coef(&self) -> f32 {
-        libm::expf(self.log_ent_coef)
+        }
     }
 
     /// The actor's mean and raw log-std for the `n` observations in the first three columns of
@@ -244,37 +180,35 @@ impl FusedSac {
             kern.forward(&c.a2, n, params, &l.out, &mut c.q, false);
         }
     }
+}
 
-    /// Samples an exploration action in `[-1, 1]` for one observation, with noise `eps ~ N(0, 1)`.
-    pub fn act(&mut self, obs: [f32; 3], eps: f32) -> f32 {
-        let s = &mut self.single;
-        s.resize(1, &self.config);
+impl Gradients for FusedSac {
+    fn ent_coef(&self, log_ent_coef: f32) -> f32 {
+        libm::expf(log_ent_coef)
+    }
+
+    fn act(&mut self, state: &SacState, obs: [f32; 3], eps: f32) -> f32 {
+        let s = self.single.sized(1, &self.config);
         s.x[..3].copy_from_slice(&obs);
-        Self::actor_forward(self.kernel, &self.actor, &self.actor_layout, s);
+        Self::actor_forward(self.kernel, &state.actor, &self.layouts.actor, s);
         s.eps[0] = eps;
         Self::squashed_sample(&self.config, s);
         s.action[0]
     }
 
-    /// One gradient step on `batch`; `rng` supplies the reparameterisation noise (drawn in the
-    /// order burn's update draws it).
-    pub fn update(&mut self, batch: &Batch, rng: &mut Gaussian<ChaCha8Rng>) -> UpdateStats {
-        let c = self.config.clone();
-        let n = batch.len();
-        let ent_coef = self.ent_coef();
-        let kern = self.kernel;
-        let s = &mut self.batch;
-        s.resize(n, &c);
-        let (al, cl) = (self.actor_layout, self.critic_layout);
-        let inv_n = 1.0 / n as f32;
+    fn critic_loss(&mut self, on: Minibatch<'_>, rng: &mut Gaussian<ChaCha8Rng>, grad: &mut [f32]) -> f32 {
+        let Minibatch { state, batch, ent_coef } = on;
+        let (c, kern, al, cl) = (&self.config, self.kernel, self.layouts.actor, self.layouts.critic);
+        let (n, inv_n) = (batch.len(), 1.0 / batch.len() as f32);
+        let s = self.batch.sized(n, c);
 
-        // 1. The soft TD target, y = r + γ (1 - terminated) (min Q'(s', a') - α log π(a'|s')).
+        // The soft TD target, y = r + γ (1 - terminated) (min Q'(s', a') - α log π(a'|s')).
         observations_into(&batch.next_obs, n, &mut s.x);
-        Self::actor_forward(kern, &self.actor, &al, s);
+        Self::actor_forward(kern, &state.actor, &al, s);
         s.eps.iter_mut().for_each(|e| *e = rng.sample_f32());
-        Self::squashed_sample(&c, s);
+        Self::squashed_sample(c, s);
         s.x[3 * n..].copy_from_slice(&s.action);
-        Self::critics_forward(kern, &self.critic_target, &cl, s);
+        Self::critics_forward(kern, &state.critic_target, &cl, s);
         for k in 0..n {
             let (q1, q2) = (s.critic[0].q[k], s.critic[1].q[k]);
             let min_q = if q2 < q1 { q2 } else { q1 };
@@ -282,10 +216,10 @@ impl FusedSac {
             s.y[k] = batch.rewards[k] + (1.0 - batch.terminated[k]) * (soft_q * c.gamma);
         }
 
-        // 2. Critic loss ½ Σ_i MSE(Q_i(s, a), y) and its gradient, then Adam.
+        // Critic loss ½ Σ_i MSE(Q_i(s, a), y) and its gradient.
         observations_into(&batch.obs, n, &mut s.x);
         s.x[3 * n..].copy_from_slice(&batch.actions);
-        Self::critics_forward(kern, &self.critic, &cl, s);
+        Self::critics_forward(kern, &state.critic, &cl, s);
         let mut critic_loss = 0.0;
         for (l, i) in cl.iter().zip(0..2) {
             let mut sq = 0.0f32;
@@ -297,23 +231,30 @@ impl FusedSac {
             critic_loss += 0.5 * sq * inv_n;
             let pass = &s.critic[i];
             let (c1, c2) = (l.l1.d_out, l.l2.d_out);
-            kern.param_grads(&pass.a2, n, &s.dq, &l.out, &mut self.critic_grad);
-            kern.input_grad(&s.dq, n, &self.critic, &l.out, &mut s.d2);
+            kern.param_grads(&pass.a2, n, &s.dq, &l.out, grad);
+            kern.input_grad(&s.dq, n, &state.critic, &l.out, &mut s.d2);
             relu_mask(&mut s.d2[..n * c2], &pass.a2);
-            kern.param_grads(&pass.a1, n, &s.d2, &l.l2, &mut self.critic_grad);
-            kern.input_grad(&s.d2, n, &self.critic, &l.l2, &mut s.d1);
+            kern.param_grads(&pass.a1, n, &s.d2, &l.l2, grad);
+            kern.input_grad(&s.d2, n, &state.critic, &l.l2, &mut s.d1);
             relu_mask(&mut s.d1[..n * c1], &pass.a1);
-            kern.param_grads(&s.x, n, &s.d1, &l.l1, &mut self.critic_grad);
+            kern.param_grads(&s.x, n, &s.d1, &l.l1, grad);
         }
-        self.critic_adam.step(&mut self.critic, &self.critic_grad, c.learning_rate, c.adam_epsilon);
+        critic_loss
+    }
 
-        // 3. Actor loss mean(α log π(ã|s) - min Q(s, ã)), ã reparameterised, through the updated
-        //    critics, whose weights get no gradient: only ∂Q/∂ã.
-        Self::actor_forward(kern, &self.actor, &al, s);
+    fn actor_loss(&mut self, on: Minibatch<'_>, rng: &mut Gaussian<ChaCha8Rng>, grad: &mut [f32]) -> ActorLoss {
+        let Minibatch { state, batch, ent_coef } = on;
+        let (c, kern, al, cl) = (&self.config, self.kernel, self.layouts.actor, self.layouts.critic);
+        let (n, inv_n) = (batch.len(), 1.0 / batch.len() as f32);
+        let s = self.batch.sized(n, c);
+
+        // The critics' input: the observations, then (below) the reparameterised actions.
+        observations_into(&batch.obs, n, &mut s.x);
+        Self::actor_forward(kern, &state.actor, &al, s);
         s.eps.iter_mut().for_each(|e| *e = rng.sample_f32());
-        Self::squashed_sample(&c, s);
+        Self::squashed_sample(c, s);
         s.x[3 * n..].copy_from_slice(&s.action);
-        Self::critics_forward(kern, &self.critic, &cl, s);
+        Self::critics_forward(kern, &state.critic, &cl, s);
         let mut actor_loss = 0.0f32;
         let [r1, r2] = &mut s.rows;
         r1.clear();
@@ -342,11 +283,11 @@ impl FusedSac {
                 }
             }
             s.dq[..m].fill(-inv_n);
-            kern.input_grad(&s.dq[..m], m, &self.critic, &l.out, &mut s.d2);
+            kern.input_grad(&s.dq[..m], m, &state.critic, &l.out, &mut s.d2);
             relu_mask(&mut s.d2[..m * c2], &s.sub_a2[..m * c2]);
-            kern.input_grad(&s.d2, m, &self.critic, &l.l2, &mut s.d1);
+            kern.input_grad(&s.d2, m, &state.critic, &l.l2, &mut s.d1);
             relu_mask(&mut s.d1[..m * c1], &s.sub_a1[..m * c1]);
-            kern.input_column_grad(&s.d1, m, &self.critic, &l.l1, acc_core::OBS_DIM, &mut s.da_q);
+            kern.input_column_grad(&s.d1, m, &state.critic, &l.l1, acc_core::OBS_DIM, &mut s.da_q);
             for (r, &k) in rows.iter().enumerate() {
                 s.da[k] = s.da_q[r];
             }
@@ -364,35 +305,24 @@ impl FusedSac {
         }
         let (a1, a2) = (al.l1.d_out, al.l2.d_out);
         let p = &s.actor;
-        kern.param_grads(&p.h2, n, &s.d_mean, &al.mean, &mut self.actor_grad);
-        kern.param_grads(&p.h2, n, &s.d_log_std, &al.log_std, &mut self.actor_grad);
-        kern.input_grad(&s.d_mean, n, &self.actor, &al.mean, &mut s.d2);
-        kern.input_grad(&s.d_log_std, n, &self.actor, &al.log_std, &mut s.d1);
+        kern.param_grads(&p.h2, n, &s.d_mean, &al.mean, grad);
+        kern.param_grads(&p.h2, n, &s.d_log_std, &al.log_std, grad);
+        kern.input_grad(&s.d_mean, n, &state.actor, &al.mean, &mut s.d2);
+        kern.input_grad(&s.d_log_std, n, &state.actor, &al.log_std, &mut s.d1);
         for (d, &e) in s.d2[..n * a2].iter_mut().zip(&s.d1[..n * a2]) {
             *d += e;
         }
         relu_mask(&mut s.d2[..n * a2], &p.h2);
-        kern.param_grads(&p.h1, n, &s.d2, &al.l2, &mut self.actor_grad);
-        kern.input_grad(&s.d2, n, &self.actor, &al.l2, &mut s.d1);
+        kern.param_grads(&p.h1, n, &s.d2, &al.l2, grad);
+        kern.input_grad(&s.d2, n, &state.actor, &al.l2, &mut s.d1);
         relu_mask(&mut s.d1[..n * a1], &p.h1);
         // The first three columns of `s.x` still hold the observations (only the action column
-        // changed since the critic step).
-        kern.param_grads(&s.x, n, &s.d1, &al.l1, &mut self.actor_grad);
-        self.actor_adam.step(&mut self.actor, &self.actor_grad, c.learning_rate, c.adam_epsilon);
+        // changed since the actor's forward pass).
+        kern.param_grads(&s.x, n, &s.d1, &al.l1, grad);
 
-        // 4. Entropy coefficient: -mean(log α · (log π + target_entropy)), log π detached.
+        // The entropy coefficient's loss -mean(log α · (log π + target_entropy)), log π detached.
         let mean_gap = s.log_pi.iter().map(|&l| l + c.target_entropy).sum::<f32>() * inv_n;
-        let ent_coef_loss = -(self.log_ent_coef * mean_gap);
-        let mut log_alpha = [self.log_ent_coef];
-        self.ent_adam.step(&mut log_alpha, &[-mean_gap], c.learning_rate, c.adam_epsilon);
-        self.log_ent_coef = log_alpha[0];
-
-        // 5. Polyak update of the target critics, in place.
-        for (t, &o) in self.critic_target.iter_mut().zip(&self.critic) {
-            *t = *t * (1.0 - c.tau) + o * c.tau;
-        }
-
-        UpdateStats { critic_loss, actor_loss, ent_coef, ent_coef_loss }
+        ActorLoss { actor_loss, ent_coef_loss: -(state.log_ent_coef * mean_gap), ent_coef_grad: -mean_gap }
     }
 }
 

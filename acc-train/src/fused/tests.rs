@@ -4,7 +4,11 @@ use burn::tensor::Device;
 use rand_core::SeedableRng;
 
 use super::*;
-use crate::checkpoint::params_of;
+use crate::{
+    agent::{Agent, UpdateStats},
+    config::Engine,
+    replay::Batch,
+};
 
 fn batch(data: &mut ChaCha8Rng, n: usize) -> Batch {
     let mut b = Batch::default();
@@ -29,8 +33,8 @@ fn worst(a: &[f32], b: &[f32]) -> (f32, f32) {
 }
 
 struct Pair {
-    burn: Sac,
-    fused: FusedSac,
+    burn: Agent,
+    fused: Agent,
     noise: (Gaussian<ChaCha8Rng>, Gaussian<ChaCha8Rng>),
     data: ChaCha8Rng,
     n: usize,
@@ -38,17 +42,16 @@ struct Pair {
 
 impl Pair {
     fn new(hidden: usize, n: usize) -> Self {
-        Self::new_with(SacConfig { batch_size: n, ..SacConfig::default().with_hidden(hidden) })
+        Self::with_kernel(SacConfig { batch_size: n, ..SacConfig::default().with_hidden(hidden) }, Engine::Fused)
     }
 
-    fn new_with(cfg: SacConfig) -> Self {
-        Self::with_kernel(cfg, dense::Kernel::Gemm)
-    }
-
-    fn with_kernel(cfg: SacConfig, kernel: dense::Kernel) -> Self {
+    /// A burn agent and one of `engine` from the same fresh state.
+    fn with_kernel(cfg: SacConfig, engine: Engine) -> Self {
         let n = cfg.batch_size;
-        let burn = cfg.init(&Device::flex().autodiff(), &mut ChaCha8Rng::seed_from_u64(11));
-        let fused = FusedSac::from_sac(&burn, kernel).unwrap();
+        let state = SacState::init(&cfg, &mut ChaCha8Rng::seed_from_u64(11));
+        let device = Device::flex().autodiff();
+        let burn = Agent::new(&cfg, state.clone(), Engine::Burn, &device);
+        let fused = Agent::new(&cfg, state, engine, &device);
         let g = || Gaussian::new(ChaCha8Rng::seed_from_u64(12));
         Pair { burn, fused, noise: (g(), g()), data: ChaCha8Rng::seed_from_u64(13), n }
     }
@@ -59,12 +62,8 @@ impl Pair {
     }
 
     fn report(&self) -> [(f32, f32); 3] {
-        let f = &self.fused;
-        [
-            worst(&params_of(&self.burn.actor).concat(), &f.actor),
-            worst(&params_of(&self.burn.critic).concat(), &f.critic),
-            worst(&params_of(&self.burn.critic_target).concat(), &f.critic_target),
-        ]
+        let (b, f) = (&self.burn.state, &self.fused.state);
+        [worst(&b.actor, &f.actor), worst(&b.critic, &f.critic), worst(&b.critic_target, &f.critic_target)]
     }
 }
 
@@ -95,7 +94,7 @@ fn assert_agree(p: &Pair, stats: (UpdateStats, UpdateStats), after: usize) {
 
 #[test]
 fn the_fused_update_agrees_with_burns_after_1_and_50_updates() {
-    for kernel in [dense::Kernel::Gemm, dense::Kernel::Portable] {
+    for engine in [Engine::Fused, Engine::Portable] {
         // Uneven widths, so a transposed layout would not pass by symmetry.
         let cfg = SacConfig {
             actor_hidden1: 24,
@@ -105,7 +104,7 @@ fn the_fused_update_agrees_with_burns_after_1_and_50_updates() {
             batch_size: 64,
             ..SacConfig::default()
         };
-        let mut p = Pair::with_kernel(cfg, kernel);
+        let mut p = Pair::with_kernel(cfg, engine);
         let first = p.step();
         assert_agree(&p, first, 1);
         let mut last = first;
@@ -132,50 +131,41 @@ fn fnv1a(values: impl IntoIterator<Item = f32>) -> u64 {
 fn the_portable_engine_gives_the_golden_parameters_after_200_updates() {
     const GOLDEN: u64 = 0x1479_62fc_9693_e138;
     let cfg = SacConfig { batch_size: 32, ..SacConfig::default().with_hidden(16) };
-    let mut p = Pair::with_kernel(cfg, dense::Kernel::Portable);
+    let mut p = Pair::with_kernel(cfg, Engine::Portable);
     for _ in 0..200 {
         let b = batch(&mut p.data, p.n);
         p.fused.update(&b, &mut p.noise.1);
     }
-    let f = &p.fused;
+    let f = &p.fused.state;
     let all = f.actor.iter().chain(&f.critic).chain(&f.critic_target).copied().chain([f.log_ent_coef]);
     assert_eq!(fnv1a(all), GOLDEN, "the portable engine's parameters after 200 updates changed");
 }
 
 #[test]
-fn a_burn_state_goes_through_the_fused_engine_and_back_unchanged() {
-    // Burn trains 20 updates; its state is copied into a fused agent and written back into a
-    // fresh burn agent; both burn agents then train 20 more: the very same bits, so the bridge
-    // carries every parameter and every Adam moment and time.
-    let mut p = Pair::new(16, 32);
+fn the_state_is_the_whole_agent_in_either_engine() {
+    // 40 updates in one agent, or 20 and then 20 more in a new agent given its state: the very
+    // same bits, so an engine keeps nothing between updates that a checkpoint would miss. And
+    // the state trained by one engine goes on in the other.
     let mut data = ChaCha8Rng::seed_from_u64(5);
     let batches: Vec<Batch> = (0..40).map(|_| batch(&mut data, 32)).collect();
-    let mut noise = Gaussian::new(ChaCha8Rng::seed_from_u64(6));
-    for b in &batches[..20] {
-        p.burn.update(b, &mut noise);
+    let device = Device::flex().autodiff();
+    for engine in [Engine::Burn, Engine::Fused, Engine::Portable] {
+        let p = Pair::new(16, 32);
+        let cfg = p.fused.config.clone();
+        let mut whole = Agent::new(&cfg, p.fused.state.clone(), engine, &device);
+        let mut noise = Gaussian::new(ChaCha8Rng::seed_from_u64(6));
+        for b in &batches[..20] {
+            whole.update(b, &mut noise);
+        }
+        let mut resumed = Agent::new(&cfg, whole.state.clone(), engine, &device);
+        let mut noise_resumed = noise.clone();
+        for b in &batches[20..] {
+            assert_eq!(whole.update(b, &mut noise), resumed.update(b, &mut noise_resumed), "{engine}");
+        }
+        assert_eq!(whole.state, resumed.state, "{engine}: the resumed agent differs");
+        let other = if engine == Engine::Burn { Engine::Fused } else { Engine::Burn };
+        let mut moved = Agent::new(&cfg, whole.state.clone(), other, &device);
+        let stats = moved.update(&batches[0], &mut noise);
+        assert!(stats.critic_loss.is_finite() && moved.state.critic_adam.time == 41, "{engine} → {other}");
     }
-    let fused = FusedSac::from_sac(&p.burn, dense::Kernel::Gemm).unwrap();
-    let mut copy = p.burn.config.init(&Device::flex().autodiff(), &mut ChaCha8Rng::seed_from_u64(99));
-    fused.write_into(&mut copy).unwrap();
-    let mut noise_copy = noise.clone();
-    for b in &batches[20..] {
-        assert_eq!(p.burn.update(b, &mut noise), copy.update(b, &mut noise_copy));
-    }
-    for (a, b) in [
-        (params_of(&p.burn.actor), params_of(&copy.actor)),
-        (params_of(&p.burn.critic), params_of(&copy.critic)),
-        (params_of(&p.burn.critic_target), params_of(&copy.critic_target)),
-        (params_of(&p.burn.ent), params_of(&copy.ent)),
-    ] {
-        assert_eq!(a, b);
-    }
-}
-
-#[test]
-fn a_fresh_agent_has_no_adam_state_in_either_engine() {
-    let p = Pair::new(8, 8);
-    assert_eq!((p.fused.actor_adam.time, p.fused.critic_adam.time, p.fused.ent_adam.time), (0, 0, 0));
-    let mut copy = p.burn.config.init(&Device::flex().autodiff(), &mut ChaCha8Rng::seed_from_u64(1));
-    p.fused.write_into(&mut copy).unwrap();
-    assert_eq!(params_of(&copy.actor), params_of(&p.burn.actor));
 }

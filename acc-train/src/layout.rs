@@ -1,8 +1,10 @@
-//! Where each layer's weight and bias live in a network's one flat parameter vector.
+//! Where each layer's weight and bias live in a network's one flat parameter vector: the
+//! layout of [`crate::state::SacState`], which both engines read and write.
 //!
 //! The order is burn's visit order (for each layer: the weight, then the bias), and a weight is
 //! stored as burn stores it, `weight[in][out]` row-major. So a network's parameters, split at
-//! [`NetLayout::segments`], are exactly [`crate::checkpoint::params_of`] of the burn module.
+//! [`NetLayout::segments`], are the parameters of the burn module in the order burn visits them
+//! (a test in [`crate::sac`] fails, naming the parameter, if a burn upgrade changed that).
 
 /// One dense layer's place in a flat parameter vector.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -30,10 +32,11 @@ impl Dense {
 }
 
 /// Hands out consecutive layers.
-#[derive(Debug, Default)]
+#[derive(Debug, Clone, Default)]
 pub struct NetLayout {
     len: usize,
     segments: Vec<usize>,
+    layers: Vec<Dense>,
 }
 
 impl NetLayout {
@@ -43,7 +46,14 @@ impl NetLayout {
         let b = w + d_in * d_out;
         self.len = b + d_out;
         self.segments.extend([d_in * d_out, d_out]);
-        Dense { d_in, d_out, w, b }
+        let layer = Dense { d_in, d_out, w, b };
+        self.layers.push(layer);
+        layer
+    }
+
+    /// The layers, in order.
+    pub fn layers(&self) -> &[Dense] {
+        &self.layers
     }
 
     /// Values in the whole vector.
@@ -115,7 +125,7 @@ impl CriticLayout {
     }
 }
 
-/// Splits a flat vector at `segments` (the checkpoint's `Vec<Vec<f32>>` form).
+/// Splits a flat vector at `segments`, one `Vec` per parameter.
 pub fn split(flat: &[f32], segments: &[usize]) -> Vec<Vec<f32>> {
     let mut at = 0;
     segments
@@ -125,17 +135,4 @@ pub fn split(flat: &[f32], segments: &[usize]) -> Vec<Vec<f32>> {
             flat[at - n..at].to_vec()
         })
         .collect()
-}
-
-/// Joins the checkpoint form back into a flat vector; fails when the sizes differ.
-pub fn join(parts: &[Vec<f32>], segments: &[usize]) -> Result<Vec<f32>, String> {
-    if parts.len() != segments.len() || parts.iter().zip(segments).any(|(p, &n)| p.len() != n) {
-        return Err(format!(
-            "{} parameters of sizes {:?} where {:?} expected",
-            parts.len(),
-            parts.iter().map(Vec::len).collect::<Vec<_>>(),
-            segments
-        ));
-    }
-    Ok(parts.concat())
 }
