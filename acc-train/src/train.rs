@@ -257,15 +257,50 @@ impl Observer for Progress {
 }
 
 /// Trains `cfg` into `dir`. With [`Mode::Resume`], `cfg` is replaced by the run's own.
+///
+/// The phases: open the run (its directory, configuration and state, fresh or from the newest
+/// checkpoint), record the machine, run episodes until the step budget is spent (checkpointing
+/// at episode boundaries), export the policy.
 pub fn train(dir: &Path, cfg: &TrainConfig, mode: Mode, device: &Device, obs: &mut dyn Observer) -> Result<Outcome> {
+    let (cfg, mut s) = open(dir, cfg, mode, device, obs)?;
+    let resumed_from = s.step;
+    record_machine(dir, &cfg, resumed_from)?;
+    let mut run = Episodes::new(&cfg, &s)?;
+    let mut next_checkpoint = (s.step / cfg.checkpoint_every + 1) * cfg.checkpoint_every;
+    while s.step < cfg.steps {
+        let row = run.episode(&cfg, &mut s, obs)?;
+        obs.on_episode(&row);
+        if let Some(t) = &mut run.teacher {
+            t.observe(row.level, row.mean_reward);
+        }
+        s.log.push(row);
+        s.episode += 1;
+        if s.step >= next_checkpoint && s.step < cfg.steps {
+            let path = checkpoint::save(dir, &s.checkpoint(&cfg))?;
+            training_log::write(&RunDir::new(dir).training_log(), &s.log)?;
+            obs.message(&format!("checkpoint {}", path.display()));
+            next_checkpoint = (s.step / cfg.checkpoint_every + 1) * cfg.checkpoint_every;
+        }
+    }
+    let policy = write_policy(dir, &cfg, &s)?;
+    Ok(Outcome { dir: dir.into(), policy, log: s.log, resumed_from })
+}
+
+/// The run's configuration (on resume: its own) and its state: fresh, or from the newest
+/// usable checkpoint on resume (interrupted checkpoint writes removed first).
+fn open(
+    dir: &Path,
+    cfg: &TrainConfig,
+    mode: Mode,
+    device: &Device,
+    obs: &mut dyn Observer,
+) -> Result<(TrainConfig, State)> {
     let cfg = prepare(dir, cfg, mode)?;
-    let schedule = cfg.schedule()?;
-    let profiles = profiles_for(&cfg)?;
     let interrupted = checkpoint::remove_interrupted_writes(dir);
     if interrupted > 0 {
         obs.message(&format!("removed {interrupted} interrupted checkpoint write(s)"));
     }
-    let mut s = match mode {
+    let state = match mode {
         Mode::Resume => match checkpoint::load_latest(dir, |w| obs.warn(w))? {
             Some((path, ck)) => {
                 obs.message(&format!("resuming from step {}", ck.step));
@@ -276,49 +311,72 @@ pub fn train(dir: &Path, cfg: &TrainConfig, mode: Mode, device: &Device, obs: &m
                 State::fresh(&cfg, device)?
             }
         },
-        _ => State::fresh(&cfg, device)?,
+        Mode::New | Mode::Force => State::fresh(&cfg, device)?,
     };
-    let resumed_from = s.step;
-    // Where this part of the run was computed (results depend on the CPU: docs/SEMANTICS.md §7).
+    Ok((cfg, state))
+}
+
+/// Appends to `machine.txt` where this part of the run is computed (results depend on the CPU:
+/// docs/SEMANTICS.md §7) and with which engine.
+fn record_machine(dir: &Path, cfg: &TrainConfig, from_step: u64) -> Result<()> {
     let record = format!(
-        "from step {resumed_from}: {} ({}), engine {}\n",
+        "from step {from_step}: {} ({}), engine {}\n",
         acc_host::machine::cpu_model(),
         acc_host::machine::caches(),
         cfg.engine
     );
-    let previous = std::fs::read_to_string(RunDir::new(dir).machine()).unwrap_or_default();
-    files::write_atomic(&RunDir::new(dir).machine(), format!("{previous}{record}").as_bytes())?;
-    let total = cfg.steps;
-    let scale = cfg.sac.action_scale;
-    let mut batch = Batch::default();
-    let mut next_checkpoint = (s.step / cfg.checkpoint_every + 1) * cfg.checkpoint_every;
-    let mut last_level = s.log.last().map(|r| r.level);
-    // The adaptive schedule's teacher, rebuilt on resume from the episodes of the log.
-    let mut teacher = (schedule == Schedule::Adaptive).then(|| {
-        let mut t = Teacher::new(cfg.teacher_alpha, cfg.teacher_epsilon);
-        s.log.iter().for_each(|r| t.observe(r.level, r.mean_reward));
-        t
-    });
+    let path = RunDir::new(dir).machine();
+    let previous = std::fs::read_to_string(&path).unwrap_or_default();
+    Ok(files::write_atomic(&path, format!("{previous}{record}").as_bytes())?)
+}
 
-    while s.step < total {
-        // Reset: the schedule names the level, a chunk of it is drawn uniformly.
-        let level = match &teacher {
+/// What the episode loop keeps besides the [`State`]: the schedule, the profiles, the adaptive
+/// schedule's teacher, the last level (for phase messages) and the minibatch buffer.
+struct Episodes {
+    schedule: Schedule,
+    profiles: LevelProfiles,
+    teacher: Option<Teacher>,
+    last_level: Option<Level>,
+    batch: Batch,
+}
+
+impl Episodes {
+    fn new(cfg: &TrainConfig, s: &State) -> Result<Self> {
+        let schedule = cfg.schedule()?;
+        // The adaptive schedule's teacher, rebuilt on resume from the episodes of the log.
+        let teacher = (schedule == Schedule::Adaptive).then(|| {
+            let mut t = Teacher::new(cfg.teacher_alpha, cfg.teacher_epsilon);
+            s.log.iter().for_each(|r| t.observe(r.level, r.mean_reward));
+            t
+        });
+        let last_level = s.log.last().map(|r| r.level);
+        Ok(Episodes { schedule, profiles: profiles_for(cfg)?, teacher, last_level, batch: Batch::default() })
+    }
+
+    /// The next episode's level: the teacher's choice, or the schedule's at this step.
+    fn level(&mut self, s: &mut State, total: u64) -> Level {
+        match &self.teacher {
             Some(t) => {
                 let (u1, u2) = (random::unit_f64(&mut s.env_rng), random::unit_f64(&mut s.env_rng));
                 t.choose(u1, u2)
             }
             None => {
-                let uniform = if schedule.is_random() { random::unit_f64(&mut s.env_rng) } else { 0.0 };
-                schedule.level_at(s.step, total, uniform)
+                let uniform = if self.schedule.is_random() { random::unit_f64(&mut s.env_rng) } else { 0.0 };
+                self.schedule.level_at(s.step, total, uniform)
             }
-        };
-        if schedule.is_fixed() && last_level != Some(level) {
+        }
+    }
+
+    /// One episode: a chunk of the level drawn uniformly, an action and (after the warm-up)
+    /// the gradient steps per environment step, until the chunk's time limit or the budget.
+    fn episode(&mut self, cfg: &TrainConfig, s: &mut State, obs: &mut dyn Observer) -> Result<LogRow> {
+        let level = self.level(s, cfg.steps);
+        if self.schedule.is_fixed() && self.last_level != Some(level) {
             obs.on_phase(s.step, level);
         }
-        last_level = Some(level);
-        let lead_profile = profiles.level(level);
-        let n_chunks = profile::chunk_count(lead_profile.len());
-        let idx = random::index(&mut s.env_rng, n_chunks);
+        self.last_level = Some(level);
+        let lead_profile = self.profiles.level(level);
+        let idx = random::index(&mut s.env_rng, profile::chunk_count(lead_profile.len()));
         let lead = profile::chunk(lead_profile, idx).ok_or(acc_core::Error::EmptyProfile)?;
         let (mut env, mut o) = Env::reset(lead)?;
 
@@ -330,7 +388,7 @@ pub fn train(dir: &Path, cfg: &TrainConfig, mode: Mode, device: &Device, obs: &m
             } else {
                 s.agent.act(o, s.act_rng.sample_f32())
             };
-            let st = env.step(scale * a_unit)?;
+            let st = env.step(cfg.sac.action_scale * a_unit)?;
             s.buffer.push(o, a_unit, st.reward, st.observation, false, st.truncated);
             o = st.observation;
             s.step += 1;
@@ -338,9 +396,9 @@ pub fn train(dir: &Path, cfg: &TrainConfig, mode: Mode, device: &Device, obs: &m
             n += 1;
             if s.step > cfg.sac.learning_starts {
                 for _ in 0..cfg.sac.gradient_steps {
-                    s.buffer.sample_into(cfg.sac.batch_size, s.update_rng.rng(), &mut batch);
+                    s.buffer.sample_into(cfg.sac.batch_size, s.update_rng.rng(), &mut self.batch);
                     let UpdateStats { critic_loss, actor_loss, ent_coef, .. } =
-                        s.agent.update(&batch, &mut s.update_rng);
+                        s.agent.update(&self.batch, &mut s.update_rng);
                     sums[0] += critic_loss as f64;
                     sums[1] += actor_loss as f64;
                     sums[2] += ent_coef as f64;
@@ -348,12 +406,12 @@ pub fn train(dir: &Path, cfg: &TrainConfig, mode: Mode, device: &Device, obs: &m
                 }
             }
             obs.on_step(s.step);
-            if st.truncated || s.step >= total {
+            if st.truncated || s.step >= cfg.steps {
                 break;
             }
         }
         let mean = |x: f64| (updates > 0).then(|| x / updates as f64);
-        let row = LogRow {
+        Ok(LogRow {
             step: s.step,
             episode: s.episode,
             level,
@@ -362,25 +420,16 @@ pub fn train(dir: &Path, cfg: &TrainConfig, mode: Mode, device: &Device, obs: &m
             critic_loss: mean(sums[0]),
             actor_loss: mean(sums[1]),
             ent_coef: mean(sums[2]),
-        };
-        obs.on_episode(&row);
-        if let Some(t) = &mut teacher {
-            t.observe(row.level, row.mean_reward);
-        }
-        s.log.push(row);
-        s.episode += 1;
-
-        if s.step >= next_checkpoint && s.step < total {
-            let path = checkpoint::save(dir, &s.checkpoint(&cfg))?;
-            training_log::write(&RunDir::new(dir).training_log(), &s.log)?;
-            obs.message(&format!("checkpoint {}", path.display()));
-            next_checkpoint = (s.step / cfg.checkpoint_every + 1) * cfg.checkpoint_every;
-        }
+        })
     }
+}
 
-    let weights = export::actor_weights(&s.agent.state.actor, &Layouts::of(&cfg.sac).actor, scale);
+/// Writes the training log and `policy.accp` (the deterministic actor with the run's metadata);
+/// returns the policy's bytes.
+fn write_policy(dir: &Path, cfg: &TrainConfig, s: &State) -> Result<Vec<u8>> {
+    let weights = export::actor_weights(&s.agent.state.actor, &Layouts::of(&cfg.sac).actor, cfg.sac.action_scale);
     let config_toml = cfg.to_toml();
-    let schedule_name = schedule.to_string();
+    let schedule_name = cfg.schedule()?.to_string();
     let meta = Metadata {
         schedule: &schedule_name,
         seed: cfg.seed,
@@ -391,7 +440,7 @@ pub fn train(dir: &Path, cfg: &TrainConfig, mode: Mode, device: &Device, obs: &m
     let policy = weights.to_model_bytes(&meta)?;
     training_log::write(&RunDir::new(dir).training_log(), &s.log)?;
     files::write_atomic(&RunDir::new(dir).policy(), &policy)?;
-    Ok(Outcome { dir: dir.into(), policy, log: s.log, resumed_from })
+    Ok(policy)
 }
 
 #[cfg(test)]
