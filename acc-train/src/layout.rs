@@ -2,8 +2,8 @@
 //! layout of [`crate::state::SacState`], which both engines read and write.
 //!
 //! The order is burn's visit order (for each layer: the weight, then the bias), and a weight is
-//! stored as burn stores it, `weight[in][out]` row-major. So a network's parameters, split at
-//! [`NetLayout::segments`], are the parameters of the burn module in the order burn visits them
+//! stored as burn stores it, `weight[in][out]` row-major. So a network's parameters, cut by
+//! [`NetLayout::split`], are the parameters of the burn module in the order burn visits them
 //! (a test in [`crate::sac`] fails, naming the parameter, if a burn upgrade changed that).
 
 /// One dense layer's place in a flat parameter vector.
@@ -35,7 +35,6 @@ impl Dense {
 #[derive(Debug, Clone, Default)]
 pub struct NetLayout {
     len: usize,
-    segments: Vec<usize>,
     layers: Vec<Dense>,
 }
 
@@ -45,7 +44,6 @@ impl NetLayout {
         let w = self.len;
         let b = w + d_in * d_out;
         self.len = b + d_out;
-        self.segments.extend([d_in * d_out, d_out]);
         let layer = Dense { d_in, d_out, w, b };
         self.layers.push(layer);
         layer
@@ -66,9 +64,9 @@ impl NetLayout {
         self.len == 0
     }
 
-    /// The lengths of the parameters in visit order (weight, bias, weight, bias, ...).
-    pub fn segments(&self) -> &[usize] {
-        &self.segments
+    /// `flat` cut into its parameters in visit order (weight, bias, weight, bias, ...).
+    pub fn split(&self, flat: &[f32]) -> Vec<Vec<f32>> {
+        self.layers.iter().flat_map(|l| [flat[l.weight()].to_vec(), flat[l.bias()].to_vec()]).collect()
     }
 }
 
@@ -123,16 +121,4 @@ impl CriticLayout {
         let q2 = one(&mut n);
         ([q1, q2], n)
     }
-}
-
-/// Splits a flat vector at `segments`, one `Vec` per parameter.
-pub fn split(flat: &[f32], segments: &[usize]) -> Vec<Vec<f32>> {
-    let mut at = 0;
-    segments
-        .iter()
-        .map(|&n| {
-            at += n;
-            flat[at - n..at].to_vec()
-        })
-        .collect()
 }

@@ -295,24 +295,23 @@ pub fn ent_coef_loss(log_ent_coef: Tensor<1>, log_pi: Tensor<2>, target_entropy:
     (log_ent_coef.unsqueeze_dim::<2>(0) * (log_pi.detach() + target_entropy)).mean().neg()
 }
 
-/// Every float parameter of a module, in burn's visit order.
-pub fn params_of<M: Module>(m: &M) -> Vec<Vec<f32>> {
-    struct Collect(Vec<Vec<f32>>);
-    impl burn::module::ModuleVisitor for Collect {
-        fn visit_float<const D: usize>(&mut self, p: &Param<Tensor<D>>) {
-            self.0.push(p.val().inner().into_data().convert::<f32>().try_to_vec::<f32>().expect("f32 data"));
-        }
-    }
-    let mut c = Collect(Vec::new());
-    m.visit(&mut c);
-    c.0
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::layout::split;
     use rand_core::SeedableRng;
+
+    /// Every float parameter of a module, in burn's visit order.
+    fn params_of<M: Module>(m: &M) -> Vec<Vec<f32>> {
+        struct Collect(Vec<Vec<f32>>);
+        impl burn::module::ModuleVisitor for Collect {
+            fn visit_float<const D: usize>(&mut self, p: &Param<Tensor<D>>) {
+                self.0.push(p.val().inner().into_data().convert::<f32>().try_to_vec::<f32>().expect("f32 data"));
+            }
+        }
+        let mut c = Collect(Vec::new());
+        m.visit(&mut c);
+        c.0
+    }
 
     fn device() -> Device {
         Device::flex().autodiff()
@@ -401,7 +400,7 @@ mod tests {
             }),
         ] {
             let (flat, params) = visited;
-            let expected = split(&flat, net.segments());
+            let expected = net.split(&flat);
             assert_eq!(
                 params.len(),
                 expected.len(),
