@@ -8,7 +8,7 @@ use crate::{
     envelope::Envelope,
     guard::{FaultCounts, frame_of},
     metrics::SegmentedAccumulator,
-    quant::{DenseKernel, QMlp, Reference},
+    quant::{DenseKernel, QActor, Reference},
     trace::TraceHash,
 };
 
@@ -34,7 +34,7 @@ pub struct LoopSummary {
 /// What [`Env::reset`] refuses: an empty lead profile. The steps themselves cannot fail (the
 /// command is a finite integer, and the loop ends at the episode's end).
 pub fn closed_loop<const H1: usize, const H2: usize>(
-    policy: &QMlp<3, H1, H2, 1>,
+    policy: &QActor<H1, H2>,
     envelope: Option<Envelope>,
     lead: &[f32],
     lengths: [usize; 3],
@@ -52,7 +52,7 @@ pub fn closed_loop<const H1: usize, const H2: usize>(
 /// As [`closed_loop`].
 pub fn closed_loop_with<const H1: usize, const H2: usize, K: DenseKernel>(
     kernel: K,
-    policy: &QMlp<3, H1, H2, 1>,
+    policy: &QActor<H1, H2>,
     envelope: Option<Envelope>,
     lead: &[f32],
     lengths: [usize; 3],

@@ -5,14 +5,14 @@ use crate::{
     dynamics::A_MAX,
     envelope::Envelope,
     guard::{Guard, GuardReport, SensorFrame, Verdict},
-    quant::{DenseKernel, QMlp, Reference},
+    quant::{DenseKernel, QActor, Reference},
 };
 
 /// The firmware controller: sensor guard, quantised policy (its products by the kernel `K`),
 /// output saturation, envelope.
 #[derive(Debug, Clone)]
 pub struct Controller<'p, const H1: usize, const H2: usize, K: DenseKernel = Reference> {
-    policy: &'p QMlp<3, H1, H2, 1>,
+    policy: &'p QActor<H1, H2>,
     envelope: Option<Envelope>,
     kernel: K,
     /// The sensor guard and its fault counts.
@@ -21,14 +21,14 @@ pub struct Controller<'p, const H1: usize, const H2: usize, K: DenseKernel = Ref
 
 impl<'p, const H1: usize, const H2: usize> Controller<'p, H1, H2> {
     /// A controller over a decoded policy, with the safety envelope `envelope` (or none).
-    pub fn new(policy: &'p QMlp<3, H1, H2, 1>, envelope: Option<Envelope>) -> Self {
+    pub fn new(policy: &'p QActor<H1, H2>, envelope: Option<Envelope>) -> Self {
         Controller::with_kernel(policy, envelope, Reference)
     }
 }
 
 impl<'p, const H1: usize, const H2: usize, K: DenseKernel> Controller<'p, H1, H2, K> {
     /// [`Controller::new`] with the layers' products computed by `kernel`.
-    pub fn with_kernel(policy: &'p QMlp<3, H1, H2, 1>, envelope: Option<Envelope>, kernel: K) -> Self {
+    pub fn with_kernel(policy: &'p QActor<H1, H2>, envelope: Option<Envelope>, kernel: K) -> Self {
         Controller { policy, envelope, kernel, guard: Guard::new() }
     }
 
@@ -45,7 +45,7 @@ impl<'p, const H1: usize, const H2: usize, K: DenseKernel> Controller<'p, H1, H2
 /// [`Controller::step`] over parts the caller owns (the C API keeps them in caller-provided
 /// storage): the policy, the envelope (or none) and the guard's state.
 pub fn step<const H1: usize, const H2: usize>(
-    policy: &QMlp<3, H1, H2, 1>,
+    policy: &QActor<H1, H2>,
     envelope: Option<&Envelope>,
     guard: &mut Guard,
     f: &SensorFrame,
@@ -56,7 +56,7 @@ pub fn step<const H1: usize, const H2: usize>(
 /// [`step`] with the layers' products computed by `kernel`.
 pub fn step_with<const H1: usize, const H2: usize, K: DenseKernel>(
     kernel: &K,
-    policy: &QMlp<3, H1, H2, 1>,
+    policy: &QActor<H1, H2>,
     envelope: Option<&Envelope>,
     guard: &mut Guard,
     f: &SensorFrame,

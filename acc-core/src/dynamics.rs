@@ -39,6 +39,13 @@ pub struct StepRecord {
     pub reward: f32,
 }
 
+impl StepRecord {
+    /// The observation after this step, from which the next action is computed.
+    pub fn observation(&self) -> Observation {
+        [self.v, self.v_lead, self.d]
+    }
+}
+
 /// What [`Env::step`] returns.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Step {
@@ -86,7 +93,7 @@ impl<'a> Env<'a> {
         let r = reward::reward(self.v, v_lead, self.d, jerk, a);
         self.k += 1;
         let record = StepRecord { v: self.v, v_lead, d: self.d, a, jerk, reward: r };
-        Ok(Step { observation: [self.v, v_lead, self.d], reward: r, record, truncated: self.k == self.lead.len() })
+        Ok(Step { observation: record.observation(), reward: r, record, truncated: self.k == self.lead.len() })
     }
 
     /// Steps taken in this episode.

@@ -1,7 +1,7 @@
 //! The deterministic actor: a fixed-size f32 MLP, `IN → H1 → H2 → OUT`, ReLU hidden layers and
 //! an `action_scale · tanh` output (docs/SEMANTICS.md §7: `2·tanh(mean)`).
 
-use crate::{Error, model};
+use crate::{ACT_DIM, Error, OBS_DIM, model};
 
 /// A dense layer `y = W x + b` with `weight[out][in]` (the row-major layout of the model file
 /// and of the JSON interop format; burn stores `[in, out]`, the exporter transposes).
@@ -68,8 +68,12 @@ pub struct Mlp<const IN: usize, const H1: usize, const H2: usize, const OUT: usi
     pub action_scale: f32,
 }
 
+/// The actor of this crate's environment: an observation (`OBS_DIM` readings) → `H1` → `H2` →
+/// one acceleration (`ACT_DIM`).
+pub type Actor<const H1: usize, const H2: usize> = Mlp<OBS_DIM, H1, H2, ACT_DIM>;
+
 /// The paper's actor: `[v, v_lead, d]` → 256 → 256 → acceleration.
-pub type PaperActor = Mlp<3, 256, 256, 1>;
+pub type PaperActor = Actor<256, 256>;
 
 impl<const IN: usize, const H1: usize, const H2: usize, const OUT: usize> Mlp<IN, H1, H2, OUT> {
     const NONEMPTY: () = assert!(IN > 0 && H1 > 0 && H2 > 0 && OUT > 0, "every layer needs a width");

@@ -2,10 +2,13 @@
 //! seed), maximising the overall average reward of the test sequence, so that the baselines in
 //! reports are fair: `cargo run --release -p acc-eval --example tune_controllers [SEED]`.
 
-use acc_core::classical::{Cth, Idm};
+use acc_core::{
+    classical::{Cth, Idm},
+    dynamics::Observation,
+};
 use acc_host::{profiles::LevelProfiles, rollout};
 
-fn score(p: &LevelProfiles, f: impl FnMut([f32; 3]) -> f32) -> (f64, f64, u64) {
+fn score(p: &LevelProfiles, f: impl FnMut(Observation) -> f32) -> (f64, f64, u64) {
     let r = rollout::run(&p.test_sequence(), p.lengths(), f).expect("rollout");
     let o = r.metrics.overall().finish();
     (o.avg_reward, o.safe_zone_pct, o.collisions)

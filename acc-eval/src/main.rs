@@ -4,6 +4,7 @@ use std::{path::PathBuf, process::ExitCode};
 
 use acc_core::{
     classical::{Cth, Idm},
+    dynamics::Observation,
     envelope::Envelope,
 };
 use acc_eval::{answer, compare, figures};
@@ -71,7 +72,7 @@ fn run(cli: Cli) -> Result<()> {
     match cli.command {
         Command::Run { model, controller, out, profiles, profile_seed, envelope } => {
             let envelope = envelope.then(Envelope::DEFAULT);
-            let limit = |o: [f32; 3], a: f32| envelope.map_or(a, |e| e.apply_si(a, &o));
+            let limit = |o: Observation, a: f32| envelope.map_or(a, |e| e.apply_si(a, &o));
             let profiles = LevelProfiles::from_args(profiles.as_deref(), profile_seed)?;
             let lead = profiles.test_sequence();
             let training_log = model.as_ref().and_then(|m| m.parent()).map(|d| d.join(run_dir::TRAINING_LOG));

@@ -1,12 +1,12 @@
 //! Float policies of any shape this build supports, read from model files.
 //!
-//! acc-core's [`Mlp`] has its widths in its type, as firmware wants. The host reads files whose
+//! acc-core's [`Actor`] has its widths in its type, as firmware wants. The host reads files whose
 //! widths it learns at run time, so it dispatches over acc-core's one list of shapes
 //! ([`acc_core::for_supported_shapes!`]).
 
 use std::path::Path;
 
-use acc_core::{model, policy::Mlp};
+use acc_core::{dynamics::Observation, model, policy::Actor};
 
 use crate::{Error, Result, files};
 
@@ -16,29 +16,35 @@ macro_rules! host_policy {
         #[derive(Debug, Clone)]
         pub enum HostPolicy {
             $(
-                #[doc = concat!("`3 → ", stringify!($h1), " → ", stringify!($h2), " → 1`.")]
-                $variant(Box<Mlp<3, $h1, $h2, 1>>),
+                #[doc = concat!("`OBS_DIM → ", stringify!($h1), " → ", stringify!($h2), " → ACT_DIM`.")]
+                $variant(Box<Actor<$h1, $h2>>),
             )*
         }
 
         impl HostPolicy {
             /// Decodes an f32 model file whose shape is one of [`acc_core::shapes::SUPPORTED`].
             pub fn decode(path: &Path, bytes: &[u8]) -> Result<Self> {
+                Self::decode_with_header(path, bytes).map(|(policy, _)| policy)
+            }
+
+            /// [`HostPolicy::decode`], also returning the file's header (its metadata borrows
+            /// `bytes`), read once.
+            pub fn decode_with_header<'b>(path: &Path, bytes: &'b [u8]) -> Result<(Self, model::Header<'b>)> {
                 let header = model::read_header(bytes).map_err(|error| Error::Model { path: path.to_path_buf(), error })?;
                 header.expect(model::NumberFormat::F32, header.shape).map_err(|error| Error::Model { path: path.to_path_buf(), error })?;
                 let s = header.shape;
                 $(
-                    if s == Mlp::<3, $h1, $h2, 1>::SHAPE {
-                        let mut m = Box::new(Mlp::<3, $h1, $h2, 1>::zeroed(0.0));
+                    if s == Actor::<$h1, $h2>::SHAPE {
+                        let mut m = Box::new(Actor::<$h1, $h2>::zeroed(0.0));
                         m.decode_into(bytes).map_err(|error| Error::Model { path: path.to_path_buf(), error })?;
-                        return Ok(HostPolicy::$variant(m));
+                        return Ok((HostPolicy::$variant(m), header));
                     }
                 )*
                 Err(Error::UnsupportedShape { path: path.to_path_buf(), shape: s, supported: supported_list() })
             }
 
             /// The deterministic action `action_scale · tanh(mean)` (m/s²).
-            pub fn act(&self, obs: [f32; 3]) -> f32 {
+            pub fn act(&self, obs: Observation) -> f32 {
                 match self {
                     $(HostPolicy::$variant(m) => m.forward(&obs)[0],)*
                 }
@@ -47,7 +53,7 @@ macro_rules! host_policy {
             /// The layer widths.
             pub fn shape(&self) -> model::Shape {
                 match self {
-                    $(HostPolicy::$variant(_) => Mlp::<3, $h1, $h2, 1>::SHAPE,)*
+                    $(HostPolicy::$variant(_) => Actor::<$h1, $h2>::SHAPE,)*
                 }
             }
         }

@@ -22,15 +22,14 @@ pub struct Rollout {
 
 impl Rollout {
     /// Rebuilds a rollout from its step records (e.g. from the firmware loop): the observation
-    /// of step `k` is the reset observation for `k = 0` and the previous step's state after.
+    /// of step `k` is [`Env::reset`]'s for `k = 0` and [`StepRecord::observation`] of step
+    /// `k − 1` after.
     pub fn from_records(lead: &[f32], lengths: [usize; 3], records: Vec<StepRecord>) -> Self {
         let mut metrics = SegmentedAccumulator::with_lengths(lengths);
         let segments = records.iter().map(|r| metrics.push(*r)).collect();
-        let first = lead.first().copied().unwrap_or(0.0);
-        let observations = std::iter::once([first, first, acc_core::dynamics::INITIAL_GAP])
-            .chain(records.iter().map(|r| [r.v, r.v_lead, r.d]))
-            .take(records.len())
-            .collect();
+        let first = Env::reset(lead).ok().map(|(_, obs)| obs);
+        let observations =
+            first.into_iter().chain(records.iter().map(StepRecord::observation)).take(records.len()).collect();
         Rollout { records, observations, segments, metrics }
     }
 

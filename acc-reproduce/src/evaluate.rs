@@ -75,26 +75,22 @@ pub fn evaluate_run(dir: &Path, profiles: &LevelProfiles) -> Result<(RunResult, 
     let run = RunDir::new(dir);
     let model = run.policy();
     let bytes = files::read(&model)?;
-    let policy = HostPolicy::decode(&model, &bytes)?;
+    let (policy, header) = HostPolicy::decode_with_header(&model, &bytes)?;
+    let meta = header.metadata;
     let lead = profiles.test_sequence();
     let fr = rollout::run(&lead, profiles.lengths(), |o| policy.act(o))?;
     let title = format!("{} on profiles {}", model.display(), profiles.source);
     let float = eval_files::write_eval(&run.eval(), &title, &fr)?;
     figures::write_eval_figures(&run.eval(), &run.name(), &fr, Some(&run.training_log()))?;
     let held_out = evaluate_held_out(&run, &policy)?;
-    let meta =
-        acc_core::model::read_header(&bytes).map_err(|error| acc_host::Error::Model { path: model, error })?.metadata;
     let (q8, _) = firmware_sim::quantize_policy(&policy, profiles, &meta)?;
     let qpath = run.quantised_policy();
     files::write_atomic(&qpath, &q8)?;
     let q = QPolicy::decode(&qpath, &q8)?;
-    // The deployment: the integer loop behind the safety envelope, as the firmware runs it.
-    let envelope = Some(Envelope::DEFAULT);
-    let fw = firmware_sim::run_firmware(&q, profiles, envelope)?;
+    // The deployment: the integer loop behind the safety envelope, as the firmware runs it,
+    // checked against the float policy behind the same envelope.
+    let (check, _, fw) = check::check(&policy, &q, profiles, Some(Envelope::DEFAULT), Tolerances::default())?;
     eval_files::write_eval(&run.firmware(), &format!("{} (integer loop)", qpath.display()), &fw.rollout)?;
-    // Like for like: the float policy behind the same envelope.
-    let float_enveloped = rollout::run(&lead, profiles.lengths(), |o| check::float_action(&policy, envelope, o))?;
-    let check = check::compare(&policy, &float_enveloped, &q, &fw, envelope, Tolerances::default());
     let result = RunResult {
         dir: dir.display().to_string(),
         schedule: meta.schedule.to_string(),

@@ -9,7 +9,6 @@ use acc_reproduce::{
     report,
 };
 use anyhow::{Context, Result};
-use burn::tensor::Device;
 use clap::Parser;
 
 #[derive(Parser)]
@@ -91,21 +90,7 @@ fn main() -> ExitCode {
     // `cargo run -p acc-reproduce` needs no other binary built.
     let mut args = std::env::args_os();
     if args.nth(1).is_some_and(|a| a == TRAIN_CHILD) {
-        let argv = std::iter::once("acc-train".into()).chain(args);
-        let device = Device::flex().autodiff();
-        return match acc_train::cli::Cli::try_parse_from(argv) {
-            Ok(cli) => match acc_train::cli::run(cli, &device) {
-                Ok(()) => ExitCode::SUCCESS,
-                Err(e) => {
-                    eprintln!("error: {e}");
-                    ExitCode::from(2)
-                }
-            },
-            Err(e) => {
-                let _ = e.print();
-                ExitCode::from(2)
-            }
-        };
+        return acc_train::cli::main(std::iter::once("acc-train".into()).chain(args));
     }
     acc_host::cli::main(|cli: Cli| run(cli).map(|()| 0))
 }

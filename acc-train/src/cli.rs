@@ -5,8 +5,10 @@
 //! [`crate::config`]): `--help` lists each with its doc line and default.
 
 use std::{
+    ffi::OsString,
     io::IsTerminal,
     path::{Path, PathBuf},
+    process::ExitCode,
     time::Instant,
 };
 
@@ -181,7 +183,22 @@ pub fn resolve_train_args(args: &[String]) -> Result<TrainConfig> {
     args.resolve()
 }
 
-/// Runs a parsed command line on `device` (an autodiff device; the binary chooses it).
+/// The `acc-train` program on the command line `args` (its first item the program name): parses
+/// it, runs it on the training device, and maps the outcome to the exit status of every binary
+/// here ([`acc_host::cli::main`]: 0 done, 2 bad input or a failed run). Both programs that train
+/// call it, `acc-train` and the protocol's training children, so they train the same way and
+/// neither names a burn type; the device is chosen here, once: burn's pure-Rust CPU backend
+/// with autodiff.
+pub fn main<I, T>(args: I) -> ExitCode
+where
+    I: IntoIterator<Item = T>,
+    T: Into<OsString> + Clone,
+{
+    let device = Device::flex().autodiff();
+    acc_host::cli::main_from(args, |cli: Cli| run(cli, &device).map(|()| 0))
+}
+
+/// Runs a parsed command line on `device` (an autodiff device).
 pub fn run(cli: Cli, device: &Device) -> Result<()> {
     match cli.command {
         Command::Train(args) => {

@@ -3,13 +3,8 @@
 
 use std::process::ExitCode;
 
-use acc_train::cli::{self, Cli};
-use burn::tensor::Device;
-
 fn main() -> ExitCode {
-    // The training device, chosen once: burn's pure-Rust CPU backend with autodiff.
-    let device = Device::flex().autodiff();
-    acc_host::cli::main(|c: Cli| cli::run(c, &device).map(|()| 0))
+    acc_train::cli::main(std::env::args_os())
 }
 
 /// burn's CPU backend allocates a fresh buffer for every tensor it makes; mimalloc reuses them

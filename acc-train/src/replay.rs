@@ -1,6 +1,6 @@
 //! The replay buffer: flat, preallocated arrays, sampled uniformly with the run's generator.
 
-use acc_core::random;
+use acc_core::{dynamics::Observation, random};
 use rand_core::Rng;
 use serde::{Deserialize, Serialize};
 
@@ -80,10 +80,10 @@ impl ReplayBuffer {
     /// are kept apart: only `terminated` stops bootstrapping.
     pub fn push(
         &mut self,
-        obs: [f32; 3],
+        obs: Observation,
         action: f32,
         reward: f32,
-        next_obs: [f32; 3],
+        next_obs: Observation,
         terminated: bool,
         truncated: bool,
     ) {

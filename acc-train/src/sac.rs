@@ -11,7 +11,7 @@
 //! update) comes from the run's ChaCha streams on the host, so a run is reproducible bit for bit
 //! on one machine and burn's own RNG is never used.
 
-use acc_core::random::Gaussian;
+use acc_core::{dynamics::Observation, random::Gaussian};
 use burn::{
     module::{Module, Param, ParamId},
     nn::Linear,
@@ -211,7 +211,7 @@ impl Gradients for BurnSac {
         scalar(Tensor::<1>::from_data(TensorData::new(vec![log_ent_coef], [1]), &inner).exp())
     }
 
-    fn act(&mut self, s: &SacState, obs: [f32; 3], eps: f32) -> f32 {
+    fn act(&mut self, s: &SacState, obs: Observation, eps: f32) -> f32 {
         let inner = self.device.clone().inner();
         let actor = Actor::from_flat(&s.actor, &self.layouts, &inner, false);
         let (mean, log_std) =

@@ -5,12 +5,12 @@
 
 use std::{env, fs, path::PathBuf};
 
-use acc_core::{model, quant::QMlp};
+use acc_core::{model, quant::QActor};
 
 fn baked<const H1: usize, const H2: usize>(bytes: &[u8]) -> String {
-    let mut q = Box::new(QMlp::<3, H1, H2, 1>::zeroed());
+    let mut q = Box::new(QActor::<H1, H2>::zeroed());
     q.decode_into(bytes).unwrap_or_else(|e| panic!("ACC_MODEL: not a quantised model file: {e}"));
-    format!("use acc_core::quant::{{QDense, QMlp, Requant}};\n{}", acc_bake::policy_static(&q))
+    format!("use acc_core::quant::{{QActor, QDense, QMlp, Requant}};\n{}", acc_bake::policy_static(&q))
 }
 
 fn main() {

@@ -4,10 +4,10 @@
 
 use std::{env, fmt::Write as _, fs, path::PathBuf};
 
-use acc_core::{envelope::Envelope, model, profile::TestSequence, quant::QMlp};
+use acc_core::{envelope::Envelope, model, profile::TestSequence, quant::QActor};
 
 fn emit<const H1: usize, const H2: usize>(bytes: &[u8], lead: &[f32], envelope: bool, out: &mut String) {
-    let mut q = Box::new(QMlp::<3, H1, H2, 1>::zeroed());
+    let mut q = Box::new(QActor::<H1, H2>::zeroed());
     q.decode_into(bytes).expect("a quantised model file");
     let env = envelope.then_some(Envelope::DEFAULT);
     let expected =
@@ -40,7 +40,7 @@ fn main() {
     let test = TestSequence::generate(0);
     let lead = test.as_slice();
 
-    let mut out = String::from("use acc_core::quant::{QDense, QMlp, Requant};\n");
+    let mut out = String::from("use acc_core::quant::{QActor, QDense, QMlp, Requant};\n");
     // One arm per shape of acc-core's one list.
     macro_rules! dispatch {
         ($($variant:ident => ($h1:literal, $h2:literal)),* $(,)?) => {

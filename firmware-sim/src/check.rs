@@ -5,7 +5,7 @@
 
 use std::fmt::Write as _;
 
-use acc_core::{envelope::Envelope, metrics::Segment};
+use acc_core::{dynamics::Observation, envelope::Envelope, metrics::Segment};
 use acc_host::{
     eval_files::EvalMetrics,
     policy::HostPolicy,
@@ -47,7 +47,7 @@ pub struct CheckReport {
     /// The step of the float trajectory where it occurs.
     pub max_action_step: usize,
     /// The observation `[v, v_lead, d]` at that step.
-    pub max_action_obs: [f32; 3],
+    pub max_action_obs: Observation,
     /// How many steps differ by more than the action tolerance.
     pub steps_over_action_tol: usize,
     /// Trace hash of the fixed-point run.
@@ -85,7 +85,7 @@ impl CheckReport {
 
 /// The float policy's action (m/s²) behind the envelope `envelope` (or none): what the float
 /// evaluation of a deployment with that envelope commands.
-pub fn float_action(float: &HostPolicy, envelope: Option<Envelope>, obs: [f32; 3]) -> f32 {
+pub fn float_action(float: &HostPolicy, envelope: Option<Envelope>, obs: Observation) -> f32 {
     let a = float.act(obs);
     envelope.map_or(a, |e| e.apply_si(a, &obs))
 }
@@ -96,7 +96,7 @@ pub fn action_differences<'a>(
     float: &'a HostPolicy,
     q: &'a QPolicy,
     envelope: Option<Envelope>,
-    observations: &'a [[f32; 3]],
+    observations: &'a [Observation],
 ) -> impl Iterator<Item = f64> + 'a {
     observations
         .iter()

@@ -4,7 +4,7 @@
 
 use std::panic::{AssertUnwindSafe, catch_unwind};
 
-use acc_core::{envelope::Envelope, metrics::Metrics, random};
+use acc_core::{dynamics::Observation, envelope::Envelope, metrics::Metrics, random};
 use acc_host::profiles::LevelProfiles;
 use rand_chacha::ChaCha8Rng;
 
@@ -71,7 +71,7 @@ pub fn draw_faults(rng: &mut ChaCha8Rng, n: usize, max_faults: usize, max_durati
 
 /// Applies the faults active at step `k` to an observation. `stuck` (one slot per fault,
 /// initially `None`) remembers frozen values.
-pub fn apply(faults: &[Fault], stuck: &mut [Option<f32>], k: usize, mut obs: [f32; 3]) -> [f32; 3] {
+pub fn apply(faults: &[Fault], stuck: &mut [Option<f32>], k: usize, mut obs: Observation) -> Observation {
     for (f, frozen) in faults.iter().zip(stuck.iter_mut()) {
         if k < f.start || k >= f.start + f.duration {
             continue;

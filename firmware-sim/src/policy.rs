@@ -5,14 +5,15 @@
 use std::path::Path;
 
 use acc_core::{
+    OBS_DIM,
     closed_loop::{LoopSummary, closed_loop},
-    dynamics::StepRecord,
+    dynamics::{Observation, StepRecord},
     envelope::Envelope,
     guard::frame_of,
     model::{self, Metadata, NumberFormat},
-    policy::Mlp,
+    policy::Actor,
     profile,
-    quant::{self, Calibration, Means, QMlp},
+    quant::{self, Calibration, Means, QActor},
 };
 use acc_host::{
     files,
@@ -29,8 +30,8 @@ macro_rules! shapes {
         #[derive(Debug, Clone)]
         pub enum QPolicy {
             $(
-                #[doc = concat!("`3 → ", stringify!($h1), " → ", stringify!($h2), " → 1`.")]
-                $variant(Box<QMlp<3, $h1, $h2, 1>>),
+                #[doc = concat!("`OBS_DIM → ", stringify!($h1), " → ", stringify!($h2), " → ACT_DIM`.")]
+                $variant(Box<QActor<$h1, $h2>>),
             )*
         }
 
@@ -41,8 +42,8 @@ macro_rules! shapes {
                 let header = model::read_header(bytes).map_err(err)?;
                 header.expect(NumberFormat::Q8, header.shape).map_err(err)?;
                 $(
-                    if header.shape == QMlp::<3, $h1, $h2, 1>::SHAPE {
-                        let mut q = Box::new(QMlp::<3, $h1, $h2, 1>::zeroed());
+                    if header.shape == QActor::<$h1, $h2>::SHAPE {
+                        let mut q = Box::new(QActor::<$h1, $h2>::zeroed());
                         q.decode_into(bytes).map_err(err)?;
                         return Ok(QPolicy::$variant(q));
                     }
@@ -57,7 +58,7 @@ macro_rules! shapes {
                 envelope: Option<Envelope>,
                 lead: &[f32],
                 lengths: [usize; 3],
-                sensor: impl FnMut(usize, [f32; 3]) -> [f32; 3],
+                sensor: impl FnMut(usize, Observation) -> Observation,
                 on_step: impl FnMut(&StepRecord, i32),
             ) -> Result<LoopSummary> {
                 let r = match self {
@@ -68,7 +69,7 @@ macro_rules! shapes {
 
             /// The action (mm/s²) for one observation, through the sensor conversion and the
             /// envelope `envelope` (or none); no sensor guard.
-            pub fn act_mm(&self, obs: [f32; 3], envelope: Option<Envelope>) -> i32 {
+            pub fn act_mm(&self, obs: Observation, envelope: Option<Envelope>) -> i32 {
                 let f = frame_of(&obs);
                 let raw = [f.v, f.v_lead, f.d];
                 let a = match self {
@@ -107,10 +108,10 @@ impl QPolicy {
 /// `profiles` and (b) over every training chunk of every level from the episode reset state.
 /// Returns the calibration and the number of observations.
 pub fn calibrate<const H1: usize, const H2: usize>(
-    m: &Mlp<3, H1, H2, 1>,
+    m: &Actor<H1, H2>,
     profiles: &LevelProfiles,
-) -> Result<(Calibration<3>, Box<Means<3, H1, H2>>)> {
-    let (mut cal, mut means) = (Calibration::default(), Box::<Means<3, H1, H2>>::default());
+) -> Result<(Calibration<OBS_DIM>, Box<Means<OBS_DIM, H1, H2>>)> {
+    let (mut cal, mut means) = (Calibration::default(), Box::<Means<OBS_DIM, H1, H2>>::default());
     let test = profiles.test_sequence();
     let mut episodes: Vec<&[f32]> = vec![&test];
     for level in profile::Level::ALL {
@@ -129,12 +130,12 @@ pub fn calibrate<const H1: usize, const H2: usize>(
 }
 
 fn quantize_mlp<const H1: usize, const H2: usize>(
-    m: &Mlp<3, H1, H2, 1>,
+    m: &Actor<H1, H2>,
     profiles: &LevelProfiles,
     meta: &Metadata<'_>,
 ) -> Result<(Vec<u8>, u64)> {
     let (cal, means) = calibrate(m, profiles)?;
-    let mut q = Box::new(QMlp::<3, H1, H2, 1>::zeroed());
+    let mut q = Box::new(QActor::<H1, H2>::zeroed());
     quant::quantize(m, &cal, &means, &mut q).map_err(Error::Quantise)?;
     Ok((q.to_model_bytes(meta).map_err(Error::Quantise)?, cal.count))
 }

@@ -4,16 +4,16 @@
 
 use acc_core::{
     model,
-    policy::{Mlp, Weights},
+    policy::{Actor, Weights},
     profile,
-    quant::QMlp,
+    quant::QActor,
 };
 use acc_train::config::TrainConfig;
 
 /// The f32 model decoders, fixed-size and owned, on arbitrary bytes: never a panic. Each input
 /// is decoded as given (container checks) and sealed in a valid container (the payload decoder).
 pub fn model_f32(data: &[u8]) {
-    let mut m = Box::new(Mlp::<3, 16, 16, 1>::zeroed(0.0));
+    let mut m = Box::new(Actor::<16, 16>::zeroed(0.0));
     for bytes in [data.to_vec(), model::seal(data)] {
         let _ = m.decode_into(&bytes);
         let _ = Weights::from_model_bytes(&bytes);
@@ -23,7 +23,7 @@ pub fn model_f32(data: &[u8]) {
 /// The quantised model decoder on arbitrary bytes (as given and sealed), and a decoded policy on a
 /// few inputs: its output never exceeds its own action scale (the controller then clamps to ±2 m/s²).
 pub fn model_q8(data: &[u8]) {
-    let mut q = Box::new(QMlp::<3, 16, 16, 1>::zeroed());
+    let mut q = Box::new(QActor::<16, 16>::zeroed());
     for bytes in [data.to_vec(), model::seal(data)] {
         if q.decode_into(&bytes).is_ok() {
             for raw in [[0, 0, 0], [i32::MAX, i32::MIN, 17_500], [10_000, 10_000, 17_500]] {

@@ -1,7 +1,7 @@
 //! Bit-exact regression of the quantised policy: a committed float model, its committed
 //! quantised twin, and golden values. Any change in a bit fails here.
 
-use acc_core::quant::QMlp;
+use acc_core::quant::QActor;
 use acc_host::{policy::HostPolicy, profiles::LevelProfiles};
 use firmware_sim::{QPolicy, run_firmware};
 
@@ -32,7 +32,7 @@ fn trace_hash_and_first_actions_are_golden() {
 #[test]
 fn direct_forward_pass_matches_the_loop() {
     let bytes = std::fs::read(acc_tests::fixture("golden-16x16.q8.accp")).unwrap();
-    let mut q = Box::new(QMlp::<3, 16, 16, 1>::zeroed());
+    let mut q = Box::new(QActor::<16, 16>::zeroed());
     q.decode_into(&bytes).unwrap();
     // the first observation of the test sequence: [v_L[0], v_L[0], 17.5]
     let v0 = acc_core::profile::generate(acc_core::profile::Level::Easy, 0)[0];

@@ -1,6 +1,6 @@
 //! The model file rejects every truncation and every single-bit flip of real files.
 
-use acc_core::{Error, model, policy::Mlp, quant::QMlp};
+use acc_core::{Error, model, policy::Actor, quant::QActor};
 
 fn check_all_corruptions(bytes: &[u8], mut decode: impl FnMut(&[u8]) -> Result<(), Error>) {
     decode(bytes).expect("the intact file decodes");
@@ -24,28 +24,28 @@ fn check_all_corruptions(bytes: &[u8], mut decode: impl FnMut(&[u8]) -> Result<(
 #[test]
 fn float_fixture_round_trips_exactly_and_rejects_every_corruption() {
     let bytes = std::fs::read(acc_tests::fixture("golden-16x16.accp")).unwrap();
-    let mut m = Box::new(Mlp::<3, 16, 16, 1>::zeroed(0.0));
+    let mut m = Box::new(Actor::<16, 16>::zeroed(0.0));
     let header = m.decode_into(&bytes).unwrap();
     let meta = header.metadata;
     assert_eq!(m.to_model_bytes(&meta).unwrap(), bytes, "re-encoding gives the same bytes");
-    let mut scratch = Box::new(Mlp::<3, 16, 16, 1>::zeroed(0.0));
+    let mut scratch = Box::new(Actor::<16, 16>::zeroed(0.0));
     check_all_corruptions(&bytes, |b| scratch.decode_into(b).map(|_| ()));
 }
 
 #[test]
 fn quantised_fixture_round_trips_exactly_and_rejects_every_corruption() {
     let bytes = std::fs::read(acc_tests::fixture("golden-16x16.q8.accp")).unwrap();
-    let mut q = Box::new(QMlp::<3, 16, 16, 1>::zeroed());
+    let mut q = Box::new(QActor::<16, 16>::zeroed());
     let meta = q.decode_into(&bytes).unwrap().metadata;
     assert_eq!(q.to_model_bytes(&meta).unwrap(), bytes);
-    let mut scratch = Box::new(QMlp::<3, 16, 16, 1>::zeroed());
+    let mut scratch = Box::new(QActor::<16, 16>::zeroed());
     check_all_corruptions(&bytes, |b| scratch.decode_into(b).map(|_| ()));
 }
 
 #[test]
 fn typed_errors_for_each_kind_of_damage() {
     let bytes = std::fs::read(acc_tests::fixture("golden-16x16.accp")).unwrap();
-    let mut m = Box::new(Mlp::<3, 16, 16, 1>::zeroed(0.0));
+    let mut m = Box::new(Actor::<16, 16>::zeroed(0.0));
     let mut b = bytes.clone();
     b[0] = b'X';
     assert_eq!(m.decode_into(&b), Err(Error::BadMagic));
@@ -57,7 +57,7 @@ fn typed_errors_for_each_kind_of_damage() {
     b[mid] ^= 0x10;
     assert!(matches!(m.decode_into(&b), Err(Error::BadCrc { .. })));
     assert_eq!(m.decode_into(&bytes[..3]), Err(Error::Truncated));
-    let mut wrong = Box::new(Mlp::<3, 8, 8, 1>::zeroed(0.0));
+    let mut wrong = Box::new(Actor::<8, 8>::zeroed(0.0));
     let e = wrong.decode_into(&bytes).unwrap_err();
     assert_eq!(
         e,

@@ -7,15 +7,15 @@ use acc_core::{
     dynamics::{Env, StepRecord},
     guard::SensorFrame,
     metrics::Accumulator,
-    policy::Mlp,
+    policy::Actor,
     profile,
-    quant::{self, Calibration, QMlp},
+    quant::{self, Calibration, QActor},
 };
 use proptest::prelude::*;
 
-fn golden_q() -> Box<QMlp<3, 16, 16, 1>> {
+fn golden_q() -> Box<QActor<16, 16>> {
     let bytes = std::fs::read(acc_tests::fixture("golden-16x16.q8.accp")).unwrap();
-    let mut q = Box::new(QMlp::zeroed());
+    let mut q = Box::new(QActor::zeroed());
     q.decode_into(&bytes).unwrap();
     q
 }
@@ -76,7 +76,7 @@ proptest! {
 
     #[test]
     fn decoders_never_panic_on_arbitrary_bytes(bytes in prop::collection::vec(any::<u8>(), 0..2000)) {
-        let (mut f, mut q) = (Box::new(Mlp::<3, 16, 16, 1>::zeroed(0.0)), Box::new(QMlp::<3, 16, 16, 1>::zeroed()));
+        let (mut f, mut q) = (Box::new(Actor::<16, 16>::zeroed(0.0)), Box::new(QActor::<16, 16>::zeroed()));
         let _ = f.decode_into(&bytes);
         let _ = q.decode_into(&bytes);
         let _ = acc_core::policy::Weights::from_model_bytes(&bytes);
@@ -98,8 +98,8 @@ fn quantised_output_at_integer_extremes() {
         }
     }
     // and the quantiser refuses non-finite weights instead of producing garbage
-    let mut m = Mlp::<3, 16, 16, 1>::zeroed(2.0);
+    let mut m = Actor::<16, 16>::zeroed(2.0);
     m.l1.weight[0][0] = f32::NAN;
-    let mut out = QMlp::zeroed();
+    let mut out = QActor::zeroed();
     assert!(quant::quantize(&m, &Calibration::default(), &quant::Means::default(), &mut out).is_err());
 }

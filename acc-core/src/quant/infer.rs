@@ -15,6 +15,7 @@
 //! * the pre-tanh mean in Q3.12 (`i32`, 1.0 = 4096), the integer tanh in Q15, the action in mm/s².
 
 use super::kernel::{DenseKernel, LayerOutput, Reference};
+use crate::{ACT_DIM, OBS_DIM};
 
 /// One requantisation step `x · M / 2^s`, rounded half toward +∞.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -212,6 +213,10 @@ pub struct QMlp<const IN: usize, const H1: usize, const H2: usize, const OUT: us
     /// The output scale in mm/s² (2000 for `2·tanh`).
     pub action_scale_mm: i32,
 }
+
+/// The quantised actor of this crate's environment: `OBS_DIM` readings → `H1` → `H2` → one
+/// acceleration (`ACT_DIM`); what the controller, the images and the C library run.
+pub type QActor<const H1: usize, const H2: usize> = QMlp<OBS_DIM, H1, H2, ACT_DIM>;
 
 impl<const IN: usize, const H1: usize, const H2: usize, const OUT: usize> QMlp<IN, H1, H2, OUT> {
     /// All zeros.

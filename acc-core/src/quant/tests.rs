@@ -3,13 +3,13 @@
 
 use super::*;
 use crate::{
-    Error,
+    Error, OBS_DIM,
     model::{Metadata, NumberFormat},
-    policy::Mlp,
+    policy::Actor,
 };
 
 /// The quantised twin of a float policy, calibrated on its own ranges.
-pub(crate) fn quantized(m: &Mlp<3, 16, 16, 1>) -> QMlp<3, 16, 16, 1> {
+pub(crate) fn quantized(m: &Actor<16, 16>) -> QActor<16, 16> {
     let mut q = QMlp::zeroed();
     let (cal, means) = calibrated(m);
     quantize(m, &cal, &means, &mut q).unwrap();
@@ -17,8 +17,8 @@ pub(crate) fn quantized(m: &Mlp<3, 16, 16, 1>) -> QMlp<3, 16, 16, 1> {
 }
 
 /// A deterministic pseudo-random policy with trained-like magnitudes.
-pub(crate) fn toy_policy() -> Mlp<3, 16, 16, 1> {
-    let mut m = Mlp::<3, 16, 16, 1>::zeroed(2.0);
+pub(crate) fn toy_policy() -> Actor<16, 16> {
+    let mut m = Actor::<16, 16>::zeroed(2.0);
     let mut s = 0x1234_5678u32;
     let mut r = |scale: f32| {
         s ^= s << 13;
@@ -35,7 +35,7 @@ pub(crate) fn toy_policy() -> Mlp<3, 16, 16, 1> {
     m
 }
 
-pub(crate) fn calibrated(m: &Mlp<3, 16, 16, 1>) -> (Calibration<3>, Means<3, 16, 16>) {
+pub(crate) fn calibrated(m: &Actor<16, 16>) -> (Calibration<OBS_DIM>, Means<OBS_DIM, 16, 16>) {
     let (mut cal, mut means) = (Calibration::default(), Means::default());
     for v in 0..30 {
         for d in 0..40 {
@@ -119,14 +119,14 @@ fn q8_model_file_round_trip_and_kind_checks() {
     assert_eq!(back, q);
     assert_eq!(header.metadata, meta);
     // a quantised file is refused by the float reader, and the other way round
-    let mut f = Mlp::<3, 16, 16, 1>::zeroed(0.0);
+    let mut f = Actor::<16, 16>::zeroed(0.0);
     assert_eq!(
         f.decode_into(&bytes),
         Err(Error::WrongNumberFormat { found: NumberFormat::Q8, expected: NumberFormat::F32 })
     );
     let fbytes = m.to_model_bytes(&meta).unwrap();
     assert!(matches!(back.decode_into(&fbytes), Err(Error::WrongNumberFormat { .. })));
-    let mut other = QMlp::<3, 8, 8, 1>::zeroed();
+    let mut other = QActor::<8, 8>::zeroed();
     assert!(matches!(other.decode_into(&bytes), Err(Error::ShapeMismatch { .. })));
 }
 
@@ -145,10 +145,10 @@ fn a_weight_of_minus_128_is_refused_at_decode() {
     let mut q = quantized(&toy_policy());
     q.l2.weight[3][7] = i8::MIN;
     let bytes = q.to_model_bytes(&Metadata::default()).unwrap();
-    assert_eq!(QMlp::<3, 16, 16, 1>::zeroed().decode_into(&bytes), Err(Error::BadWeights));
+    assert_eq!(QActor::<16, 16>::zeroed().decode_into(&bytes), Err(Error::BadWeights));
     q.l2.weight[3][7] = -127;
     let bytes = q.to_model_bytes(&Metadata::default()).unwrap();
-    assert!(QMlp::<3, 16, 16, 1>::zeroed().decode_into(&bytes).is_ok());
+    assert!(QActor::<16, 16>::zeroed().decode_into(&bytes).is_ok());
 }
 
 #[test]

@@ -16,7 +16,7 @@
 
 pub mod dense;
 
-use acc_core::random::Gaussian;
+use acc_core::{dynamics::Observation, random::Gaussian};
 use rand_chacha::ChaCha8Rng;
 
 use crate::{
@@ -187,7 +187,7 @@ impl Gradients for FusedSac {
         libm::expf(log_ent_coef)
     }
 
-    fn act(&mut self, state: &SacState, obs: [f32; 3], eps: f32) -> f32 {
+    fn act(&mut self, state: &SacState, obs: Observation, eps: f32) -> f32 {
         let s = self.single.sized(1, &self.config);
         s.x[..3].copy_from_slice(&obs);
         Self::actor_forward(self.kernel, &state.actor, &self.layouts.actor, s);

@@ -1,12 +1,12 @@
 //! A decoded quantised policy as Rust source: `pub const H1`, `pub const H2` and
-//! `pub static POLICY: QMlp<3, H1, H2, 1>`, for a build script to write into `OUT_DIR` and a
+//! `pub static POLICY: QActor<H1, H2>`, for a build script to write into `OUT_DIR` and a
 //! `no_std` crate to `include!`. As a `static` the weights stay in flash (nothing is decoded
 //! into RAM at run time); the decoder has already checked every value.
 #![deny(missing_docs)]
 
 use std::fmt::Write as _;
 
-use acc_core::quant::{QDense, QMlp, Requant};
+use acc_core::quant::{QActor, QDense, Requant};
 
 fn list<T: ToString>(items: impl IntoIterator<Item = T>) -> String {
     items.into_iter().map(|v| v.to_string()).collect::<Vec<_>>().join(",")
@@ -30,14 +30,14 @@ fn dense<const I: usize, const O: usize>(d: &QDense<I, O>) -> String {
 }
 
 /// The source of `H1`, `H2` and `POLICY` for `q` (the including module must have
-/// `acc_core::quant::{QDense, QMlp, Requant}` in scope).
-pub fn policy_static<const H1: usize, const H2: usize>(q: &QMlp<3, H1, H2, 1>) -> String {
+/// `acc_core::quant::{QActor, QDense, QMlp, Requant}` in scope).
+pub fn policy_static<const H1: usize, const H2: usize>(q: &QActor<H1, H2>) -> String {
     let mut out = String::new();
     let _ = writeln!(out, "/// First hidden width of the baked policy.\npub const H1: usize = {H1};");
     let _ = writeln!(out, "/// Second hidden width of the baked policy.\npub const H2: usize = {H2};");
     let _ = writeln!(
         out,
-        "/// The baked policy (flash).\npub static POLICY: QMlp<3, H1, H2, 1> = QMlp {{ input: {}, l1: {}, l2: {}, l3: {}, action_scale_mm: {} }};",
+        "/// The baked policy (flash).\npub static POLICY: QActor<H1, H2> = QMlp {{ input: {}, l1: {}, l2: {}, l3: {}, action_scale_mm: {} }};",
         requants(&q.input),
         dense(&q.l1),
         dense(&q.l2),

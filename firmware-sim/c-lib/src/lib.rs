@@ -18,7 +18,7 @@
 use core::{mem, ptr};
 
 #[cfg(not(acc_builtin_model))]
-use acc_core::quant::QMlp;
+use acc_core::quant::QActor;
 use acc_core::{
     controller,
     envelope::Envelope,
@@ -57,7 +57,7 @@ struct State {
     guard: Guard,
     /// The decoded model (a library with a built-in model keeps it in flash instead).
     #[cfg(not(acc_builtin_model))]
-    policy: QMlp<3, H1, H2, 1>,
+    policy: QActor<H1, H2>,
 }
 
 /// What one step did, for the caller's diagnostics (`acc_report_t`).
@@ -121,7 +121,7 @@ pub unsafe extern "C" fn acc_controller_init(
     let bytes = unsafe { core::slice::from_raw_parts(model, model_len) };
     #[cfg(not(acc_builtin_model))]
     match acc_core::model::read_header(bytes) {
-        Ok(h) if h.shape != QMlp::<3, H1, H2, 1>::SHAPE => return ACC_ERR_SHAPE,
+        Ok(h) if h.shape != QActor::<H1, H2>::SHAPE => return ACC_ERR_SHAPE,
         Ok(_) => {}
         Err(_) => return ACC_ERR_MODEL,
     }
