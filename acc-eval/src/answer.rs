@@ -1,13 +1,14 @@
 //! What a set of runs says about the paper's question (does the order of the levels matter?):
-//! per-schedule aggregates with intervals, the probability of improvement of every pair of
-//! schedules on the training and on the held-out profiles, and the plain verdict on each pair.
+//! the two planned contrasts (curriculum against baseline and against anti), every other pair
+//! of schedules as exploratory contrasts, per-schedule aggregates with BCa intervals, and the
+//! matrix of the probability of improvement.
 //!
-//! A pair's verdict needs two things: its 95 % stratified-bootstrap interval of `P(X > Y)` lies
-//! above 0.5 throughout (X is better) or below (Y is), and the permutation test of
-//! `P(X > Y) = 0.5` gives p < 0.05 (the bootstrap alone is overconfident on a few runs: three
-//! against three that all win gives the interval [1, 1] but p = 0.1). Anything else is no
-//! detectable difference. Neither is corrected for the number of pairs compared; the answer says
-//! how many verdicts survive Holm's correction ([`holm`]).
+//! A contrast compares two schedules seed by seed when they have the same seeds ([`Design`]):
+//! the Wilcoxon signed-rank test ([`signed_rank`]) and the median advantage with the sign
+//! test's interval ([`median_difference`]); otherwise as two samples (the permutation test of
+//! `P(X > Y) = 0.5`, the Hodges–Lehmann shift). Holm's correction runs within each [`Family`]; a
+//! difference is called when the adjusted p is below [`ALPHA`] ([`Verdict`]). Beside each
+//! planned contrast, the smallest advantage the seeds would detect.
 
 use std::fmt::Write as _;
 
@@ -17,14 +18,16 @@ use acc_host::rows::{self, Best, Row};
 use crate::{
     compare::{RunResult, group},
     stats::{
-        bootstrap_ci_of, holm, iqm, mean, median, permutation_p_value, probability_of_improvement,
-        probability_of_improvement_ci,
+        self, Shift, bca_ci_of, hodges_lehmann, holm, iqm, mean, median, median_difference, minimum_detectable_paired,
+        minimum_detectable_unpaired, permutation_p_value, probability_of_improvement, probability_of_improvement_ci,
+        signed_rank,
     },
 };
 
-/// Bootstrap resamples of every interval here.
-const RESAMPLES: usize = 10_000;
-/// The permutation test's level: a verdict needs p below it.
+/// Bootstrap resamples of the probability of improvement's interval (the aggregates' BCa
+/// intervals take [`stats::RESAMPLES`]).
+const POI_RESAMPLES: usize = 10_000;
+/// The level of every test here: a difference is called when its Holm-adjusted p is below it.
 pub const ALPHA: f64 = 0.05;
 
 /// One number per run: a metric of the overall test sequence, on the training profiles or
@@ -74,127 +77,270 @@ impl Score {
     }
 }
 
-/// What `P(X > Y)`, its interval and its permutation test say together.
+/// How the runs of two schedules are matched.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Design {
+    /// Both schedules have one run of each of the same `seeds` seeds: compared seed by seed
+    /// (runs of one seed share their random stream and, where the levels agree, their beginning).
+    Paired {
+        /// The seeds in common.
+        seeds: usize,
+    },
+    /// The seeds differ: compared as two independent samples.
+    Unpaired,
+}
+
+/// Which family of tests a contrast belongs to; Holm's correction runs within a family.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Family {
+    /// The paper's question, fixed before the data: curriculum against baseline and against anti.
+    Planned,
+    /// Every other pair of schedules.
+    Exploratory,
+}
+
+/// What a contrast's test says after Holm's correction within its family.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Verdict {
-    /// The interval lies above 0.5 and p < [`ALPHA`]: X is better.
+    /// The adjusted p is below [`ALPHA`] and the test statistic points to X.
     Better,
-    /// The interval lies below 0.5 and p < [`ALPHA`]: Y is better.
+    /// The adjusted p is below [`ALPHA`] and the test statistic points to Y.
     Worse,
-    /// The interval contains 0.5, or p ≥ [`ALPHA`]: no detectable difference.
+    /// The adjusted p is [`ALPHA`] or more: no detectable difference (not proof of equality).
     NoDifference,
 }
 
 /// The comparison of two schedules on one score.
 #[derive(Debug, Clone, PartialEq)]
-pub struct Pair {
+pub struct Contrast {
     /// The first schedule.
     pub x: String,
     /// The second schedule.
     pub y: String,
-    /// `P(X > Y)`, ties counted half.
+    /// Seed by seed or as two samples.
+    pub design: Design,
+    /// Runs of X and of Y that have the score.
+    pub n: (usize, usize),
+    /// `P(X > Y)` over every pair of a run of X and a run of Y, ties counted half (rliable's
+    /// probability of improvement, a description whatever the design).
     pub p: f64,
     /// Its 95 % stratified-bootstrap interval.
     pub ci: (f64, f64),
-    /// The two-sided permutation p-value of `P(X > Y) = 0.5`.
+    /// Paired: the seeds on which X's run scores better than Y's.
+    pub wins: Option<usize>,
+    /// X's advantage over Y in the metric's units (> 0: X better; for a metric where lower is
+    /// better, Y − X) with its distribution-free interval: paired, the median difference and the
+    /// sign test's interval ([`median_difference`]); unpaired, the Hodges–Lehmann shift
+    /// ([`hodges_lehmann`]).
+    pub advantage: Shift,
+    /// The two-sided p-value: the signed-rank test of the paired differences, or the
+    /// permutation test of `P(X > Y) = 0.5` (Mann–Whitney) when unpaired.
     pub p_value: f64,
-    /// Runs of X and of Y that have the score.
-    pub n: (usize, usize),
+    /// Whether the test statistic leans to X (W⁺ above its null mean, or `P(X > Y)` above 0.5).
+    pub leans_x: bool,
+    /// `p_value` after Holm's correction within the family it was tested in.
+    pub adjusted: f64,
+    /// The smallest advantage the runs present would detect, two-sided at 5 % with 80 % power
+    /// ([`minimum_detectable_paired`], [`minimum_detectable_unpaired`]).
+    pub detectable: f64,
 }
 
-impl Pair {
-    /// The verdict of the interval.
+impl Contrast {
+    /// The verdict of the adjusted p.
     pub fn verdict(&self) -> Verdict {
-        if self.p_value >= ALPHA {
-            Verdict::NoDifference
-        } else if self.ci.0 > 0.5 {
-            Verdict::Better
-        } else if self.ci.1 < 0.5 {
-            Verdict::Worse
-        } else {
-            Verdict::NoDifference
+        match (self.adjusted < ALPHA, self.leans_x) {
+            (false, _) => Verdict::NoDifference,
+            (true, true) => Verdict::Better,
+            (true, false) => Verdict::Worse,
         }
     }
 
-    /// Whether the interval alone would give a verdict that the permutation test does not
-    /// confirm: the interval excludes 0.5, p ≥ [`ALPHA`].
-    pub fn interval_only(&self) -> bool {
-        self.p_value >= ALPHA && (self.ci.0 > 0.5 || self.ci.1 < 0.5)
+    /// The contrast written the way round that its test statistic leans (the leader first).
+    pub fn leader_first(&self) -> Contrast {
+        if self.leans_x { self.clone() } else { self.flipped() }
     }
 
-    /// "P(curriculum > anti) = 0.30 [0.05, 0.62], p = 0.41".
-    pub fn describe(&self) -> String {
+    /// The same contrast from the other side.
+    pub fn flipped(&self) -> Contrast {
+        let a = self.advantage;
+        Contrast {
+            x: self.y.clone(),
+            y: self.x.clone(),
+            design: self.design,
+            n: (self.n.1, self.n.0),
+            p: 1.0 - self.p,
+            ci: (1.0 - self.ci.1, 1.0 - self.ci.0),
+            wins: match self.design {
+                Design::Paired { seeds } => self.wins.map(|w| seeds - w),
+                Design::Unpaired => None,
+            },
+            advantage: Shift { estimate: -a.estimate, ci: (-a.ci.1, -a.ci.0), coverage: a.coverage },
+            p_value: self.p_value,
+            leans_x: !self.leans_x,
+            adjusted: self.adjusted,
+            detectable: self.detectable,
+        }
+    }
+
+    /// "curriculum vs baseline: better on 3 of 10 seeds, median advantage -0.049 [-0.180, 0.056]
+    /// (exact 97.9 %), P(curriculum > baseline) = 0.31 [0.07, 0.57], signed-rank p = 0.322, Holm
+    /// 0.645", the values formatted as `row` prints them.
+    pub fn describe(&self, row: &Row) -> String {
+        let v = |x: f64| rows::format_value(row, Some(x));
+        let a = self.advantage;
+        let (seeds, shift, test) = match (self.design, self.wins) {
+            (Design::Paired { seeds }, Some(w)) => {
+                (format!("better on {w} of {seeds} seeds, "), "median advantage", "signed-rank")
+            }
+            _ => (String::new(), "Hodges–Lehmann advantage", "permutation"),
+        };
         format!(
-            "P({} > {}) = {:.2} [{:.2}, {:.2}], p = {}",
+            "{} vs {}: {seeds}{shift} {} [{}, {}] (exact {:.1} %), P({} > {}) = {:.2} [{:.2}, {:.2}], {test} p = {}, Holm {}",
+            self.x,
+            self.y,
+            v(a.estimate),
+            v(a.ci.0),
+            v(a.ci.1),
+            100.0 * a.coverage,
             self.x,
             self.y,
             self.p,
             self.ci.0,
             self.ci.1,
-            p_text(self.p_value)
+            p_text(self.p_value),
+            p_text(self.adjusted)
         )
     }
-
-    /// The same comparison from the other side: `P(Y > X)`.
-    pub fn flipped(&self) -> Pair {
-        Pair {
-            x: self.y.clone(),
-            y: self.x.clone(),
-            p: 1.0 - self.p,
-            ci: (1.0 - self.ci.1, 1.0 - self.ci.0),
-            p_value: self.p_value,
-            n: (self.n.1, self.n.0),
-        }
-    }
 }
+
+/// The paper's question as two planned contrasts, each in column order (curriculum first).
+pub const PLANNED: [(&str, &str); 2] = {
+    use acc_host::schedule_names::{ANTI, BASELINE, CURRICULUM};
+    [(CURRICULUM, BASELINE), (CURRICULUM, ANTI)]
+};
 
 /// A p-value as the report prints it: three decimals, or "< 0.001".
 fn p_text(p: f64) -> String {
     if p < 0.001 { "< 0.001".into() } else { format!("{p:.3}") }
 }
 
+/// One schedule's runs that have the score: `(seed, oriented score)`, in run order.
+type Scored = (String, Vec<(u64, f64)>);
+
 /// The oriented scores of each schedule with at least two scored runs, in column order.
-fn scored(runs: &[RunResult], score: Score) -> Vec<(String, Vec<f64>)> {
+fn scored(runs: &[RunResult], score: Score) -> Vec<Scored> {
     group(runs)
         .into_iter()
-        .map(|(k, rs)| (k, rs.iter().filter_map(|r| score.oriented(r)).collect::<Vec<f64>>()))
+        .map(|(k, rs)| (k, rs.iter().filter_map(|r| Some((r.seed, score.oriented(r)?))).collect::<Vec<_>>()))
         .filter(|(_, v)| v.len() > 1)
         .collect()
 }
 
+/// The scores alone.
+fn values(v: &[(u64, f64)]) -> Vec<f64> {
+    v.iter().map(|&(_, s)| s).collect()
+}
+
 /// `P(X > Y)` of two sets of oriented scores and its interval, from stream 1 of seed 0.
 fn improvement(x: &[f64], y: &[f64]) -> (f64, (f64, f64)) {
-    (probability_of_improvement(x, y), probability_of_improvement_ci(x, y, RESAMPLES, 0))
+    (probability_of_improvement(x, y), probability_of_improvement_ci(x, y, POI_RESAMPLES, 0))
 }
 
-/// The comparison of two scored schedules.
-fn pair((x, a): &(String, Vec<f64>), (y, b): &(String, Vec<f64>)) -> Pair {
-    let (p, ci) = improvement(a, b);
-    Pair { x: x.clone(), y: y.clone(), p, ci, p_value: permutation_p_value(a, b, 0), n: (a.len(), b.len()) }
+/// The paired differences X − Y by seed, when both sides have exactly the same seeds once each.
+fn paired_differences(a: &[(u64, f64)], b: &[(u64, f64)]) -> Option<Vec<f64>> {
+    let mut a = a.to_vec();
+    let mut b = b.to_vec();
+    a.sort_by_key(|&(s, _)| s);
+    b.sort_by_key(|&(s, _)| s);
+    let same =
+        a.len() == b.len() && a.iter().zip(&b).all(|(p, q)| p.0 == q.0) && a.windows(2).all(|w| w[0].0 != w[1].0);
+    same.then(|| a.iter().zip(&b).map(|(p, q)| p.1 - q.1).collect())
 }
 
-/// The comparison of `all[i]` with `all[j]`, always resampled in column order (the earlier
+/// The contrast of two scored schedules, not yet corrected (`adjusted` is the raw p).
+fn contrast((x, a): &Scored, (y, b): &Scored) -> Contrast {
+    let (va, vb) = (values(a), values(b));
+    let (p, ci) = improvement(&va, &vb);
+    let (design, wins, advantage, p_value, leans_x, detectable) = match paired_differences(a, b) {
+        Some(d) => {
+            let test = signed_rank(&d);
+            let wins = d.iter().filter(|&&v| v > 0.0).count();
+            let null_mean = (test.n * (test.n + 1)) as f64 / 4.0;
+            let shift = median_difference(&d, 0.95);
+            (
+                Design::Paired { seeds: d.len() },
+                Some(wins),
+                shift,
+                test.p_value,
+                test.w_plus > null_mean,
+                minimum_detectable_paired(&d),
+            )
+        }
+        None => (
+            Design::Unpaired,
+            None,
+            hodges_lehmann(&va, &vb, 0.95),
+            permutation_p_value(&va, &vb, 0),
+            p > 0.5,
+            minimum_detectable_unpaired(&va, &vb),
+        ),
+    };
+    Contrast {
+        x: x.clone(),
+        y: y.clone(),
+        design,
+        n: (a.len(), b.len()),
+        p,
+        ci,
+        wins,
+        advantage,
+        p_value,
+        leans_x,
+        adjusted: p_value,
+        detectable,
+    }
+}
+
+/// The contrast of `all[i]` with `all[j]`, always computed in column order (the earlier
 /// schedule first) and flipped when `i` comes after `j`: one bootstrap per unordered pair, so
 /// `P(X > Y)` and `P(Y > X)` sum to 1 and their intervals mirror each other wherever a pair is
-/// printed (the verdict lines and both halves of the matrix).
-fn pair_at(all: &[(String, Vec<f64>)], i: usize, j: usize) -> Pair {
-    if i < j { pair(&all[i], &all[j]) } else { pair(&all[j], &all[i]).flipped() }
+/// printed (the contrasts and both halves of the matrix).
+fn contrast_at(all: &[Scored], i: usize, j: usize) -> Contrast {
+    if i < j { contrast(&all[i], &all[j]) } else { contrast(&all[j], &all[i]).flipped() }
 }
 
-/// Compares schedule `x` with `y` on `score`; `None` unless both have two scored runs or more.
-pub fn compare(runs: &[RunResult], score: Score, x: &str, y: &str) -> Option<Pair> {
+/// Holm's correction over `family`, in place.
+fn correct(family: &mut [Contrast]) {
+    let adjusted = holm(&family.iter().map(|c| c.p_value).collect::<Vec<_>>());
+    family.iter_mut().zip(adjusted).for_each(|(c, a)| c.adjusted = a);
+}
+
+/// Compares schedule `x` with `y` on `score`, uncorrected (`adjusted` = `p_value`); `None`
+/// unless both have two scored runs or more.
+pub fn compare(runs: &[RunResult], score: Score, x: &str, y: &str) -> Option<Contrast> {
     let all = scored(runs, score);
     let find = |name: &str| all.iter().position(|(k, _)| k == name);
-    Some(pair_at(&all, find(x)?, find(y)?))
+    Some(contrast_at(&all, find(x)?, find(y)?))
 }
 
-/// Every unordered pair of schedules (column order: `x` before `y`) compared on `score`.
-pub fn pairs(runs: &[RunResult], score: Score) -> Vec<Pair> {
+/// The contrasts of `family` on `score`, each in column order, Holm-corrected together: the
+/// [`PLANNED`] pairs present, or every other unordered pair of schedules with two scored runs.
+pub fn contrasts(runs: &[RunResult], score: Score, family: Family) -> Vec<Contrast> {
     let all = scored(runs, score);
+    let planned = |x: &str, y: &str| PLANNED.iter().any(|&(a, b)| (a, b) == (x, y) || (a, b) == (y, x));
     let mut out = Vec::new();
-    for (i, x) in all.iter().enumerate() {
-        out.extend(all[i + 1..].iter().map(|y| pair(x, y)));
+    for i in 0..all.len() {
+        for j in i + 1..all.len() {
+            if planned(&all[i].0, &all[j].0) == (family == Family::Planned) {
+                out.push(contrast_at(&all, i, j));
+            }
+        }
     }
+    if family == Family::Planned {
+        // In the order of the question, not of the columns.
+        out.sort_by_key(|c| PLANNED.iter().position(|&(a, b)| (a, b) == (c.x.as_str(), c.y.as_str())));
+    }
+    correct(&mut out);
     out
 }
 
@@ -218,7 +364,7 @@ pub fn improvement_md(runs: &[RunResult], score: Score) -> String {
                 if i == j {
                     return "–".into();
                 }
-                let Pair { p, ci: (lo, hi), .. } = pair_at(&all, i, j);
+                let Contrast { p, ci: (lo, hi), .. } = contrast_at(&all, i, j);
                 format!("{p:.2} [{lo:.2}, {hi:.2}]")
             })
             .collect();
@@ -238,7 +384,7 @@ const STATISTICS: [(&str, Statistic); 3] = [("mean", mean), ("median", median), 
 const AGGREGATE_METRICS: [&Row; 4] = [&rows::AVG_REWARD, &rows::SAFE_ZONE, &rows::MAE, &rows::MIN_TIME_GAP];
 
 /// Per schedule, the mean, median and IQM of each headline metric (overall test sequence) with
-/// their 95 % bootstrap intervals over seeds: one table on the training profiles and, when the
+/// their 95 % BCa bootstrap intervals over seeds: one table on the training profiles and, when the
 /// runs have them, one on the held-out profiles.
 pub fn aggregates_md(runs: &[RunResult]) -> String {
     let groups = group(runs);
@@ -251,7 +397,7 @@ pub fn aggregates_md(runs: &[RunResult]) -> String {
             if held_out { "held-out profiles (mean of the 5 held-out seeds per run)" } else { "training profiles" };
         let _ = writeln!(
             s,
-            "### Aggregates over seeds, {set}\n\nCell: statistic [95 % bootstrap CI over seeds] (n runs).\n"
+            "### Aggregates over seeds, {set}\n\nCell: statistic [95 % BCa bootstrap interval over seeds] (n runs).\n"
         );
         let _ = writeln!(s, "| metric | {} |", groups.iter().map(|(k, _)| k.as_str()).collect::<Vec<_>>().join(" | "));
         let _ = writeln!(s, "|---|{}", "---|".repeat(groups.len()));
@@ -267,7 +413,7 @@ pub fn aggregates_md(runs: &[RunResult]) -> String {
                             0 => "–".into(),
                             1 => format!("{} (1)", rows::format_value(row, Some(v[0]))),
                             n => {
-                                let (lo, hi) = bootstrap_ci_of(&v, statistic, RESAMPLES, 0);
+                                let (lo, hi) = bca_ci_of(&v, statistic, stats::RESAMPLES, 0);
                                 format!(
                                     "{} [{}, {}] ({n})",
                                     rows::format_value(row, Some(statistic(&v))),
@@ -286,95 +432,97 @@ pub fn aggregates_md(runs: &[RunResult]) -> String {
     s
 }
 
-/// The paper's claim, pair by pair: curriculum ≥ anti ≥ baseline (each pair in the column order
-/// of [`group`]).
-const PAPER_ORDER: [(&str, &str); 3] = {
-    use acc_host::schedule_names::{ANTI, BASELINE, CURRICULUM};
-    [(CURRICULUM, ANTI), (ANTI, BASELINE), (CURRICULUM, BASELINE)]
-};
+/// What a contrast's verdict means for the question.
+fn verdict_text(c: &Contrast) -> String {
+    match c.verdict() {
+        Verdict::Better => format!("{} better", c.x),
+        Verdict::Worse => format!("{} better", c.y),
+        Verdict::NoDifference => "no detectable difference".into(),
+    }
+}
 
-/// Plain statements, two per score: the paper's three pairs with their verdicts, then every pair
-/// that differs detectably ([`Verdict`]) and how many do not.
+/// "Paired by seed (10 seeds)" or "unpaired (the seeds differ)", for a family.
+fn design_text(family: &[Contrast]) -> String {
+    let paired: Vec<usize> = family
+        .iter()
+        .filter_map(|c| match c.design {
+            Design::Paired { seeds } => Some(seeds),
+            Design::Unpaired => None,
+        })
+        .collect();
+    match (paired.len(), paired.first()) {
+        (0, _) => "unpaired, the seeds differ".into(),
+        (k, Some(&s)) if k == family.len() && paired.iter().all(|&p| p == s) => format!("paired by seed, {s} seeds"),
+        _ => "paired by seed where both have the same seeds".into(),
+    }
+}
+
+/// Plain statements, two per score: the planned contrasts with their verdicts, effect sizes and
+/// the smallest effect the seeds would detect; then the exploratory pairs, how many differ after
+/// their own correction, and which would before it (not findings).
 pub fn answer(runs: &[RunResult], scores: &[Score]) -> Vec<String> {
     let mut out = Vec::new();
     for &score in scores {
-        let all = pairs(runs, score);
-        if all.is_empty() {
+        let row = score.row();
+        let planned = contrasts(runs, score, Family::Planned);
+        if !planned.is_empty() {
+            let items: Vec<String> = planned
+                .iter()
+                .map(|c| {
+                    format!(
+                        "{}: {} (the seeds would detect an advantage of {} at 80 % power)",
+                        c.describe(row),
+                        verdict_text(c),
+                        rows::format_value(row, Some(c.detectable))
+                    )
+                })
+                .collect();
+            out.push(format!(
+                "Planned contrasts on the {} ({}; Holm over the {} contrast{}): {}.",
+                score.describe(),
+                design_text(&planned),
+                planned.len(),
+                if planned.len() == 1 { "" } else { "s" },
+                items.join("; ")
+            ));
+        }
+        let exploratory = contrasts(runs, score, Family::Exploratory);
+        if exploratory.is_empty() {
             continue;
         }
-        // The paper's pairs are in column order, so each is one of `all` as it stands.
-        let paper: Vec<String> = PAPER_ORDER
+        let found: Vec<String> = exploratory
             .iter()
-            .filter_map(|(x, y)| all.iter().find(|p| p.x == *x && p.y == *y))
-            .map(|p| {
-                let what = match p.verdict() {
-                    Verdict::Better => "as the paper claims",
-                    Verdict::Worse => "against the paper's claim",
-                    Verdict::NoDifference => "no detectable difference",
-                };
-                format!("{} ({what})", p.describe())
+            .filter(|c| c.verdict() != Verdict::NoDifference)
+            .map(|c| c.leader_first().describe(row))
+            .collect();
+        let uncorrected: Vec<String> = exploratory
+            .iter()
+            .filter(|c| c.p_value < ALPHA && c.verdict() == Verdict::NoDifference)
+            .map(|c| {
+                let c = c.leader_first();
+                format!("{} over {} (p = {}, Holm {})", c.x, c.y, p_text(c.p_value), p_text(c.adjusted))
             })
             .collect();
-        if !paper.is_empty() {
-            out.push(format!("The paper's ordering on the {}: {}.", score.describe(), paper.join("; ")));
-        }
-        // Each verdict with its Holm-adjusted p over all the pairs compared.
-        let adjusted = holm(&all.iter().map(|p| p.p_value).collect::<Vec<_>>());
-        let (found, called): (Vec<String>, Vec<f64>) = all
-            .iter()
-            .zip(&adjusted)
-            .filter_map(|(p, &a)| match p.verdict() {
-                Verdict::Better => Some((format!("{} beats {}: {}", p.x, p.y, p.describe()), a)),
-                Verdict::Worse => Some((format!("{} beats {}: {}", p.y, p.x, p.flipped().describe()), a)),
-                Verdict::NoDifference => None,
-            })
-            .unzip();
-        let none = all.len() - found.len();
-        // Each written the way round that its interval points.
-        let unconfirmed: Vec<String> = all
-            .iter()
-            .filter(|p| p.interval_only())
-            .map(|p| if p.ci.1 < 0.5 { p.flipped() } else { p.clone() }.describe())
-            .collect();
-        let unconfirmed = match unconfirmed.len() {
-            0 => String::new(),
-            _ => format!(
-                " Not called, the interval excluding 0.5 but the permutation test not confirming it: {}.",
-                unconfirmed.join("; ")
+        let m = exploratory.len();
+        let head = match found.len() {
+            0 => "none differs detectably after correction".to_string(),
+            k => format!(
+                "{k} of {m} differ{} detectably after correction ({})",
+                if k == 1 { "s" } else { "" },
+                found.join("; ")
             ),
         };
-        if found.is_empty() {
-            out.push(format!(
-                "On the {}, none of the {} schedule pairs differs detectably.{unconfirmed}",
-                score.describe(),
-                all.len()
-            ));
+        let tail = if uncorrected.is_empty() {
+            String::new()
         } else {
-            let differ = if found.len() == 1 { "differs" } else { "differ" };
-            let rest = match none {
-                0 => String::new(),
-                1 => "; the other shows no detectable difference".into(),
-                n => format!("; the other {n} show no detectable difference"),
-            };
-            // How many verdicts survive Holm's correction for the pairs compared.
-            let kept = called.iter().filter(|&&a| a < ALPHA).count();
-            let smallest = called.iter().copied().fold(1.0, f64::min);
-            let holm_text = match kept {
-                0 => format!(
-                    " Corrected for the {} pairs compared (Holm), none stays below {ALPHA}: the smallest adjusted p is {}.",
-                    all.len(),
-                    p_text(smallest)
-                ),
-                k => format!(" Corrected for the {} pairs compared (Holm), {k} of them stay below {ALPHA}.", all.len()),
-            };
-            out.push(format!(
-                "On the {}, {} of {} pairs {differ} detectably ({}){rest}.{holm_text}{unconfirmed}",
-                score.describe(),
-                found.len(),
-                all.len(),
-                found.join("; ")
-            ));
-        }
+            format!("; before correction p < {ALPHA} also for {}, not findings", uncorrected.join(", "))
+        };
+        out.push(format!(
+            "Exploratory pairs on the {} ({}; Holm over the {m} pair{}): {head}{tail}.",
+            score.describe(),
+            design_text(&exploratory),
+            if m == 1 { "" } else { "s" }
+        ));
     }
     out
 }
@@ -401,10 +549,17 @@ pub fn section_md(runs: &[RunResult]) -> String {
     }
     let _ = writeln!(
         s,
-        "\nA verdict needs the 95 % stratified-bootstrap interval of P(X > Y) to exclude 0.5 and the permutation test \
-         of P(X > Y) = 0.5 to give p < {ALPHA}; otherwise there is no detectable difference (which is not proof of \
-         equality). Neither is corrected for the number of pairs compared; where there are verdicts, the line says how \
-         many survive Holm's correction for them.\n"
+        "\nThe paper's question is two planned contrasts, curriculum against baseline and against anti; every other \
+         pair is exploratory, and Holm's correction runs within each family. Runs of two schedules with the same seeds \
+         are compared seed by seed (they share their random stream and, where the levels agree, their first steps): \
+         the exact Wilcoxon signed-rank test, and the median advantage (the median of the paired differences, in the \
+         metric's units, > 0 when the first schedule is better) with the sign test's distribution-free interval, \
+         which a collapsed seed moves only at its own end; otherwise the permutation test of P(X > Y) = 0.5 and the \
+         two-sample Hodges–Lehmann shift. A difference is called when the Holm-adjusted p is below {ALPHA}; otherwise there is no \
+         detectable difference, which is not proof of equality: the advantage's interval bounds how large a \
+         difference the runs allow, and the detectable advantage (paired t-test, two-sided 5 %, 80 % power, the \
+         differences' spread by 1.4826 × MAD) says how large one the seeds would see. P(X > Y), rliable's probability \
+         of improvement over every pair of runs with its stratified-bootstrap interval, describes; it does not decide.\n"
     );
     s.push_str(&aggregates_md(runs));
     s.push_str(&improvement_md(runs, Score::REWARD));
@@ -432,81 +587,109 @@ mod tests {
         }
     }
 
+    /// Six seeds of three schedules, in binary fractions so that every difference is exact.
+    /// Curriculum beats anti by 2 on every seed; against baseline it wins by 0.5 on three seeds
+    /// and loses by 0.75 on three.
     fn runs() -> Vec<RunResult> {
-        let each = |schedule: &str, rewards: [f64; 4], maes: [f64; 4]| {
-            (0..4).map(move |k| run(schedule, k as u64, rewards[k], maes[k])).collect::<Vec<_>>()
+        let each = |schedule: &str, rewards: [f64; 6], maes: [f64; 6]| {
+            (0..6).map(move |k| run(schedule, k as u64, rewards[k], maes[k])).collect::<Vec<_>>()
         };
-        // Every curriculum run beats every anti run; baseline is split between the two.
-        let mut r = each("curriculum", [-1.0, -1.2, -1.4, -1.6], [0.50, 0.52, 0.54, 0.56]);
-        r.extend(each("anti", [-3.0, -3.2, -3.4, -3.6], [0.70, 0.72, 0.74, 0.76]));
-        r.extend(each("baseline", [-1.1, -3.1, -1.3, -3.3], [0.40, 0.90, 0.45, 0.95]));
+        let mut r = each("curriculum", [-1.0, -1.25, -1.5, -1.75, -2.0, -2.25], [0.5, 0.5, 0.5, 0.5, 0.5, 0.5]);
+        r.extend(each("anti", [-3.0, -3.25, -3.5, -3.75, -4.0, -4.25], [0.75, 0.75, 0.75, 0.75, 0.75, 0.75]));
+        r.extend(each("baseline", [-1.5, -0.5, -2.0, -1.0, -2.5, -1.5], [0.25, 1.0, 0.25, 1.0, 0.25, 1.0]));
         r
     }
 
     #[test]
-    fn pairs_and_verdicts_by_hand() {
+    fn paired_contrasts_by_hand() {
         let r = runs();
         let ca = compare(&r, Score::REWARD, "curriculum", "anti").unwrap();
-        // 16 of 16 wins, every resample keeps them, and 2 of the C(8, 4) = 70 splits are as
-        // extreme: p = 0.029.
-        assert_eq!((ca.p, ca.ci, ca.n), (1.0, (1.0, 1.0), (4, 4)));
-        assert!((ca.p_value - 2.0 / 70.0).abs() < 1e-12);
-        assert_eq!(ca.verdict(), Verdict::Better);
-        assert_eq!(compare(&r, Score::REWARD, "anti", "curriculum").unwrap().verdict(), Verdict::Worse);
+        // Six positive differences of 2: 2 of the 64 sign patterns are as extreme; the median is
+        // 2; at n = 6, P(B ≤ 0) = 1/64 < 0.025 ≤ P(B ≤ 1) = 7/64, so k = 1 (the extremes) and the
+        // coverage is 1 − 2/64. Every curriculum run beats every anti run: P = 1, interval [1, 1].
+        assert_eq!(ca.design, Design::Paired { seeds: 6 });
+        assert_eq!((ca.wins, ca.p_value, ca.leans_x), (Some(6), 2.0 / 64.0, true));
+        assert_eq!(ca.advantage, Shift { estimate: 2.0, ci: (2.0, 2.0), coverage: 1.0 - 2.0 / 64.0 });
+        assert_eq!((ca.p, ca.ci), (1.0, (1.0, 1.0)));
         assert_eq!(ca.flipped(), compare(&r, Score::REWARD, "anti", "curriculum").unwrap());
-        // curriculum against baseline {-1.1, -1.3, -3.1, -3.3}: -1.0 beats 4, -1.2 beats 3,
-        // -1.4 and -1.6 beat 2 each: 11 / 16.
+        // Against baseline: d = 0.5, −0.75 three times each. |d| ranks tie: 2 for the 0.5s, 5 for
+        // the 0.75s, W⁺ = 6 (null mean 10.5). Of the 64 patterns (i of the 2s and j of the 5s,
+        // C(3, i)·C(3, j) ways, W⁺ = 2i + 5j), W⁺ ≤ 6 in 1 + 3 + 3 + 1 + 3 = 11: p = 2·11/64.
+        // The median of three −0.75 and three 0.5 is −0.125; k = 1 again.
         let cb = compare(&r, Score::REWARD, "curriculum", "baseline").unwrap();
-        assert_eq!(cb.p, 11.0 / 16.0);
-        assert_eq!(cb.verdict(), Verdict::NoDifference, "{cb:?}");
-        assert_eq!(pairs(&r, Score::REWARD).len(), 3);
+        assert_eq!((cb.wins, cb.p_value, cb.leans_x), (Some(3), 22.0 / 64.0, false));
+        assert_eq!(cb.advantage, Shift { estimate: -0.125, ci: (-0.75, 0.5), coverage: 1.0 - 2.0 / 64.0 });
         assert!(compare(&r, Score::REWARD, "curriculum", "mixed").is_none());
-        // Two against two that all win: the bootstrap says [1, 1], the permutation test p = 1/3.
-        let few: Vec<RunResult> = r.iter().filter(|x| x.seed < 2).cloned().collect();
-        let p = compare(&few, Score::REWARD, "curriculum", "anti").unwrap();
-        assert_eq!((p.ci, p.verdict()), ((1.0, 1.0), Verdict::NoDifference));
-        assert!(p.interval_only() && !ca.interval_only() && !cb.interval_only());
-        // The answer names it, not as a verdict, and the right way round.
-        let lines = answer(&few, &[Score::REWARD]);
-        assert!(
-            lines[1].starts_with("On the overall average reward, training profiles, none of the 3"),
-            "{}",
-            lines[1]
-        );
-        assert!(
-            lines[1].ends_with(
-                "the permutation test not confirming it: P(curriculum > anti) = 1.00 [1.00, 1.00], p = 0.333."
-            ),
-            "{}",
-            lines[1]
-        );
+    }
+
+    #[test]
+    fn the_planned_family_is_corrected_on_its_own() {
+        let r = runs();
+        let planned = contrasts(&r, Score::REWARD, Family::Planned);
+        let names: Vec<(&str, &str)> = planned.iter().map(|c| (c.x.as_str(), c.y.as_str())).collect();
+        assert_eq!(names, [("curriculum", "baseline"), ("curriculum", "anti")]);
+        // Holm over the two: 2 × 2/64 = 0.0625 for anti (no longer below 0.05), 22/64 kept.
+        assert_eq!((planned[0].adjusted, planned[1].adjusted), (22.0 / 64.0, 0.0625));
+        assert!(planned.iter().all(|c| c.verdict() == Verdict::NoDifference));
+        // The one exploratory pair, anti against baseline, is its own family of one: baseline
+        // wins all six seeds, p = 2/64 uncorrected and corrected.
+        let exploratory = contrasts(&r, Score::REWARD, Family::Exploratory);
+        assert_eq!(exploratory.len(), 1);
+        let ab = &exploratory[0];
+        assert_eq!((ab.x.as_str(), ab.y.as_str(), ab.adjusted), ("anti", "baseline", 2.0 / 64.0));
+        assert_eq!(ab.verdict(), Verdict::Worse);
+        assert_eq!(ab.leader_first().x, "baseline");
+    }
+
+    #[test]
+    fn runs_without_common_seeds_are_compared_as_two_samples() {
+        // Baseline's seeds moved to 10..16: no seed in common, so the permutation test (here the
+        // exact Mann–Whitney test) and the two-sample shift.
+        let r: Vec<RunResult> = runs()
+            .into_iter()
+            .map(|mut x| {
+                if x.schedule == "baseline" {
+                    x.seed += 10;
+                }
+                x
+            })
+            .collect();
+        let cb = compare(&r, Score::REWARD, "curriculum", "baseline").unwrap();
+        assert_eq!((cb.design, cb.wins), (Design::Unpaired, None));
+        let (c, b) = ([-1.0, -1.25, -1.5, -1.75, -2.0, -2.25], [-1.5, -0.5, -2.0, -1.0, -2.5, -1.5]);
+        assert_eq!(cb.p_value, permutation_p_value(&c, &b, 0));
+        assert_eq!(cb.advantage, hodges_lehmann(&c, &b, 0.95));
+        assert!(cb.detectable.is_finite());
     }
 
     #[test]
     fn smaller_is_better_metrics_are_turned() {
-        // MAE: curriculum's is lower (better) than anti's throughout.
+        // MAE: curriculum's (0.5) is lower, so better, than anti's (0.75) on every seed.
         let p = compare(&runs(), Score { metric: &rows::MAE, held_out: false }, "curriculum", "anti").unwrap();
-        assert_eq!((p.p, p.verdict()), (1.0, Verdict::Better));
+        assert_eq!((p.p, p.wins, p.leans_x, p.advantage.estimate), (1.0, Some(6), true, 0.25));
     }
 
     #[test]
-    fn the_answer_names_the_papers_pairs_and_the_detectable_ones() {
+    fn the_answer_states_both_families() {
         let lines = answer(&runs(), &[Score::REWARD]);
         assert_eq!(lines.len(), 2, "{lines:?}");
         assert!(
-            lines[0].contains("P(curriculum > anti) = 1.00 [1.00, 1.00], p = 0.029 (as the paper claims)"),
+            lines[0].starts_with(
+                "Planned contrasts on the overall average reward, training profiles (paired by seed, 6 seeds; Holm \
+                 over the 2 contrasts): curriculum vs baseline: better on 3 of 6 seeds, median advantage -0.125 [-0.750, \
+                 0.500] (exact 96.9 %), P(curriculum > baseline) = "
+            ),
             "{}",
             lines[0]
         );
-        // anti against baseline: -3.0 beats -3.1 and -3.3, -3.2 beats -3.3: 3 / 16.
-        assert!(lines[0].contains("P(anti > baseline) = 0.19"), "{}", lines[0]);
-        assert!(lines[1].starts_with("On the overall average reward, training profiles, 1 of 3 pairs"), "{}", lines[1]);
-        assert!(lines[1].contains("1 of 3 pairs differs detectably (curriculum beats anti: "), "{}", lines[1]);
-        // Holm over the 3 pairs: the smallest p, 2/70, times 3 is 0.086.
+        assert!(lines[0].contains("signed-rank p = 0.344, Holm 0.344: no detectable difference"), "{}", lines[0]);
+        assert!(lines[0].contains("signed-rank p = 0.031, Holm 0.062: no detectable difference"), "{}", lines[0]);
         assert!(
-            lines[1].ends_with(
-                "; the other 2 show no detectable difference. Corrected for the 3 pairs compared (Holm), none stays \
-                 below 0.05: the smallest adjusted p is 0.086."
+            lines[1].starts_with(
+                "Exploratory pairs on the overall average reward, training profiles (paired by seed, 6 seeds; Holm \
+                 over the 1 pair): 1 of 1 differs detectably after correction (baseline vs anti: better on 6 of 6 \
+                 seeds, median advantage 2.125 [1.500, 2.750] (exact 96.9 %), P(baseline > anti) = 1.00 [1.00, \
+                 1.00], signed-rank p = 0.031, Holm 0.031)."
             ),
             "{}",
             lines[1]
@@ -516,29 +699,27 @@ mod tests {
     #[test]
     fn aggregates_give_mean_median_and_iqm() {
         let md = aggregates_md(&runs());
-        // curriculum rewards -1.0 .. -1.6: mean = median = IQM = -1.3.
+        // curriculum rewards -1.0 .. -2.25: mean = median = IQM (the middle 4) = -1.625.
         for stat in ["mean", "median", "IQM"] {
             let line = md.lines().find(|l| l.starts_with(&format!("| Avg. Reward · {stat} |"))).unwrap();
-            assert!(line.starts_with(&format!("| Avg. Reward · {stat} | -1.300 [")), "{line}");
-            assert!(line.contains("] (4) |"), "{line}");
+            assert!(line.starts_with(&format!("| Avg. Reward · {stat} | -1.625 [")), "{line}");
+            assert!(line.contains("] (6) |"), "{line}");
         }
         assert!(md.contains("| MAE · IQM |") && md.contains("held-out profiles"), "{md}");
     }
 
     #[test]
-    fn the_matrix_and_the_verdicts_print_one_bootstrap_per_pair() {
+    fn the_matrix_and_the_contrasts_print_one_bootstrap_per_pair() {
         let r = runs();
         let md = improvement_md(&r, Score::REWARD);
         let cell = |row: &str, col: usize| -> String {
             let line = md.lines().find(|l| l.starts_with(&format!("| {row} |"))).unwrap();
             line.split(" | ").nth(col).unwrap().trim_end_matches(" |").to_string()
         };
-        // Column 1 curriculum, 2 anti, 3 baseline. Baseline against curriculum: 5 / 16, the
-        // mirror of curriculum's 11 / 16, and its interval the mirror of curriculum's.
+        // Column 1 curriculum, 2 anti, 3 baseline: each half the mirror of the other.
         let cb = compare(&r, Score::REWARD, "curriculum", "baseline").unwrap();
         let bc = compare(&r, Score::REWARD, "baseline", "curriculum").unwrap();
         assert_eq!(bc, cb.flipped());
-        assert_eq!(bc.p, 5.0 / 16.0);
         assert_eq!(cell("baseline", 1), format!("{:.2} [{:.2}, {:.2}]", bc.p, bc.ci.0, bc.ci.1));
         assert_eq!(cell("curriculum", 3), format!("{:.2} [{:.2}, {:.2}]", cb.p, cb.ci.0, cb.ci.1));
     }

@@ -1,8 +1,9 @@
 //! Comparison across runs and seeds: the paper's Tables I–IV with one column per schedule.
 //!
-//! With several seeds of a schedule, a cell reads `mean [lo, hi] · IQM x (n)`: the mean, its 95%
-//! percentile-bootstrap confidence interval (10,000 resamples, a fixed generator so the report is
-//! reproducible) and the interquartile mean (rliable's IQM: the mean of the middle 50% of runs).
+//! With several seeds of a schedule, a cell reads `mean [lo, hi] · IQM x`: the mean, its 95 %
+//! BCa bootstrap interval ([`RESAMPLES`] resamples, a fixed generator so the report is reproducible)
+//! and the interquartile mean (rliable's IQM, `trim_mean(x, 0.25)`: ⌊n/4⌋ runs dropped at each
+//! end).
 
 use std::{collections::BTreeMap, fmt::Write as _, path::Path};
 
@@ -16,7 +17,7 @@ use acc_host::{
 use crate::{
     Result,
     figures::{self, Chart},
-    stats::{bootstrap_ci, iqm, mean},
+    stats::{RESAMPLES, bca_ci, iqm, mean},
 };
 
 /// One evaluated run.
@@ -89,7 +90,8 @@ pub fn group(runs: &[RunResult]) -> Vec<(String, Vec<&RunResult>)> {
     for r in runs {
         by.entry(r.schedule.clone()).or_default().push(r);
     }
-    let order = ["curriculum", "anti", "baseline", "mixed", "adaptive"];
+    use acc_host::schedule_names::{ADAPTIVE, ANTI, BASELINE, CURRICULUM, MIXED};
+    let order = [CURRICULUM, ANTI, BASELINE, MIXED, ADAPTIVE];
     let mut out: Vec<_> = by.into_iter().collect();
     out.sort_by_key(|(s, _)| (order.iter().position(|o| o == s).unwrap_or(order.len()), s.clone()));
     out
@@ -100,7 +102,7 @@ const HELD_OUT_ROWS: [&Row; 4] = [&rows::AVG_REWARD, &rows::MAE, &rows::SAFE_ZON
 
 /// The section "Held-out profiles", heading included: training-profile vs held-out scores
 /// (overall test sequence) per schedule, the mean over seeds of each, and the generalisation gap
-/// (training − held-out) with its 95 % bootstrap interval over seeds. Runs without held-out
+/// (training − held-out) with its 95 % BCa bootstrap interval over seeds. Runs without held-out
 /// evaluations are left out; `None` when no run has them.
 pub fn held_out_md(runs: &[RunResult]) -> Option<String> {
     let with: Vec<RunResult> = runs.iter().filter(|r| !r.held_out.is_empty()).cloned().collect();
@@ -112,7 +114,7 @@ pub fn held_out_md(runs: &[RunResult]) -> Option<String> {
     let mut s = format!("## Held-out profiles (profile seeds {}–{})\n\n", seeds[0], seeds[seeds.len() - 1]);
     let _ = writeln!(
         s,
-        "Overall test sequence. Each cell: training profiles → held-out profiles (mean over the {} held-out seeds, then over training seeds); gap = training − held-out, mean [95 % bootstrap CI over seeds].\n",
+        "Overall test sequence. Each cell: training profiles → held-out profiles (mean over the {} held-out seeds, then over training seeds); gap = training − held-out, mean [95 % BCa bootstrap interval over seeds].\n",
         acc_host::profiles::HELD_OUT_SEEDS.len()
     );
     let _ = writeln!(s, "| metric | {} |", groups.iter().map(|(k, _)| k.as_str()).collect::<Vec<_>>().join(" | "));
@@ -139,7 +141,7 @@ pub fn held_out_md(runs: &[RunResult]) -> Option<String> {
                     rows::format_value(row, Some(gap))
                 );
                 if gaps.len() > 1 {
-                    let (lo, hi) = bootstrap_ci(&gaps, 10_000, 0);
+                    let (lo, hi) = bca_ci(&gaps, RESAMPLES, 0);
                     cell = format!(
                         "{cell} [{}, {}]",
                         rows::format_value(row, Some(lo)),
@@ -177,7 +179,7 @@ pub fn tables_md(runs: &[RunResult]) -> String {
             .join(", ")
     );
     if groups.iter().any(|(_, v)| v.len() > 1) {
-        s.push_str("Cells with several seeds: mean [95% bootstrap CI] · IQM.\n\n");
+        s.push_str("Cells with several seeds: mean [95 % BCa bootstrap interval] · IQM.\n\n");
     }
     for seg in Segment::ALL {
         let _ = writeln!(s, "### {}\n", rows::table_title(seg));
@@ -198,7 +200,7 @@ pub fn tables_md(runs: &[RunResult]) -> String {
                 .map(|(i, (v, m))| {
                     let mut cell = rows::format_value(row, *m);
                     if v.len() > 1 {
-                        let (lo, hi) = bootstrap_ci(v, 10_000, 0);
+                        let (lo, hi) = bca_ci(v, RESAMPLES, 0);
                         cell = format!(
                             "{cell} [{}, {}] · IQM {}",
                             rows::format_value(row, Some(lo)),

@@ -4,9 +4,12 @@
 //!
 //! * [`figures`]: PNG and SVG charts with an embedded font;
 //! * [`compare`]: the paper's tables with one column per schedule, across seeds;
-//! * [`answer`]: what the runs say about the schedules: aggregates with intervals, the
-//!   probability of improvement of every pair, and the verdict on each;
-//! * [`stats`]: mean, median, IQM, bootstrap intervals and the probability of improvement;
+//! * [`answer`]: what the runs say about the schedules: the paper's two planned contrasts and
+//!   the exploratory pairs (paired by seed, Holm within each family, the advantage with its
+//!   interval and the advantage the seeds would detect), aggregates with BCa intervals, and the
+//!   probability of improvement of every pair;
+//! * [`stats`]: mean, median, rliable's IQM, BCa intervals, the probability of improvement,
+//!   rank tests and shifts, the minimum detectable effect, Holm's correction;
 //! * [`paper`]: the paper's Tables I–IV.
 
 pub mod answer;

@@ -57,7 +57,8 @@ enum Command {
         envelope: Switch,
     },
     /// Tables across run directories (each holding eval/metrics.json), one column per schedule, with
-    /// bootstrap intervals and IQM across seeds: comparison.md and combined figures.
+    /// BCa bootstrap intervals and IQM across seeds, and the contrasts between schedules:
+    /// comparison.md and combined figures.
     Compare {
         /// Run directories.
         #[arg(required = true)]

@@ -44,7 +44,8 @@ fn reproduce_end_to_end_on_tiny_runs() {
         "IQM",
         "Probability of improvement",
         "What the runs say",
-        "The paper's ordering on the overall average reward, training profiles: P(curriculum > anti) = ",
+        "Planned contrasts on the overall average reward, training profiles (paired by seed, 2 seeds; Holm over the 1 \
+         contrast): curriculum vs anti: better on ",
         "Aggregates over seeds, held-out profiles",
         "Avg. Reward · median",
         "Held-out profiles",

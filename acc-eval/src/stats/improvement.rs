@@ -1,62 +1,7 @@
-//! Statistics across seeds, after Agarwal et al. (2021, rliable): mean, median and the
-//! interquartile mean of a set of runs, percentile-bootstrap intervals of any of them, and the
-//! probability of improvement `P(X > Y)` between two sets of runs with its interval. Every
-//! bootstrap draws from a named stream of a fixed seed, so every report is reproducible.
+//! The probability of improvement `P(X > Y)` between two sets of runs (rliable's measure), its
+//! stratified-bootstrap interval, and the permutation test of `P(X > Y) = 0.5`.
 
 use acc_core::random;
-
-/// The interquartile mean: the mean of the values between the 25th and 75th percentiles, with
-/// fractional weights at the edges (rliable's definition, scipy's `trim_mean(x, 0.25)`).
-pub fn iqm(values: &[f64]) -> f64 {
-    let mut v = values.to_vec();
-    v.sort_by(f64::total_cmp);
-    let n = v.len() as f64;
-    let (lo, hi) = (0.25 * n, 0.75 * n);
-    let mut sum = 0.0;
-    for (i, x) in v.iter().enumerate() {
-        let (a, b) = (i as f64, i as f64 + 1.0);
-        let w = (b.min(hi) - a.max(lo)).max(0.0);
-        sum += w * x;
-    }
-    sum / (hi - lo)
-}
-
-/// The arithmetic mean (NaN for no values).
-pub fn mean(values: &[f64]) -> f64 {
-    values.iter().sum::<f64>() / values.len() as f64
-}
-
-/// The median: the middle value, or the mean of the two middle values for an even count (NaN
-/// for no values).
-pub fn median(values: &[f64]) -> f64 {
-    let mut v = values.to_vec();
-    v.sort_by(f64::total_cmp);
-    match v.len() {
-        0 => f64::NAN,
-        n if n % 2 == 1 => v[n / 2],
-        n => 0.5 * (v[n / 2 - 1] + v[n / 2]),
-    }
-}
-
-/// The `q`-quantile (`0 ≤ q ≤ 1`) by linear interpolation between the sorted values (numpy's
-/// default, R's type 7; NaN for no values).
-pub fn quantile(values: &[f64], q: f64) -> f64 {
-    let mut v = values.to_vec();
-    v.sort_by(f64::total_cmp);
-    if v.is_empty() {
-        return f64::NAN;
-    }
-    let h = q.clamp(0.0, 1.0) * (v.len() - 1) as f64;
-    let (i, frac) = (h.floor() as usize, h - h.floor());
-    if i + 1 < v.len() { v[i] + frac * (v[i + 1] - v[i]) } else { v[i] }
-}
-
-/// Tukey's lower fence: the first quartile less 1.5 interquartile ranges. Scores below it are
-/// the outliers of a box plot.
-pub fn lower_fence(values: &[f64]) -> f64 {
-    let (q1, q3) = (quantile(values, 0.25), quantile(values, 0.75));
-    q1 - 1.5 * (q3 - q1)
-}
 
 /// The 2.5 % and 97.5 % points of sorted bootstrap statistics (nearest rank).
 fn interval(mut stats: Vec<f64>) -> (f64, f64) {
@@ -64,32 +9,6 @@ fn interval(mut stats: Vec<f64>) -> (f64, f64) {
     let n = stats.len();
     let q = |p: f64| stats[((p * (n - 1) as f64).round() as usize).min(n - 1)];
     (q(0.025), q(0.975))
-}
-
-/// The 95 % percentile-bootstrap confidence interval of `statistic` (e.g. [`mean`], [`median`],
-/// [`iqm`]): `resamples` resamples of `values` with replacement, from stream 0 of `seed`.
-///
-/// # Panics
-/// If `values` is empty or `resamples` is 0.
-pub fn bootstrap_ci_of(values: &[f64], statistic: fn(&[f64]) -> f64, resamples: usize, seed: u64) -> (f64, f64) {
-    assert!(!values.is_empty() && resamples > 0, "a bootstrap needs values and resamples");
-    // Stream 0 of the seed: what `ChaCha8Rng::seed_from_u64(seed)` gives.
-    let mut rng = random::stream(seed, 0);
-    let n = values.len();
-    let mut sample = vec![0.0; n];
-    interval(
-        (0..resamples)
-            .map(|_| {
-                sample.iter_mut().for_each(|s| *s = values[random::index(&mut rng, n)]);
-                statistic(&sample)
-            })
-            .collect(),
-    )
-}
-
-/// The 95 % percentile-bootstrap confidence interval of the mean (see [`bootstrap_ci_of`]).
-pub fn bootstrap_ci(values: &[f64], resamples: usize, seed: u64) -> (f64, f64) {
-    bootstrap_ci_of(values, mean, resamples, seed)
 }
 
 /// The probability of improvement `P(X > Y)`: the chance that a run drawn from `x` scores higher
@@ -190,68 +109,12 @@ pub fn permutation_p_value(x: &[f64], y: &[f64], seed: u64) -> f64 {
     }
 }
 
-/// Holm's step-down adjustment of `p_values` for the number of tests: sorted ascending, the
-/// k-th smallest (from 0) becomes `(m − k)·p`, raised to the largest adjusted value before it
-/// and capped at 1; returned in the input order. A test is significant at level α after
-/// correction when its adjusted p is below α. Holm controls the chance of any false verdict
-/// among the `m` at α, and is never less powerful than Bonferroni.
-pub fn holm(p_values: &[f64]) -> Vec<f64> {
-    let m = p_values.len();
-    let mut order: Vec<usize> = (0..m).collect();
-    order.sort_by(|&a, &b| p_values[a].total_cmp(&p_values[b]));
-    let mut adjusted = vec![0.0; m];
-    let mut running = 0.0_f64;
-    for (k, &i) in order.iter().enumerate() {
-        running = running.max(((m - k) as f64 * p_values[i]).min(1.0));
-        adjusted[i] = running;
-    }
-    adjusted
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
 
     #[test]
-    fn holm_by_hand() {
-        // Sorted 0.01, 0.03, 0.04: 3 × 0.01 = 0.03, 2 × 0.03 = 0.06, 1 × 0.04 = 0.04 raised to
-        // 0.06; back in the input order.
-        let a = holm(&[0.01, 0.04, 0.03]);
-        let want = [0.03, 0.06, 0.06];
-        assert!(a.iter().zip(want).all(|(x, w)| (x - w).abs() < 1e-12), "{a:?}");
-        // Capped at 1, and one test is its own adjustment.
-        assert_eq!(holm(&[0.6, 0.7]), vec![1.0, 1.0]);
-        assert_eq!(holm(&[0.02]), vec![0.02]);
-        assert!(holm(&[]).is_empty());
-    }
-
-    #[test]
-    fn quantiles_and_the_fence_by_hand() {
-        let v = [4.0, 1.0, 3.0, 2.0, 10.0];
-        // Sorted 1 2 3 4 10: q = 0.25 at h = 1 (2.0), q = 0.75 at h = 3 (4.0), the median 3.0,
-        // q = 0.1 at h = 0.4 (1.4); the fence 2 - 1.5 * 2 = -1.
-        assert_eq!([quantile(&v, 0.25), quantile(&v, 0.5), quantile(&v, 0.75)], [2.0, 3.0, 4.0]);
-        assert!((quantile(&v, 0.1) - 1.4).abs() < 1e-12);
-        assert_eq!((quantile(&v, 0.0), quantile(&v, 1.0)), (1.0, 10.0));
-        assert_eq!(lower_fence(&v), -1.0);
-        assert!(quantile(&[], 0.5).is_nan());
-    }
-
-    #[test]
-    fn iqm_matches_trimmed_mean() {
-        // scipy.stats.trim_mean([1..8], 0.25) = mean(3, 4, 5, 6) = 4.5
-        assert_eq!(iqm(&[8.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0]), 4.5);
-        // n = 5: weights 0.75·x2 + x3 + 0.75·x4 over 2.5 → with 1..5: (1.5 + 3 + 3) / 2.5 = 3
-        assert!((iqm(&[1.0, 2.0, 3.0, 4.0, 5.0]) - 3.0).abs() < 1e-12);
-        assert_eq!(iqm(&[7.0]), 7.0);
-    }
-
-    #[test]
-    fn mean_median_and_probability_of_improvement_by_hand() {
-        assert_eq!(mean(&[1.0, 2.0, 6.0]), 3.0);
-        assert_eq!(median(&[4.0, 1.0, 3.0, 2.0]), 2.5);
-        assert_eq!(median(&[5.0, 1.0, 3.0]), 3.0);
-        assert!(median(&[]).is_nan());
+    fn probability_of_improvement_by_hand() {
         // x = [1, 2, 3] against y = [2, 2]: 1 loses twice, 2 ties twice (2 × ½), 3 wins twice: 3 / 6.
         assert_eq!(probability_of_improvement(&[1.0, 2.0, 3.0], &[2.0, 2.0]), 0.5);
         assert_eq!(probability_of_improvement(&[3.0, 4.0], &[1.0, 2.0]), 1.0);
@@ -261,11 +124,6 @@ mod tests {
         assert_eq!(probability_of_improvement_ci(&[1.0, 1.0], &[1.0], 500, 3), (0.5, 0.5));
         let (lo, hi) = probability_of_improvement_ci(&[3.0, 4.0, 5.0, 6.0], &[1.0, 2.0, 3.0, 3.5], 2000, 0);
         assert!(lo < 0.9 && hi == 1.0 && lo > 0.3, "({lo}, {hi})");
-        // The generic interval of the mean is the mean's interval, resample for resample.
-        let v = [1.0, 2.0, 3.0, 4.0, 10.0];
-        assert_eq!(bootstrap_ci_of(&v, mean, 1000, 9), bootstrap_ci(&v, 1000, 9));
-        let (lo, hi) = bootstrap_ci_of(&v, median, 1000, 9);
-        assert!(lo >= 1.0 && hi <= 10.0 && lo <= 3.0 && 3.0 <= hi);
     }
 
     #[test]
@@ -287,13 +145,9 @@ mod tests {
         let mixed: Vec<f64> = (0..20).map(|i| f64::from(2 * i)).collect();
         let other: Vec<f64> = (0..20).map(|i| f64::from(2 * i + 1)).collect();
         assert!(permutation_p_value(&mixed, &other, 0) > 0.5);
-    }
-
-    #[test]
-    fn bootstrap_brackets_the_mean() {
-        let v = [1.0, 2.0, 3.0, 4.0, 10.0];
-        let (lo, hi) = bootstrap_ci(&v, 2000, 0);
-        assert!(lo < 4.0 && 4.0 < hi && lo >= 1.0 && hi <= 10.0);
-        assert_eq!(bootstrap_ci(&[5.0, 5.0], 100, 1), (5.0, 5.0));
+        // scipy 1.17.1: `mannwhitneyu(x, y, method="exact").pvalue` = 0.030303030303030304, the
+        // same test (U / (n·m) is P(X > Y)).
+        let (x, y) = ([1.5, 2.5, 0.5, 3.0, 2.0], [1.0, 0.0, 0.75, -0.5, 1.25, 0.25]);
+        assert!((permutation_p_value(&x, &y, 0) - 0.030303030303030304).abs() < 1e-12);
     }
 }
