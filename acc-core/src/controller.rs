@@ -78,3 +78,61 @@ pub fn step_with<const H1: usize, const H2: usize, K: DenseKernel>(
     guard.commanded(a);
     (a, rep)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::quant::tests::{quantized, toy_policy};
+
+    /// Runs `ctl` for `steps` steps on an integer plant (dt = 1 s: the ego's speed takes the
+    /// command, the gap the speed difference) behind a lead at a constant 10 m/s, from ego speed
+    /// `v0` and gap `d0`, handing each step's frame, command and report to `check`.
+    fn drive<K: DenseKernel>(
+        ctl: &mut Controller<'_, 16, 16, K>,
+        (v0, d0, steps): (i32, i32, usize),
+        mut check: impl FnMut(&SensorFrame, i32, GuardReport, &Guard),
+    ) {
+        let (mut v, mut d) = (v0, d0);
+        for _ in 0..steps {
+            let f = SensorFrame { v, v_lead: 10_000, d, valid: [true; 3] };
+            let (a, rep) = ctl.step(&f);
+            check(&f, a, rep, &ctl.guard);
+            v = (v + a).max(0);
+            d += 10_000 - v;
+        }
+    }
+
+    #[test]
+    fn a_trusted_step_is_the_policy_clamped_and_the_free_step_is_the_same() {
+        let q = quantized(&toy_policy());
+        let mut ctl = Controller::new(&q, None);
+        let mut guard = Guard::new();
+        // The toy policy accelerates into the lead: four steps, before the gap runs out.
+        drive(&mut ctl, (12_000, 30_000, 4), |f, a, rep, g| {
+            // Readings consistent with the commands: the guard trusts them and the command is
+            // the policy's on them, within the plant's limits.
+            assert_eq!(rep, GuardReport::default(), "{f:?}");
+            assert_eq!(g.values(), [f.v, f.v_lead, f.d]);
+            assert_eq!(a, q.forward(&[f.v, f.v_lead, f.d])[0].clamp(-2_000, 2_000), "{f:?}");
+            // The C API's step over caller-owned parts gives the same command and report.
+            assert_eq!(step(&q, None, &mut guard, f), (a, rep));
+        });
+    }
+
+    #[test]
+    fn the_envelope_lowers_commands_and_counts_each_step() {
+        let q = quantized(&toy_policy());
+        let e = Envelope::DEFAULT;
+        let mut ctl = Controller::new(&q, Some(e));
+        let mut lowered = 0u64;
+        // Closing at 10 m/s from 30 m: a_req = 10⁸ / 56_000 ≈ 1.79 m/s² at once.
+        drive(&mut ctl, (20_000, 30_000, 20), |f, a, rep, g| {
+            let bare = q.forward(&g.values())[0].clamp(-2_000, 2_000);
+            let (want, changed) = e.apply(bare, f.v, f.v_lead, f.d);
+            assert_eq!((a, rep.envelope), (want, changed), "{f:?}");
+            lowered += u64::from(changed);
+            assert_eq!(g.faults.envelope_steps, lowered);
+        });
+        assert!(lowered > 0, "the approach never engaged the envelope");
+    }
+}

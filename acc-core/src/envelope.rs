@@ -94,10 +94,13 @@ impl Envelope {
     /// The largest command (mm/s²) the envelope allows in this state, in `[−max_brake, 2000]`.
     pub fn bound(&self, v: i32, v_lead: i32, d: i32) -> i32 {
         let max_brake = self.max_brake_mm_s2.clamp(0, A_MAX_MM);
+        // Rules 1 and 2 are for closing only: a zero or negative `max_brake` or `trigger` must
+        // not turn "no braking needed" (0) into a cap.
+        let closing = v > v_lead;
         match self.required_brake(v, v_lead, d) {
             None => -max_brake,
-            Some(req) if req >= max_brake => -max_brake,
-            Some(req) if req >= self.trigger_mm_s2 => -req,
+            Some(req) if closing && req >= max_brake => -max_brake,
+            Some(req) if closing && req >= self.trigger_mm_s2 => -req,
             Some(_) if d < self.min_gap_mm && v >= v_lead => 0,
             Some(_) => A_MAX_MM,
         }
@@ -199,6 +202,12 @@ mod tests {
         assert_eq!(E.apply(5_000, 10_000, 10_000, 20_000), (2_000, false));
         assert_eq!(E.apply_si(1.5, &[16.0, 10.0, 12.0]), -1.8);
         assert_eq!(E.apply_si(1.5, &[f32::NAN, 10.0, 12.0]), 1.5);
+        // Braking rules apply only when closing, whatever the thresholds: with no braking
+        // authority and no trigger, an opening lead far ahead still leaves the policy free (the
+        // envelope oracle found these returning 0).
+        let degenerate = Envelope { trigger_mm_s2: 0, max_brake_mm_s2: 0, ..E };
+        assert_eq!(degenerate.bound(9_000, 10_000, 50_000), 2_000);
+        assert_eq!(Envelope { trigger_mm_s2: -5, ..E }.bound(10_000, 10_000, 50_000), 2_000);
     }
 
     #[test]

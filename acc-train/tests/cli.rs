@@ -110,7 +110,8 @@ fn sigkilled_and_resumed_run_ends_with_the_same_bytes() {
     }
     let o = Command::new(ACC_TRAIN).args(&args).output().unwrap();
     assert!(o.status.success(), "{}", text(&o));
-    assert!(kills >= 1, "the run finished before it could be killed");
+    // Each kill lands at most 30 ms after a checkpoint, with at least 400 steps still to run.
+    assert_eq!(kills, 3, "the run finished before it could be killed three times");
     assert_eq!(std::fs::read(clean.join("policy.accp")).unwrap(), std::fs::read(killed.join("policy.accp")).unwrap());
     assert_eq!(
         std::fs::read(clean.join("training_log.csv")).unwrap(),
@@ -182,59 +183,78 @@ fn acc_train_rejects_bad_input_cleanly() {
     assert!(!m.exists());
 }
 
+/// The newest completed checkpoint's name (`ckpt-<step>.bin`, the step zero-padded).
+fn newest_checkpoint(run: &Path) -> Option<String> {
+    checkpoints(run)
+        .iter()
+        .filter_map(|p| p.file_name()?.to_str().map(String::from))
+        .filter(|n| n.starts_with("ckpt-"))
+        .max()
+}
+
+/// Whether a checkpoint is being written (its temporary file exists).
+fn writing_checkpoint(run: &Path) -> bool {
+    checkpoints(run).iter().any(|p| p.file_name().and_then(|n| n.to_str()).is_some_and(|n| n.contains(".tmp-")))
+}
+
 #[test]
 fn killed_at_random_points_including_checkpoint_writes_ends_with_the_same_bytes() {
-    // A large replay buffer makes every checkpoint a multi-megabyte fsynced write, so kills at
-    // random moments land inside writes as well as between them.
+    // A large replay buffer makes every checkpoint a multi-megabyte fsynced write. Twelve kills,
+    // each at a pseudo-random choice of moment: as soon as a checkpoint's temporary file appears
+    // (inside a write; five of the twelve), or 0–20 ms after a new checkpoint is complete (between
+    // writes; seven). An attempt of the second kind gets at most two checkpoints further, one of
+    // the first at most one (a write completing unseen between two polls), so at most 19 of the
+    // run's 20 checkpoints are passed: every kill lands on a running trainer on any machine.
     let dir = tempfile::tempdir().unwrap();
     let big = ["--buffer-size", "200000"];
     let clean = dir.path().join("clean");
-    assert!(train(&clean, "1500", &big).status.success());
+    assert!(train(&clean, "2000", &big).status.success());
     let killed = dir.path().join("killed");
     let mut args: Vec<String> =
-        ["train", "--seed", "3", "--steps", "1500", "--checkpoint-every", "100", "--out", killed.to_str().unwrap()]
+        ["train", "--seed", "3", "--steps", "2000", "--checkpoint-every", "100", "--out", killed.to_str().unwrap()]
             .iter()
             .map(|s| s.to_string())
             .collect();
     args.extend(TINY.iter().chain(big.iter()).map(|s| s.to_string()));
     let mut state = 0x2545_f491_4f6c_dd1du64;
-    let mut kills = 0;
+    let (mut kills, mut inside) = (0, 0);
     for _ in 0..12 {
         state ^= state << 13;
         state ^= state >> 7;
         state ^= state << 17;
-        let delay = 50 + state % 300;
+        let inside_a_write = state.is_multiple_of(2);
+        let after_ms = state / 2 % 21;
         let mut child = Command::new(ACC_TRAIN).args(&args).stderr(std::process::Stdio::null()).spawn().unwrap();
-        thread::sleep(Duration::from_millis(delay));
+        let before = newest_checkpoint(&killed);
+        let start = std::time::Instant::now();
+        while child.try_wait().unwrap().is_none() && start.elapsed() < Duration::from_secs(60) {
+            if inside_a_write && writing_checkpoint(&killed) {
+                break;
+            }
+            if !inside_a_write && newest_checkpoint(&killed) != before {
+                thread::sleep(Duration::from_millis(after_ms));
+                break;
+            }
+            thread::sleep(Duration::from_micros(200));
+        }
         if child.try_wait().unwrap().is_none() {
+            inside += usize::from(writing_checkpoint(&killed));
             child.kill().unwrap();
             kills += 1;
         }
         child.wait().unwrap();
-        if killed.join("policy.accp").exists() {
-            break;
-        }
         if !args.iter().any(|a| a == "--resume") && killed.join("config.toml").exists() {
             args.push("--resume".into());
         }
     }
-    if !killed.join("policy.accp").exists() {
-        if !args.iter().any(|a| a == "--resume") {
-            args.push("--resume".into());
-        }
-        let o = Command::new(ACC_TRAIN).args(&args).output().unwrap();
-        assert!(o.status.success(), "{}", text(&o));
-    }
-    eprintln!("killed {kills} times");
-    assert!(kills >= 1);
+    assert!(!killed.join("policy.accp").exists(), "the run finished before its twelfth kill");
+    let o = Command::new(ACC_TRAIN).args(&args).output().unwrap();
+    assert!(o.status.success(), "{}", text(&o));
+    eprintln!("killed {kills} times, {inside} while a checkpoint was being written");
+    assert_eq!(kills, 12);
     assert_eq!(std::fs::read(clean.join("policy.accp")).unwrap(), std::fs::read(killed.join("policy.accp")).unwrap());
     // the temporary files of interrupted writes are removed on resume: none is left behind
-    let leftovers: Vec<_> = std::fs::read_dir(killed.join("checkpoints"))
-        .unwrap()
-        .flatten()
-        .filter(|e| e.file_name().to_string_lossy().contains(".tmp"))
-        .collect();
-    assert!(leftovers.is_empty(), "interrupted writes left behind: {leftovers:?}");
+    assert!(!writing_checkpoint(&killed), "interrupted writes left behind: {:?}", checkpoints(&killed));
 }
 
 #[test]

@@ -47,7 +47,32 @@ run() { # variant target kernel-feature machine cpu gcc-flags...
     status=1
   fi
 }
+# No panic in the library: the panic-never build's handler calls an undefined function, and the C
+# program links against it only if no code it keeps (--gc-sections) can reach a panic: the model
+# decode and shape check of acc_controller_init, the f32 sensor decode, guard, policy and
+# envelope of acc_controller_step.
+panic_never() { # variant target kernel-feature cpu gcc-flags...
+  local variant=$1 target=$2 kernel=$3 cpu=$4; shift 4
+  local defs=() build_env=(-u ACC_MODEL ACC_HIDDEN="$hidden")
+  if [ "$variant" = builtin ]; then defs=(-DACC_BUILTIN_MODEL) build_env=(ACC_MODEL="$model"); fi
+  python3 c/gen_test_data.py "$model" "$work/host/trajectory.csv" "$hash" 1 "$words_copy" "$work/acc_test_data.h"
+  env "${build_env[@]}" cargo build --quiet --release --target "$target" --features "$kernel,panic-never"
+  if arm-none-eabi-gcc -std=c99 -Wall -Wextra -Werror -O2 -ffp-contract=off -ffreestanding -nostdlib \
+      -mthumb -mcpu="$cpu" "$@" "${defs[@]}" -Iinclude -Ic -I"$work" -T "c/link-${cpu#cortex-}.ld" \
+      c/startup.c c/main.c "target/$target/release/libacc_controller.a" -lgcc -Wl,-z,noexecstack \
+      -Wl,--gc-sections -o "$work/panic-never.elf" 2>"$work/panic-never.log"; then
+    echo "-- $cpu, model $variant: the library links with the panic-never handler, no reachable panic"
+  else
+    echo "-- $cpu, model $variant: FAILED: a panic path is reachable in the library"
+    sed 's/^/   /' "$work/panic-never.log" | head -5
+    status=1
+  fi
+}
 rustup target add thumbv7em-none-eabihf thumbv6m-none-eabi >/dev/null 2>&1 || true
+for variant in copy builtin; do
+  panic_never "$variant" thumbv7em-none-eabihf dsp cortex-m4 -mfloat-abi=hard -mfpu=fpv4-sp-d16
+  panic_never "$variant" thumbv6m-none-eabi thumb1 cortex-m0 -mfloat-abi=soft
+done
 for variant in copy builtin; do
   run "$variant" thumbv7em-none-eabihf dsp mps2-an386 cortex-m4 -mfloat-abi=hard -mfpu=fpv4-sp-d16
   # Given at run time, the policy is copied into the caller's RAM: the micro:bit's 16 KiB hold it

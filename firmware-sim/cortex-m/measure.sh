@@ -93,9 +93,9 @@ render() { # rows -> the whole of MEASUREMENTS.md on stdout
   echo
   echo "[1] ARM-software/CMSIS-NN, \`Source/NNSupportFunctions/arm_nn_vec_mat_mult_t_s8.c\` (and"
   echo "\`arm_nn_vec_mat_mult_t_s16.c\`): the per-MAC figures are the instruction counts of their inner"
-  echo "loops as this project's issue 12 read them. [2] M. Carnelos, F. Pasti, N. Bellotto, \"MicroFlow: An"
+  echo "loops as quoted. [2] M. Carnelos, F. Pasti, N. Bellotto, \"MicroFlow: An"
   echo "Efficient Rust-Based Inference Engine for TinyML\", arXiv:2409.19432, the sine-predictor"
-  echo "figures as issue 12 quotes them."
+  echo "figures as quoted."
 }
 
 rows=""

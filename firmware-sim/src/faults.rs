@@ -179,6 +179,36 @@ pub fn campaign(
     Ok(rep)
 }
 
+/// The fault matrix's start steps: 20, spread over the test sequence.
+pub fn matrix_starts() -> impl Iterator<Item = usize> {
+    (100..3500).step_by(170)
+}
+
+/// The fault matrix: for each kind ([`FaultKind::ALL`], in order) and channel (ego speed, lead
+/// speed, gap), how many of the episodes with one 15-step fault of that kind on that channel,
+/// starting at each of [`matrix_starts`], have a collision.
+pub fn matrix(q: &QPolicy, profiles: &LevelProfiles, envelope: Option<Envelope>) -> Result<[[usize; 3]; 7]> {
+    let lead = profiles.test_sequence();
+    let mut out = [[0; 3]; 7];
+    for (row, kind) in out.iter_mut().zip(FaultKind::ALL) {
+        for (channel, cell) in row.iter_mut().enumerate() {
+            for start in matrix_starts() {
+                let faults = [Fault { channel, kind, start, duration: 15 }];
+                let mut stuck = [None];
+                let s = q.closed_loop(
+                    envelope,
+                    &lead,
+                    profiles.lengths(),
+                    |k, o| apply(&faults, &mut stuck, k, o),
+                    |_, _| {},
+                )?;
+                *cell += usize::from(s.metrics.overall().finish().collisions > 0);
+            }
+        }
+    }
+    Ok(out)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -102,6 +102,15 @@ impl QPolicy {
     pub fn load(path: &Path) -> Result<Self> {
         Self::decode(path, &files::read(path)?)
     }
+
+    /// Reads an f32 model file and quantises it as `firmware-sim quantize` does (calibrated on
+    /// `profiles`, the file's metadata kept), without writing the result.
+    pub fn quantise_file(path: &Path, profiles: &LevelProfiles) -> Result<Self> {
+        let bytes = files::read(path)?;
+        let (float, header) = HostPolicy::decode_with_header(path, &bytes)?;
+        let (q, _) = quantize_policy(&float, profiles, &header.metadata)?;
+        Self::decode(path, &q)
+    }
 }
 
 /// Calibration data: closed-loop rollouts of the float policy (a) over the test sequence of

@@ -216,8 +216,19 @@ pub unsafe extern "C" fn acc_controller_step(
 
 #[panic_handler]
 fn panic(_: &core::panic::PanicInfo) -> ! {
-    // The control step has no reachable panic (firmware-sim/cortex-m's panic_never image proves
-    // it for the same code); nothing else here can panic.
+    // No exported function has a reachable panic: with the `panic-never` feature this handler
+    // calls a function that exists nowhere, and run-c.sh links the C program against that build
+    // with `--gc-sections`, which succeeds only if no kept code reaches the handler.
+    #[cfg(feature = "panic-never")]
+    {
+        unsafe extern "C" {
+            // Deliberately undefined: any reachable panic becomes a link error.
+            fn acc_controller_can_panic() -> !;
+        }
+        // SAFETY: never called when the library is panic-free, which a successful link proves.
+        unsafe { acc_controller_can_panic() }
+    }
+    #[cfg(not(feature = "panic-never"))]
     loop {
         core::hint::spin_loop();
     }

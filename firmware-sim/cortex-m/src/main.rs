@@ -1,6 +1,8 @@
 //! The firmware image: the quantised controller in closed loop with the f32 plant over the
 //! whole test sequence, on the target. It prints its trace hash and exits (semihosting) with
-//! success exactly when the hash equals the host's, computed at build time.
+//! success exactly when the hash equals the host's, computed at build time, and the deployed
+//! kernel passed its self-test. The instruction-count build (`ACC_BENCH_STEPS`) checks neither
+//! and always exits with failure.
 #![no_std]
 #![no_main]
 
@@ -43,6 +45,7 @@ fn main() -> ! {
     if BENCH_STEPS > 0 {
         // The instruction-count build: only the control step (guard + quantised forward), on
         // the first observations of the test sequence, so QEMU's instruction log measures it.
+        // It checks nothing, so it never exits with success.
         let mut ctl = acc_core::controller::Controller::with_kernel(&POLICY, ENVELOPE, Kernel::default());
         let mut acc = 0i32;
         for k in 0..BENCH_STEPS {
@@ -51,7 +54,8 @@ fn main() -> ! {
             acc = acc.wrapping_add(a);
         }
         core::hint::black_box(acc);
-        debug::exit(debug::EXIT_SUCCESS);
+        hprintln!("instruction-count build (ACC_BENCH_STEPS={}): no self-test, no hash check", BENCH_STEPS);
+        debug::exit(debug::EXIT_FAILURE);
     }
     #[cfg(not(feature = "reference-kernel"))]
     let kernel_ok = selftest::run();
@@ -130,8 +134,9 @@ mod selftest {
         }
     }
 
-    /// One random layer through both kernels: the number of differing outputs.
-    fn layer<const I: usize, const O: usize>(rng: &mut Rng) -> usize {
+    /// One random layer through both kernels: the number of differing outputs, and whether the
+    /// deployed kernel ran it with its word kernel (else its 3-input sensor layer).
+    fn layer<const I: usize, const O: usize>(rng: &mut Rng) -> (usize, bool) {
         let mut w = Aligned([[0i8; I]; O]);
         w.0.iter_mut().flatten().for_each(|v| *v = rng.weight());
         let mut x = [0i16; I];
@@ -139,39 +144,50 @@ mod selftest {
         let (mut a, mut b) = ([0i32; O], [0i32; O]);
         Reference.accumulate(&w.0, &x, &mut a);
         Kernel::default().accumulate(&w.0, &x, &mut b);
-        a.iter().zip(&b).filter(|(p, q)| p != q).count()
+        (a.iter().zip(&b).filter(|(p, q)| p != q).count(), serves(&w.0))
     }
 
-    /// Runs the comparison; prints and returns whether every output agreed and the policy's
-    /// hidden layers are served by the DSP kernel.
+    /// Rounds of the shape list.
+    const ROUNDS: usize = 500;
+    /// Shapes in the list that the word kernel serves (every one but the 3-input layer).
+    const WORD_SHAPES: usize = 6;
+
+    /// Runs the comparison; prints and returns whether every output agreed, every shape took the
+    /// path it is there to test (a shape the word kernel refused would compare the reference
+    /// with itself), and the policy's hidden layers are served by the word kernel.
     pub fn run() -> bool {
         let mut rng = Rng(0x2545_f491);
-        let (mut layers, mut outputs, mut differ) = (0usize, 0usize, 0usize);
-        for _ in 0..500 {
-            for (d, o) in [
+        let (mut word, mut sensor, mut outputs, mut differ) = (0usize, 0usize, 0usize, 0usize);
+        for _ in 0..ROUNDS {
+            for ((d, served), o) in [
                 (layer::<3, 16>(&mut rng), 16),
                 (layer::<4, 1>(&mut rng), 1),
                 (layer::<8, 3>(&mut rng), 3),
                 (layer::<16, 16>(&mut rng), 16),
                 (layer::<64, 5>(&mut rng), 5),
+                (layer::<252, 2>(&mut rng), 2),
                 (layer::<256, 2>(&mut rng), 2),
-                (layer::<258, 2>(&mut rng), 2),
             ] {
-                layers += 1;
+                if served {
+                    word += 1
+                } else {
+                    sensor += 1
+                }
                 outputs += o;
                 differ += d;
             }
         }
         let (l2, l3) = (serves(&POLICY.l2.weight), serves(&POLICY.l3.weight));
         hprintln!(
-            "{} kernel vs reference: {} random layers, {} outputs, {} differ; policy layers 2/3 on it: {}/{}",
+            "{} kernel vs reference: {} random layers through its word kernel, {} through its sensor layer, {} outputs, {} differ; policy layers 2/3 on it: {}/{}",
             core::any::type_name::<Kernel>().rsplit("::").next().unwrap_or("deployed"),
-            layers,
+            word,
+            sensor,
             outputs,
             differ,
             l2,
             l3
         );
-        differ == 0 && l2 && l3
+        differ == 0 && word == WORD_SHAPES * ROUNDS && sensor == ROUNDS && l2 && l3
     }
 }
