@@ -461,6 +461,128 @@ mod tests {
         controller::Controller,
         quant::tests::{quantized, toy_policy},
     };
+    /// The integer plant the guard models (dt = 1 s): the ego speed takes the last command, the
+    /// gap the speed difference. `frame(k, valid)` gives step `k`'s true readings, with the
+    /// channels not in `valid` flagged invalid (and garbage in them).
+    struct Plant {
+        v: i32,
+        d: i32,
+        lead: fn(usize) -> i32,
+    }
+
+    impl Plant {
+        fn frame(&mut self, g: &Guard, k: usize, valid: [bool; 3]) -> SensorFrame {
+            self.v = (self.v + g.last_command()).max(0);
+            let v_lead = (self.lead)(k);
+            self.d += v_lead - self.v;
+            let pick = |c: usize, x: i32| if valid[c] { x } else { 123_456 };
+            SensorFrame { v: pick(EGO, self.v), v_lead: pick(LEAD, v_lead), d: pick(GAP, self.d), valid }
+        }
+
+        fn truth(&self, k: usize) -> [i32; 3] {
+            [self.v, (self.lead)(k), self.d]
+        }
+    }
+
+    #[test]
+    fn the_fault_counts_are_the_sums_of_the_reports() {
+        let mut g = Guard::new();
+        let frames = [
+            SensorFrame { v: 10_000, v_lead: 10_000, d: 20_000, valid: [true; 3] },
+            // one held, one saturated (a gap beyond the largest), none implausible yet
+            SensorFrame { v: 10_000, v_lead: 0, d: GAP_MAX_MM + 5, valid: [true, false, true] },
+            // two held
+            SensorFrame { v: 10_000, v_lead: 0, d: 0, valid: [true, false, false] },
+            // a speed below −0.5 m/s: saturated and implausible
+            SensorFrame { v: -600, v_lead: 10_000, d: 20_000, valid: [true; 3] },
+        ];
+        let want = [(0, 0, 0), (1, 1, 1), (2, 0, 0), (0, 1, 1)];
+        let (mut held, mut saturated, mut implausible) = (0u64, 0u64, 0u64);
+        for (f, (h, s, i)) in frames.iter().zip(want) {
+            let (_, rep) = g.check(f);
+            assert_eq!((rep.held, rep.saturated), (h, s), "{f:?}");
+            assert!(rep.implausible >= i, "{f:?}: {rep:?}");
+            held += u64::from(rep.held);
+            saturated += u64::from(rep.saturated);
+            implausible += u64::from(rep.implausible);
+            assert_eq!((g.faults.held, g.faults.saturated, g.faults.implausible), (held, saturated, implausible));
+        }
+        assert!(g.faults.held == 3 && g.faults.saturated == 2 && g.faults.implausible >= 2, "{:?}", g.faults);
+    }
+
+    #[test]
+    fn the_fallbacks_are_the_safe_brake_or_matching_the_lead() {
+        // Ego and gap lost, lead speed read: the ego is estimated exactly from the commands, but
+        // the gap ages; after RECKON_STEPS steps the fallback matches the lead without ever
+        // accelerating: (v_lead − v) / 2 = (10 − 12) / 2 m/s², never above 0.
+        let mut g = Guard::new();
+        let mut p = Plant { v: 12_000, d: 40_000, lead: |_| 10_000 };
+        g.check(&p.frame(&g, 0, [true; 3]));
+        for k in 1..=RECKON_STEPS as usize {
+            let (verdict, rep) = g.check(&p.frame(&g, k, [false, true, false]));
+            assert!(matches!(verdict, Verdict::Trust(_)) && !rep.safe_action, "step {k}");
+        }
+        let (verdict, rep) = g.check(&p.frame(&g, 21, [false, true, false]));
+        assert_eq!((verdict, rep.safe_action, g.faults.safe_actions), (Verdict::Fallback(-1_000), true, 1));
+        // Lead and gap lost: the lead speed cannot be rebuilt and ages; then the safe brake.
+        let mut g = Guard::new();
+        let mut p = Plant { v: 12_000, d: 40_000, lead: |_| 10_000 };
+        g.check(&p.frame(&g, 0, [true; 3]));
+        let verdicts: Vec<Verdict> =
+            (1..=RECKON_STEPS as usize + 1).map(|k| g.check(&p.frame(&g, k, [true, false, false])).0).collect();
+        assert!(verdicts[..RECKON_STEPS as usize].iter().all(|v| matches!(v, Verdict::Trust(_))));
+        assert_eq!(verdicts[RECKON_STEPS as usize], Verdict::Fallback(SAFE_ACTION_MM));
+        assert_eq!(SAFE_ACTION_MM, -1_500);
+    }
+
+    #[test]
+    fn a_gap_step_gives_the_lead_speed_only_from_an_exact_predecessor() {
+        // Lead speed and gap lost for 4 steps while the lead speeds up by 0.3 m/s a step: both
+        // estimates age (the gap's by 3 m, within what a lost lead allows). The gap comes back first: its step from the aged estimate would give a
+        // bogus lead speed, so the lead keeps its aged value; one frame later the gap's
+        // predecessor is a reading, its step gives the lead speed exactly, and every value is
+        // the truth again.
+        let mut g = Guard::new();
+        let lead = |k: usize| if k < 5 { 10_000 } else { 10_000 + 300 * (k as i32 - 5) };
+        let mut p = Plant { v: 10_000, d: 60_000, lead };
+        for k in 0..5 {
+            g.check(&p.frame(&g, k, [true; 3]));
+        }
+        for k in 5..9 {
+            g.check(&p.frame(&g, k, [true, false, false]));
+        }
+        let aged_lead = g.values()[LEAD];
+        assert_eq!(aged_lead, 10_000);
+        let (_, rep) = g.check(&p.frame(&g, 9, [true, false, true]));
+        assert_eq!((rep.held, rep.implausible), (1, 0), "{rep:?}");
+        assert_eq!(g.values(), [p.truth(9)[EGO], aged_lead, p.truth(9)[GAP]]);
+        let (verdict, _) = g.check(&p.frame(&g, 10, [true, false, true]));
+        assert_eq!((verdict, g.values()), (Verdict::Trust(p.truth(10)), p.truth(10)));
+    }
+
+    #[test]
+    fn a_lost_pair_is_reacquired_when_its_readings_agree_again() {
+        // Lead speed and gap lost for 30 steps while the lead keeps speeding up by 0.3 m/s a
+        // step: the lead estimate stays where it was. Back, the lead reading is 9 m/s off its
+        // aged estimate (more than a lead changes in a step): rejected, then re-acquired as soon
+        // as a reading agrees with its predecessor; the values are exact again and the policy
+        // runs.
+        let mut g = Guard::new();
+        let lead = |k: usize| if k < 5 { 10_000 } else { 10_000 + 300 * (k as i32 - 5) };
+        let mut p = Plant { v: 10_000, d: 60_000, lead };
+        for k in 0..5 {
+            assert!(matches!(g.check(&p.frame(&g, k, [true; 3])).0, Verdict::Trust(_)));
+        }
+        for k in 5..35 {
+            g.check(&p.frame(&g, k, [true, false, false]));
+        }
+        let (back, rep) = g.check(&p.frame(&g, 35, [true; 3]));
+        assert!(rep.implausible >= 1 && back != Verdict::Trust(p.truth(35)), "{back:?} {rep:?}");
+        let (again, rep) = g.check(&p.frame(&g, 36, [true; 3]));
+        assert_eq!((again, rep.implausible), (Verdict::Trust(p.truth(36)), 0), "{rep:?}");
+        assert_eq!(g.values(), p.truth(36));
+    }
+
     #[test]
     fn guard_holds_saturates_and_falls_back_to_the_safe_action() {
         let q = quantized(&toy_policy());

@@ -330,3 +330,71 @@ pub fn encode_to_vec(encode: impl Fn(&mut [u8]) -> Result<usize, Error>) -> Resu
     buf.truncate(n);
     Ok(buf)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const HEADER: Header<'static> = Header {
+        number_format: NumberFormat::F32,
+        shape: Shape { input: 3, hidden1: 16, hidden2: 16, output: 1 },
+        action_scale: 2.0,
+        metadata: Metadata { schedule: "curriculum", seed: 7, profile_seed: 0, steps: 100, config: "" },
+    };
+
+    /// A file of four tensors: two f32s, two i32s, two i8s, three raw bytes.
+    fn file() -> std::vec::Vec<u8> {
+        encode_to_vec(|buf| {
+            let mut w = Writer::begin(buf, &HEADER)?;
+            w.blob_f32(&[1.5, -2.0]);
+            w.blob_i32(&[7, -9]);
+            w.blob_i8(&[-3, 4]);
+            w.blob(&[1, 2, 3]);
+            w.finish()
+        })
+        .unwrap()
+    }
+
+    #[test]
+    fn a_written_file_reads_back_tensor_for_tensor() {
+        let bytes = file();
+        let (header, mut blobs) = parse(&bytes).unwrap();
+        assert_eq!(header, HEADER);
+        let (mut f, mut i, mut b) = ([0.0f32; 2], [0i32; 2], [0i8; 2]);
+        blobs.read_f32(&mut f).unwrap();
+        blobs.read_i32(&mut i).unwrap();
+        blobs.read_i8(&mut b).unwrap();
+        assert_eq!((f, i, b), ([1.5, -2.0], [7, -9], [-3, 4]));
+        assert_eq!(blobs.next(3), Ok(&[1u8, 2, 3][..]));
+        blobs.finish().unwrap();
+        // A tensor of the wrong length, or one left unread, is malformed.
+        let (_, mut blobs) = parse(&bytes).unwrap();
+        assert_eq!(blobs.read_f32(&mut [0.0; 3]), Err(Error::Malformed));
+        let (_, mut blobs) = parse(&bytes).unwrap();
+        blobs.read_f32(&mut f).unwrap();
+        assert_eq!(blobs.finish(), Err(Error::Malformed));
+    }
+
+    #[test]
+    fn the_container_names_what_is_wrong() {
+        let bytes = file();
+        assert_eq!(parse(&bytes[..bytes.len() - 1]).map(|_| ()), Err(Error::Truncated));
+        for extra in [1usize, 3] {
+            let mut long = bytes.clone();
+            long.extend(std::iter::repeat_n(0, extra));
+            assert_eq!(parse(&long).map(|_| ()), Err(Error::TrailingBytes(extra)));
+        }
+        // Writing into too small a buffer says how much is needed: the file's length, 25 bytes
+        // short of the four tensors' (each a one-byte length and 8, 8, 2 and 3 bytes).
+        let mut small = [0u8; 8];
+        let w = Writer::begin(&mut small, &HEADER).unwrap();
+        assert_eq!(w.finish(), Err(Error::BufferTooSmall { needed: bytes.len() - 25 }));
+    }
+
+    #[test]
+    fn formats_and_shapes_print_as_the_errors_show_them() {
+        assert_eq!(std::format!("{}", NumberFormat::F32), "f32");
+        assert_eq!(std::format!("{}", NumberFormat::Q8), "int8 (quantised)");
+        assert_eq!(std::format!("{}", HEADER.shape), "3→16→16→1");
+    }
+}

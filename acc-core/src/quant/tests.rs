@@ -226,3 +226,77 @@ fn the_16_bit_high_multiply_is_the_i64_one() {
         }
     }
 }
+
+#[test]
+fn the_q8_header_carries_the_float_scale_and_bad_requantisers_are_refused() {
+    let q = quantized(&toy_policy());
+    let meta = Metadata::default();
+    let bytes = q.to_model_bytes(&meta).unwrap();
+    // The header's float scale is the integer one in m/s²: 2000 mm/s² → 2.0.
+    assert_eq!(q.action_scale_mm, 2_000);
+    assert_eq!(crate::model::read_header(&bytes).unwrap().action_scale, 2.0);
+    // An input requantiser with a negative multiplier, or a shift outside 1..=62, is refused; a
+    // zero multiplier (a zero scale) is not.
+    for (multiplier, shift, ok) in
+        [(-1, 40, false), (0, 40, true), (1 << 30, 0, false), (1 << 30, 62, true), (1 << 30, 63, false)]
+    {
+        let mut bad = q.clone();
+        bad.input[0] = Requant { multiplier, shift };
+        let bytes = bad.to_model_bytes(&meta).unwrap();
+        let got = QActor::<16, 16>::zeroed().decode_into(&bytes).map(|_| ());
+        assert_eq!(got.is_ok(), ok, "multiplier {multiplier}, shift {shift}: {got:?}");
+        if !ok {
+            assert_eq!(got, Err(Error::BadWeights));
+        }
+    }
+}
+
+#[test]
+fn out_of_range_shifts_requantise_as_the_largest() {
+    // A shift of 0 or above 62 (no decoded file has one) is treated as 62, in both the i64 form
+    // and the layer form.
+    for x in [i32::MIN, -123_456_789, -1, 0, 1, 987_654_321, i32::MAX] {
+        let at = |shift: u8| Requant { multiplier: i32::MAX, shift };
+        for shift in [0u8, 63, 200] {
+            assert_eq!(at(shift).apply(x), at(62).apply(x), "x {x}, shift {shift}");
+            assert_eq!(at(shift).apply_layer(x), at(62).apply_layer(x), "x {x}, shift {shift}");
+        }
+    }
+}
+
+#[test]
+fn a_saturated_mean_commands_the_whole_scale_rounded() {
+    // Zero weights and a final bias past +8 in Q3.12: the mean clamps at 8.0, tanh saturates at
+    // 32767, and the command is (2000 · 32767 + 2^14) >> 15 = 2000 mm/s² (1999 without the
+    // rounding term); a bias past −8 gives −2000.
+    for (bias, want) in [(40_000, 2_000), (-40_000, -2_000), (0, 0)] {
+        let mut q = QActor::<16, 16>::zeroed();
+        q.input = [Requant { multiplier: 1 << 30, shift: 40 }; 3];
+        q.l3.bias = [bias];
+        q.l3.multiplier = [1 << 30];
+        q.l3.shift = [30];
+        q.action_scale_mm = 2_000;
+        assert_eq!(q.forward(&[10_000, 10_000, 20_000]), [want], "bias {bias}");
+    }
+}
+
+#[test]
+fn clamped_requantisation_saturates_at_both_ends() {
+    let r = Requant { multiplier: 1 << 30, shift: 30 };
+    assert_eq!(
+        [r.apply_clamped(-50, -10, 10), r.apply_clamped(50, -10, 10), r.apply_clamped(7, -10, 10)],
+        [-10, 10, 7]
+    );
+    assert_eq!([r.apply_clamped(-10, -10, 10), r.apply_clamped(10, -10, 10)], [-10, 10]);
+}
+
+#[test]
+fn a_dense_layers_forward_is_its_reference_kernel_forward() {
+    let q = quantized(&toy_policy());
+    let x: [i16; 16] = core::array::from_fn(|i| (i as i16 - 8) * 1_000);
+    let (mut a, mut b) = ([0i16; 16], [0i16; 16]);
+    q.l2.forward(&x, &mut a, 0, infer::ACT_MAX);
+    q.l2.forward_with(&Reference, &x, &mut b, 0, infer::ACT_MAX);
+    assert_eq!(a, b);
+    assert!(a.iter().any(|&v| v != 0), "{a:?}");
+}
