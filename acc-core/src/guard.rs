@@ -535,6 +535,31 @@ mod tests {
         assert_eq!(SAFE_ACTION_MM, -1_500);
     }
 
+    /// The frame of a steady follow: both at 10 m/s, 20 m apart (sensor units).
+    const STEADY: SensorFrame = SensorFrame { v: 10_000, v_lead: 10_000, d: 20_000, valid: [true; 3] };
+
+    #[test]
+    fn the_stuck_rules_fire_just_past_their_thresholds() {
+        // An ego reading repeated while the last command says it moved by `a`: stuck past
+        // STUCK_MARGIN (50 mm/s), not at it.
+        for (a, stuck) in [(STUCK_MARGIN, false), (STUCK_MARGIN + 1, true)] {
+            let mut g = Guard::new();
+            g.check(&STEADY);
+            g.commanded(a);
+            let (_, rep) = g.check(&STEADY);
+            // (Once the ego is rejected, the repeated gap is off its prediction too.)
+            assert_eq!(rep.implausible > 0, stuck, "a {a}: {rep:?}");
+        }
+        // A lead reading repeated while the gap drifts by 250 mm a step (a lead 0.25 m/s faster
+        // behind a stuck sensor): the drift sums to STUCK_DRIFT_MM (500) in two steps, past it
+        // in three, and only then is the lead blamed.
+        let mut g = Guard::new();
+        g.check(&STEADY);
+        let blamed: Vec<u8> =
+            (1..=3).map(|k| g.check(&SensorFrame { d: STEADY.d + 250 * k, ..STEADY }).1.implausible).collect();
+        assert_eq!(blamed, [0, 0, 1]);
+    }
+
     #[test]
     fn a_gap_step_gives_the_lead_speed_only_from_an_exact_predecessor() {
         // Lead speed and gap lost for 4 steps while the lead speeds up by 0.3 m/s a step: both
