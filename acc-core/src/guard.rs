@@ -561,6 +561,21 @@ mod tests {
     }
 
     #[test]
+    fn an_ego_never_read_is_rebuilt_from_the_lead_and_the_gap() {
+        // No ego reading from the start; lead speed and gap read. The first frame gives no gap
+        // step yet (the fallback: the ego is unknown); from the second, v = v_lead − (d − d_prev)
+        // is exact, the ego channel counts as seen and the policy runs on the true values.
+        let mut g = Guard::new();
+        let mut p = Plant { v: 12_000, d: 40_000, lead: |k| 10_000 + 100 * k as i32 };
+        let (first, _) = g.check(&p.frame(&g, 0, [false, true, true]));
+        assert_eq!(first, Verdict::Fallback(SAFE_ACTION_MM));
+        for k in 1..5 {
+            let (verdict, rep) = g.check(&p.frame(&g, k, [false, true, true]));
+            assert_eq!((verdict, rep.held, rep.implausible), (Verdict::Trust(p.truth(k)), 1, 0), "step {k}");
+        }
+    }
+
+    #[test]
     fn a_gap_step_gives_the_lead_speed_only_from_an_exact_predecessor() {
         // Lead speed and gap lost for 4 steps while the lead speeds up by 0.3 m/s a step: both
         // estimates age (the gap's by 3 m, within what a lost lead allows). The gap comes back first: its step from the aged estimate would give a
