@@ -171,6 +171,26 @@ impl FusedSac {
         }
     }
 
+    /// Fills `s.x` with the critics' input for the row-major observations `obs`: the
+    /// observations, then a reparameterised action of the actor for each, its noise drawn from
+    /// `rng` (`s.action`, `s.log_pi` and the actor's pass kept for the gradients).
+    fn sample_critic_input(
+        c: &SacConfig,
+        kern: Kernel,
+        actor: &[f32],
+        l: &ActorLayout,
+        s: &mut Scratch,
+        obs: &[f32],
+        rng: &mut Gaussian<ChaCha8Rng>,
+    ) {
+        let n = s.n;
+        observations_into(obs, n, &mut s.x);
+        Self::actor_forward(kern, actor, l, s);
+        s.eps.iter_mut().for_each(|e| *e = rng.sample_f32());
+        Self::squashed_sample(c, s);
+        s.x[3 * n..].copy_from_slice(&s.action);
+    }
+
     /// Both critics of `params` on `s.x` (its action column filled), activations kept.
     fn critics_forward(kern: Kernel, params: &[f32], layout: &[CriticLayout; 2], s: &mut Scratch) {
         let n = s.n;
@@ -203,11 +223,7 @@ impl Gradients for FusedSac {
         let s = self.batch.sized(n, c);
 
         // The soft TD target, y = r + γ (1 - terminated) (min Q'(s', a') - α log π(a'|s')).
-        observations_into(&batch.next_obs, n, &mut s.x);
-        Self::actor_forward(kern, &state.actor, &al, s);
-        s.eps.iter_mut().for_each(|e| *e = rng.sample_f32());
-        Self::squashed_sample(c, s);
-        s.x[3 * n..].copy_from_slice(&s.action);
+        Self::sample_critic_input(c, kern, &state.actor, &al, s, &batch.next_obs, rng);
         Self::critics_forward(kern, &state.critic_target, &cl, s);
         for k in 0..n {
             let (q1, q2) = (s.critic[0].q[k], s.critic[1].q[k]);
@@ -248,12 +264,8 @@ impl Gradients for FusedSac {
         let (n, inv_n) = (batch.len(), 1.0 / batch.len() as f32);
         let s = self.batch.sized(n, c);
 
-        // The critics' input: the observations, then (below) the reparameterised actions.
-        observations_into(&batch.obs, n, &mut s.x);
-        Self::actor_forward(kern, &state.actor, &al, s);
-        s.eps.iter_mut().for_each(|e| *e = rng.sample_f32());
-        Self::squashed_sample(c, s);
-        s.x[3 * n..].copy_from_slice(&s.action);
+        // The critics' input: the observations and their reparameterised actions.
+        Self::sample_critic_input(c, kern, &state.actor, &al, s, &batch.obs, rng);
         Self::critics_forward(kern, &state.critic, &cl, s);
         let mut actor_loss = 0.0f32;
         let [r1, r2] = &mut s.rows;
