@@ -126,8 +126,9 @@ pub struct Contrast {
     pub p: f64,
     /// Its 95 % stratified-bootstrap interval.
     pub ci: (f64, f64),
-    /// Paired: the seeds on which X's run scores better than Y's.
-    pub wins: Option<usize>,
+    /// Paired: the seeds on which X's run scores better than Y's, and those on which Y's does
+    /// (ties count for neither).
+    pub wins: Option<(usize, usize)>,
     /// X's advantage over Y in the metric's units (> 0: X better; for a metric where lower is
     /// better, Y − X) with its distribution-free interval: paired, the median difference and the
     /// sign test's interval ([`median_difference`]); unpaired, the Hodges–Lehmann shift
@@ -170,10 +171,7 @@ impl Contrast {
             n: (self.n.1, self.n.0),
             p: 1.0 - self.p,
             ci: (1.0 - self.ci.1, 1.0 - self.ci.0),
-            wins: match self.design {
-                Design::Paired { seeds } => self.wins.map(|w| seeds - w),
-                Design::Unpaired => None,
-            },
+            wins: self.wins.map(|(x, y)| (y, x)),
             advantage: Shift { estimate: -a.estimate, ci: (-a.ci.1, -a.ci.0), coverage: a.coverage },
             p_value: self.p_value,
             leans_x: !self.leans_x,
@@ -189,7 +187,7 @@ impl Contrast {
         let v = |x: f64| rows::format_value(row, Some(x));
         let a = self.advantage;
         let (seeds, shift, test) = match (self.design, self.wins) {
-            (Design::Paired { seeds }, Some(w)) => {
+            (Design::Paired { seeds }, Some((w, _))) => {
                 (format!("better on {w} of {seeds} seeds, "), "median advantage", "signed-rank")
             }
             _ => (String::new(), "Hodges–Lehmann advantage", "permutation"),
@@ -246,6 +244,14 @@ fn improvement(x: &[f64], y: &[f64]) -> (f64, (f64, f64)) {
     (probability_of_improvement(x, y), probability_of_improvement_ci(x, y, POI_RESAMPLES, 0))
 }
 
+/// [`improvement`] of `all[i]` over `all[j]`, always resampled in column order and mirrored when
+/// `i` comes after `j`, as [`contrast_at`] does: the matrix needs no more of a contrast.
+fn improvement_at(all: &[Scored], i: usize, j: usize) -> (f64, (f64, f64)) {
+    let (a, b) = (values(&all[i.min(j)].1), values(&all[i.max(j)].1));
+    let (p, (lo, hi)) = improvement(&a, &b);
+    if i < j { (p, (lo, hi)) } else { (1.0 - p, (1.0 - hi, 1.0 - lo)) }
+}
+
 /// The paired differences X − Y by seed, when both sides have exactly the same seeds once each.
 fn paired_differences(a: &[(u64, f64)], b: &[(u64, f64)]) -> Option<Vec<f64>> {
     let mut a = a.to_vec();
@@ -264,7 +270,7 @@ fn contrast((x, a): &Scored, (y, b): &Scored) -> Contrast {
     let (design, wins, advantage, p_value, leans_x, detectable) = match paired_differences(a, b) {
         Some(d) => {
             let test = signed_rank(&d);
-            let wins = d.iter().filter(|&&v| v > 0.0).count();
+            let wins = (d.iter().filter(|&&v| v > 0.0).count(), d.iter().filter(|&&v| v < 0.0).count());
             let null_mean = (test.n * (test.n + 1)) as f64 / 4.0;
             let shift = median_difference(&d, 0.95);
             (
@@ -364,7 +370,7 @@ pub fn improvement_md(runs: &[RunResult], score: Score) -> String {
                 if i == j {
                     return "–".into();
                 }
-                let Contrast { p, ci: (lo, hi), .. } = contrast_at(&all, i, j);
+                let (p, (lo, hi)) = improvement_at(&all, i, j);
                 format!("{p:.2} [{lo:.2}, {hi:.2}]")
             })
             .collect();
@@ -608,7 +614,7 @@ mod tests {
         // 2; at n = 6, P(B ≤ 0) = 1/64 < 0.025 ≤ P(B ≤ 1) = 7/64, so k = 1 (the extremes) and the
         // coverage is 1 − 2/64. Every curriculum run beats every anti run: P = 1, interval [1, 1].
         assert_eq!(ca.design, Design::Paired { seeds: 6 });
-        assert_eq!((ca.wins, ca.p_value, ca.leans_x), (Some(6), 2.0 / 64.0, true));
+        assert_eq!((ca.wins, ca.p_value, ca.leans_x), (Some((6, 0)), 2.0 / 64.0, true));
         assert_eq!(ca.advantage, Shift { estimate: 2.0, ci: (2.0, 2.0), coverage: 1.0 - 2.0 / 64.0 });
         assert_eq!((ca.p, ca.ci), (1.0, (1.0, 1.0)));
         assert_eq!(ca.flipped(), compare(&r, Score::REWARD, "anti", "curriculum").unwrap());
@@ -617,7 +623,7 @@ mod tests {
         // C(3, i)·C(3, j) ways, W⁺ = 2i + 5j), W⁺ ≤ 6 in 1 + 3 + 3 + 1 + 3 = 11: p = 2·11/64.
         // The median of three −0.75 and three 0.5 is −0.125; k = 1 again.
         let cb = compare(&r, Score::REWARD, "curriculum", "baseline").unwrap();
-        assert_eq!((cb.wins, cb.p_value, cb.leans_x), (Some(3), 22.0 / 64.0, false));
+        assert_eq!((cb.wins, cb.p_value, cb.leans_x), (Some((3, 3)), 22.0 / 64.0, false));
         assert_eq!(cb.advantage, Shift { estimate: -0.125, ci: (-0.75, 0.5), coverage: 1.0 - 2.0 / 64.0 });
         assert!(compare(&r, Score::REWARD, "curriculum", "mixed").is_none());
     }
@@ -666,7 +672,7 @@ mod tests {
     fn smaller_is_better_metrics_are_turned() {
         // MAE: curriculum's (0.5) is lower, so better, than anti's (0.75) on every seed.
         let p = compare(&runs(), Score { metric: &rows::MAE, held_out: false }, "curriculum", "anti").unwrap();
-        assert_eq!((p.p, p.wins, p.leans_x, p.advantage.estimate), (1.0, Some(6), true, 0.25));
+        assert_eq!((p.p, p.wins, p.leans_x, p.advantage.estimate), (1.0, Some((6, 0)), true, 0.25));
     }
 
     #[test]
