@@ -10,12 +10,14 @@
 //! * [`training_log`]: `training_log.csv`, its schema, writer and reader;
 //! * [`eval_files`]: an evaluation's `trajectory.csv`, `metrics.json` and `metrics.md`;
 //! * [`rows`]: the rows of every metrics table;
-//! * [`machine`]: the CPU model and caches, beside every timing and in every run directory.
+//! * [`machine`]: the CPU model and caches, beside every timing and in every run directory;
+//! * [`parallel`]: independent jobs on a few threads, results in order.
 
 pub mod cli;
 pub mod eval_files;
 pub mod files;
 pub mod machine;
+pub mod parallel;
 pub mod policy;
 pub mod profiles;
 pub mod rollout;

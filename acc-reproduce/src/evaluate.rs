@@ -1,13 +1,7 @@
 //! The evaluation part of the protocol: each trained run's float evaluation, its quantisation
 //! and the float-vs-fixed check, and the classical controllers.
 
-use std::{
-    path::{Path, PathBuf},
-    sync::{
-        OnceLock,
-        atomic::{AtomicUsize, Ordering},
-    },
-};
+use std::path::{Path, PathBuf};
 
 use acc_core::{
     classical::{Cth, Idm},
@@ -47,23 +41,13 @@ pub fn evaluate_runs(
     workers: usize,
     say: &(impl Fn(&str) + Sync),
 ) -> Result<(Vec<RunResult>, Vec<FixedResult>)> {
-    let next = AtomicUsize::new(0);
-    let slots: Vec<OnceLock<Result<(RunResult, FixedResult)>>> = dirs.iter().map(|_| OnceLock::new()).collect();
-    std::thread::scope(|s| {
-        for _ in 0..workers.clamp(1, dirs.len().max(1)) {
-            s.spawn(|| {
-                loop {
-                    let i = next.fetch_add(1, Ordering::Relaxed);
-                    let (Some(dir), Some(slot)) = (dirs.get(i), slots.get(i)) else { break };
-                    say(&format!("evaluating {}", dir.display()));
-                    let _ = slot.set(evaluate_run(dir, profiles));
-                }
-            });
-        }
+    let results = acc_host::parallel::map(dirs, workers, |dir| {
+        say(&format!("evaluating {}", dir.display()));
+        evaluate_run(dir, profiles)
     });
     let (mut runs, mut fixed) = (Vec::with_capacity(dirs.len()), Vec::with_capacity(dirs.len()));
-    for slot in slots {
-        let (r, f) = slot.into_inner().expect("every run is taken by a worker before they stop")?;
+    for result in results {
+        let (r, f) = result?;
         runs.push(r);
         fixed.push(f);
     }

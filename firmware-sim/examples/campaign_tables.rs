@@ -9,7 +9,7 @@
 //! (defaults 2,000, 1, docs/results/faults/CAMPAIGN.md; about 10 minutes on 2 cores, most of it
 //! the five 256×256 policies). The figures depend on nothing but the files and the arguments.
 
-use std::{fmt::Write as _, path::PathBuf, sync::Mutex};
+use std::{fmt::Write as _, path::PathBuf};
 
 use acc_core::envelope::Envelope;
 use acc_host::profiles::LevelProfiles;
@@ -70,30 +70,17 @@ fn main() -> Result<()> {
     let policies: Vec<QPolicy> = POLICIES.iter().map(|(_, path)| load(path, &profiles)).collect::<Result<_>>()?;
     let jobs: Vec<(usize, Option<Envelope>)> =
         (0..POLICIES.len()).flat_map(|i| [(i, Some(Envelope::DEFAULT)), (i, None)]).collect();
-    // Jobs are taken from the end of the list, so that the slow 256×256 ones start first.
-    let results: Mutex<Vec<Option<CampaignReport>>> = Mutex::new(vec![None; jobs.len()]);
-    let next = Mutex::new(0usize);
+    // Taken last first, so that the slow 256×256 policies start first.
     let workers = std::thread::available_parallelism().map_or(1, |n| n.get());
-    std::thread::scope(|s| {
-        for _ in 0..workers {
-            s.spawn(|| {
-                loop {
-                    let j = {
-                        let mut n = next.lock().expect("no worker panics holding it");
-                        let j = *n;
-                        *n += 1;
-                        j
-                    };
-                    let Some(&(i, envelope)) = jobs.get(jobs.len().wrapping_sub(j + 1)) else { break };
-                    let r = faults::campaign(&policies[i], &profiles, envelope, a.episodes, a.seed)
-                        .expect("the campaign catches every episode's failure");
-                    eprintln!("{} (envelope {}) done", POLICIES[i].0, envelope_name(envelope));
-                    results.lock().expect("no worker panics holding it")[jobs.len() - j - 1] = Some(r);
-                }
-            });
-        }
-    });
-    let results: Vec<CampaignReport> = results.into_inner()?.into_iter().map(|r| r.expect("every job ran")).collect();
+    let slow_first: Vec<&(usize, Option<Envelope>)> = jobs.iter().rev().collect();
+    let mut results: Vec<CampaignReport> = acc_host::parallel::map(&slow_first, workers, |&&(i, envelope)| {
+        let r = faults::campaign(&policies[i], &profiles, envelope, a.episodes, a.seed);
+        eprintln!("{} (envelope {}) done", POLICIES[i].0, envelope_name(envelope));
+        r
+    })
+    .into_iter()
+    .collect::<Result<_, _>>()?;
+    results.reverse();
 
     let mut md = String::new();
     let _ = writeln!(md, "# Sensor-fault campaign\n");
