@@ -575,22 +575,29 @@ mod tests {
         }
     }
 
-    #[test]
-    fn a_gap_step_gives_the_lead_speed_only_from_an_exact_predecessor() {
-        // Lead speed and gap lost for 4 steps while the lead speeds up by 0.3 m/s a step: both
-        // estimates age (the gap's by 3 m, within what a lost lead allows). The gap comes back first: its step from the aged estimate would give a
-        // bogus lead speed, so the lead keeps its aged value; one frame later the gap's
-        // predecessor is a reading, its step gives the lead speed exactly, and every value is
-        // the truth again.
+    /// Five clean frames behind a lead at 10 m/s, which from step 5 speeds up by 0.3 m/s a step,
+    /// then lead speed and gap lost until step `lost_until`: the guard, and the plant at that step.
+    fn lose_lead_and_gap(lost_until: usize) -> (Guard, Plant) {
         let mut g = Guard::new();
         let lead = |k: usize| if k < 5 { 10_000 } else { 10_000 + 300 * (k as i32 - 5) };
         let mut p = Plant { v: 10_000, d: 60_000, lead };
         for k in 0..5 {
-            g.check(&p.frame(&g, k, [true; 3]));
+            assert!(matches!(g.check(&p.frame(&g, k, [true; 3])).0, Verdict::Trust(_)));
         }
-        for k in 5..9 {
+        for k in 5..lost_until {
             g.check(&p.frame(&g, k, [true, false, false]));
         }
+        (g, p)
+    }
+
+    #[test]
+    fn a_gap_step_gives_the_lead_speed_only_from_an_exact_predecessor() {
+        // Lead speed and gap lost for 4 steps while the lead speeds up: both estimates age (the
+        // gap's by 3 m, within what a lost lead allows). The gap comes back first: its step from
+        // the aged estimate would give a bogus lead speed, so the lead keeps its aged value; one
+        // frame later the gap's predecessor is a reading, its step gives the lead speed exactly,
+        // and every value is the truth again.
+        let (mut g, mut p) = lose_lead_and_gap(9);
         let aged_lead = g.values()[LEAD];
         assert_eq!(aged_lead, 10_000);
         let (_, rep) = g.check(&p.frame(&g, 9, [true, false, true]));
@@ -602,20 +609,11 @@ mod tests {
 
     #[test]
     fn a_lost_pair_is_reacquired_when_its_readings_agree_again() {
-        // Lead speed and gap lost for 30 steps while the lead keeps speeding up by 0.3 m/s a
-        // step: the lead estimate stays where it was. Back, the lead reading is 9 m/s off its
-        // aged estimate (more than a lead changes in a step): rejected, then re-acquired as soon
-        // as a reading agrees with its predecessor; the values are exact again and the policy
-        // runs.
-        let mut g = Guard::new();
-        let lead = |k: usize| if k < 5 { 10_000 } else { 10_000 + 300 * (k as i32 - 5) };
-        let mut p = Plant { v: 10_000, d: 60_000, lead };
-        for k in 0..5 {
-            assert!(matches!(g.check(&p.frame(&g, k, [true; 3])).0, Verdict::Trust(_)));
-        }
-        for k in 5..35 {
-            g.check(&p.frame(&g, k, [true, false, false]));
-        }
+        // Lead speed and gap lost for 30 steps while the lead keeps speeding up: the lead
+        // estimate stays where it was. Back, the lead reading is 9 m/s off its aged estimate
+        // (more than a lead changes in a step): rejected, then re-acquired as soon as a reading
+        // agrees with its predecessor; the values are exact again and the policy runs.
+        let (mut g, mut p) = lose_lead_and_gap(35);
         let (back, rep) = g.check(&p.frame(&g, 35, [true; 3]));
         assert!(rep.implausible >= 1 && back != Verdict::Trust(p.truth(35)), "{back:?} {rep:?}");
         let (again, rep) = g.check(&p.frame(&g, 36, [true; 3]));
