@@ -33,8 +33,8 @@ pub struct LoopSummary {
 ///
 /// What [`Env::reset`] refuses: an empty lead profile. The steps themselves cannot fail (the
 /// command is a finite integer, and the loop ends at the episode's end).
-pub fn closed_loop<const H1: usize, const H2: usize>(
-    policy: &QActor<H1, H2>,
+pub fn closed_loop<const H1: usize, const H2: usize, const IN: usize>(
+    policy: &QActor<H1, H2, IN>,
     envelope: Option<Envelope>,
     lead: &[f32],
     lengths: [usize; 3],
@@ -50,9 +50,9 @@ pub fn closed_loop<const H1: usize, const H2: usize>(
 /// # Errors
 ///
 /// As [`closed_loop`].
-pub fn closed_loop_with<const H1: usize, const H2: usize, K: DenseKernel>(
+pub fn closed_loop_with<const H1: usize, const H2: usize, const IN: usize, K: DenseKernel>(
     kernel: K,
-    policy: &QActor<H1, H2>,
+    policy: &QActor<H1, H2, IN>,
     envelope: Option<Envelope>,
     lead: &[f32],
     lengths: [usize; 3],

@@ -1,35 +1,41 @@
-//! The deployed control step: the sensor guard, the quantised policy, output saturation and,
-//! when configured, the safety envelope.
+//! The deployed control step: the sensor guard, the policy's input window, the quantised
+//! policy, output saturation and, when configured, the safety envelope.
 
 use crate::{
     dynamics::A_MAX,
     envelope::Envelope,
     guard::{Guard, GuardReport, SensorFrame, Verdict},
-    quant::{DenseKernel, QActor, Reference},
+    observation::Window,
+    quant::{DenseKernel, QMlp, Reference},
 };
 
-/// The firmware controller: sensor guard, quantised policy (its products by the kernel `K`),
-/// output saturation, envelope.
+/// The quantised actor of any input width: `QActor<H1, H2, IN>`.
+type Policy<const IN: usize, const H1: usize, const H2: usize> = QMlp<IN, H1, H2, { crate::ACT_DIM }>;
+
+/// The firmware controller: sensor guard, the policy's input window, quantised policy (its
+/// products by the kernel `K`), output saturation, envelope.
 #[derive(Debug, Clone)]
-pub struct Controller<'p, const H1: usize, const H2: usize, K: DenseKernel = Reference> {
-    policy: &'p QActor<H1, H2>,
+pub struct Controller<'p, const H1: usize, const H2: usize, K: DenseKernel = Reference, const IN: usize = 3> {
+    policy: &'p Policy<IN, H1, H2>,
     envelope: Option<Envelope>,
     kernel: K,
     /// The sensor guard and its fault counts.
     pub guard: Guard,
+    /// The readings and the command the policy's layout keeps between steps (mm/s, mm, mm/s²).
+    pub window: Window<i32>,
 }
 
-impl<'p, const H1: usize, const H2: usize> Controller<'p, H1, H2> {
+impl<'p, const H1: usize, const H2: usize, const IN: usize> Controller<'p, H1, H2, Reference, IN> {
     /// A controller over a decoded policy, with the safety envelope `envelope` (or none).
-    pub fn new(policy: &'p QActor<H1, H2>, envelope: Option<Envelope>) -> Self {
+    pub fn new(policy: &'p Policy<IN, H1, H2>, envelope: Option<Envelope>) -> Self {
         Controller::with_kernel(policy, envelope, Reference)
     }
 }
 
-impl<'p, const H1: usize, const H2: usize, K: DenseKernel> Controller<'p, H1, H2, K> {
+impl<'p, const H1: usize, const H2: usize, K: DenseKernel, const IN: usize> Controller<'p, H1, H2, K, IN> {
     /// [`Controller::new`] with the layers' products computed by `kernel`.
-    pub fn with_kernel(policy: &'p QActor<H1, H2>, envelope: Option<Envelope>, kernel: K) -> Self {
-        Controller { policy, envelope, kernel, guard: Guard::new() }
+    pub fn with_kernel(policy: &'p Policy<IN, H1, H2>, envelope: Option<Envelope>, kernel: K) -> Self {
+        Controller { policy, envelope, kernel, guard: Guard::new(), window: Window::new(policy.observation) }
     }
 
     /// One control step: the commanded acceleration (mm/s², within ±2000) and what the guard and
@@ -38,33 +44,43 @@ impl<'p, const H1: usize, const H2: usize, K: DenseKernel> Controller<'p, H1, H2
     /// The envelope acts on the guard's values (readings or estimates), after the policy or the
     /// guard's fallback: it only ever lowers the command.
     pub fn step(&mut self, f: &SensorFrame) -> (i32, GuardReport) {
-        step_with(&self.kernel, self.policy, self.envelope.as_ref(), &mut self.guard, f)
+        step_with(&self.kernel, self.policy, self.envelope.as_ref(), &mut self.guard, &mut self.window, f)
     }
 }
 
 /// [`Controller::step`] over parts the caller owns (the C API keeps them in caller-provided
-/// storage): the policy, the envelope (or none) and the guard's state.
-pub fn step<const H1: usize, const H2: usize>(
-    policy: &QActor<H1, H2>,
+/// storage): the policy, the envelope (or none), the guard's state and the input window (made
+/// with `Window::new(policy.observation)`).
+pub fn step<const IN: usize, const H1: usize, const H2: usize>(
+    policy: &Policy<IN, H1, H2>,
     envelope: Option<&Envelope>,
     guard: &mut Guard,
+    window: &mut Window<i32>,
     f: &SensorFrame,
 ) -> (i32, GuardReport) {
-    step_with(&Reference, policy, envelope, guard, f)
+    step_with(&Reference, policy, envelope, guard, window, f)
 }
 
 /// [`step`] with the layers' products computed by `kernel`.
-pub fn step_with<const H1: usize, const H2: usize, K: DenseKernel>(
+///
+/// The window records every step's values, the guard's fallback steps included (their rebuilt
+/// readings), and the command applied in the step before, so the history a policy sees after a
+/// fault is the one the guard believes.
+pub fn step_with<const IN: usize, const H1: usize, const H2: usize, K: DenseKernel>(
     kernel: &K,
-    policy: &QActor<H1, H2>,
+    policy: &Policy<IN, H1, H2>,
     envelope: Option<&Envelope>,
     guard: &mut Guard,
+    window: &mut Window<i32>,
     f: &SensorFrame,
 ) -> (i32, GuardReport) {
     let (verdict, mut rep) = guard.check(f);
     let a = match verdict {
-        Verdict::Trust(x) => policy.forward_with(kernel, &x)[0],
-        Verdict::Fallback(a) => a,
+        Verdict::Trust(x) => policy.forward_with(kernel, &window.next(x, guard.last_command()))[0],
+        Verdict::Fallback(a) => {
+            window.push(guard.values(), guard.last_command());
+            a
+        }
     };
     let a_max = (A_MAX as i32) * 1000;
     let mut a = a.clamp(-a_max, a_max);
@@ -107,6 +123,7 @@ mod tests {
         let q = quantized(&toy_policy());
         let mut ctl = Controller::new(&q, None);
         let mut guard = Guard::new();
+        let mut window = Window::new(q.observation);
         // The toy policy accelerates into the lead: four steps, before the gap runs out.
         drive(&mut ctl, (12_000, 30_000, 4), |f, a, rep, g| {
             // Readings consistent with the commands: the guard trusts them and the command is
@@ -115,7 +132,7 @@ mod tests {
             assert_eq!(g.values(), [f.v, f.v_lead, f.d]);
             assert_eq!(a, q.forward(&[f.v, f.v_lead, f.d])[0].clamp(-2_000, 2_000), "{f:?}");
             // The C API's step over caller-owned parts gives the same command and report.
-            assert_eq!(step(&q, None, &mut guard, f), (a, rep));
+            assert_eq!(step(&q, None, &mut guard, &mut window, f), (a, rep));
         });
     }
 

@@ -59,6 +59,10 @@ pub enum Error {
     },
     /// A weight or scale is NaN or infinite, or cannot be represented in the quantised format.
     BadWeights,
+    /// An observation layout this crate cannot build (a lead history of 0 or more than
+    /// [`MAX_HISTORY`](crate::observation::MAX_HISTORY) readings, an unknown name), or a model
+    /// file whose input width is not its layout's.
+    BadLayout,
 }
 
 /// What is wrong with one line of a profile CSV.
@@ -98,7 +102,8 @@ impl fmt::Display for Error {
             Error::BadMagic => f.write_str("not a model file (the magic bytes are not `ACCP`)"),
             Error::UnsupportedVersion(v) => write!(
                 f,
-                "model file format version {v} is not supported (this reader knows version {})",
+                "model file format version {v} is not supported (this reader knows versions {} and {})",
+                crate::model::PAPER_VERSION,
                 crate::model::FORMAT_VERSION
             ),
             Error::BadCrc { stored, computed } => {
@@ -118,6 +123,10 @@ impl fmt::Display for Error {
                 write!(f, "output buffer too small: {needed} bytes needed")
             }
             Error::BadWeights => f.write_str("a weight or scale is non-finite or not representable"),
+            Error::BadLayout => f.write_str(
+                "bad observation layout (expected paper, prev, leadK or leadK+prev with K in 1..=8, \
+                 and a model input as wide as its layout)",
+            ),
         }
     }
 }

@@ -9,6 +9,8 @@
 //!   profile CSV format;
 //! * [`random`]: every random draw, from named ChaCha8 streams;
 //! * [`metrics`]: streaming accumulators for every metric of the evaluation;
+//! * [`observation`]: what the policy sees (the paper's `[v, v_lead, d]` or a richer layout) and
+//!   the fixed-size window of past readings it needs;
 //! * [`policy`]: a fixed-size f32 MLP, the deterministic actor;
 //! * [`quant`]: its integer-only twin (int8 weights, int32 accumulators, integer tanh), the
 //!   calibration and quantiser that make it, and its file codec;
@@ -66,6 +68,7 @@ mod error;
 pub mod guard;
 pub mod metrics;
 pub mod model;
+pub mod observation;
 pub mod policy;
 pub mod profile;
 pub mod quant;

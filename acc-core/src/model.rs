@@ -3,15 +3,19 @@
 //! ```text
 //! offset  size  field
 //! 0       4     magic "ACCP"
-//! 4       2     format version, u16 little-endian (this reader: 1)
+//! 4       2     format version, u16 little-endian (this reader: 1 and 2)
 //! 6       4     payload length L, u32 little-endian
-//! 10      L     payload: postcard(Header), then the tensors, each as postcard bytes
-//!               (LEB128 length, then the raw little-endian values)
+//! 10      L     payload: postcard(Header), in version 2 then postcard(Layout), then the
+//!               tensors, each as postcard bytes (LEB128 length, then the raw little-endian values)
 //! 10+L    4     CRC-32/ISO-HDLC (the zlib / PNG CRC) of bytes [0, 10+L), u32 little-endian
 //! ```
 //!
-//! The [`Header`] records the number format, the four layer widths, the output scale and the
-//! training metadata (schedule, seeds, steps, the resolved config as TOML text).
+//! The [`Header`] records the number format, the four layer widths, the output scale, the
+//! training metadata (schedule, seeds, steps, the resolved config as TOML text) and the
+//! observation [`Layout`]. Version 1 has no layout field: its policies see the paper's
+//! `[v, v_lead, d]`. A writer writes version 1 for the paper's layout and version 2 for any other,
+//! so every paper-layout file stays byte-identical and readable by a version-1 reader, and a
+//! version-1 reader refuses a richer policy by its version instead of feeding it three inputs.
 //!
 //! * f32 tensors: `W1[H1][IN]`, `b1[H1]`, `W2[H2][H1]`, `b2[H2]`, `W3[OUT][H2]`, `b3[OUT]`.
 //! * int8 tensors: see [`crate::quant`].
@@ -24,12 +28,15 @@ use core::fmt;
 
 use serde::{Deserialize, Serialize};
 
-use crate::Error;
+use crate::{Error, observation::Layout};
 
 /// The first four bytes of every model file.
 pub const MAGIC: [u8; 4] = *b"ACCP";
-/// The format version this crate writes and reads.
-pub const FORMAT_VERSION: u16 = 1;
+/// The newest format version this crate writes and reads (files of [`Layout::PAPER`] are written
+/// as version [`PAPER_VERSION`]).
+pub const FORMAT_VERSION: u16 = 2;
+/// The version of files whose policy sees the paper's `[v, v_lead, d]`: no layout field.
+pub const PAPER_VERSION: u16 = 1;
 /// Bytes before the payload: magic, version, payload length.
 pub const PREFIX_LEN: usize = 10;
 /// Bytes of the trailing checksum.
@@ -111,6 +118,10 @@ pub struct Header<'a> {
     /// Training metadata.
     #[serde(borrow)]
     pub metadata: Metadata<'a>,
+    /// What the policy sees. Not part of the postcard header: version 2 writes it after the
+    /// header, version 1 implies [`Layout::PAPER`].
+    #[serde(skip)]
+    pub observation: Layout,
 }
 
 impl Header<'_> {
@@ -124,6 +135,12 @@ impl Header<'_> {
         }
         Ok(())
     }
+
+    /// The version this header is written as: [`PAPER_VERSION`] for the paper's layout, else
+    /// [`FORMAT_VERSION`].
+    pub fn version(&self) -> u16 {
+        if self.observation.is_paper() { PAPER_VERSION } else { FORMAT_VERSION }
+    }
 }
 
 /// Checks the container (length, magic, version, CRC) and decodes the header; the tensors
@@ -134,7 +151,7 @@ pub fn parse(bytes: &[u8]) -> Result<(Header<'_>, Blobs<'_>), Error> {
         return Err(Error::BadMagic);
     }
     let version = u16::from_le_bytes(array(bytes, 4).ok_or(Error::Truncated)?);
-    if version != FORMAT_VERSION {
+    if version != PAPER_VERSION && version != FORMAT_VERSION {
         return Err(Error::UnsupportedVersion(version));
     }
     let len = u32::from_le_bytes(array(bytes, 6).ok_or(Error::Truncated)?) as usize;
@@ -153,7 +170,19 @@ pub fn parse(bytes: &[u8]) -> Result<(Header<'_>, Blobs<'_>), Error> {
         return Err(Error::BadCrc { stored, computed });
     }
     let payload = body.get(PREFIX_LEN..).ok_or(Error::Truncated)?;
-    let (header, rest): (Header<'_>, _) = postcard::take_from_bytes(payload).map_err(|_| Error::Malformed)?;
+    let (mut header, mut rest): (Header<'_>, _) = postcard::take_from_bytes(payload).map_err(|_| Error::Malformed)?;
+    if version == FORMAT_VERSION {
+        let (layout, after): (Layout, _) = postcard::take_from_bytes(rest).map_err(|_| Error::Malformed)?;
+        // A version-2 file of the paper's layout is never written, so it is not accepted either:
+        // one policy, one encoding.
+        if !layout.is_valid() || layout.is_paper() {
+            return Err(Error::BadLayout);
+        }
+        (header.observation, rest) = (layout, after);
+    }
+    if header.shape.input as usize != header.observation.width() {
+        return Err(Error::BadLayout);
+    }
     Ok((header, Blobs { rest }))
 }
 
@@ -229,14 +258,22 @@ impl<'b> Writer<'b> {
     pub fn begin(buf: &'b mut [u8], header: &Header<'_>) -> Result<Self, Error> {
         let mut w = Writer { buf, pos: 0 };
         w.put(&MAGIC);
-        w.put(&FORMAT_VERSION.to_le_bytes());
+        w.put(&header.version().to_le_bytes());
         w.put(&[0; 4]);
-        let size = postcard::experimental::serialized_size(header).map_err(|_| Error::Malformed)?;
-        if let Some(dst) = w.buf.get_mut(w.pos..w.pos + size) {
-            postcard::to_slice(header, dst).map_err(|_| Error::Malformed)?;
+        w.postcard(header)?;
+        if header.version() == FORMAT_VERSION {
+            w.postcard(&header.observation)?;
         }
-        w.pos += size;
         Ok(w)
+    }
+
+    fn postcard(&mut self, value: &impl Serialize) -> Result<(), Error> {
+        let size = postcard::experimental::serialized_size(value).map_err(|_| Error::Malformed)?;
+        if let Some(dst) = self.buf.get_mut(self.pos..self.pos + size) {
+            postcard::to_slice(value, dst).map_err(|_| Error::Malformed)?;
+        }
+        self.pos += size;
+        Ok(())
     }
 
     fn put(&mut self, bytes: &[u8]) {
@@ -303,13 +340,19 @@ impl<'b> Writer<'b> {
     }
 }
 
-/// Wraps an arbitrary payload in a valid container (magic, version, length, CRC), so that tests
-/// and fuzzers can reach the payload decoder past the checksum.
+/// Wraps an arbitrary payload in a valid version-1 container (magic, version, length, CRC), so
+/// that tests and fuzzers can reach the payload decoder past the checksum.
 #[cfg(feature = "alloc")]
 pub fn seal(payload: &[u8]) -> alloc::vec::Vec<u8> {
+    seal_version(PAPER_VERSION, payload)
+}
+
+/// [`seal`] as format version `version`.
+#[cfg(feature = "alloc")]
+pub fn seal_version(version: u16, payload: &[u8]) -> alloc::vec::Vec<u8> {
     let mut v = alloc::vec::Vec::with_capacity(payload.len() + PREFIX_LEN + CRC_LEN);
     v.extend_from_slice(&MAGIC);
-    v.extend_from_slice(&FORMAT_VERSION.to_le_bytes());
+    v.extend_from_slice(&version.to_le_bytes());
     v.extend_from_slice(&u32::try_from(payload.len()).unwrap_or(u32::MAX).to_le_bytes());
     v.extend_from_slice(payload);
     let crc = CRC.checksum(&v);
@@ -340,6 +383,7 @@ mod tests {
         shape: Shape { input: 3, hidden1: 16, hidden2: 16, output: 1 },
         action_scale: 2.0,
         metadata: Metadata { schedule: "curriculum", seed: 7, profile_seed: 0, steps: 100, config: "" },
+        observation: Layout::PAPER,
     };
 
     /// A file of four tensors: two f32s, two i32s, two i8s, three raw bytes.
@@ -389,6 +433,34 @@ mod tests {
         let mut small = [0u8; 8];
         let w = Writer::begin(&mut small, &HEADER).unwrap();
         assert_eq!(w.finish(), Err(Error::BufferTooSmall { needed: bytes.len() - 25 }));
+    }
+
+    #[test]
+    fn the_layout_decides_the_version_and_must_match_the_input_width() {
+        let bytes = file();
+        assert_eq!(bytes[4..6], PAPER_VERSION.to_le_bytes());
+        let rich =
+            Header { shape: Shape { input: 7, ..HEADER.shape }, observation: Layout::new(4, true).unwrap(), ..HEADER };
+        let write = |h: &Header<'_>| encode_to_vec(|buf| Writer::begin(buf, h)?.finish()).unwrap();
+        let v2 = write(&rich);
+        assert_eq!(v2[4..6], FORMAT_VERSION.to_le_bytes());
+        assert_eq!(read_header(&v2), Ok(rich));
+        // The version-1 header is a prefix of the version-2 one: the same bytes but the layout.
+        let v1_of_rich = write(&Header { observation: Layout::PAPER, ..rich });
+        assert_eq!(v1_of_rich.len() + 2, v2.len());
+        // A width that is not the layout's, a version-2 paper layout, an invalid history.
+        assert_eq!(read_header(&v1_of_rich), Err(Error::BadLayout));
+        let payload = |v: &[u8]| v[PREFIX_LEN..v.len() - CRC_LEN].to_vec();
+        let mut paper_v2 = payload(&write(&HEADER));
+        paper_v2.extend([1, 0]); // postcard(Layout::PAPER)
+        assert_eq!(read_header(&seal_version(FORMAT_VERSION, &paper_v2)), Err(Error::BadLayout));
+        // The layout is the payload's last two bytes, `[lead_history, previous_command]`.
+        let mut bad = payload(&v2);
+        let n = bad.len();
+        assert_eq!(bad[n - 2..], [4, 1]);
+        bad[n - 2] = 9;
+        assert_eq!(read_header(&seal_version(FORMAT_VERSION, &bad)), Err(Error::BadLayout));
+        assert_eq!(read_header(&seal_version(3, &payload(&v2))), Err(Error::UnsupportedVersion(3)));
     }
 
     #[test]

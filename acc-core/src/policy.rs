@@ -1,7 +1,7 @@
 //! The deterministic actor: a fixed-size f32 MLP, `IN → H1 → H2 → OUT`, ReLU hidden layers and
 //! an `action_scale · tanh` output (docs/SEMANTICS.md §7: `2·tanh(mean)`).
 
-use crate::{ACT_DIM, Error, OBS_DIM, model};
+use crate::{ACT_DIM, Error, OBS_DIM, model, observation::Layout};
 
 /// A dense layer `y = W x + b` with `weight[out][in]` (the row-major layout of the model file
 /// and of the JSON interop format; burn stores `[in, out]`, the exporter transposes).
@@ -66,11 +66,13 @@ pub struct Mlp<const IN: usize, const H1: usize, const H2: usize, const OUT: usi
     pub l3: Dense<H2, OUT>,
     /// The output scale: the action is `action_scale · tanh(mean)`.
     pub action_scale: f32,
+    /// What the inputs are (its [`width`](Layout::width) is `IN`), recorded in the model file.
+    pub observation: Layout,
 }
 
-/// The actor of this crate's environment: an observation (`OBS_DIM` readings) → `H1` → `H2` →
-/// one acceleration (`ACT_DIM`).
-pub type Actor<const H1: usize, const H2: usize> = Mlp<OBS_DIM, H1, H2, ACT_DIM>;
+/// The actor of this crate's environment: `IN` inputs (the paper's `OBS_DIM` readings unless
+/// said; see [`crate::observation`]) → `H1` → `H2` → one acceleration (`ACT_DIM`).
+pub type Actor<const H1: usize, const H2: usize, const IN: usize = OBS_DIM> = Mlp<IN, H1, H2, ACT_DIM>;
 
 /// The paper's actor: `[v, v_lead, d]` → 256 → 256 → acceleration.
 pub type PaperActor = Actor<256, 256>;
@@ -81,10 +83,11 @@ impl<const IN: usize, const H1: usize, const H2: usize, const OUT: usize> Mlp<IN
     /// The shapes of this policy type, as recorded in model files.
     pub const SHAPE: model::Shape = model::Shape::new(IN, H1, H2, OUT);
 
-    /// All-zero weights with the given output scale.
+    /// All-zero weights with the given output scale, for the paper's layout (set
+    /// [`Mlp::observation`] for another; decoding a file sets the file's).
     pub const fn zeroed(action_scale: f32) -> Self {
         let () = Self::NONEMPTY;
-        Mlp { l1: Dense::zeroed(), l2: Dense::zeroed(), l3: Dense::zeroed(), action_scale }
+        Mlp { l1: Dense::zeroed(), l2: Dense::zeroed(), l3: Dense::zeroed(), action_scale, observation: Layout::PAPER }
     }
 
     /// The pre-tanh mean of the action distribution.
@@ -111,7 +114,14 @@ impl<const IN: usize, const H1: usize, const H2: usize, const OUT: usize> Mlp<IN
     }
 
     /// Encodes this policy as an f32 model file into `buf`, returning the bytes written.
+    ///
+    /// # Errors
+    ///
+    /// [`Error::BadLayout`] when the layout is not `IN` wide; [`Error::BufferTooSmall`].
     pub fn encode(&self, meta: &model::Metadata<'_>, buf: &mut [u8]) -> Result<usize, Error> {
+        if self.observation.width() != IN {
+            return Err(Error::BadLayout);
+        }
         let mut w = model::Writer::begin(
             buf,
             &model::Header {
@@ -119,6 +129,7 @@ impl<const IN: usize, const H1: usize, const H2: usize, const OUT: usize> Mlp<IN
                 shape: Self::SHAPE,
                 action_scale: self.action_scale,
                 metadata: *meta,
+                observation: self.observation,
             },
         )?;
         w.blob_f32(self.l1.weight.as_flattened());
@@ -149,6 +160,7 @@ impl<const IN: usize, const H1: usize, const H2: usize, const OUT: usize> Mlp<IN
         blobs.read_f32(&mut self.l3.bias)?;
         blobs.finish()?;
         self.action_scale = header.action_scale;
+        self.observation = header.observation;
         if !self.is_finite() {
             return Err(Error::BadWeights);
         }
@@ -168,7 +180,7 @@ mod owned {
     use alloc::{boxed::Box, vec::Vec};
 
     use super::{Dense, Mlp};
-    use crate::{Error, model, model::Shape};
+    use crate::{Error, model, model::Shape, observation::Layout};
 
     /// A layer's activation in the JSON interop format.
     #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -199,6 +211,13 @@ mod owned {
         pub layers: Vec<LayerWeights>,
         /// The output scale.
         pub action_scale: f32,
+        /// What the inputs are (absent in the JSON: the paper's `[v, v_lead, d]`).
+        #[serde(default, skip_serializing_if = "is_paper")]
+        pub observation: Layout,
+    }
+
+    fn is_paper(l: &Layout) -> bool {
+        l.is_paper()
     }
 
     fn dense_from<const I: usize, const O: usize>(l: &LayerWeights, d: &mut Dense<I, O>) {
@@ -243,6 +262,7 @@ mod owned {
                 return Err(Error::Malformed);
             }
             let mut m = Box::new(Mlp::zeroed(self.action_scale));
+            m.observation = self.observation;
             dense_from(&self.layers[0], &mut m.l1);
             dense_from(&self.layers[1], &mut m.l2);
             dense_from(&self.layers[2], &mut m.l3);
@@ -256,6 +276,9 @@ mod owned {
         /// [`Mlp::to_model_bytes`] of the fixed-size policy they convert to).
         pub fn to_model_bytes(&self, meta: &model::Metadata<'_>) -> Result<Vec<u8>, Error> {
             let shape = self.shape().ok_or(Error::Malformed)?;
+            if shape.input as usize != self.observation.width() {
+                return Err(Error::BadLayout);
+            }
             if !self.layers.iter().all(|l| l.weight.iter().flatten().chain(&l.bias).all(|w| w.is_finite()))
                 || !self.action_scale.is_finite()
             {
@@ -266,6 +289,7 @@ mod owned {
                 shape,
                 action_scale: self.action_scale,
                 metadata: *meta,
+                observation: self.observation,
             };
             let flat: Vec<(Vec<f32>, &[f32])> =
                 self.layers.iter().map(|l| (l.weight.concat(), l.bias.as_slice())).collect();
@@ -307,7 +331,7 @@ mod owned {
                 layers.push(LayerWeights { weight, bias, activation });
             }
             blobs.finish()?;
-            let w = Weights { layers, action_scale: header.action_scale };
+            let w = Weights { layers, action_scale: header.action_scale, observation: header.observation };
             if w.shape() != Some(s) {
                 return Err(Error::Malformed);
             }
@@ -325,6 +349,7 @@ mod owned {
                     layer_of(&m.l3, Activation::Tanh)
                 ],
                 action_scale: m.action_scale,
+                observation: m.observation,
             }
         }
     }

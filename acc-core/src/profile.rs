@@ -85,14 +85,26 @@ pub fn level_rng(level: Level, seed: u64) -> ChaCha8Rng {
     random::stream(seed, level.index() as u64)
 }
 
+/// The noise-free lead speed of `level` at step `t` of its profile, `10 + A sin(ω t)` (m/s): what
+/// every profile seed adds its noise to, and what the oracle reference knows.
+pub fn noise_free(level: Level, t: usize) -> f64 {
+    let (amp, omega, _) = level.parameters();
+    10.0 + amp * libm::sin(omega * t as f64)
+}
+
 /// Fills `out` with the profile of `level` for profile seed `seed`, `out[t]` for `t = 0..out.len()`.
 pub fn generate_into(level: Level, seed: u64, out: &mut [f32]) {
-    let (amp, omega, sigma) = level.parameters();
+    let (_, _, sigma) = level.parameters();
     let mut noise = Gaussian::new(level_rng(level, seed));
     for (t, v) in out.iter_mut().enumerate() {
-        let x = 10.0 + amp * libm::sin(omega * t as f64) + sigma * noise.sample();
+        let x = noise_free(level, t) + sigma * noise.sample();
         *v = libm::fmax(0.0, x) as f32;
     }
+}
+
+/// The noise-free speeds of the test sequence (easy ‖ medium ‖ difficult), one per sample.
+pub fn noise_free_test_sequence() -> impl Iterator<Item = f32> {
+    Level::ALL.into_iter().flat_map(|l| (0..PROFILE_LEN).map(move |t| noise_free(l, t) as f32))
 }
 
 /// The `PROFILE_LEN`-sample profile of `level` for profile seed `seed`.

@@ -3,8 +3,9 @@
 //! reports are fair: `cargo run --release -p acc-eval --example tune_controllers [SEED]`.
 
 use acc_core::{
-    classical::{Cth, Idm},
+    classical::{Cth, FilteredCth, Idm, OracleCth},
     dynamics::Observation,
+    profile,
 };
 use acc_host::{profiles::LevelProfiles, rollout};
 
@@ -47,9 +48,58 @@ fn main() {
     }
     let (r, s, n) = score(&p, |o| best_idm.1.accel(o));
     println!("IDM best on seed {seed}: {:?} -> reward {r:.4}, safe zone {s:.2}%, collisions {n}", best_idm.1);
+    // The same law on a filtered lead speed, and on the noise-free one (the oracle).
+    let laws = || {
+        [0.05, 0.1, 0.15, 0.2].into_iter().flat_map(|k_gap| {
+            [0.1, 0.2, 0.3, 0.4, 0.6, 0.8, 1.0].into_iter().flat_map(move |k_speed| {
+                [1.0, 1.2, 1.5].into_iter().map(move |h| Cth {
+                    k_gap,
+                    k_speed,
+                    time_headway: h,
+                    standstill_gap: 17.5 - 10.0 * h,
+                })
+            })
+        })
+    };
+    let filtered = |c: FilteredCth| {
+        let mut c = c;
+        score(&p, move |o| c.accel(o))
+    };
+    let mut best_f = (f64::NEG_INFINITY, FilteredCth::default());
+    for cth in laws() {
+        for beta in [0.1, 0.2, 0.3, 0.5, 0.7] {
+            let c = FilteredCth::new(cth, beta);
+            let (r, _, _) = filtered(c);
+            if r > best_f.0 {
+                best_f = (r, c);
+            }
+        }
+    }
+    let (r, s, n) = filtered(best_f.1);
+    println!("filtered CTH best on seed {seed}: {:?} -> reward {r:.4}, safe zone {s:.2}%, collisions {n}", best_f.1);
+    let mean: Vec<f32> = profile::noise_free_test_sequence().collect();
+    let oracle = |c: OracleCth| {
+        let mut k = 0;
+        score(&p, |o| {
+            k += 1;
+            c.accel(o, mean[k - 1])
+        })
+    };
+    let mut best_o = (f64::NEG_INFINITY, OracleCth::default());
+    for cth in laws() {
+        let c = OracleCth { cth };
+        let (r, _, _) = oracle(c);
+        if r > best_o.0 {
+            best_o = (r, c);
+        }
+    }
+    let (r, s, n) = oracle(best_o.1);
+    println!("oracle CTH best on seed {seed}: {:?} -> reward {r:.4}, safe zone {s:.2}%, collisions {n}", best_o.1);
     for (name, d) in [
         ("CTH default", score(&p, |o| Cth::default().accel(o))),
         ("IDM default", score(&p, |o| Idm::default().accel(o))),
+        ("filtered CTH default", filtered(FilteredCth::default())),
+        ("oracle CTH default", oracle(OracleCth::default())),
     ] {
         println!("{name} on seed {seed}: reward {:.4}, safe zone {:.2}%, collisions {}", d.0, d.1, d.2);
     }

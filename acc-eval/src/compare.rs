@@ -223,8 +223,7 @@ pub fn tables_md(runs: &[RunResult]) -> String {
 /// lower fence when some lie below it) and `seeds_strip` (one dot per run), PNG and SVG.
 /// Controllers (runs without a training seed of their own) are left out.
 pub fn write_seed_figures(out: &Path, runs: &[RunResult]) -> Result<()> {
-    let learned: Vec<RunResult> =
-        runs.iter().filter(|r| !["idm", "cth"].contains(&r.schedule.as_str())).cloned().collect();
+    let learned: Vec<RunResult> = runs.iter().filter(|r| !crate::anchors::is_anchor(&r.schedule)).cloned().collect();
     let groups = group(&learned);
     if groups.is_empty() {
         return Ok(());

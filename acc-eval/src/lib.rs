@@ -2,6 +2,8 @@
 //! `acc_host::eval_files` writes): figures, comparisons across runs and seeds, the statistics
 //! behind them, and the paper's own numbers.
 //!
+//! * [`anchors`]: the reference controllers (tuned IDM and CTH, CTH on a filtered lead speed,
+//!   the noise-free oracle), named once;
 //! * [`figures`]: PNG and SVG charts with an embedded font;
 //! * [`compare`]: the paper's tables with one column per schedule, across seeds;
 //! * [`answer`]: what the runs say about the schedules: the paper's two planned contrasts and
@@ -12,6 +14,7 @@
 //!   rank tests and shifts, the minimum detectable effect, Holm's correction;
 //! * [`paper`]: the paper's Tables I–IV.
 
+pub mod anchors;
 pub mod answer;
 pub mod compare;
 pub mod figures;
@@ -35,6 +38,10 @@ pub enum Error {
         /// What went wrong.
         message: String,
     },
+    /// The oracle anchor was asked for on profiles read from files, whose noise-free lead
+    /// speeds are unknown.
+    #[error("the oracle needs generated profiles (their noise-free lead speeds): profiles read from files have none")]
+    NoNoiseFreeProfile,
 }
 
 /// `Result` with this crate's [`Error`].

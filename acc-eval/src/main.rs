@@ -2,13 +2,9 @@
 
 use std::{path::PathBuf, process::ExitCode};
 
-use acc_core::{
-    classical::{Cth, Idm},
-    dynamics::Observation,
-    envelope::Envelope,
-};
-use acc_eval::{answer, compare, figures};
-use acc_host::{cli::Switch, eval_files, files, policy::HostPolicy, profiles::LevelProfiles, rollout, run_dir};
+use acc_core::envelope::Envelope;
+use acc_eval::{anchors::Anchor, answer, compare, figures};
+use acc_host::{cli::Switch, eval_files, files, policy::HostPolicy, profiles::LevelProfiles, run_dir};
 use anyhow::{Result, bail};
 use clap::{Parser, Subcommand, ValueEnum};
 
@@ -25,10 +21,25 @@ struct Cli {
 
 #[derive(Clone, Copy, ValueEnum)]
 enum Controller {
-    /// Intelligent Driver Model.
+    /// Intelligent Driver Model (tuned).
     Idm,
-    /// Constant-time-headway linear controller.
+    /// Constant-time-headway linear controller (tuned).
     Cth,
+    /// The CTH law on an exponentially filtered lead speed (tuned).
+    CthFiltered,
+    /// The CTH law on the noise-free lead speed: an oracle no causal controller matches.
+    Oracle,
+}
+
+impl From<Controller> for Anchor {
+    fn from(c: Controller) -> Anchor {
+        match c {
+            Controller::Idm => Anchor::Idm,
+            Controller::Cth => Anchor::Cth,
+            Controller::CthFiltered => Anchor::FilteredCth,
+            Controller::Oracle => Anchor::Oracle,
+        }
+    }
 }
 
 #[derive(Subcommand)]
@@ -73,7 +84,6 @@ fn run(cli: Cli) -> Result<()> {
     match cli.command {
         Command::Run { model, controller, out, profiles, profile_seed, envelope } => {
             let envelope = envelope.then(Envelope::DEFAULT);
-            let limit = |o: Observation, a: f32| envelope.map_or(a, |e| e.apply_si(a, &o));
             let profiles = LevelProfiles::from_args(profiles.as_deref(), profile_seed)?;
             let lead = profiles.test_sequence();
             let training_log = model.as_ref().and_then(|m| m.parent()).map(|d| d.join(run_dir::TRAINING_LOG));
@@ -82,16 +92,12 @@ fn run(cli: Cli) -> Result<()> {
                     let policy = HostPolicy::load(&path)?;
                     (
                         format!("{} ({})", path.display(), policy.shape()),
-                        rollout::run(&lead, profiles.lengths(), |o| limit(o, policy.act(o)))?,
+                        policy.rollout(&lead, profiles.lengths(), envelope)?,
                     )
                 }
-                (None, Some(Controller::Idm)) => {
-                    let c = Idm::default();
-                    ("IDM (defaults)".into(), rollout::run(&lead, profiles.lengths(), |o| limit(o, c.accel(o)))?)
-                }
-                (None, Some(Controller::Cth)) => {
-                    let c = Cth::default();
-                    ("CTH (defaults)".into(), rollout::run(&lead, profiles.lengths(), |o| limit(o, c.accel(o)))?)
+                (None, Some(c)) => {
+                    let a = Anchor::from(c);
+                    (a.title().to_string(), a.rollout(&profiles, envelope)?)
                 }
                 (None, None) => bail!("give --model or --controller"),
             };

@@ -45,3 +45,19 @@ pub fn read(path: &Path) -> Result<Vec<u8>> {
 pub fn create_dir(path: &Path) -> Result<()> {
     fs::create_dir_all(path).map_err(io_err(path))
 }
+
+/// Removes a file if it is there (an output that a run no longer produces must not linger).
+pub fn remove_if_present(path: &Path) -> Result<()> {
+    match fs::remove_file(path) {
+        Err(e) if e.kind() != std::io::ErrorKind::NotFound => Err(io_err(path)(e)),
+        _ => Ok(()),
+    }
+}
+
+/// Removes a directory and what it holds if it is there.
+pub fn remove_dir_if_present(path: &Path) -> Result<()> {
+    match fs::remove_dir_all(path) {
+        Err(e) if e.kind() != std::io::ErrorKind::NotFound => Err(io_err(path)(e)),
+        _ => Ok(()),
+    }
+}

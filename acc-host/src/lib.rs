@@ -25,6 +25,7 @@ pub mod rows;
 pub mod run_dir;
 pub mod schedule_names;
 pub mod training_log;
+pub mod validation_log;
 
 use std::path::PathBuf;
 

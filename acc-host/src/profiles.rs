@@ -14,11 +14,17 @@ pub struct LevelProfiles {
     pub levels: [Vec<f32>; 3],
     /// Where they came from, for reports: `seed N` or the directory.
     pub source: String,
+    /// Whether they were generated (so their noise-free speeds are the formula's).
+    pub generated: bool,
 }
 
 /// The held-out profile seeds (SPEC §12): no default run trains on them; every policy is also
 /// evaluated on each of their test sequences.
 pub const HELD_OUT_SEEDS: [u64; 5] = [1001, 1002, 1003, 1004, 1005];
+
+/// The profile seeds a training run validates its snapshots on (docs/SEMANTICS.md §7a): disjoint
+/// from the test seed 0, the held-out seeds and the training seeds the protocols use (0–999).
+pub const VALIDATION_SEEDS: [u64; 3] = [2001, 2002, 2003];
 
 /// The file name of a level's profile CSV (the paper's names).
 pub fn file_name(level: Level) -> String {
@@ -31,6 +37,7 @@ impl LevelProfiles {
         LevelProfiles {
             levels: Level::ALL.map(|l| profile::generate(l, seed).to_vec()),
             source: format!("seed {seed}"),
+            generated: true,
         }
     }
 
@@ -51,7 +58,7 @@ impl LevelProfiles {
             buf.truncate(n);
             levels[level.index()] = buf;
         }
-        Ok(LevelProfiles { levels, source: dir.display().to_string() })
+        Ok(LevelProfiles { levels, source: dir.display().to_string(), generated: false })
     }
 
     /// Generated from `seed`, or read from `dir` when given.
@@ -65,6 +72,13 @@ impl LevelProfiles {
     /// The profile of one level.
     pub fn level(&self, level: Level) -> &[f32] {
         &self.levels[level.index()]
+    }
+
+    /// The noise-free lead speeds of the test sequence, one per sample (generated profiles only:
+    /// of profiles read from files they are unknown).
+    pub fn noise_free_test_sequence(&self) -> Option<Vec<f32>> {
+        let full = self.generated && self.levels.iter().all(|l| l.len() == profile::PROFILE_LEN);
+        full.then(|| profile::noise_free_test_sequence().collect())
     }
 
     /// The test sequence: easy ‖ medium ‖ difficult.

@@ -42,6 +42,17 @@ impl Rollout {
 /// Runs `controller` (observation → acceleration in m/s²) in closed loop over `lead`, whose
 /// segments have the given lengths.
 pub fn run(lead: &[f32], lengths: [usize; 3], mut controller: impl FnMut(Observation) -> f32) -> Result<Rollout> {
+    run_with_previous(lead, lengths, |o, _| controller(o))
+}
+
+/// [`run`] for a controller that also takes the acceleration the plant applied in the step
+/// before (m/s², clamped; 0 before the first step), as a policy that sees its previous command
+/// does.
+pub fn run_with_previous(
+    lead: &[f32],
+    lengths: [usize; 3],
+    mut controller: impl FnMut(Observation, f32) -> f32,
+) -> Result<Rollout> {
     let (mut env, mut obs) = Env::reset(lead).map_err(|error| Error::Rollout { step: None, error })?;
     let n = lead.len();
     let mut out = Rollout {
@@ -50,13 +61,14 @@ pub fn run(lead: &[f32], lengths: [usize; 3], mut controller: impl FnMut(Observa
         segments: Vec::with_capacity(n),
         metrics: SegmentedAccumulator::with_lengths(lengths),
     };
+    let mut a_prev = 0.0;
     loop {
-        let u = controller(obs);
+        let u = controller(obs, a_prev);
         let step = env.step(u).map_err(|error| Error::Rollout { step: Some(out.records.len()), error })?;
         out.observations.push(obs);
         out.segments.push(out.metrics.push(step.record));
         out.records.push(step.record);
-        obs = step.observation;
+        (obs, a_prev) = (step.observation, step.record.a);
         if step.truncated {
             break;
         }

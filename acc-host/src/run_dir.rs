@@ -2,7 +2,10 @@
 //! check write, named once.
 //!
 //! ```text
-//! <run>/policy.accp          the exported actor (f32 model file)
+//! <run>/policy.accp          the exported actor (f32 model file): the selected snapshot
+//! <run>/policy-final.accp    with validation: the last snapshot
+//! <run>/policy-best.accp     with validation: the best snapshot on the validation profiles
+//! <run>/validation.csv       with validation: one row per validated snapshot
 //! <run>/config.toml          the resolved training configuration
 //! <run>/training_log.csv     one row per episode (see `training_log`)
 //! <run>/checkpoints/         crash-safe training state
@@ -17,6 +20,12 @@ use std::path::{Path, PathBuf};
 
 /// File name of the exported actor.
 pub const POLICY: &str = "policy.accp";
+/// File name of the last snapshot (runs that validate).
+pub const POLICY_FINAL: &str = "policy-final.accp";
+/// File name of the best validated snapshot.
+pub const POLICY_BEST: &str = "policy-best.accp";
+/// File name of the validation log.
+pub const VALIDATION: &str = "validation.csv";
 /// File name of the resolved configuration.
 pub const CONFIG: &str = "config.toml";
 /// File name of the training log.
@@ -58,6 +67,21 @@ impl RunDir {
     /// `policy.accp`.
     pub fn policy(&self) -> PathBuf {
         self.0.join(POLICY)
+    }
+
+    /// `policy-final.accp`.
+    pub fn policy_final(&self) -> PathBuf {
+        self.0.join(POLICY_FINAL)
+    }
+
+    /// `policy-best.accp`.
+    pub fn policy_best(&self) -> PathBuf {
+        self.0.join(POLICY_BEST)
+    }
+
+    /// `validation.csv`.
+    pub fn validation(&self) -> PathBuf {
+        self.0.join(VALIDATION)
     }
 
     /// `config.toml`.

@@ -3,17 +3,13 @@
 
 use std::path::{Path, PathBuf};
 
-use acc_core::{
-    classical::{Cth, Idm},
-    envelope::Envelope,
-};
-use acc_eval::{compare::RunResult, figures};
+use acc_core::envelope::Envelope;
+use acc_eval::{anchors::Anchor, compare::RunResult, figures};
 use acc_host::{
     eval_files::{self, EvalMetrics},
     files,
     policy::HostPolicy,
-    profiles::{HELD_OUT_SEEDS, LevelProfiles},
-    rollout,
+    profiles::{HELD_OUT_SEEDS, LevelProfiles, VALIDATION_SEEDS},
     run_dir::RunDir,
 };
 use firmware_sim::{
@@ -21,15 +17,56 @@ use firmware_sim::{
     check::{self, CheckReport, Tolerances},
 };
 
+use acc_train::validation::ValidationProfiles;
+
 use crate::Result;
 
-/// The float-vs-fixed check of one run.
+/// The deployment of one run: its float-vs-fixed check, or why it was not quantised.
 #[derive(Debug, Clone)]
 pub struct FixedResult {
     /// The run directory.
     pub dir: String,
-    /// What `firmware-sim check` would say of it, at the default tolerances.
-    pub check: CheckReport,
+    /// What happened to it.
+    pub deployment: Deployment,
+}
+
+/// What the deploy path did with a trained policy.
+#[derive(Debug, Clone)]
+pub enum Deployment {
+    /// Quantised, and what `firmware-sim check` would say of it at the default tolerances.
+    Checked(Box<CheckReport>),
+    /// Not quantised: the float policy collides on the test or the validation profiles (the
+    /// reason, in words). `--deploy-colliding` quantises it anyway.
+    Refused(String),
+}
+
+impl FixedResult {
+    /// The check, when the policy was quantised.
+    pub fn check(&self) -> Option<&CheckReport> {
+        match &self.deployment {
+            Deployment::Checked(c) => Some(c),
+            Deployment::Refused(_) => None,
+        }
+    }
+}
+
+/// Why the float policy must not be deployed: the profiles it collides on (the test sequence of
+/// `profiles`, `test_collisions` collisions there, and the validation profiles), or `None`.
+pub fn collides(policy_bytes: &[u8], test_collisions: u64) -> Result<Option<String>> {
+    let validation = ValidationProfiles::default().validate(0, policy_bytes)?;
+    let mut why = Vec::new();
+    if test_collisions > 0 {
+        why.push(format!("{test_collisions} colliding step(s) on the test sequence"));
+    }
+    if validation.collisions > 0 {
+        let seeds: Vec<String> = VALIDATION_SEEDS.iter().map(u64::to_string).collect();
+        why.push(format!(
+            "{} colliding step(s) on the validation profiles (seeds {})",
+            validation.collisions,
+            seeds.join(", ")
+        ));
+    }
+    Ok((!why.is_empty()).then(|| format!("the float policy collides: {}", why.join(", "))))
 }
 
 /// [`evaluate_run`] for every directory, `workers` at a time (each run's evaluation is
@@ -38,12 +75,13 @@ pub struct FixedResult {
 pub fn evaluate_runs(
     dirs: &[PathBuf],
     profiles: &LevelProfiles,
+    deploy_colliding: bool,
     workers: usize,
     say: &(impl Fn(&str) + Sync),
 ) -> Result<(Vec<RunResult>, Vec<FixedResult>)> {
     let results = acc_host::parallel::map(dirs, workers, |dir| {
         say(&format!("evaluating {}", dir.display()));
-        evaluate_run(dir, profiles)
+        evaluate_run(dir, profiles, deploy_colliding)
     });
     let (mut runs, mut fixed) = (Vec::with_capacity(dirs.len()), Vec::with_capacity(dirs.len()));
     for result in results {
@@ -54,27 +92,21 @@ pub fn evaluate_runs(
     Ok((runs, fixed))
 }
 
-/// Evaluates one trained run: `eval/`, `policy.q8.accp`, `firmware/`, and the check.
-pub fn evaluate_run(dir: &Path, profiles: &LevelProfiles) -> Result<(RunResult, FixedResult)> {
+/// Evaluates one trained run: `eval/`, `eval-heldout/`, then the deployment: `policy.q8.accp`,
+/// `firmware/` and the check, unless the float policy collides on the test or the validation
+/// profiles and `deploy_colliding` is off (then neither file is left behind).
+pub fn evaluate_run(dir: &Path, profiles: &LevelProfiles, deploy_colliding: bool) -> Result<(RunResult, FixedResult)> {
     let run = RunDir::new(dir);
     let model = run.policy();
     let bytes = files::read(&model)?;
     let (policy, header) = HostPolicy::decode_with_header(&model, &bytes)?;
     let meta = header.metadata;
     let lead = profiles.test_sequence();
-    let fr = rollout::run(&lead, profiles.lengths(), |o| policy.act(o))?;
+    let fr = policy.rollout(&lead, profiles.lengths(), None)?;
     let title = format!("{} on profiles {}", model.display(), profiles.source);
     let float = eval_files::write_eval(&run.eval(), &title, &fr)?;
     figures::write_eval_figures(&run.eval(), &run.name(), &fr, Some(&run.training_log()))?;
     let held_out = evaluate_held_out(&run, &policy)?;
-    let (q8, _) = firmware_sim::quantize_policy(&policy, profiles, &meta)?;
-    let qpath = run.quantised_policy();
-    files::write_atomic(&qpath, &q8)?;
-    let q = QPolicy::decode(&qpath, &q8)?;
-    // The deployment: the integer loop behind the safety envelope, as the firmware runs it,
-    // checked against the float policy behind the same envelope.
-    let (check, _, fw) = check::check(&policy, &q, profiles, Some(Envelope::DEFAULT), Tolerances::default())?;
-    eval_files::write_eval(&run.firmware(), &format!("{} (integer loop)", qpath.display()), &fw.rollout)?;
     let result = RunResult {
         dir: dir.display().to_string(),
         schedule: meta.schedule.to_string(),
@@ -83,7 +115,20 @@ pub fn evaluate_run(dir: &Path, profiles: &LevelProfiles) -> Result<(RunResult, 
         held_out,
         profile_seed: meta.profile_seed,
     };
-    Ok((result, FixedResult { dir: dir.display().to_string(), check }))
+    if let Some(why) = collides(&bytes, fr.metrics.overall().finish().collisions)?.filter(|_| !deploy_colliding) {
+        files::remove_if_present(&run.quantised_policy())?;
+        files::remove_dir_if_present(&run.firmware())?;
+        return Ok((result, FixedResult { dir: dir.display().to_string(), deployment: Deployment::Refused(why) }));
+    }
+    let (q8, _) = firmware_sim::quantize_policy(&policy, profiles, &meta)?;
+    let qpath = run.quantised_policy();
+    files::write_atomic(&qpath, &q8)?;
+    let q = QPolicy::decode(&qpath, &q8)?;
+    // The deployment: the integer loop behind the safety envelope, as the firmware runs it,
+    // checked against the float policy behind the same envelope.
+    let (check, _, fw) = check::check(&policy, &q, profiles, Some(Envelope::DEFAULT), Tolerances::default())?;
+    eval_files::write_eval(&run.firmware(), &format!("{} (integer loop)", qpath.display()), &fw.rollout)?;
+    Ok((result, FixedResult { dir: dir.display().to_string(), deployment: Deployment::Checked(Box::new(check)) }))
 }
 
 /// The float policy on the test sequence of each held-out profile seed (SPEC §12), into
@@ -93,30 +138,35 @@ pub fn evaluate_held_out(run: &RunDir, policy: &HostPolicy) -> Result<Vec<EvalMe
         .iter()
         .map(|&seed| {
             let profiles = LevelProfiles::generate(seed);
-            let r = rollout::run(&profiles.test_sequence(), profiles.lengths(), |o| policy.act(o))?;
+            let r = policy.rollout(&profiles.test_sequence(), profiles.lengths(), None)?;
             let title = format!("{} on held-out profiles (seed {seed})", run.policy().display());
             Ok(eval_files::write_eval(&run.held_out(seed), &title, &r)?)
         })
         .collect()
 }
 
-/// Evaluates the classical controllers into `out/controllers/`.
+/// Evaluates the anchors (the classical controllers and the oracle) into `out/controllers/NAME/`:
+/// on the test sequence of `profiles` and on each held-out profile seed's.
 pub fn evaluate_controllers(out: &Path, profiles: &LevelProfiles) -> Result<Vec<RunResult>> {
-    let lead = profiles.test_sequence();
-    let (idm, cth) = (Idm::default(), Cth::default());
     let mut results = Vec::new();
-    for (name, r) in [
-        ("idm", rollout::run(&lead, profiles.lengths(), |o| idm.accel(o))?),
-        ("cth", rollout::run(&lead, profiles.lengths(), |o| cth.accel(o))?),
-    ] {
+    for anchor in Anchor::ALL {
+        let name = anchor.name();
         let dir = RunDir::new(out.join("controllers").join(name));
-        let metrics = eval_files::write_eval(&dir.eval(), &format!("{name} controller"), &r)?;
+        let metrics = eval_files::write_eval(&dir.eval(), anchor.title(), &anchor.rollout(profiles, None)?)?;
+        let held_out = HELD_OUT_SEEDS
+            .iter()
+            .map(|&seed| {
+                let r = anchor.rollout(&LevelProfiles::generate(seed), None)?;
+                let title = format!("{} on held-out profiles (seed {seed})", anchor.title());
+                Ok(eval_files::write_eval(&dir.held_out(seed), &title, &r)?)
+            })
+            .collect::<Result<Vec<_>>>()?;
         results.push(RunResult {
             dir: dir.path().display().to_string(),
             schedule: name.to_string(),
             seed: 0,
             metrics,
-            held_out: Vec::new(),
+            held_out,
             profile_seed: 0,
         });
     }

@@ -37,9 +37,15 @@ struct Cli {
     /// Training processes at once [default: the number of cores].
     #[arg(long)]
     jobs: Option<usize>,
-    /// The profile seed of every run and of the test.
-    #[arg(long, default_value_t = 0)]
-    profile_seed: u64,
+    /// The profile seed every run trains on, or `run`: each run on the profile seed equal to its
+    /// own seed. The test sequence is profile seed 0's either way (it is the training profile of
+    /// a run that trains on seed 0), or this seed's when one is given.
+    #[arg(long, default_value = "0", value_parser = plan::parse_profile_seed)]
+    profile_seed: plan::ProfileSeed,
+    /// Quantise and check a policy even when its float policy collides on the test or the
+    /// validation profiles (by default such a policy is reported and not deployed).
+    #[arg(long)]
+    deploy_colliding: bool,
     /// Extra arguments for every training run, as `acc-train train` takes them (after `--`), e.g.
     /// `-- --actor-hidden 64,64`; checked before anything trains (the actor must be a shape
     /// evaluation can load).
@@ -56,7 +62,7 @@ fn check_train_args(train_args: &[String]) -> Result<()> {
 }
 
 fn run(cli: Cli) -> Result<()> {
-    let Cli { out, seeds, shard, schedules, steps, jobs, profile_seed, train_args } = cli;
+    let Cli { out, seeds, shard, schedules, steps, jobs, profile_seed, deploy_colliding, train_args } = cli;
     for s in &schedules {
         s.parse::<acc_train::schedule::Schedule>()?;
     }
@@ -68,13 +74,13 @@ fn run(cli: Cli) -> Result<()> {
     let t0 = Instant::now();
     let say = |m: &str| eprintln!("[{:>6.0} s] {m}", t0.elapsed().as_secs_f64());
     files::create_dir(&plan.out)?;
-    let profiles = LevelProfiles::generate(profile_seed);
+    let profiles = LevelProfiles::generate(profile_seed.test());
     profiles.write_dir(&plan.out.join("profiles"))?;
     say(&format!("{} job(s) in this shard, {} at a time", plan.my_jobs().len(), jobs));
     plan::train_all(&plan, &mut { say })?;
     let mine = if shard.1 > 1 { plan.my_jobs() } else { plan.all_jobs() };
     let dirs: Vec<PathBuf> = mine.iter().map(|j| j.dir.clone()).collect();
-    let (runs, fixed) = evaluate::evaluate_runs(&dirs, &profiles, jobs, &say)?;
+    let (runs, fixed) = evaluate::evaluate_runs(&dirs, &profiles, deploy_colliding, jobs, &say)?;
     if shard.1 > 1 {
         say("shard done: run the same command without --shard to gather every run into REPORT.md");
     } else {

@@ -38,8 +38,8 @@ pub struct Plan {
     pub steps: u64,
     /// Parallel training processes.
     pub jobs: usize,
-    /// The profile seed shared by every run.
-    pub profile_seed: u64,
+    /// The profile seed the runs train on.
+    pub profile_seed: ProfileSeed,
     /// Extra `acc-train train` arguments (e.g. smaller networks for a smoke test).
     pub train_args: Vec<String>,
     /// The executable to spawn for each run (this binary, in its [`TRAIN_CHILD`] mode).
@@ -99,6 +99,41 @@ pub fn parse_seeds(s: &str) -> std::result::Result<Vec<u64>, String> {
     }
 }
 
+/// The profile seed the runs of a plan train on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ProfileSeed {
+    /// Every run on this one.
+    Shared(u64),
+    /// Each run on the profile seed equal to its own seed.
+    PerRun,
+}
+
+impl ProfileSeed {
+    /// The profile seed of the run of seed `seed`.
+    pub fn of(self, seed: u64) -> u64 {
+        match self {
+            ProfileSeed::Shared(p) => p,
+            ProfileSeed::PerRun => seed,
+        }
+    }
+
+    /// The profile seed of the test sequence: the shared one, or 0.
+    pub fn test(self) -> u64 {
+        match self {
+            ProfileSeed::Shared(p) => p,
+            ProfileSeed::PerRun => 0,
+        }
+    }
+}
+
+/// Parses a `--profile-seed`: a seed, or `run`.
+pub fn parse_profile_seed(s: &str) -> std::result::Result<ProfileSeed, String> {
+    if s == "run" {
+        return Ok(ProfileSeed::PerRun);
+    }
+    s.parse().map(ProfileSeed::Shared).map_err(|_| format!("profile seed `{s}`: expected a number or `run`"))
+}
+
 /// Parses `I/N` with `0 ≤ I < N`.
 pub fn parse_shard(s: &str) -> std::result::Result<(usize, usize), String> {
     let (i, n) = s.split_once('/').ok_or_else(|| format!("shard `{s}` is not I/N"))?;
@@ -129,7 +164,8 @@ fn spawn(plan: &Plan, job: &Job) -> Result<Child> {
         cmd.arg("--resume").arg(&job.dir);
     } else {
         cmd.args(["--schedule", &job.schedule, "--seed", &job.seed.to_string(), "--steps", &plan.steps.to_string()]);
-        cmd.args(["--profile-seed", &plan.profile_seed.to_string(), "--out"]).arg(&job.dir).args(&plan.train_args);
+        let profile_seed = plan.profile_seed.of(job.seed);
+        cmd.args(["--profile-seed", &profile_seed.to_string(), "--out"]).arg(&job.dir).args(&plan.train_args);
     }
     cmd.stdout(Stdio::null()).stderr(log);
     cmd.spawn().map_err(|error| Error::Spawn { exe: plan.exe.clone(), error })

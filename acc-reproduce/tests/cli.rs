@@ -56,6 +56,16 @@ fn reproduce_end_to_end_on_tiny_runs() {
     ] {
         assert!(report.contains(needle), "{needle} missing from REPORT.md");
     }
+    // 200 steps leave every policy colliding: none is deployed, and the report says why.
+    assert!(report.contains("not quantised: the float policy collides:"), "{report}");
+    assert!(!out.join("anti-s0/policy.q8.accp").exists() && !out.join("anti-s0/firmware").exists());
+    for needle in ["## Anchors", "oracle: CTH on the noise-free lead speed", "CTH on a filtered lead speed"] {
+        assert!(report.contains(needle), "{needle} missing from REPORT.md");
+    }
+    // Forced, they are quantised and checked.
+    let forced = [&args[..4], &["--deploy-colliding"], &args[4..]].concat();
+    let o = run(ACC_REPRODUCE, &forced);
+    assert!(o.status.success(), "{}", text(&o));
     for f in [
         "curriculum-s1/eval/metrics.json",
         "anti-s0/policy.q8.accp",
@@ -70,6 +80,7 @@ fn reproduce_end_to_end_on_tiny_runs() {
         "seeds_strip.svg",
         "profiles/profile_easy.csv",
         "controllers/cth/eval/metrics.json",
+        "controllers/oracle/eval-heldout/seed-1003/metrics.json",
     ] {
         assert!(out.join(f).exists(), "{f} missing");
     }
@@ -87,7 +98,7 @@ fn reproduce_rejects_bad_training_arguments_before_training() {
     };
     assert_bad(
         &reproduce(&["--actor-hidden", "100,100"]),
-        "actor 3→100→100→1 cannot be evaluated or deployed (supported: 3→256→256→1",
+        "actor 3→100→100→1 cannot be evaluated or deployed (supported: 3…11→256→256→1",
     );
     assert_bad(&reproduce(&["--tau", "7"]), "tau");
     assert_bad(&reproduce(&["--actor-hiden", "64,64"]), "--actor-hiden");

@@ -8,7 +8,7 @@
 //!
 //! [`Adam`]: crate::adam::Adam
 
-use acc_core::{dynamics::Observation, random::Gaussian};
+use acc_core::random::Gaussian;
 use burn::tensor::Device;
 use rand_chacha::ChaCha8Rng;
 
@@ -65,7 +65,7 @@ pub trait Gradients: std::fmt::Debug {
     fn ent_coef(&self, log_ent_coef: f32) -> f32;
 
     /// Samples an exploration action in `[-1, 1]` for one observation, with noise `eps ~ N(0, 1)`.
-    fn act(&mut self, s: &SacState, obs: Observation, eps: f32) -> f32;
+    fn act(&mut self, s: &SacState, obs: &[f32], eps: f32) -> f32;
 
     /// The soft TD target `y = r + γ (1 - terminated) (min Q'(s', a') - α log π(a'|s'))` under no
     /// grad (truncation is not termination: the target bootstraps through it), then the critic
@@ -111,7 +111,7 @@ impl Agent {
     }
 
     /// Samples an exploration action in `[-1, 1]` for one observation, with noise `eps ~ N(0, 1)`.
-    pub fn act(&mut self, obs: Observation, eps: f32) -> f32 {
+    pub fn act(&mut self, obs: &[f32], eps: f32) -> f32 {
         self.engine.act(&self.state, obs, eps)
     }
 

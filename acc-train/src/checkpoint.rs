@@ -6,10 +6,12 @@
 //! state is needed. Nothing in it belongs to an engine: a checkpoint of either resumes in the
 //! other.
 //!
-//! File: `checkpoints/ckpt-<step>.bin` = `"ACCK"`, a u32 version ([`VERSION`]), postcard,
-//! CRC-32. Written to a temporary file, fsynced and renamed; the two newest are kept. On resume a
-//! damaged newest checkpoint is reported and the previous one is used. Version 1 (burn's
-//! optimiser records in place of the flat Adam states) is refused with a message naming it.
+//! File: `checkpoints/ckpt-<step>.bin` = `"ACCK"`, a u32 version ([`VERSION`]), postcard of the
+//! [`Checkpoint`], then postcard of its [`Validation`], CRC-32. Written to a temporary file,
+//! fsynced and renamed; the two newest are kept. On resume a damaged newest checkpoint is
+//! reported and the previous one is used. Version 2 (before validation) is the same without the
+//! validation and resumes with an empty one; version 1 (burn's optimiser records in place of the
+//! flat Adam states) is refused with a message naming it.
 
 use std::path::{Path, PathBuf};
 
@@ -18,11 +20,13 @@ use serde::{Deserialize, Serialize};
 
 use acc_host::{run_dir::RunDir, training_log::LogRow};
 
-use crate::{Error, Result, replay::ReplayBuffer, state::SacState};
+use crate::{Error, Result, replay::ReplayBuffer, state::SacState, validation::Validation};
 
 const MAGIC: &[u8; 4] = b"ACCK";
 /// The format version this build writes and reads.
-pub const VERSION: u32 = 2;
+pub const VERSION: u32 = 3;
+/// The version before validation, which this build also reads.
+const VERSION_NO_VALIDATION: u32 = 2;
 const CRC: crc::Crc<u32> = crc::Crc::<u32>::new(&crc::CRC_32_ISO_HDLC);
 /// How many checkpoints are kept.
 pub const KEEP: usize = 2;
@@ -51,6 +55,9 @@ pub struct Checkpoint {
     pub buffer: ReplayBuffer,
     /// The training log so far.
     pub log: Vec<LogRow>,
+    /// The validations so far and the best snapshot (written after the rest: see the module docs).
+    #[serde(skip)]
+    pub validation: Validation,
 }
 
 fn file_name(step: u64) -> String {
@@ -66,11 +73,14 @@ pub fn dir(run: &Path) -> PathBuf {
 pub fn save(run: &Path, ck: &Checkpoint) -> Result<PathBuf> {
     let d = dir(run);
     acc_host::files::create_dir(&d)?;
-    let body = postcard::to_stdvec(ck).map_err(|e| Error::CheckpointEncoding(e.to_string()))?;
-    let mut bytes = Vec::with_capacity(body.len() + 12);
+    let encode = |e: postcard::Error| Error::CheckpointEncoding(e.to_string());
+    let body = postcard::to_stdvec(ck).map_err(encode)?;
+    let validation = postcard::to_stdvec(&ck.validation).map_err(encode)?;
+    let mut bytes = Vec::with_capacity(body.len() + validation.len() + 12);
     bytes.extend_from_slice(MAGIC);
     bytes.extend_from_slice(&VERSION.to_le_bytes());
     bytes.extend_from_slice(&body);
+    bytes.extend_from_slice(&validation);
     let crc = CRC.checksum(&bytes);
     bytes.extend_from_slice(&crc.to_le_bytes());
     let path = d.join(file_name(ck.step));
@@ -116,14 +126,26 @@ pub fn load(path: &Path) -> Result<Checkpoint> {
         return Err(bad("not a checkpoint (too short or wrong magic)"));
     }
     let version = u32::from_le_bytes([bytes[4], bytes[5], bytes[6], bytes[7]]);
-    if version != VERSION {
+    if version != VERSION && version != VERSION_NO_VALIDATION {
         return Err(Error::CheckpointVersion { path: path.into(), version, expected: VERSION });
     }
     let (body, crc) = bytes.split_at(bytes.len() - 4);
     if CRC.checksum(body).to_le_bytes() != crc {
         return Err(bad("CRC mismatch (a partial or corrupted write)"));
     }
-    postcard::from_bytes(&body[8..]).map_err(|e| bad(&format!("does not decode: {e}")))
+    let undecodable = |e: postcard::Error| bad(&format!("does not decode: {e}"));
+    let (mut ck, rest): (Checkpoint, _) = postcard::take_from_bytes(&body[8..]).map_err(undecodable)?;
+    let rest = if version == VERSION {
+        let (validation, rest) = postcard::take_from_bytes(rest).map_err(undecodable)?;
+        ck.validation = validation;
+        rest
+    } else {
+        rest
+    };
+    if !rest.is_empty() {
+        return Err(bad("trailing bytes after the checkpoint"));
+    }
+    Ok(ck)
 }
 
 /// The newest checkpoint that verifies; damaged newer ones are reported through `warn`. A
@@ -161,9 +183,12 @@ mod tests {
         let path = dir(run.path()).join(file_name(1000));
         std::fs::write(&path, file_of_version(1)).unwrap();
         let e = load_latest(run.path(), |w| panic!("warned instead of refusing: {w}")).unwrap_err().to_string();
-        assert!(e.contains("format version 1") && e.contains("reads version 2") && e.contains("--force"), "{e}");
+        assert!(
+            e.contains("format version 1") && e.contains("reads version 3 (and 2)") && e.contains("--force"),
+            "{e}"
+        );
         std::fs::write(&path, file_of_version(7)).unwrap();
         let e = load(&path).unwrap_err().to_string();
-        assert!(e.contains("format version 7; this build reads version 2") && !e.contains("--force"), "{e}");
+        assert!(e.contains("format version 7; this build reads version 3 (and 2)") && !e.contains("--force"), "{e}");
     }
 }

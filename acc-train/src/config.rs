@@ -36,7 +36,53 @@ macro_rules! plain_setting_values {
     )*};
 }
 
-plain_setting_values!(u64, usize, f32, f64, String);
+plain_setting_values!(u64, usize, f32, f64, bool, String);
+
+/// An enum setting whose variants are named by text: each name written once, beside its variant;
+/// it derives `name`, `ALL`, `Display` and a `FromStr` whose error names the setting and lists
+/// the names.
+macro_rules! named_setting {
+    (
+        $(#[doc = $doc:literal])+
+        pub enum $name:ident = $setting:literal {
+            $($(#[doc = $vdoc:literal])+ $variant:ident => $text:literal,)+
+        }
+    ) => {
+        $(#[doc = $doc])+
+        #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+        pub enum $name {
+            $($(#[doc = $vdoc])+ $variant,)+
+        }
+
+        impl $name {
+            /// Every variant, in declaration order.
+            pub const ALL: &[$name] = &[$($name::$variant),+];
+
+            /// The variant's name in configs and on the command line.
+            pub const fn name(self) -> &'static str {
+                match self {
+                    $($name::$variant => $text,)+
+                }
+            }
+        }
+
+        impl std::fmt::Display for $name {
+            fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                f.write_str(self.name())
+            }
+        }
+
+        impl std::str::FromStr for $name {
+            type Err = Error;
+            fn from_str(s: &str) -> Result<Self> {
+                $name::ALL.iter().copied().find(|v| v.name() == s).ok_or_else(|| {
+                    let names: Vec<String> = $name::ALL.iter().map(|v| format!("`{v}`")).collect();
+                    Error::BadConfig(format!("{} `{s}`: expected one of {}", $setting, names.join(", ")))
+                })
+            }
+        }
+    };
+}
 
 impl SettingValue for Option<String> {
     fn parse_setting(text: &str) -> std::result::Result<Self, String> {
@@ -165,6 +211,49 @@ settings! {
         pub log_std_max: f32 = 2.0,
         /// Scale of the environment action `action_scale · tanh(u)`, m/s².
         pub action_scale: f32 = 2.0,
+        /// What the actor and the critics see: `paper` (`[v, v_lead, d]`), `prev` (and the
+        /// previous command), `leadK` (the last K lead speeds, K ≤ 8) or `leadK+prev`.
+        #[serde(default = "paper", skip_serializing_if = "is_paper")]
+        pub observation: String = paper(),
+        /// Whether the networks see their inputs scaled to about unit range while training
+        /// (speeds `(x − 10)/3`, gap `(d − 17.5)/10`, command `a/2`); the export folds the scaling
+        /// into the first layer, so the model file takes raw readings either way.
+        #[serde(default, skip_serializing_if = "is_false")]
+        pub normalise_inputs: bool = false,
+    }
+}
+
+fn paper() -> String {
+    acc_core::observation::Layout::PAPER.to_string()
+}
+
+fn is_paper(name: &str) -> bool {
+    name == paper()
+}
+
+fn is_false(b: &bool) -> bool {
+    !*b
+}
+
+fn is_zero(n: &u64) -> bool {
+    *n == 0
+}
+
+fn final_select() -> String {
+    Select::Final.to_string()
+}
+
+fn is_final(s: &str) -> bool {
+    s == final_select()
+}
+
+named_setting! {
+    /// Which snapshot a run deploys as policy.accp (the `select` setting).
+    pub enum Select = "select" {
+        /// The last snapshot.
+        Final => "final",
+        /// The best validated snapshot.
+        Best => "best",
     }
 }
 
@@ -196,6 +285,16 @@ settings! {
         #[flag = "profiles"]
         #[serde(default, skip_serializing_if = "Option::is_none")]
         pub profiles_dir: Option<String> = None,
+        /// Environment steps between validations of the deterministic policy on the validation
+        /// profiles (seeds 2001–2003; taken at the next episode boundary, and at the end); 0:
+        /// never. A run that validates writes policy-final.accp, policy-best.accp and
+        /// validation.csv.
+        #[serde(default, skip_serializing_if = "is_zero")]
+        pub validate_every: u64 = 0,
+        /// Which snapshot policy.accp holds: `final` (the last) or `best` (the best validated:
+        /// no collision, then the highest reward; needs validate_every > 0).
+        #[serde(default = "final_select", skip_serializing_if = "is_final")]
+        pub select: String = final_select(),
         #[nested]
         /// The SAC hyperparameters.
         pub sac: SacConfig,
@@ -209,10 +308,12 @@ impl SacConfig {
         if [self.actor_hidden1, self.actor_hidden2, self.critic_hidden1, self.critic_hidden2].contains(&0) {
             return bad("hidden layer widths must be at least 1");
         }
-        if !acc_core::shapes::is_supported(self.actor_hidden1, self.actor_hidden2) {
+        let layout = acc_core::observation::Layout::from_name(&self.observation)
+            .map_err(|e| Error::BadConfig(format!("observation `{}`: {e}", self.observation)))?;
+        if !acc_core::shapes::is_supported(layout.width(), self.actor_hidden1, self.actor_hidden2) {
             return Err(Error::BadConfig(format!(
                 "an actor {}→{}→{}→{} cannot be evaluated or deployed (supported: {})",
-                acc_core::OBS_DIM,
+                layout.width(),
                 self.actor_hidden1,
                 self.actor_hidden2,
                 acc_core::ACT_DIM,
@@ -242,43 +343,33 @@ impl SacConfig {
         Ok(())
     }
 
+    /// The observation layout (the paper's if the name does not parse: [`SacConfig::validate`]
+    /// refuses such a configuration first).
+    pub fn layout(&self) -> acc_core::observation::Layout {
+        acc_core::observation::Layout::from_name(&self.observation).unwrap_or_default()
+    }
+
+    /// The networks' input width: the observation layout's.
+    pub fn obs_dim(&self) -> usize {
+        self.layout().width()
+    }
+
     /// The same settings with every hidden layer of the actor and the critics `width` wide.
     pub fn with_hidden(self, width: usize) -> Self {
         SacConfig { actor_hidden1: width, actor_hidden2: width, critic_hidden1: width, critic_hidden2: width, ..self }
     }
 }
 
-/// The engine of the gradient step (the `engine` setting).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Engine {
-    /// burn's autodiff update ([`crate::sac`]): the reference.
-    Burn,
-    /// The hand-written update on preallocated buffers (`crate::fused`), checked against burn.
-    Fused,
-    /// The fused update with plain-loop matrix products in a fixed order: the same bits on
-    /// every IEEE-754 machine (the others depend on the CPU's kernels and caches), slower.
-    Portable,
-}
-
-impl std::fmt::Display for Engine {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(match self {
-            Engine::Burn => "burn",
-            Engine::Fused => "fused",
-            Engine::Portable => "portable",
-        })
-    }
-}
-
-impl std::str::FromStr for Engine {
-    type Err = Error;
-    fn from_str(s: &str) -> Result<Self> {
-        match s {
-            "burn" => Ok(Engine::Burn),
-            "fused" => Ok(Engine::Fused),
-            "portable" => Ok(Engine::Portable),
-            other => Err(Error::BadConfig(format!("engine `{other}`: expected `fused`, `portable` or `burn`"))),
-        }
+named_setting! {
+    /// The engine of the gradient step (the `engine` setting).
+    pub enum Engine = "engine" {
+        /// burn's autodiff update ([`crate::sac`]): the reference.
+        Burn => "burn",
+        /// The hand-written update on preallocated buffers (`crate::fused`), checked against burn.
+        Fused => "fused",
+        /// The fused update with plain-loop matrix products in a fixed order: the same bits on
+        /// every IEEE-754 machine (the others depend on the CPU's kernels and caches), slower.
+        Portable => "portable",
     }
 }
 
@@ -333,10 +424,20 @@ impl TrainConfig {
         self.schedule.parse()
     }
 
+    /// The select setting, parsed.
+    pub fn select(&self) -> Result<Select> {
+        self.select.parse()
+    }
+
     /// Checks every setting.
     pub fn validate(&self) -> Result<()> {
         self.schedule()?;
         self.engine()?;
+        if self.select()? == Select::Best && self.validate_every == 0 {
+            return Err(Error::BadConfig(
+                "select = best needs validate_every > 0 (the snapshots to choose from)".into(),
+            ));
+        }
         let teacher_ok =
             self.teacher_alpha > 0.0 && self.teacher_alpha <= 1.0 && (0.0..=1.0).contains(&self.teacher_epsilon);
         if !teacher_ok {
@@ -395,10 +496,41 @@ mod tests {
     }
 
     #[test]
+    fn the_settings_added_after_the_paper_leave_its_configuration_text_as_it_was() {
+        // A paper-preset config.toml (embedded in every policy file) has none of the later keys,
+        // so its policy bytes are those of the builds before them.
+        let text = TrainConfig::default().to_toml();
+        for key in ["observation", "normalise_inputs", "validate_every", "select"] {
+            assert!(!text.contains(key), "{key} in\n{text}");
+        }
+        let mut rich = TrainConfig { validate_every: 5_000, select: "best".into(), ..TrainConfig::default() };
+        rich.sac.observation = "lead4+prev".into();
+        rich.sac.normalise_inputs = true;
+        rich.sac = rich.sac.with_hidden(64);
+        rich.validate().unwrap();
+        assert_eq!(TrainConfig::from_toml(&rich.to_toml()).unwrap(), rich);
+        assert_eq!(rich.sac.obs_dim(), 7);
+        let bad = |c: TrainConfig| c.validate().unwrap_err().to_string();
+        assert!(
+            bad(TrainConfig { validate_every: 0, ..rich.clone() }).contains("select = best needs validate_every > 0")
+        );
+        assert!(
+            bad(TrainConfig { select: "last".into(), ..rich.clone() })
+                .contains("select `last`: expected one of `final`, `best`")
+        );
+        let mut c = rich.clone();
+        c.sac.observation = "lead9".into();
+        assert!(bad(c).contains("observation `lead9`: bad observation layout"));
+        let mut c = rich;
+        c.sac = c.sac.with_hidden(128);
+        assert!(bad(c).contains("an actor 7→128→128→1 cannot be evaluated or deployed"));
+    }
+
+    #[test]
     fn every_setting_has_a_flag_with_its_doc_and_default() {
         let cmd = TrainConfig::flags(clap::Command::new("t").allow_negative_numbers(true));
         let keys = TrainConfig::keys();
-        assert_eq!(keys.len(), 9 + 17);
+        assert_eq!(keys.len(), 11 + 19);
         let m = cmd
             .clone()
             .try_get_matches_from(["t", "--tau", "0.01", "--seed", "7", "--target-entropy", "-2", "--profiles", "p"])

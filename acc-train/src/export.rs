@@ -6,12 +6,15 @@ use std::path::Path;
 
 use acc_core::{
     model::Metadata,
+    observation::Layout,
     policy::{Activation, LayerWeights, Weights},
 };
 
 use crate::{
     Error, Result,
+    config::SacConfig,
     layout::{ActorLayout, Dense},
+    state::Layouts,
 };
 
 /// One layer as acc-core's `weight[out][in]`: the flat vector stores `weight[in][out]`, so
@@ -23,7 +26,8 @@ fn layer(params: &[f32], l: &Dense, activation: Activation) -> LayerWeights {
 }
 
 /// The deterministic path of the actor `params` laid out as `layout` (`l1`, `l2`, the mean
-/// head; the log-std head is dropped), with output `action_scale · tanh(mean)`.
+/// head; the log-std head is dropped), with output `action_scale · tanh(mean)`, for inputs in
+/// the networks' own units.
 pub fn actor_weights(params: &[f32], layout: &ActorLayout, action_scale: f32) -> Weights {
     Weights {
         layers: vec![
@@ -32,6 +36,52 @@ pub fn actor_weights(params: &[f32], layout: &ActorLayout, action_scale: f32) ->
             layer(params, &layout.mean, Activation::Tanh),
         ],
         action_scale,
+        observation: Layout::PAPER,
+    }
+}
+
+/// The deployed actor of a run configured by `c`: [`actor_weights`] with the run's observation
+/// layout, and, when the networks trained on scaled inputs, the scaling folded into the first
+/// layer (`W' = W / s`, `b' = b − W (m / s)` per input), so that the file takes raw readings.
+pub fn deployed_weights(params: &[f32], c: &SacConfig) -> Weights {
+    let mut w = actor_weights(params, &Layouts::of(c).actor, c.action_scale);
+    w.observation = c.layout();
+    if c.normalise_inputs {
+        let scaling = InputScaling::of(w.observation);
+        let l1 = &mut w.layers[0];
+        for (row, b) in l1.weight.iter_mut().zip(&mut l1.bias) {
+            for (wi, &(m, s)) in row.iter_mut().zip(&scaling.0) {
+                *b -= *wi * (m / s);
+                *wi /= s;
+            }
+        }
+    }
+    w
+}
+
+/// The affine scaling `(x − m) / s` of each input of a layout that `normalise_inputs` trains on:
+/// speeds `(x − 10) / 3` (the profiles' mean and difficult amplitude), the gap `(d − 17.5) / 10`
+/// (the reset gap; the safe zone is 25 m wide), the command `a / 2` (the action bound).
+#[derive(Debug, Clone, PartialEq)]
+pub struct InputScaling(pub Vec<(f32, f32)>);
+
+impl InputScaling {
+    /// The scaling of every input of `layout`, in its order.
+    pub fn of(layout: Layout) -> Self {
+        let speed = (10.0, 3.0);
+        let mut v = vec![speed, speed, (acc_core::dynamics::INITIAL_GAP, 10.0)];
+        v.extend(std::iter::repeat_n(speed, layout.lead_history() - 1));
+        if layout.previous_command() {
+            v.push((0.0, acc_core::dynamics::A_MAX));
+        }
+        InputScaling(v)
+    }
+
+    /// Scales `x` in place.
+    pub fn apply(&self, x: &mut [f32]) {
+        for (v, &(m, s)) in x.iter_mut().zip(&self.0) {
+            *v = (*v - m) / s;
+        }
     }
 }
 
@@ -45,13 +95,18 @@ pub fn import_json(path: &Path, meta: &Metadata<'_>) -> Result<Vec<u8>> {
     Ok(weights.to_model_bytes(meta)?)
 }
 
-/// Checks that weights are a three-layer relu, relu, tanh MLP on 3 observations with 1 action.
+/// Checks that weights are a three-layer relu, relu, tanh MLP on the inputs of their observation
+/// layout (3 for the paper's) with 1 action.
 pub fn check_weights(w: &Weights) -> std::result::Result<(), String> {
     let shape = w
         .shape()
         .ok_or("expected three layers whose rows have equal lengths, biases one per output, and widths that chain")?;
-    if shape.input != 3 || shape.output != 1 {
-        return Err(format!("shape {shape}: the actor takes 3 observations and gives 1 action"));
+    let width = w.observation.width();
+    if shape.input as usize != width || shape.output != 1 {
+        return Err(format!(
+            "shape {shape}: the actor of observation layout {} takes {width} inputs and gives 1 action",
+            w.observation
+        ));
     }
     let acts: Vec<_> = w.layers.iter().map(|l| l.activation).collect();
     if acts != [Activation::Relu, Activation::Relu, Activation::Tanh] {

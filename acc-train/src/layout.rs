@@ -95,11 +95,11 @@ pub struct CriticLayout {
 }
 
 impl ActorLayout {
-    /// The layout and its vector's bookkeeping for hidden widths `h1`, `h2`.
-    pub fn new(h1: usize, h2: usize) -> (Self, NetLayout) {
+    /// The layout and its vector's bookkeeping for `obs` inputs and hidden widths `h1`, `h2`.
+    pub fn new(obs: usize, h1: usize, h2: usize) -> (Self, NetLayout) {
         let mut n = NetLayout::default();
         let l = ActorLayout {
-            l1: n.dense(acc_core::OBS_DIM, h1),
+            l1: n.dense(obs, h1),
             l2: n.dense(h1, h2),
             mean: n.dense(h2, acc_core::ACT_DIM),
             log_std: n.dense(h2, acc_core::ACT_DIM),
@@ -109,11 +109,12 @@ impl ActorLayout {
 }
 
 impl CriticLayout {
-    /// Both critics of the twin (`q1` then `q2`, one vector) for hidden widths `h1`, `h2`.
-    pub fn twin(h1: usize, h2: usize) -> ([Self; 2], NetLayout) {
+    /// Both critics of the twin (`q1` then `q2`, one vector) for `obs` inputs and hidden widths
+    /// `h1`, `h2`.
+    pub fn twin(obs: usize, h1: usize, h2: usize) -> ([Self; 2], NetLayout) {
         let mut n = NetLayout::default();
         let one = |n: &mut NetLayout| CriticLayout {
-            l1: n.dense(acc_core::OBS_DIM + acc_core::ACT_DIM, h1),
+            l1: n.dense(obs + acc_core::ACT_DIM, h1),
             l2: n.dense(h1, h2),
             out: n.dense(h2, 1),
         };

@@ -36,6 +36,8 @@ pub mod sac;
 pub mod state;
 #[cfg(feature = "engine")]
 pub mod train;
+#[cfg(feature = "engine")]
+pub mod validation;
 
 use std::path::PathBuf;
 
@@ -77,7 +79,7 @@ pub enum Error {
     /// A checkpoint of a format version this build does not read (version 1 held burn's
     /// optimiser records): the file and its version.
     #[error(
-        "checkpoint {path} has format version {version}; this build reads version {expected}{}",
+        "checkpoint {path} has format version {version}; this build reads version {expected} (and 2){}",
         if *version == 1 { " (version 1 held burn's optimiser records): start the run over with --force" } else { "" }
     )]
     CheckpointVersion {

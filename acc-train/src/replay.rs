@@ -1,19 +1,19 @@
 //! The replay buffer: flat, preallocated arrays, sampled uniformly with the run's generator.
 
-use acc_core::{dynamics::Observation, random};
+use acc_core::random;
 use rand_core::Rng;
 use serde::{Deserialize, Serialize};
 
 /// A minibatch, row-major.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Batch {
-    /// `[n, 3]` observations.
+    /// `[n, w]` observations (`w` the observation layout's width).
     pub obs: Vec<f32>,
     /// `[n, 1]` actions in `[-1, 1]`.
     pub actions: Vec<f32>,
     /// `[n, 1]` rewards.
     pub rewards: Vec<f32>,
-    /// `[n, 3]` next observations.
+    /// `[n, w]` next observations.
     pub next_obs: Vec<f32>,
     /// `[n, 1]`: 1 where the transition ended in a terminal state (never, in this task).
     pub terminated: Vec<f32>,
@@ -46,19 +46,25 @@ pub struct ReplayBuffer {
 }
 
 impl ReplayBuffer {
-    /// An empty buffer with room for `capacity` transitions, allocated up front.
-    pub fn new(capacity: usize) -> Self {
+    /// An empty buffer with room for `capacity` transitions of observations `width` wide,
+    /// allocated up front.
+    pub fn new(capacity: usize, width: usize) -> Self {
         ReplayBuffer {
             capacity,
             len: 0,
             next: 0,
-            obs: vec![0.0; 3 * capacity],
+            obs: vec![0.0; width * capacity],
             actions: vec![0.0; capacity],
             rewards: vec![0.0; capacity],
-            next_obs: vec![0.0; 3 * capacity],
+            next_obs: vec![0.0; width * capacity],
             terminated: vec![0; capacity],
             truncated: vec![0; capacity],
         }
+    }
+
+    /// The width of an observation.
+    pub fn width(&self) -> usize {
+        self.obs.len() / self.capacity.max(1)
     }
 
     /// The capacity in transitions.
@@ -78,20 +84,15 @@ impl ReplayBuffer {
 
     /// Stores one transition, overwriting the oldest when full. `terminated` and `truncated`
     /// are kept apart: only `terminated` stops bootstrapping.
-    pub fn push(
-        &mut self,
-        obs: Observation,
-        action: f32,
-        reward: f32,
-        next_obs: Observation,
-        terminated: bool,
-        truncated: bool,
-    ) {
-        let i = self.next;
-        self.obs[3 * i..3 * i + 3].copy_from_slice(&obs);
+    ///
+    /// # Panics
+    /// If an observation is not [`ReplayBuffer::width`] wide.
+    pub fn push(&mut self, obs: &[f32], action: f32, reward: f32, next_obs: &[f32], terminated: bool, truncated: bool) {
+        let (i, w) = (self.next, self.width());
+        self.obs[w * i..w * i + w].copy_from_slice(obs);
         self.actions[i] = action;
         self.rewards[i] = reward;
-        self.next_obs[3 * i..3 * i + 3].copy_from_slice(&next_obs);
+        self.next_obs[w * i..w * i + w].copy_from_slice(next_obs);
         self.terminated[i] = u8::from(terminated);
         self.truncated[i] = u8::from(truncated);
         self.next = (i + 1) % self.capacity;
@@ -107,12 +108,13 @@ impl ReplayBuffer {
         for v in [&mut batch.obs, &mut batch.actions, &mut batch.rewards, &mut batch.next_obs, &mut batch.terminated] {
             v.clear();
         }
+        let w = self.width();
         for _ in 0..n {
             let i = random::index(rng, self.len);
-            batch.obs.extend_from_slice(&self.obs[3 * i..3 * i + 3]);
+            batch.obs.extend_from_slice(&self.obs[w * i..w * i + w]);
             batch.actions.push(self.actions[i]);
             batch.rewards.push(self.rewards[i]);
-            batch.next_obs.extend_from_slice(&self.next_obs[3 * i..3 * i + 3]);
+            batch.next_obs.extend_from_slice(&self.next_obs[w * i..w * i + w]);
             batch.terminated.push(f32::from(self.terminated[i]));
         }
     }
@@ -124,10 +126,10 @@ mod tests {
 
     #[test]
     fn ring_and_sampling() {
-        let mut b = ReplayBuffer::new(3);
+        let mut b = ReplayBuffer::new(3, 3);
         for k in 0..5 {
             let x = k as f32;
-            b.push([x; 3], x, -x, [x + 1.0; 3], false, k == 4);
+            b.push(&[x; 3], x, -x, &[x + 1.0; 3], false, k == 4);
         }
         assert_eq!(b.len(), 3);
         let mut rng = random::stream(0, 0);

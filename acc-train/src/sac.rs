@@ -11,7 +11,7 @@
 //! update) comes from the run's ChaCha streams on the host, so a run is reproducible bit for bit
 //! on one machine and burn's own RNG is never used.
 
-use acc_core::{dynamics::Observation, random::Gaussian};
+use acc_core::random::Gaussian;
 use burn::{
     module::{Module, Param, ParamId},
     nn::Linear,
@@ -211,11 +211,11 @@ impl Gradients for BurnSac {
         scalar(Tensor::<1>::from_data(TensorData::new(vec![log_ent_coef], [1]), &inner).exp())
     }
 
-    fn act(&mut self, s: &SacState, obs: Observation, eps: f32) -> f32 {
+    fn act(&mut self, s: &SacState, obs: &[f32], eps: f32) -> f32 {
         let inner = self.device.clone().inner();
         let actor = Actor::from_flat(&s.actor, &self.layouts, &inner, false);
         let (mean, log_std) =
-            actor.forward(host_tensor(&obs, 1, 3, &inner), self.config.log_std_min, self.config.log_std_max);
+            actor.forward(host_tensor(obs, 1, obs.len(), &inner), self.config.log_std_min, self.config.log_std_max);
         let (a, _) = squashed_sample(mean, log_std, host_tensor(&[eps], 1, 1, &inner));
         a.into_scalar::<f32>()
     }
@@ -229,7 +229,7 @@ impl Gradients for BurnSac {
         let target_q = {
             let actor = Actor::from_flat(&s.actor, l, &inner, false);
             let critic_target = TwinCritic::from_flat(&s.critic_target, l, &inner, false);
-            let next_obs = host_tensor(&batch.next_obs, n, 3, &inner);
+            let next_obs = host_tensor(&batch.next_obs, n, self.layouts.actor.l1.d_in, &inner);
             let (mean, log_std) = actor.forward(next_obs.clone(), c.log_std_min, c.log_std_max);
             let (next_a, next_log_pi) = squashed_sample(mean, log_std, noise(rng, n, &inner));
             let min_q_next = critic_target.min_q(next_obs, next_a);
@@ -240,7 +240,10 @@ impl Gradients for BurnSac {
 
         // The critic loss and its gradient.
         let critic = TwinCritic::from_flat(&s.critic, l, dev, true);
-        let (q1, q2) = critic.forward(host_tensor(&batch.obs, n, 3, dev), host_tensor(&batch.actions, n, 1, dev));
+        let (q1, q2) = critic.forward(
+            host_tensor(&batch.obs, n, self.layouts.actor.l1.d_in, dev),
+            host_tensor(&batch.actions, n, 1, dev),
+        );
         let loss = critic_loss(q1, q2, target_q);
         let grads = GradientsParams::from_grads(loss.backward(), &critic);
         gradients_into(&grads, &critic.layers(l), grad);
@@ -250,7 +253,7 @@ impl Gradients for BurnSac {
     fn actor_loss(&mut self, on: Minibatch<'_>, rng: &mut Gaussian<ChaCha8Rng>, grad: &mut [f32]) -> ActorLoss {
         let Minibatch { state: s, batch, ent_coef } = on;
         let (c, l, dev, n) = (&self.config, &self.layouts, &self.device, batch.len());
-        let obs = host_tensor(&batch.obs, n, 3, dev);
+        let obs = host_tensor(&batch.obs, n, self.layouts.actor.l1.d_in, dev);
 
         // The actor loss through critics whose weights are not tracked: the gradient reaches ã.
         let actor = Actor::from_flat(&s.actor, l, dev, true);

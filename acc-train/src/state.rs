@@ -31,8 +31,8 @@ pub struct Layouts {
 impl Layouts {
     /// The layouts of the networks `c` describes.
     pub fn of(c: &SacConfig) -> Self {
-        let (actor, actor_net) = ActorLayout::new(c.actor_hidden1, c.actor_hidden2);
-        let (critic, critic_net) = CriticLayout::twin(c.critic_hidden1, c.critic_hidden2);
+        let (actor, actor_net) = ActorLayout::new(c.obs_dim(), c.actor_hidden1, c.actor_hidden2);
+        let (critic, critic_net) = CriticLayout::twin(c.obs_dim(), c.critic_hidden1, c.critic_hidden2);
         Layouts { actor, actor_net, critic, critic_net }
     }
 }

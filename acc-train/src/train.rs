@@ -1,11 +1,13 @@
 //! The training loop: episodes drawn by the schedule, one SAC gradient step per environment
-//! step, a log row per episode, checkpoints at episode boundaries, and the exported actor.
+//! step, a log row per episode, validations and checkpoints at episode boundaries, and the
+//! exported actor.
 
 use std::path::{Path, PathBuf};
 
 use acc_core::{
     dynamics::Env,
     model::Metadata,
+    observation::{Input, Window},
     profile::{self, Level},
     random::{self, Gaussian},
 };
@@ -23,12 +25,13 @@ use crate::{
     Error, Result,
     agent::{Agent, UpdateStats},
     checkpoint::{self, Checkpoint},
-    config::TrainConfig,
-    export,
+    config::{Select, TrainConfig},
+    export::{self, InputScaling},
     replay::{Batch, ReplayBuffer},
     schedule::Schedule,
-    state::{Layouts, SacState},
+    state::SacState,
     teacher::Teacher,
+    validation::{Validation, ValidationProfiles},
 };
 
 /// How an existing run directory is treated.
@@ -83,7 +86,9 @@ pub fn prepare(dir: &Path, cfg: &TrainConfig, mode: Mode) -> Result<TrainConfig>
                 if mode == Mode::New {
                     return Err(Error::RunExists(dir.into()));
                 }
-                for f in [run.policy(), run.config(), run.training_log(), run.machine()] {
+                let files = [run.policy(), run.config(), run.training_log(), run.machine()];
+                let validation = [run.policy_final(), run.policy_best(), run.validation()];
+                for f in files.into_iter().chain(validation) {
                     let _ = std::fs::remove_file(f);
                 }
                 let _ = std::fs::remove_dir_all(run.checkpoints());
@@ -110,6 +115,7 @@ struct State {
     update_rng: Gaussian<ChaCha8Rng>,
     buffer: ReplayBuffer,
     log: Vec<LogRow>,
+    validation: Validation,
 }
 
 impl State {
@@ -122,8 +128,9 @@ impl State {
             env_rng: random::stream(cfg.seed, stream::ENV),
             act_rng: Gaussian::new(random::stream(cfg.seed, stream::ACT)),
             update_rng: Gaussian::new(random::stream(cfg.seed, stream::UPDATE)),
-            buffer: ReplayBuffer::new(cfg.sac.buffer_size),
+            buffer: ReplayBuffer::new(cfg.sac.buffer_size, cfg.sac.obs_dim()),
             log: Vec::new(),
+            validation: Validation::default(),
         })
     }
 
@@ -138,6 +145,7 @@ impl State {
             update_rng: self.update_rng.clone().into_parts(),
             buffer: self.buffer.clone(),
             log: self.log.clone(),
+            validation: self.validation.clone(),
         }
     }
 
@@ -162,6 +170,7 @@ impl State {
             update_rng: Gaussian::from_parts(ck.update_rng.0, ck.update_rng.1),
             buffer: ck.buffer,
             log: ck.log,
+            validation: ck.validation,
         })
     }
 }
@@ -259,14 +268,17 @@ impl Observer for Progress {
 /// Trains `cfg` into `dir`. With [`Mode::Resume`], `cfg` is replaced by the run's own.
 ///
 /// The phases: open the run (its directory, configuration and state, fresh or from the newest
-/// checkpoint), record the machine, run episodes until the step budget is spent (checkpointing
-/// at episode boundaries), export the policy.
+/// checkpoint), record the machine, run episodes until the step budget is spent (validating and
+/// checkpointing at episode boundaries), export the policy.
 pub fn train(dir: &Path, cfg: &TrainConfig, mode: Mode, device: &Device, obs: &mut dyn Observer) -> Result<Outcome> {
     let (cfg, mut s) = open(dir, cfg, mode, device, obs)?;
     let resumed_from = s.step;
     record_machine(dir, &cfg, resumed_from)?;
     let mut run = Episodes::new(&cfg, &s)?;
     let mut next_checkpoint = (s.step / cfg.checkpoint_every + 1) * cfg.checkpoint_every;
+    let validation = (cfg.validate_every > 0).then(ValidationProfiles::default);
+    let next_after = |step: u64| (step / cfg.validate_every.max(1) + 1) * cfg.validate_every.max(1);
+    let mut next_validation = next_after(s.step);
     while s.step < cfg.steps {
         let row = run.episode(&cfg, &mut s, obs)?;
         obs.on_episode(&row);
@@ -275,6 +287,10 @@ pub fn train(dir: &Path, cfg: &TrainConfig, mode: Mode, device: &Device, obs: &m
         }
         s.log.push(row);
         s.episode += 1;
+        if let Some(profiles) = validation.as_ref().filter(|_| s.step >= next_validation && s.step < cfg.steps) {
+            validate(dir, &cfg, &mut s, profiles, obs)?;
+            next_validation = next_after(s.step);
+        }
         if s.step >= next_checkpoint && s.step < cfg.steps {
             let path = checkpoint::save(dir, &s.checkpoint(&cfg))?;
             training_log::write(&RunDir::new(dir).training_log(), &s.log)?;
@@ -282,8 +298,49 @@ pub fn train(dir: &Path, cfg: &TrainConfig, mode: Mode, device: &Device, obs: &m
             next_checkpoint = (s.step / cfg.checkpoint_every + 1) * cfg.checkpoint_every;
         }
     }
+    if let Some(profiles) = &validation {
+        validate(dir, &cfg, &mut s, profiles, obs)?;
+    }
     let policy = write_policy(dir, &cfg, &s)?;
     Ok(Outcome { dir: dir.into(), policy, log: s.log, resumed_from })
+}
+
+/// Validates the current snapshot, keeps it when it is the best so far, and writes
+/// validation.csv and policy-best.accp (so an interrupted run already has its best snapshot).
+fn validate(
+    dir: &Path,
+    cfg: &TrainConfig,
+    s: &mut State,
+    profiles: &ValidationProfiles,
+    obs: &mut dyn Observer,
+) -> Result<()> {
+    let snapshot = snapshot(cfg, s)?;
+    let row = s.validation.record(s.step, &snapshot, profiles)?;
+    obs.message(&format!(
+        "validation at step {}: reward {:.4} per step (worst seed {:.4}), {} collision(s), safe zone ≥ {:.2} %",
+        row.step, row.reward, row.worst_reward, row.collisions, row.min_safe_zone_pct
+    ));
+    let run = RunDir::new(dir);
+    acc_host::validation_log::write(&run.validation(), &s.validation.rows)?;
+    if let Some((_, best)) = &s.validation.best {
+        files::write_atomic(&run.policy_best(), best)?;
+    }
+    Ok(())
+}
+
+/// The deterministic actor now, as a model file with the run's metadata.
+fn snapshot(cfg: &TrainConfig, s: &State) -> Result<Vec<u8>> {
+    let weights = export::deployed_weights(&s.agent.state.actor, &cfg.sac);
+    let config_toml = cfg.to_toml();
+    let schedule_name = cfg.schedule()?.to_string();
+    let meta = Metadata {
+        schedule: &schedule_name,
+        seed: cfg.seed,
+        profile_seed: cfg.profile_seed,
+        steps: s.step,
+        config: &config_toml,
+    };
+    Ok(weights.to_model_bytes(&meta)?)
 }
 
 /// The run's configuration (on resume: its own) and its state: fresh, or from the newest
@@ -331,12 +388,14 @@ fn record_machine(dir: &Path, cfg: &TrainConfig, from_step: u64) -> Result<()> {
 }
 
 /// What the episode loop keeps besides the [`State`]: the schedule, the profiles, the adaptive
-/// schedule's teacher, the last level (for phase messages) and the minibatch buffer.
+/// schedule's teacher, the last level (for phase messages), the input scaling (when the networks
+/// train on scaled inputs) and the minibatch buffer.
 struct Episodes {
     schedule: Schedule,
     profiles: LevelProfiles,
     teacher: Option<Teacher>,
     last_level: Option<Level>,
+    scaling: Option<InputScaling>,
     batch: Batch,
 }
 
@@ -350,7 +409,18 @@ impl Episodes {
             t
         });
         let last_level = s.log.last().map(|r| r.level);
-        Ok(Episodes { schedule, profiles: profiles_for(cfg)?, teacher, last_level, batch: Batch::default() })
+        let scaling = cfg.sac.normalise_inputs.then(|| InputScaling::of(cfg.sac.layout()));
+        Ok(Episodes { schedule, profiles: profiles_for(cfg)?, teacher, last_level, scaling, batch: Batch::default() })
+    }
+
+    /// The networks' input for the window's newest step: the layout's inputs, scaled when the run
+    /// trains on scaled inputs.
+    fn inputs(&self, window: &Window<f32>) -> Input<f32> {
+        let mut x = window.input();
+        if let Some(s) = &self.scaling {
+            s.apply(&mut x);
+        }
+        x
     }
 
     /// The next episode's level: the teacher's choice, or the schedule's at this step.
@@ -378,7 +448,10 @@ impl Episodes {
         let lead_profile = self.profiles.level(level);
         let idx = random::index(&mut s.env_rng, profile::chunk_count(lead_profile.len()));
         let lead = profile::chunk(lead_profile, idx).ok_or(acc_core::Error::EmptyProfile)?;
-        let (mut env, mut o) = Env::reset(lead)?;
+        let (mut env, first) = Env::reset(lead)?;
+        let mut window = Window::new(cfg.sac.layout());
+        window.push(first, 0.0);
+        let mut x = self.inputs(&window);
 
         let (mut ret, mut n, mut updates) = (0.0f64, 0u64, 0u64);
         let mut sums = [0.0f64; 3];
@@ -386,11 +459,13 @@ impl Episodes {
             let a_unit = if s.step < cfg.sac.learning_starts {
                 2.0 * random::unit_f32_of_u64(s.act_rng.rng()) - 1.0
             } else {
-                s.agent.act(o, s.act_rng.sample_f32())
+                s.agent.act(&x, s.act_rng.sample_f32())
             };
             let st = env.step(cfg.sac.action_scale * a_unit)?;
-            s.buffer.push(o, a_unit, st.reward, st.observation, false, st.truncated);
-            o = st.observation;
+            window.push(st.observation, st.record.a);
+            let next = self.inputs(&window);
+            s.buffer.push(&x, a_unit, st.reward, &next, false, st.truncated);
+            x = next;
             s.step += 1;
             ret += st.reward as f64;
             n += 1;
@@ -424,22 +499,21 @@ impl Episodes {
     }
 }
 
-/// Writes the training log and `policy.accp` (the deterministic actor with the run's metadata);
-/// returns the policy's bytes.
+/// Writes the training log and `policy.accp`: the final snapshot, or with `select = best` the
+/// best validated one (and, when the run validates, policy-final.accp beside it); returns the
+/// bytes of policy.accp.
 fn write_policy(dir: &Path, cfg: &TrainConfig, s: &State) -> Result<Vec<u8>> {
-    let weights = export::actor_weights(&s.agent.state.actor, &Layouts::of(&cfg.sac).actor, cfg.sac.action_scale);
-    let config_toml = cfg.to_toml();
-    let schedule_name = cfg.schedule()?.to_string();
-    let meta = Metadata {
-        schedule: &schedule_name,
-        seed: cfg.seed,
-        profile_seed: cfg.profile_seed,
-        steps: s.step,
-        config: &config_toml,
+    let run = RunDir::new(dir);
+    let last = snapshot(cfg, s)?;
+    if cfg.validate_every > 0 {
+        files::write_atomic(&run.policy_final(), &last)?;
+    }
+    let policy = match (cfg.select()?, &s.validation.best) {
+        (Select::Best, Some((_, best))) => best.clone(),
+        _ => last,
     };
-    let policy = weights.to_model_bytes(&meta)?;
-    training_log::write(&RunDir::new(dir).training_log(), &s.log)?;
-    files::write_atomic(&RunDir::new(dir).policy(), &policy)?;
+    training_log::write(&run.training_log(), &s.log)?;
+    files::write_atomic(&run.policy(), &policy)?;
     Ok(policy)
 }
 

@@ -153,7 +153,7 @@ fn acc_train_rejects_bad_input_cleanly() {
     // A width no evaluation or firmware build supports is refused before anything trains.
     assert_bad(
         &run(ACC_TRAIN, &["train", "--out", s, "--actor-hidden", "100,100"]),
-        "actor 3→100→100→1 cannot be evaluated or deployed (supported: 3→256→256→1, 3→128→128→1",
+        "actor 3→100→100→1 cannot be evaluated or deployed (supported: 3…11→256→256→1, 3→128→128→1",
     );
     assert!(!out.exists(), "train wrote {} before refusing the width", out.display());
     std::fs::create_dir_all(&out).unwrap();

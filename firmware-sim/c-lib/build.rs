@@ -1,20 +1,22 @@
-//! The policy shape the library is built for: `ACC_HIDDEN=H` (both hidden layers, default 16),
-//! the weights given to `acc_controller_init` at run time. Or `ACC_MODEL=path.q8.accp`: the
-//! model is baked into the library as a `static` (flash), its shape is the library's, and
-//! `acc_controller_init` takes no model (cfg `acc_builtin_model`).
+//! The policy shape the library is built for: `ACC_HIDDEN=H` (both hidden layers, default 16)
+//! and `ACC_INPUTS=N` (the observation layout's width, default 3: the paper's), the weights given
+//! to `acc_controller_init` at run time. Or `ACC_MODEL=path.q8.accp`: the model is baked into
+//! the library as a `static` (flash), its shape is the library's, and `acc_controller_init` takes
+//! no model (cfg `acc_builtin_model`).
 
 use std::{env, fs, path::PathBuf};
 
 use acc_core::{model, quant::QActor};
 
-fn baked<const H1: usize, const H2: usize>(bytes: &[u8]) -> String {
-    let mut q = Box::new(QActor::<H1, H2>::zeroed());
+fn baked<const H1: usize, const H2: usize, const IN: usize>(bytes: &[u8]) -> String {
+    let mut q = Box::new(QActor::<H1, H2, IN>::zeroed());
     q.decode_into(bytes).unwrap_or_else(|e| panic!("ACC_MODEL: not a quantised model file: {e}"));
     format!("use acc_core::quant::{{QActor, QDense, QMlp, Requant}};\n{}", acc_bake::policy_static(&q))
 }
 
 fn main() {
     println!("cargo:rerun-if-env-changed=ACC_HIDDEN");
+    println!("cargo:rerun-if-env-changed=ACC_INPUTS");
     println!("cargo:rerun-if-env-changed=ACC_MODEL");
     println!("cargo::rustc-check-cfg=cfg(acc_builtin_model)");
     let out = PathBuf::from(env::var("OUT_DIR").unwrap());
@@ -25,11 +27,11 @@ fn main() {
         let shape = model::read_header(&bytes).unwrap_or_else(|e| panic!("ACC_MODEL={path}: {e}")).shape;
         // One arm per shape of acc-core's one list.
         macro_rules! dispatch {
-            ($($variant:ident => ($h1:literal, $h2:literal)),* $(,)?) => {
-                match (shape.hidden1, shape.hidden2) {
-                    $(($h1, $h2) => baked::<$h1, $h2>(&bytes),)*
-                    other => panic!(
-                        "ACC_MODEL={path}: no library build for hidden widths {other:?} (supported: {})",
+            ($($variant:ident => ($in:literal, $h1:literal, $h2:literal)),* $(,)?) => {
+                match (shape.input, shape.hidden1, shape.hidden2) {
+                    $(($in, $h1, $h2) => baked::<$h1, $h2, $in>(&bytes),)*
+                    _ => panic!(
+                        "ACC_MODEL={path}: no library build for the shape {shape} (supported: {})",
                         acc_core::shapes::SupportedList
                     ),
                 }
@@ -41,11 +43,19 @@ fn main() {
             Err(_) => 16,
             Ok(v) => v.parse().unwrap_or_else(|_| panic!("ACC_HIDDEN={v}: expected a width such as 16, 64 or 256")),
         };
-        if !acc_core::shapes::is_supported(h, h) {
-            panic!("ACC_HIDDEN={h}: not a supported width (supported: {})", acc_core::shapes::SupportedList);
+        let n: usize = match env::var("ACC_INPUTS") {
+            Err(_) => 3,
+            Ok(v) => v.parse().unwrap_or_else(|_| panic!("ACC_INPUTS={v}: expected an input width such as 3 or 7")),
+        };
+        if !acc_core::shapes::is_supported(n, h, h) {
+            panic!(
+                "ACC_INPUTS={n} ACC_HIDDEN={h}: not a supported shape (supported: {})",
+                acc_core::shapes::SupportedList
+            );
         }
         format!(
-            "/// Hidden widths this build serves.\npub const H1: usize = {h};\n/// Second hidden width.\npub const H2: usize = {h};\n"
+            "/// Hidden widths this build serves.\npub const H1: usize = {h};\n/// Second hidden width.\npub const H2: usize = {h};\n\
+             /// Input width this build serves.\npub const IN: usize = {n};\n"
         )
     };
     fs::write(out.join("shape.rs"), source).unwrap();

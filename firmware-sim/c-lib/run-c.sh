@@ -6,11 +6,13 @@
 # library each: the model given at run time (copied into the caller's storage), and the model
 # built in (ACC_MODEL at build time: weights in flash, a few hundred bytes of storage).
 #   ACC_MODEL=path/to/policy.q8.accp ACC_HIDDEN=64 firmware-sim/c-lib/run-c.sh   (default: the 16x16 golden fixture)
+# A model of a richer observation layout also needs its input width: ACC_INPUTS=7 (default 3).
 set -euo pipefail
 cd "$(dirname "$0")"
 root=$(cd ../.. && pwd)
 model=${ACC_MODEL:-$root/tests/fixtures/golden-16x16.q8.accp}
 hidden=${ACC_HIDDEN:-16}
+inputs=${ACC_INPUTS:-3}
 for tool in arm-none-eabi-gcc qemu-system-arm python3; do
   command -v $tool >/dev/null || { echo "$tool not installed (apt-get install -y gcc-arm-none-eabi qemu-system-arm)"; exit 2; }
 done
@@ -27,7 +29,7 @@ words_builtin=64
 status=0
 run() { # variant target kernel-feature machine cpu gcc-flags...
   local variant=$1 target=$2 kernel=$3 machine=$4 cpu=$5; shift 5
-  local words=$words_copy defs=() build_env=(-u ACC_MODEL ACC_HIDDEN="$hidden")
+  local words=$words_copy defs=() build_env=(-u ACC_MODEL ACC_HIDDEN="$hidden" ACC_INPUTS="$inputs")
   if [ "$variant" = builtin ]; then
     words=$words_builtin defs=(-DACC_BUILTIN_MODEL) build_env=(ACC_MODEL="$model")
   fi
@@ -53,7 +55,7 @@ run() { # variant target kernel-feature machine cpu gcc-flags...
 # envelope of acc_controller_step.
 panic_never() { # variant target kernel-feature cpu gcc-flags...
   local variant=$1 target=$2 kernel=$3 cpu=$4; shift 4
-  local defs=() build_env=(-u ACC_MODEL ACC_HIDDEN="$hidden")
+  local defs=() build_env=(-u ACC_MODEL ACC_HIDDEN="$hidden" ACC_INPUTS="$inputs")
   if [ "$variant" = builtin ]; then defs=(-DACC_BUILTIN_MODEL) build_env=(ACC_MODEL="$model"); fi
   python3 c/gen_test_data.py "$model" "$work/host/trajectory.csv" "$hash" 1 "$words_copy" "$work/acc_test_data.h"
   env "${build_env[@]}" cargo build --quiet --release --target "$target" --features "$kernel,panic-never"

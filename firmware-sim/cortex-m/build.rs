@@ -6,8 +6,13 @@ use std::{env, fmt::Write as _, fs, path::PathBuf};
 
 use acc_core::{envelope::Envelope, model, profile::TestSequence, quant::QActor};
 
-fn emit<const H1: usize, const H2: usize>(bytes: &[u8], lead: &[f32], envelope: bool, out: &mut String) {
-    let mut q = Box::new(QActor::<H1, H2>::zeroed());
+fn emit<const H1: usize, const H2: usize, const IN: usize>(
+    bytes: &[u8],
+    lead: &[f32],
+    envelope: bool,
+    out: &mut String,
+) {
+    let mut q = Box::new(QActor::<H1, H2, IN>::zeroed());
     q.decode_into(bytes).expect("a quantised model file");
     let env = envelope.then_some(Envelope::DEFAULT);
     let expected =
@@ -43,10 +48,10 @@ fn main() {
     let mut out = String::from("use acc_core::quant::{QActor, QDense, QMlp, Requant};\n");
     // One arm per shape of acc-core's one list.
     macro_rules! dispatch {
-        ($($variant:ident => ($h1:literal, $h2:literal)),* $(,)?) => {
-            match (shape.hidden1, shape.hidden2) {
-                $(($h1, $h2) => emit::<$h1, $h2>(&bytes, lead, envelope, &mut out),)*
-                other => panic!("no firmware build for hidden widths {other:?} (supported: {})", acc_core::shapes::SupportedList),
+        ($($variant:ident => ($in:literal, $h1:literal, $h2:literal)),* $(,)?) => {
+            match (shape.input, shape.hidden1, shape.hidden2) {
+                $(($in, $h1, $h2) => emit::<$h1, $h2, $in>(&bytes, lead, envelope, &mut out),)*
+                _ => panic!("no firmware build for the shape {shape} (supported: {})", acc_core::shapes::SupportedList),
             }
         };
     }

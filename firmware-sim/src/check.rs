@@ -6,15 +6,9 @@
 use std::fmt::Write as _;
 
 use acc_core::{dynamics::Observation, envelope::Envelope, metrics::Segment};
-use acc_host::{
-    eval_files::EvalMetrics,
-    policy::HostPolicy,
-    profiles::LevelProfiles,
-    rollout::{self, Rollout},
-    rows::ROWS,
-};
+use acc_host::{eval_files::EvalMetrics, policy::HostPolicy, profiles::LevelProfiles, rollout::Rollout, rows::ROWS};
 
-use crate::{FirmwareRun, QPolicy, Result, run_firmware};
+use crate::{FirmwareRun, QPolicy, Result, policy::IntegerInputs, run_firmware};
 
 /// How far the fixed-point run may stray from the float run.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -83,24 +77,25 @@ impl CheckReport {
     }
 }
 
-/// The float policy's action (m/s²) behind the envelope `envelope` (or none): what the float
-/// evaluation of a deployment with that envelope commands.
-pub fn float_action(float: &HostPolicy, envelope: Option<Envelope>, obs: Observation) -> f32 {
-    let a = float.act(obs);
-    envelope.map_or(a, |e| e.apply_si(a, &obs))
-}
-
 /// The per-step action differences (m/s²) between the float policy and its quantised twin on the
-/// given observations, in their order, both behind `envelope`.
+/// float trajectory `run` (each step's observation, and the acceleration applied before it for a
+/// layout that sees it), in its order, both behind `envelope`.
 pub fn action_differences<'a>(
     float: &'a HostPolicy,
     q: &'a QPolicy,
     envelope: Option<Envelope>,
-    observations: &'a [Observation],
+    run: &'a Rollout,
 ) -> impl Iterator<Item = f64> + 'a {
-    observations
-        .iter()
-        .map(move |&o| (float_action(float, envelope, o) as f64 - q.act_mm(o, envelope) as f64 / 1000.0).abs())
+    let mut fc = float.controller();
+    let mut qi = IntegerInputs::new(q.observation());
+    let previous = std::iter::once(0.0).chain(run.records.iter().map(|r| r.a));
+    run.observations.iter().zip(previous).map(move |(&o, a_prev)| {
+        let a_float = fc.act(o, a_prev, envelope);
+        let [v, v_lead, d] = qi.push(o, a_prev);
+        let a = q.act_on(&qi.window.input());
+        let a_fixed = envelope.map_or(a, |e| e.apply(a, v, v_lead, d).0);
+        (a_float as f64 - a_fixed as f64 / 1000.0).abs()
+    })
 }
 
 /// Compares a float run and a fixed-point run of the same policy over the same test sequence,
@@ -133,7 +128,7 @@ pub fn compare(
     }
     let obs = &float_run.observations;
     let (mut max_action_step, mut max_action_diff, mut steps_over_action_tol) = (0, 0.0, 0);
-    for (step, d) in action_differences(float, q, envelope, obs).enumerate() {
+    for (step, d) in action_differences(float, q, envelope, float_run).enumerate() {
         if d > max_action_diff {
             (max_action_step, max_action_diff) = (step, d);
         }
@@ -168,7 +163,7 @@ pub fn check(
     tol: Tolerances,
 ) -> Result<(CheckReport, Rollout, FirmwareRun)> {
     let lead = profiles.test_sequence();
-    let float_run = rollout::run(&lead, profiles.lengths(), |o| float_action(float, envelope, o))?;
+    let float_run = float.rollout(&lead, profiles.lengths(), envelope)?;
     let fixed_run = run_firmware(q, profiles, envelope)?;
     Ok((compare(float, &float_run, q, &fixed_run, envelope, tol), float_run, fixed_run))
 }

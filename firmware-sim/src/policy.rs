@@ -5,12 +5,12 @@
 use std::path::Path;
 
 use acc_core::{
-    OBS_DIM,
     closed_loop::{LoopSummary, closed_loop},
     dynamics::{Observation, StepRecord},
     envelope::Envelope,
-    guard::frame_of,
+    guard::{frame_of, to_milli},
     model::{self, Metadata, NumberFormat},
+    observation::{Layout, Window},
     policy::Actor,
     profile,
     quant::{self, Calibration, Means, QActor},
@@ -25,13 +25,13 @@ use acc_host::{
 use crate::{Error, Result};
 
 macro_rules! shapes {
-    ($($variant:ident => ($h1:literal, $h2:literal)),* $(,)?) => {
+    ($($variant:ident => ($in:literal, $h1:literal, $h2:literal)),* $(,)?) => {
         /// A quantised actor of one of the supported shapes.
         #[derive(Debug, Clone)]
         pub enum QPolicy {
             $(
-                #[doc = concat!("`OBS_DIM → ", stringify!($h1), " → ", stringify!($h2), " → ACT_DIM`.")]
-                $variant(Box<QActor<$h1, $h2>>),
+                #[doc = concat!("`", stringify!($in), " → ", stringify!($h1), " → ", stringify!($h2), " → ACT_DIM`.")]
+                $variant(Box<QActor<$h1, $h2, $in>>),
             )*
         }
 
@@ -42,8 +42,8 @@ macro_rules! shapes {
                 let header = model::read_header(bytes).map_err(err)?;
                 header.expect(NumberFormat::Q8, header.shape).map_err(err)?;
                 $(
-                    if header.shape == QActor::<$h1, $h2>::SHAPE {
-                        let mut q = Box::new(QActor::<$h1, $h2>::zeroed());
+                    if header.shape == QActor::<$h1, $h2, $in>::SHAPE {
+                        let mut q = Box::new(QActor::<$h1, $h2, $in>::zeroed());
                         q.decode_into(bytes).map_err(err)?;
                         return Ok(QPolicy::$variant(q));
                     }
@@ -67,15 +67,27 @@ macro_rules! shapes {
                 r.map_err(Error::LeadProfile)
             }
 
-            /// The action (mm/s²) for one observation, through the sensor conversion and the
-            /// envelope `envelope` (or none); no sensor guard.
-            pub fn act_mm(&self, obs: Observation, envelope: Option<Envelope>) -> i32 {
-                let f = frame_of(&obs);
-                let raw = [f.v, f.v_lead, f.d];
-                let a = match self {
-                    $(QPolicy::$variant(q) => q.forward(&raw)[0],)*
-                };
-                envelope.map_or(a, |e| e.apply(a, f.v, f.v_lead, f.d).0)
+            /// The action (mm/s²) on the integer input `raw` in the policy's layout (mm/s, mm,
+            /// mm/s²); no sensor guard, no envelope.
+            ///
+            /// # Panics
+            ///
+            /// When `raw` is not [`QPolicy::observation`]'s width (a programmer error).
+            pub fn act_on(&self, raw: &[i32]) -> i32 {
+                let width = self.observation().width();
+                match self {
+                    $(QPolicy::$variant(q) => {
+                        let x: &[i32; $in] = raw.try_into().unwrap_or_else(|_| panic!("{} inputs for a {width}-input policy", raw.len()));
+                        q.forward(x)[0]
+                    })*
+                }
+            }
+
+            /// What the policy sees.
+            pub fn observation(&self) -> Layout {
+                match self {
+                    $(QPolicy::$variant(q) => q.observation,)*
+                }
             }
 
             /// The C header of this policy.
@@ -86,7 +98,7 @@ macro_rules! shapes {
             }
         }
 
-        /// Quantises a float policy of a supported shape.
+        /// Quantises a float policy of a supported shape (calibrated on `profiles`).
         pub fn quantize_policy(float: &HostPolicy, profiles: &LevelProfiles, meta: &Metadata<'_>) -> Result<(Vec<u8>, u64)> {
             match float {
                 $(HostPolicy::$variant(m) => quantize_mlp(m, profiles, meta),)*
@@ -96,6 +108,31 @@ macro_rules! shapes {
 }
 
 acc_core::for_supported_shapes!(shapes);
+
+/// The integer input window a quantised policy's controller keeps, fed from float observations
+/// (through the sensor conversion) and float applied accelerations: the firmware's view of a
+/// float trajectory.
+#[derive(Debug, Clone)]
+pub struct IntegerInputs {
+    /// The window (mm/s, mm, mm/s²).
+    pub window: Window<i32>,
+}
+
+impl IntegerInputs {
+    /// An empty window for `layout`.
+    pub fn new(layout: Layout) -> Self {
+        IntegerInputs { window: Window::new(layout) }
+    }
+
+    /// Records the reading `obs` and the acceleration `a_prev` (m/s²) applied before it; returns
+    /// the frame's integer readings.
+    pub fn push(&mut self, obs: Observation, a_prev: f32) -> [i32; 3] {
+        let f = frame_of(&obs);
+        let raw = [f.v, f.v_lead, f.d];
+        self.window.push(raw, to_milli(a_prev).unwrap_or(0));
+        raw
+    }
+}
 
 impl QPolicy {
     /// Reads and decodes a quantised model file.
@@ -115,12 +152,12 @@ impl QPolicy {
 
 /// Calibration data: closed-loop rollouts of the float policy (a) over the test sequence of
 /// `profiles` and (b) over every training chunk of every level from the episode reset state.
-/// Returns the calibration and the number of observations.
-pub fn calibrate<const H1: usize, const H2: usize>(
-    m: &Actor<H1, H2>,
+/// Returns the calibration and the number of inputs seen (each the policy's layout of one step).
+pub fn calibrate<const H1: usize, const H2: usize, const IN: usize>(
+    m: &Actor<H1, H2, IN>,
     profiles: &LevelProfiles,
-) -> Result<(Calibration<OBS_DIM>, Box<Means<OBS_DIM, H1, H2>>)> {
-    let (mut cal, mut means) = (Calibration::default(), Box::<Means<OBS_DIM, H1, H2>>::default());
+) -> Result<(Calibration<IN>, Box<Means<IN, H1, H2>>)> {
+    let (mut cal, mut means) = (Calibration::default(), Box::<Means<IN, H1, H2>>::default());
     let test = profiles.test_sequence();
     let mut episodes: Vec<&[f32]> = vec![&test];
     for level in profile::Level::ALL {
@@ -129,22 +166,24 @@ pub fn calibrate<const H1: usize, const H2: usize>(
     }
     for lead in episodes {
         let lengths = [lead.len(), 0, 0];
-        rollout::run(lead, lengths, |o| {
-            cal.observe(m, &o);
-            means.observe(m, &o);
-            m.forward(&o)[0]
+        let mut window = Window::new(m.observation);
+        rollout::run_with_previous(lead, lengths, |o, a_prev| {
+            let x = window.next(o, a_prev);
+            cal.observe(m, &x);
+            means.observe(m, &x);
+            m.forward(&x)[0]
         })?;
     }
     Ok((cal, means))
 }
 
-fn quantize_mlp<const H1: usize, const H2: usize>(
-    m: &Actor<H1, H2>,
+fn quantize_mlp<const H1: usize, const H2: usize, const IN: usize>(
+    m: &Actor<H1, H2, IN>,
     profiles: &LevelProfiles,
     meta: &Metadata<'_>,
 ) -> Result<(Vec<u8>, u64)> {
     let (cal, means) = calibrate(m, profiles)?;
-    let mut q = Box::new(QActor::<H1, H2>::zeroed());
+    let mut q = Box::new(QActor::<H1, H2, IN>::zeroed());
     quant::quantize(m, &cal, &means, &mut q).map_err(Error::Quantise)?;
     Ok((q.to_model_bytes(meta).map_err(Error::Quantise)?, cal.count))
 }

@@ -50,7 +50,7 @@ fn the_check_names_the_worst_step_and_counts_the_steps_over() {
     // A tolerance of one mm/s² fails, so the report must say where and how often.
     let tol = Tolerances { action: 0.001, ..Tolerances::default() };
     let (report, float_run, _) = check::check(&float, &q, &profiles, None, tol).unwrap();
-    let diffs: Vec<f64> = check::action_differences(&float, &q, None, &float_run.observations).collect();
+    let diffs: Vec<f64> = check::action_differences(&float, &q, None, &float_run).collect();
     assert_eq!(diffs.len(), 3600);
     assert_eq!(report.max_action_diff, diffs[report.max_action_step]);
     assert!(diffs.iter().all(|&d| d <= report.max_action_diff));
@@ -62,4 +62,37 @@ fn the_check_names_the_worst_step_and_counts_the_steps_over() {
         "{:?}",
         report.failures
     );
+}
+
+/// The richer-layout fixture (`lead4+prev`: the reading, three older lead speeds and the previous
+/// command, 16 × 16; 20,000 steps of `acc-train train --seed 0 --actor-hidden 16,16
+/// --critic-hidden 16,16 --observation lead4+prev`, then `firmware-sim quantize`): its trace hash
+/// behind the envelope, which the Cortex-M images and the C library must also print
+/// (`.ci/run`).
+const LEAD4_PREV_TRACE_HASH: u64 = 0x28a0_a3f5_e205_940b;
+
+#[test]
+fn the_richer_layout_fixture_is_golden_and_its_first_input_is_the_window_at_reset() {
+    use acc_core::{envelope::Envelope, model, observation::Layout};
+    let fpath = acc_tests::fixture("golden-16x16-lead4-prev.accp");
+    let bytes = std::fs::read(&fpath).unwrap();
+    let header = model::read_header(&bytes).unwrap();
+    assert_eq!((bytes[4], header.observation, header.shape.input), (2, Layout::new(4, true).unwrap(), 7));
+    let float = HostPolicy::decode(&fpath, &bytes).unwrap();
+    let (q8, _) = firmware_sim::quantize_policy(&float, &LevelProfiles::generate(0), &header.metadata).unwrap();
+    let qpath = acc_tests::fixture("golden-16x16-lead4-prev.q8.accp");
+    assert_eq!(q8, std::fs::read(&qpath).unwrap());
+    let q = QPolicy::load(&qpath).unwrap();
+    let run = run_firmware(&q, &LevelProfiles::generate(0), Some(Envelope::DEFAULT)).unwrap();
+    assert_eq!(run.summary.hash.0, LEAD4_PREV_TRACE_HASH, "trace hash {:016x}", run.summary.hash.0);
+    // The first step sees the first reading, its lead speed three more times and no command.
+    let mut direct = Box::new(QActor::<16, 16, 7>::zeroed());
+    direct.decode_into(&q8).unwrap();
+    let v0 = acc_core::profile::generate(acc_core::profile::Level::Easy, 0)[0];
+    let f = acc_core::guard::frame_of(&[v0, v0, 17.5]);
+    let a = direct.forward(&[f.v, f.v_lead, f.d, f.v_lead, f.v_lead, f.v_lead, 0])[0];
+    let bare = run_firmware(&q, &LevelProfiles::generate(0), None).unwrap();
+    assert_eq!(bare.actions_mm[0], a.clamp(-2000, 2000));
+    // A reader of the paper's shape refuses it by its shape, not by feeding it three inputs.
+    assert!(matches!(QActor::<16, 16>::zeroed().decode_into(&q8), Err(acc_core::Error::ShapeMismatch { .. })));
 }

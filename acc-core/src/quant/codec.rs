@@ -17,12 +17,20 @@ impl<const IN: usize, const H1: usize, const H2: usize, const OUT: usize> QMlp<I
     /// Tensors: input multipliers (`i32[IN]`), input shifts (`i8[IN]`), then per layer the
     /// weights (`i8[O][I]`), biases (`i32[O]`), multipliers (`i32[O]`), shifts (`i8[O]`), and
     /// last the output scale (`i32[1]`, mm/s²).
+    ///
+    /// # Errors
+    ///
+    /// [`Error::BadLayout`] when the layout is not `IN` wide; [`Error::BufferTooSmall`].
     pub fn encode(&self, meta: &Metadata<'_>, buf: &mut [u8]) -> Result<usize, Error> {
+        if self.observation.width() != IN {
+            return Err(Error::BadLayout);
+        }
         let header = Header {
             number_format: NumberFormat::Q8,
             shape: Self::SHAPE,
             action_scale: self.action_scale_mm as f32 / 1000.0,
             metadata: *meta,
+            observation: self.observation,
         };
         let mut w = model::Writer::begin(buf, &header)?;
         w.blob_i32(&self.input.map(|r| r.multiplier));
@@ -61,6 +69,7 @@ impl<const IN: usize, const H1: usize, const H2: usize, const OUT: usize> QMlp<I
             return Err(Error::BadWeights);
         }
         self.action_scale_mm = scale[0];
+        self.observation = header.observation;
         Ok(header)
     }
 }

@@ -15,7 +15,7 @@
 //! * the pre-tanh mean in Q3.12 (`i32`, 1.0 = 4096), the integer tanh in Q15, the action in mm/s².
 
 use super::kernel::{DenseKernel, LayerOutput, Reference};
-use crate::{ACT_DIM, OBS_DIM};
+use crate::{ACT_DIM, OBS_DIM, observation::Layout};
 
 /// One requantisation step `x · M / 2^s`, rounded half toward +∞.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -212,11 +212,14 @@ pub struct QMlp<const IN: usize, const H1: usize, const H2: usize, const OUT: us
     pub l3: QDense<H2, OUT>,
     /// The output scale in mm/s² (2000 for `2·tanh`).
     pub action_scale_mm: i32,
+    /// What the inputs are (its [`width`](Layout::width) is `IN`), recorded in the model file.
+    pub observation: Layout,
 }
 
 /// The quantised actor of this crate's environment: `OBS_DIM` readings → `H1` → `H2` → one
 /// acceleration (`ACT_DIM`); what the controller, the images and the C library run.
-pub type QActor<const H1: usize, const H2: usize> = QMlp<OBS_DIM, H1, H2, ACT_DIM>;
+/// `IN` is the input width of the policy's [`Layout`] (the paper's `OBS_DIM` unless said).
+pub type QActor<const H1: usize, const H2: usize, const IN: usize = OBS_DIM> = QMlp<IN, H1, H2, ACT_DIM>;
 
 impl<const IN: usize, const H1: usize, const H2: usize, const OUT: usize> QMlp<IN, H1, H2, OUT> {
     /// All zeros.
@@ -227,6 +230,7 @@ impl<const IN: usize, const H1: usize, const H2: usize, const OUT: usize> QMlp<I
             l2: QDense::zeroed(),
             l3: QDense::zeroed(),
             action_scale_mm: 0,
+            observation: Layout::PAPER,
         }
     }
 

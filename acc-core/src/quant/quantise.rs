@@ -107,5 +107,6 @@ pub fn quantize<const IN: usize, const H1: usize, const H2: usize, const OUT: us
     quantize_dense(&mlp.l2, &[s_h1; H1], &m_h1, s_h2, &mut q.l2)?;
     quantize_dense(&mlp.l3, &[s_h2; H2], &m_h2, 1.0 / (1u32 << infer::TANH_IN_FRAC_BITS) as f64, &mut q.l3)?;
     q.action_scale_mm = round_i32(mlp.action_scale as f64 * 1000.0, 1 << 16)?;
+    q.observation = mlp.observation;
     Ok(())
 }

@@ -16,7 +16,7 @@
 
 pub mod dense;
 
-use acc_core::{dynamics::Observation, random::Gaussian};
+use acc_core::random::Gaussian;
 use rand_chacha::ChaCha8Rng;
 
 use crate::{
@@ -50,7 +50,7 @@ struct CriticPass {
 #[derive(Debug, Default)]
 struct Scratch {
     n: usize,
-    /// The critics' input `[obs, a]`, column-major `[n × 4]`.
+    /// The critics' input `[obs, a]`, column-major `[n × (w + 1)]`.
     x: Vec<f32>,
     actor: ActorPass,
     critic: [CriticPass; 2],
@@ -85,7 +85,7 @@ impl Scratch {
     fn resize(&mut self, n: usize, c: &SacConfig) {
         let (a1, a2, c1, c2) = (c.actor_hidden1, c.actor_hidden2, c.critic_hidden1, c.critic_hidden2);
         self.n = n;
-        self.x = vec![0.0; n * 4];
+        self.x = vec![0.0; n * (c.obs_dim() + 1)];
         self.actor =
             ActorPass { h1: vec![0.0; n * a1], h2: vec![0.0; n * a2], mean: vec![0.0; n], log_std_raw: vec![0.0; n] };
         self.critic =
@@ -125,9 +125,10 @@ pub struct FusedSac {
     single: Scratch,
 }
 
-/// A column-major `[n × 3]` copy of row-major observations, into the first three columns of `x`.
-fn observations_into(obs: &[f32], n: usize, x: &mut [f32]) {
-    for (k, o) in obs.chunks_exact(3).enumerate() {
+/// A column-major `[n × w]` copy of row-major observations `w` wide, into the first `w` columns
+/// of `x`.
+fn observations_into(obs: &[f32], n: usize, w: usize, x: &mut [f32]) {
+    for (k, o) in obs.chunks_exact(w).enumerate() {
         for (j, &v) in o.iter().enumerate() {
             x[j * n + k] = v;
         }
@@ -183,12 +184,12 @@ impl FusedSac {
         obs: &[f32],
         rng: &mut Gaussian<ChaCha8Rng>,
     ) {
-        let n = s.n;
-        observations_into(obs, n, &mut s.x);
+        let (n, w) = (s.n, l.l1.d_in);
+        observations_into(obs, n, w, &mut s.x);
         Self::actor_forward(kern, actor, l, s);
         s.eps.iter_mut().for_each(|e| *e = rng.sample_f32());
         Self::squashed_sample(c, s);
-        s.x[3 * n..].copy_from_slice(&s.action);
+        s.x[w * n..].copy_from_slice(&s.action);
     }
 
     /// Both critics of `params` on `s.x` (its action column filled), activations kept.
@@ -207,9 +208,9 @@ impl Gradients for FusedSac {
         libm::expf(log_ent_coef)
     }
 
-    fn act(&mut self, state: &SacState, obs: Observation, eps: f32) -> f32 {
+    fn act(&mut self, state: &SacState, obs: &[f32], eps: f32) -> f32 {
         let s = self.single.sized(1, &self.config);
-        s.x[..3].copy_from_slice(&obs);
+        s.x[..obs.len()].copy_from_slice(obs);
         Self::actor_forward(self.kernel, &state.actor, &self.layouts.actor, s);
         s.eps[0] = eps;
         Self::squashed_sample(&self.config, s);
@@ -233,8 +234,9 @@ impl Gradients for FusedSac {
         }
 
         // Critic loss ½ Σ_i MSE(Q_i(s, a), y) and its gradient.
-        observations_into(&batch.obs, n, &mut s.x);
-        s.x[3 * n..].copy_from_slice(&batch.actions);
+        let w = al.l1.d_in;
+        observations_into(&batch.obs, n, w, &mut s.x);
+        s.x[w * n..].copy_from_slice(&batch.actions);
         Self::critics_forward(kern, &state.critic, &cl, s);
         let mut critic_loss = 0.0;
         for (l, i) in cl.iter().zip(0..2) {
@@ -299,7 +301,7 @@ impl Gradients for FusedSac {
             relu_mask(&mut s.d2[..m * c2], &s.sub_a2[..m * c2]);
             kern.input_grad(&s.d2, m, &state.critic, &l.l2, &mut s.d1);
             relu_mask(&mut s.d1[..m * c1], &s.sub_a1[..m * c1]);
-            kern.input_column_grad(&s.d1, m, &state.critic, &l.l1, acc_core::OBS_DIM, &mut s.da_q);
+            kern.input_column_grad(&s.d1, m, &state.critic, &l.l1, l.l1.d_in - 1, &mut s.da_q);
             for (r, &k) in rows.iter().enumerate() {
                 s.da[k] = s.da_q[r];
             }

@@ -1,5 +1,5 @@
-//! A decoded quantised policy as Rust source: `pub const H1`, `pub const H2` and
-//! `pub static POLICY: QActor<H1, H2>`, for a build script to write into `OUT_DIR` and a
+//! A decoded quantised policy as Rust source: `pub const H1`, `pub const H2`, `pub const IN` and
+//! `pub static POLICY: QActor<H1, H2, IN>`, for a build script to write into `OUT_DIR` and a
 //! `no_std` crate to `include!`. As a `static` the weights stay in flash (nothing is decoded
 //! into RAM at run time); the decoder has already checked every value.
 #![deny(missing_docs)]
@@ -29,20 +29,29 @@ fn dense<const I: usize, const O: usize>(d: &QDense<I, O>) -> String {
     )
 }
 
-/// The source of `H1`, `H2` and `POLICY` for `q` (the including module must have
+/// The source of `H1`, `H2`, `IN` and `POLICY` for `q` (the including module must have
 /// `acc_core::quant::{QActor, QDense, QMlp, Requant}` in scope).
-pub fn policy_static<const H1: usize, const H2: usize>(q: &QActor<H1, H2>) -> String {
+pub fn policy_static<const H1: usize, const H2: usize, const IN: usize>(q: &QActor<H1, H2, IN>) -> String {
     let mut out = String::new();
     let _ = writeln!(out, "/// First hidden width of the baked policy.\npub const H1: usize = {H1};");
     let _ = writeln!(out, "/// Second hidden width of the baked policy.\npub const H2: usize = {H2};");
     let _ = writeln!(
         out,
-        "/// The baked policy (flash).\npub static POLICY: QActor<H1, H2> = QMlp {{ input: {}, l1: {}, l2: {}, l3: {}, action_scale_mm: {} }};",
+        "/// Input width of the baked policy (its layout's, `{}`).\npub const IN: usize = {IN};",
+        q.observation
+    );
+    let l = q.observation;
+    let _ = writeln!(
+        out,
+        "/// The baked policy (flash).\npub static POLICY: QActor<H1, H2, IN> = QMlp {{ input: {}, l1: {}, l2: {}, l3: {}, action_scale_mm: {}, \
+         observation: acc_core::observation::Layout::expect_valid({}, {}) }};",
         requants(&q.input),
         dense(&q.l1),
         dense(&q.l2),
         dense(&q.l3),
-        q.action_scale_mm
+        q.action_scale_mm,
+        l.lead_history(),
+        l.previous_command()
     );
     out
 }

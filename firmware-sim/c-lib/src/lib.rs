@@ -23,6 +23,7 @@ use acc_core::{
     controller,
     envelope::Envelope,
     guard::{Guard, SensorFrame, to_milli},
+    observation::Window,
 };
 
 mod shape {
@@ -31,7 +32,7 @@ mod shape {
 }
 use shape::H1;
 #[cfg(not(acc_builtin_model))]
-use shape::H2;
+use shape::{H2, IN};
 
 /// Success.
 pub const ACC_OK: i32 = 0;
@@ -55,9 +56,11 @@ struct State {
     magic: u32,
     envelope: Option<Envelope>,
     guard: Guard,
+    /// The readings and the command the policy's observation layout keeps between steps.
+    window: Window<i32>,
     /// The decoded model (a library with a built-in model keeps it in flash instead).
     #[cfg(not(acc_builtin_model))]
-    policy: QActor<H1, H2>,
+    policy: QActor<H1, H2, IN>,
 }
 
 /// What one step did, for the caller's diagnostics (`acc_report_t`).
@@ -121,18 +124,20 @@ pub unsafe extern "C" fn acc_controller_init(
     let bytes = unsafe { core::slice::from_raw_parts(model, model_len) };
     #[cfg(not(acc_builtin_model))]
     match acc_core::model::read_header(bytes) {
-        Ok(h) if h.shape != QActor::<H1, H2>::SHAPE => return ACC_ERR_SHAPE,
+        Ok(h) if h.shape != QActor::<H1, H2, IN>::SHAPE => return ACC_ERR_SHAPE,
         Ok(_) => {}
         Err(_) => return ACC_ERR_MODEL,
     }
     let state = storage.cast::<State>();
     // SAFETY: `state` is non-null, aligned and points to at least size_of::<State>() writable
-    // bytes (checked above). All-zero bytes are a valid `Guard` and `QMlp` (integers and bools
-    // only); the `Option<Envelope>` field is written before any reference to the state exists.
+    // bytes (checked above). All-zero bytes are a valid `QMlp` (integers and bools only); the
+    // `Option<Envelope>`, the guard and the window are written before any reference to the state
+    // exists (the window again once the model's layout is known).
     unsafe {
         ptr::write_bytes(storage, 0, mem::size_of::<State>());
         ptr::addr_of_mut!((*state).envelope).write((envelope != 0).then_some(Envelope::DEFAULT));
         ptr::addr_of_mut!((*state).guard).write(Guard::new());
+        ptr::addr_of_mut!((*state).window).write(Window::new(acc_core::observation::Layout::PAPER));
     }
     // SAFETY: every field is now initialised; the caller gave us exclusive use of the storage.
     let s = unsafe { &mut *state };
@@ -140,6 +145,11 @@ pub unsafe extern "C" fn acc_controller_init(
     if s.policy.decode_into(bytes).is_err() {
         return ACC_ERR_MODEL;
     }
+    #[cfg(not(acc_builtin_model))]
+    let layout = s.policy.observation;
+    #[cfg(acc_builtin_model)]
+    let layout = shape::POLICY.observation;
+    s.window = Window::new(layout);
     s.magic = MAGIC;
     ACC_OK
 }
@@ -197,7 +207,7 @@ pub unsafe extern "C" fn acc_controller_step(
     let policy = &shape::POLICY;
     #[cfg(not(acc_builtin_model))]
     let policy = &s.policy;
-    let (a, rep) = controller::step_with(&kernel, policy, s.envelope.as_ref(), &mut s.guard, &frame);
+    let (a, rep) = controller::step_with(&kernel, policy, s.envelope.as_ref(), &mut s.guard, &mut s.window, &frame);
     // SAFETY: non-null (checked), valid for a write per the contract.
     unsafe { accel_mm_s2.write(a) };
     if !report.is_null() {

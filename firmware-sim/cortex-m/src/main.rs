@@ -19,7 +19,7 @@ mod generated {
     #![allow(dead_code, clippy::all, missing_docs)]
     include!(concat!(env!("OUT_DIR"), "/generated.rs"));
 }
-use generated::{BENCH_STEPS, ENVELOPE, EXPECTED_HASH, H1, H2, LEAD, POLICY};
+use generated::{BENCH_STEPS, ENVELOPE, EXPECTED_HASH, H1, H2, IN, LEAD, POLICY};
 
 #[panic_handler]
 fn panic(_: &core::panic::PanicInfo) -> ! {
@@ -73,7 +73,8 @@ fn main() -> ! {
         Ok(s) => {
             let ok = s.hash.0 == EXPECTED_HASH && kernel_ok;
             hprintln!(
-                "acc-firmware 3-{}-{}-1 (envelope {}): {} steps, trace hash {:016x}, host {:016x}: {}; stack high-water {} bytes",
+                "acc-firmware {}-{}-{}-1 (envelope {}): {} steps, trace hash {:016x}, host {:016x}: {}; stack high-water {} bytes",
+                IN,
                 H1,
                 H2,
                 if ENVELOPE.is_some() { "on" } else { "off" },

@@ -48,15 +48,15 @@ fn panic(_: &core::panic::PanicInfo) -> ! {
 #[cortex_m_rt::entry]
 fn main() -> ! {
     let mut ctl = Controller::with_kernel(&generated::POLICY, generated::ENVELOPE, Kernel::default());
-    let mut decoded = QActor::<{ generated::H1 }, { generated::H2 }>::zeroed();
+    let mut decoded = QActor::<{ generated::H1 }, { generated::H2 }, { generated::IN }>::zeroed();
     loop {
         let frame: SensorFrame = black_box(SensorFrame::default());
         black_box(ctl.step(&frame));
         let readings: [f32; 3] = black_box([0.0; 3]);
         black_box(ctl.step(&frame_of(&readings)));
         let bytes: &[u8] = black_box(&[]);
-        let shape_ok =
-            model::read_header(bytes).is_ok_and(|h| h.shape == QActor::<{ generated::H1 }, { generated::H2 }>::SHAPE);
+        let shape_ok = model::read_header(bytes)
+            .is_ok_and(|h| h.shape == QActor::<{ generated::H1 }, { generated::H2 }, { generated::IN }>::SHAPE);
         black_box(shape_ok && decoded.decode_into(bytes).is_ok());
         black_box(&decoded);
     }

@@ -1,10 +1,4 @@
-//! Classical car-following controllers, the reference a learned policy must beat.
-//!
-//! Both take the observation `[v, v_lead, d]` and return an acceleration (m/s²) that the plant
-//! clamps to `[-2, 2]`. Their defaults were tuned for this task so that they are a fair
-//! reference: a grid search on profile seed **1** (the test uses seed 0), maximising the overall
-//! average reward of the test sequence (`cargo run --release -p acc-eval --example
-//! tune_controllers 1`). Both then keep 100 % of the tuning sequence in the safe zone.
+//! The Intelligent Driver Model.
 
 use crate::dynamics::{A_MAX, Observation};
 
@@ -47,33 +41,5 @@ impl Idm {
         let free = libm::powf(libm::fmaxf(v, 0.0) / self.desired_speed, self.delta);
         let gap = libm::fmaxf(d, 0.1);
         self.max_accel * (1.0 - free - (s_star / gap) * (s_star / gap))
-    }
-}
-
-/// A constant-time-headway linear controller: `a = k1 (d - s0 - h v) + k2 (v_lead - v)`.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Cth {
-    /// Gap-error gain `k1` (1/s²).
-    pub k_gap: f32,
-    /// Speed-error gain `k2` (1/s).
-    pub k_speed: f32,
-    /// Standstill gap `s0` (m).
-    pub standstill_gap: f32,
-    /// Time headway `h` (s).
-    pub time_headway: f32,
-}
-
-impl Default for Cth {
-    /// Tuned (see the module docs): `s0 = 2.5 m`, `h = 1.5 s` (gap 17.5 m at 10 m/s, where
-    /// episodes start), `k1 = 0.1 1/s²`, `k2 = 0.1 1/s`.
-    fn default() -> Self {
-        Cth { k_gap: 0.1, k_speed: 0.1, standstill_gap: 2.5, time_headway: 1.5 }
-    }
-}
-
-impl Cth {
-    /// The CTH acceleration.
-    pub fn accel(&self, [v, v_lead, d]: Observation) -> f32 {
-        self.k_gap * (d - self.standstill_gap - self.time_headway * v) + self.k_speed * (v_lead - v)
     }
 }

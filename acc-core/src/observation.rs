@@ -1,0 +1,295 @@
+//! What the policy sees: the observation layout, and the window of past readings it needs
+//! (docs/SEMANTICS.md §4a).
+//!
+//! The plant's reading after each step is `[v, v_lead, d]`
+//! ([`Observation`](crate::dynamics::Observation)). A [`Layout`]
+//! says which inputs the policy is given, always in this order:
+//!
+//! ```text
+//! [v, v_lead(t), d, v_lead(t-1), …, v_lead(t-K+1), a_prev]
+//!  └── the reading ┘ └── K − 1 older lead readings ──┘  └ if `previous_command`
+//! ```
+//!
+//! `K = 1` without the previous command is the paper's `[v, v_lead, d]`, [`Layout::PAPER`]: the
+//! paper's inputs are a prefix of every layout. The previous command is the acceleration applied
+//! in the step just taken (m/s² on the float path, mm/s² on the integer path): the reward charges
+//! `0.1·|a − a_prev|`, and without it the policy cannot see the jerk it pays for.
+//!
+//! A [`Window`] keeps what a layout needs between steps in fixed-size storage (a ring of the last
+//! [`MAX_HISTORY`] lead readings), generic over the number type: `f32` in SI units on the host,
+//! `i32` in mm/s and mm in the firmware. The input it builds is a [`heapless::Vec`]. The ring is
+//! not heapless's `HistoryBuf`: its `write` indexes the storage by a field the optimiser cannot
+//! bound, which links a panic path into the control step, and the firmware's panic-never proof
+//! (RELIABILITY.md) refuses that; an index taken modulo the (power-of-two) capacity has none. The first reading of
+//! an episode fills the history (its lead speed `K` times); before the first step the previous
+//! command is zero, as the plant's own `a_prev` is.
+//!
+//! ```
+//! use acc_core::observation::{Layout, Window};
+//!
+//! let layout = Layout::new(3, true).unwrap();
+//! let mut w = Window::<f32>::new(layout);
+//! w.push([10.0, 10.0, 17.5], 0.0);
+//! assert_eq!(w.input().as_slice(), [10.0, 10.0, 17.5, 10.0, 10.0, 0.0]);
+//! w.push([10.5, 11.0, 18.0], 0.5);
+//! w.push([11.0, 12.0, 19.0], 0.5);
+//! assert_eq!(w.input().as_slice(), [11.0, 12.0, 19.0, 11.0, 10.0, 0.5]);
+//! assert_eq!(layout.to_string(), "lead3+prev");
+//! ```
+
+use core::fmt;
+
+use serde::{Deserialize, Serialize};
+
+use crate::{Error, OBS_DIM};
+
+/// The longest lead-speed history a layout may ask for (a power of two: the ring's index is taken
+/// modulo it).
+pub const MAX_HISTORY: usize = 8;
+const _: () = assert!(MAX_HISTORY.is_power_of_two());
+/// The widest input a layout gives: the reading, `MAX_HISTORY − 1` older lead speeds and the
+/// previous command.
+pub const MAX_INPUT: usize = OBS_DIM + MAX_HISTORY - 1 + 1;
+
+/// Which inputs the policy is given (see the [module docs](self)). Recorded in the model file.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub struct Layout {
+    lead_history: u8,
+    previous_command: bool,
+}
+
+impl Default for Layout {
+    fn default() -> Self {
+        Layout::PAPER
+    }
+}
+
+impl Layout {
+    /// The paper's `[v, v_lead, d]`.
+    pub const PAPER: Layout = Layout { lead_history: 1, previous_command: false };
+
+    /// The last `lead_history` lead readings (the newest in the reading), and the previous
+    /// command when `previous_command`.
+    ///
+    /// # Errors
+    ///
+    /// [`Error::BadLayout`] when `lead_history` is 0 or above [`MAX_HISTORY`].
+    pub const fn new(lead_history: usize, previous_command: bool) -> Result<Layout, Error> {
+        if lead_history == 0 || lead_history > MAX_HISTORY {
+            return Err(Error::BadLayout);
+        }
+        Ok(Layout { lead_history: lead_history as u8, previous_command })
+    }
+
+    /// [`Layout::new`] for a constant initialiser (generated source bakes a policy's layout so).
+    ///
+    /// # Panics
+    ///
+    /// When [`Layout::new`] refuses the arguments; in a `static` or `const` initialiser that is a
+    /// compile error, never a run-time panic.
+    pub const fn expect_valid(lead_history: usize, previous_command: bool) -> Layout {
+        match Layout::new(lead_history, previous_command) {
+            Ok(l) => l,
+            Err(_) => panic!("not a valid observation layout"),
+        }
+    }
+
+    /// Lead readings the policy sees (`K`, at least 1).
+    pub const fn lead_history(self) -> usize {
+        self.lead_history as usize
+    }
+
+    /// Whether the policy sees the previous command.
+    pub const fn previous_command(self) -> bool {
+        self.previous_command
+    }
+
+    /// The input width: `3 + (K − 1) + [previous command]`.
+    pub const fn width(self) -> usize {
+        OBS_DIM + self.lead_history as usize - 1 + self.previous_command as usize
+    }
+
+    /// Whether this is [`Layout::PAPER`].
+    pub const fn is_paper(self) -> bool {
+        self.lead_history == 1 && !self.previous_command
+    }
+
+    /// Whether a decoded layout is one this crate can build (a file's bytes may say anything).
+    pub const fn is_valid(self) -> bool {
+        self.lead_history >= 1 && self.lead_history as usize <= MAX_HISTORY
+    }
+
+    /// Parses the name [`Layout`]'s `Display` writes: `paper`, `prev`, `leadK` or `leadK+prev`
+    /// (`lead1` is `paper`).
+    ///
+    /// # Errors
+    ///
+    /// [`Error::BadLayout`] for any other text, or a `K` outside `1..=MAX_HISTORY`.
+    pub fn from_name(name: &str) -> Result<Layout, Error> {
+        let (lead, prev) = match name.strip_suffix("+prev") {
+            Some(rest) => (rest, true),
+            None if name == "prev" => ("lead1", true),
+            None => (name, false),
+        };
+        if lead == "paper" && !prev {
+            return Ok(Layout::PAPER);
+        }
+        let k = lead.strip_prefix("lead").and_then(|k| k.parse::<usize>().ok()).ok_or(Error::BadLayout)?;
+        Layout::new(k, prev)
+    }
+}
+
+impl fmt::Display for Layout {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match (self.lead_history, self.previous_command) {
+            (1, false) => f.write_str("paper"),
+            (1, true) => f.write_str("prev"),
+            (k, prev) => write!(f, "lead{k}{}", if prev { "+prev" } else { "" }),
+        }
+    }
+}
+
+/// The inputs a policy is given at one step: the first [`Layout::width`] values.
+pub type Input<T> = heapless::Vec<T, MAX_INPUT>;
+
+/// What a [`Layout`] needs between steps: the newest reading, the last lead speeds and the
+/// previous command, in fixed-size storage. It starts empty; the first reading fills the lead
+/// history.
+#[derive(Debug, Clone)]
+pub struct Window<T: Copy> {
+    layout: Layout,
+    started: bool,
+    reading: [T; OBS_DIM],
+    /// The last lead readings: the newest at `lead[newest]`, older ones before it (cyclically).
+    lead: [T; MAX_HISTORY],
+    newest: usize,
+    previous: T,
+}
+
+impl<T: Copy + Default> Window<T> {
+    /// An empty window (before the episode's first reading).
+    pub fn new(layout: Layout) -> Self {
+        let zero = T::default();
+        Window {
+            layout,
+            started: false,
+            reading: [zero; OBS_DIM],
+            lead: [zero; MAX_HISTORY],
+            newest: 0,
+            previous: zero,
+        }
+    }
+
+    /// Records a reading and the command applied in the step before it (zero before the first
+    /// step, as the plant's own `a_prev` is). The first reading fills the lead history.
+    pub fn push(&mut self, reading: [T; OBS_DIM], previous_command: T) {
+        if !self.started {
+            self.lead = [reading[1]; MAX_HISTORY];
+            self.started = true;
+        } else {
+            self.newest = (self.newest + 1) % MAX_HISTORY;
+            self.lead[self.newest % MAX_HISTORY] = reading[1];
+        }
+        self.reading = reading;
+        self.previous = previous_command;
+    }
+
+    /// [`Window::push`], then [`Window::input_array`]: the input for this step.
+    pub fn next<const IN: usize>(&mut self, reading: [T; OBS_DIM], previous_command: T) -> [T; IN] {
+        self.push(reading, previous_command);
+        self.input_array()
+    }
+
+    /// The layout this window builds.
+    pub fn layout(&self) -> Layout {
+        self.layout
+    }
+
+    /// The newest reading.
+    pub fn reading(&self) -> [T; OBS_DIM] {
+        self.reading
+    }
+
+    /// The policy's input in the layout's order (see the [module docs](self)).
+    pub fn input(&self) -> Input<T> {
+        let mut x = Input::new();
+        // The widths are bounded by MAX_INPUT, so no push can fail.
+        let older = (1..self.layout.lead_history()).map(|k| self.lead[(self.newest + MAX_HISTORY - k) % MAX_HISTORY]);
+        for v in self.reading.into_iter().chain(older) {
+            let _ = x.push(v);
+        }
+        if self.layout.previous_command {
+            let _ = x.push(self.previous);
+        }
+        x
+    }
+
+    /// The input as the fixed-size array a policy of input width `IN` takes. `IN` is the
+    /// layout's [`width`](Layout::width) for every decoded policy (decoding checks the pairing);
+    /// for any other `IN` (a programmer error, caught by a debug assertion) the input is cut or
+    /// padded with zeros: the control path never panics.
+    pub fn input_array<const IN: usize>(&self) -> [T; IN] {
+        let x = self.input();
+        debug_assert_eq!(x.len(), IN, "a {IN}-input policy fed the {}-input layout {}", x.len(), self.layout);
+        let mut a = [T::default(); IN];
+        for (a, x) in a.iter_mut().zip(&x) {
+            *a = *x;
+        }
+        a
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn names_round_trip_and_widths() {
+        for k in 1..=MAX_HISTORY {
+            for prev in [false, true] {
+                let l = Layout::new(k, prev).unwrap();
+                assert_eq!(Layout::from_name(&l.to_string()), Ok(l));
+                assert_eq!(l.width(), 2 + k + prev as usize);
+                assert!(l.width() <= MAX_INPUT && l.is_valid());
+            }
+        }
+        assert_eq!(Layout::from_name("paper"), Ok(Layout::PAPER));
+        assert_eq!(Layout::from_name("lead1"), Ok(Layout::PAPER));
+        assert_eq!(Layout::from_name("prev").unwrap().width(), 4);
+        for bad in ["", "lead0", "lead9", "lead", "paper+prev", "lead4+prev+prev", "Lead4", "lead-1"] {
+            assert_eq!(Layout::from_name(bad), Err(Error::BadLayout), "{bad}");
+        }
+        assert_eq!(Layout::new(0, true), Err(Error::BadLayout));
+        assert!(Layout::PAPER.is_paper() && !Layout::new(1, true).unwrap().is_paper());
+    }
+
+    #[test]
+    fn the_paper_layout_is_the_reading() {
+        let mut w = Window::new(Layout::PAPER);
+        assert_eq!(w.next::<3>([1, 2, 3], 0), [1, 2, 3]);
+        assert_eq!(w.next::<3>([4, 5, 6], 7), [4, 5, 6]);
+    }
+
+    #[test]
+    fn the_history_is_newest_first_and_fills_at_reset() {
+        let l = Layout::new(MAX_HISTORY, true).unwrap();
+        let mut w = Window::new(l);
+        w.push([0, 100, 0], 0);
+        assert_eq!(w.input().as_slice(), [0, 100, 0, 100, 100, 100, 100, 100, 100, 100, 0]);
+        for k in 1..=10 {
+            w.push([k, 100 + k, 2 * k], -k);
+        }
+        // Newest lead reading 110 in the reading, then 109 … 103, then the last command.
+        assert_eq!(w.input().as_slice(), [10, 110, 20, 109, 108, 107, 106, 105, 104, 103, -10]);
+        let short = Window { layout: Layout::new(2, false).unwrap(), ..w.clone() };
+        assert_eq!(short.input().as_slice(), [10, 110, 20, 109]);
+    }
+
+    #[test]
+    #[cfg(debug_assertions)]
+    #[should_panic(expected = "a 3-input policy fed the 4-input layout prev")]
+    fn a_policy_of_another_width_is_a_programmer_error() {
+        let mut w = Window::new(Layout::new(1, true).unwrap());
+        let _ = w.next::<3>([0.0f32; 3], 0.0);
+    }
+}

@@ -1,0 +1,112 @@
+//! The reference controllers every evaluation puts beside the learned policies, named once:
+//! the tuned classical laws (IDM, CTH, CTH on a filtered lead speed) and the oracle that knows
+//! the noise-free lead speed (see [`acc_core::classical`]).
+
+use acc_core::{
+    classical::{Cth, FilteredCth, Idm, OracleCth},
+    envelope::Envelope,
+};
+use acc_host::{
+    profiles::LevelProfiles,
+    rollout::{self, Rollout},
+};
+
+use crate::{Error, Result};
+
+/// A reference controller.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Anchor {
+    /// The Intelligent Driver Model, tuned.
+    Idm,
+    /// The constant-time-headway law, tuned: two gains.
+    Cth,
+    /// The same law on an exponentially filtered lead speed: a classical controller given a
+    /// history of readings.
+    FilteredCth,
+    /// The same law on the noise-free lead speed of the coming step, which no causal controller
+    /// knows.
+    Oracle,
+}
+
+impl Anchor {
+    /// Every anchor, in the order reports list them.
+    pub const ALL: [Anchor; 4] = [Anchor::Idm, Anchor::Cth, Anchor::FilteredCth, Anchor::Oracle];
+
+    /// The name in run lists, directories and on the command line.
+    pub const fn name(self) -> &'static str {
+        match self {
+            Anchor::Idm => "idm",
+            Anchor::Cth => "cth",
+            Anchor::FilteredCth => "cth-filtered",
+            Anchor::Oracle => "oracle",
+        }
+    }
+
+    /// The anchor of a name.
+    pub fn from_name(name: &str) -> Option<Anchor> {
+        Anchor::ALL.into_iter().find(|a| a.name() == name)
+    }
+
+    /// What it is, for titles.
+    pub const fn title(self) -> &'static str {
+        match self {
+            Anchor::Idm => "IDM (tuned)",
+            Anchor::Cth => "CTH (tuned)",
+            Anchor::FilteredCth => "CTH on a filtered lead speed (tuned)",
+            Anchor::Oracle => "oracle: CTH on the noise-free lead speed (tuned)",
+        }
+    }
+
+    /// The anchor in closed loop over the test sequence of `profiles`, behind `envelope` (or
+    /// none).
+    ///
+    /// # Errors
+    ///
+    /// [`Error::NoNoiseFreeProfile`] for the oracle on profiles read from files; a rollout error.
+    pub fn rollout(self, profiles: &LevelProfiles, envelope: Option<Envelope>) -> Result<Rollout> {
+        let lead = profiles.test_sequence();
+        let lengths = profiles.lengths();
+        let limit = |o, a| envelope.map_or(a, |e: Envelope| e.apply_si(a, &o));
+        let r = match self {
+            Anchor::Idm => rollout::run(&lead, lengths, |o| limit(o, Idm::default().accel(o))),
+            Anchor::Cth => rollout::run(&lead, lengths, |o| limit(o, Cth::default().accel(o))),
+            Anchor::FilteredCth => {
+                let mut c = FilteredCth::default();
+                rollout::run(&lead, lengths, |o| limit(o, c.accel(o)))
+            }
+            Anchor::Oracle => {
+                let mean = profiles.noise_free_test_sequence().ok_or(Error::NoNoiseFreeProfile)?;
+                let (c, mut k) = (OracleCth::default(), 0);
+                rollout::run(&lead, lengths, |o| {
+                    k += 1;
+                    limit(o, c.accel(o, mean[k - 1]))
+                })
+            }
+        };
+        Ok(r?)
+    }
+}
+
+/// Whether a run list's schedule name is an anchor's, not a learned policy's.
+pub fn is_anchor(name: &str) -> bool {
+    Anchor::from_name(name).is_some()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn names_round_trip_and_the_oracle_sits_above_the_laws() {
+        for a in Anchor::ALL {
+            assert_eq!(Anchor::from_name(a.name()), Some(a));
+        }
+        assert!(!is_anchor("curriculum"));
+        let p = LevelProfiles::generate(1);
+        let score = |a: Anchor| a.rollout(&p, None).unwrap().metrics.overall().finish().avg_reward;
+        // The tuning seed's figures of the classical module's docs.
+        let (cth, filtered, oracle) = (score(Anchor::Cth), score(Anchor::FilteredCth), score(Anchor::Oracle));
+        assert_eq!([cth, filtered, oracle].map(|r| format!("{r:.4}")), ["-0.5150", "-0.5147", "-0.4394"]);
+        assert!(oracle > filtered && filtered > cth);
+    }
+}

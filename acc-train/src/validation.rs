@@ -1,0 +1,109 @@
+//! Validation during training (docs/SEMANTICS.md §7a): every `validate_every` steps (at the next
+//! episode boundary) and at the end, the deterministic policy, exported exactly as `policy.accp`
+//! would be, drives the test sequence of each validation profile seed
+//! ([`acc_host::profiles::VALIDATION_SEEDS`]: 2001–2003, disjoint from every
+//! training profile seed a run is given by the protocols, the test seed 0 and the held-out seeds
+//! 1001–1005). The best snapshot is kept beside the final one.
+//!
+//! "Best" ranks a snapshot that never collides above one that does, then by the mean overall
+//! reward per step over the validation seeds. So a run whose last updates collapsed it still has
+//! the snapshot from before the collapse, and `--select best` deploys that one.
+
+use std::path::Path;
+
+pub use acc_host::validation_log::ValidationRow;
+use acc_host::{
+    eval_files::EvalMetrics,
+    policy::HostPolicy,
+    profiles::{LevelProfiles, VALIDATION_SEEDS},
+};
+use serde::{Deserialize, Serialize};
+
+use crate::Result;
+
+/// The validation history of a run and its best snapshot, as a checkpoint stores them.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct Validation {
+    /// Every validation so far, in step order.
+    pub rows: Vec<ValidationRow>,
+    /// The best snapshot's row and its model file's bytes.
+    pub best: Option<(ValidationRow, Vec<u8>)>,
+}
+
+impl Validation {
+    /// Records the validation of the snapshot `policy` (a model file's bytes) taken at `step`;
+    /// keeps it as the best when it [beats](ValidationRow::beats) the best so far.
+    pub fn record(&mut self, step: u64, policy: &[u8], profiles: &ValidationProfiles) -> Result<&ValidationRow> {
+        let row = profiles.validate(step, policy)?;
+        self.keep(row, policy);
+        Ok(self.rows.last().expect("just kept"))
+    }
+
+    /// Appends `row` (of the snapshot `policy`), the best when it beats the best so far.
+    pub fn keep(&mut self, row: ValidationRow, policy: &[u8]) {
+        if self.best.as_ref().is_none_or(|(b, _)| row.beats(b)) {
+            self.best = Some((row.clone(), policy.to_vec()));
+        }
+        self.rows.push(row);
+    }
+}
+
+/// The validation profiles' test sequences, generated once per run.
+#[derive(Debug, Clone)]
+pub struct ValidationProfiles {
+    sequences: Vec<(Vec<f32>, [usize; 3])>,
+}
+
+impl Default for ValidationProfiles {
+    fn default() -> Self {
+        let sequences = VALIDATION_SEEDS
+            .iter()
+            .map(|&seed| {
+                let p = LevelProfiles::generate(seed);
+                (p.test_sequence(), p.lengths())
+            })
+            .collect();
+        ValidationProfiles { sequences }
+    }
+}
+
+impl ValidationProfiles {
+    /// Validates the model file `policy` (taken at `step`).
+    pub fn validate(&self, step: u64, policy: &[u8]) -> Result<ValidationRow> {
+        let policy = HostPolicy::decode(Path::new("(snapshot)"), policy)?;
+        let mut row =
+            ValidationRow { step, reward: 0.0, worst_reward: f64::INFINITY, collisions: 0, min_safe_zone_pct: 100.0 };
+        for (lead, lengths) in &self.sequences {
+            let m = EvalMetrics::from_rollout(&policy.rollout(lead, *lengths, None)?).overall;
+            row.reward += m.avg_reward / self.sequences.len() as f64;
+            row.worst_reward = row.worst_reward.min(m.avg_reward);
+            row.collisions += m.collisions;
+            row.min_safe_zone_pct = row.min_safe_zone_pct.min(m.safe_zone_pct);
+        }
+        Ok(row)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use acc_host::validation_log::ValidationRow;
+
+    #[test]
+    fn the_best_snapshot_is_kept_and_the_rows_in_order() {
+        let mut v = super::Validation::default();
+        let row = |step, reward, collisions| ValidationRow {
+            step,
+            reward,
+            worst_reward: reward,
+            collisions,
+            min_safe_zone_pct: 100.0,
+        };
+        for (r, bytes) in
+            [(row(1, -0.7, 0), b"a"), (row(2, -0.5, 3), b"b"), (row(3, -0.6, 0), b"c"), (row(4, -0.6, 0), b"d")]
+        {
+            v.keep(r, bytes);
+        }
+        assert_eq!(v.rows.iter().map(|r| r.step).collect::<Vec<_>>(), [1, 2, 3, 4]);
+        assert_eq!(v.best, Some((row(3, -0.6, 0), b"c".to_vec())));
+    }
+}
