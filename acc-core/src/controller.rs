@@ -152,4 +152,26 @@ mod tests {
         });
         assert!(lowered > 0, "the approach never engaged the envelope");
     }
+
+    #[test]
+    fn the_window_sees_the_guards_values_every_step_and_the_command_before() {
+        // A zero policy of the layout lead2+prev: the window's contents are what is checked.
+        let mut q = crate::quant::QActor::<16, 16, 5>::zeroed();
+        q.observation = crate::observation::Layout::new(2, true).unwrap();
+        let mut ctl = Controller::new(&q, None);
+        let (mut v, mut d, mut last_lead) = (10_000, 17_500, 10_000);
+        for k in 0..12 {
+            let lead = 10_000 + 100 * k;
+            // The lead channel drops out at steps 5 and 6: the guard holds or rebuilds it.
+            let f = SensorFrame { v, v_lead: lead, d, valid: [true, !(5..7).contains(&k), true] };
+            let before = ctl.guard.last_command();
+            let (a, _) = ctl.step(&f);
+            let [gv, gl, gd] = ctl.guard.values();
+            let previous_lead = if k == 0 { gl } else { last_lead };
+            assert_eq!(ctl.window.input().as_slice(), [gv, gl, gd, previous_lead, before], "step {k}");
+            last_lead = gl;
+            v = (v + a).max(0);
+            d += lead - v;
+        }
+    }
 }

@@ -52,11 +52,18 @@ fn eval_metrics_equal_metrics_recomputed_from_the_trajectory() {
 #[test]
 fn controllers_and_compare() {
     let dir = tempfile::tempdir().unwrap();
-    for c in ["idm", "cth"] {
+    for c in ["idm", "cth", "cth-filtered", "oracle"] {
         let out = dir.path().join(c);
         let o = run(ACC_EVAL, &["run", "--controller", c, "--out", out.to_str().unwrap()]);
         assert!(o.status.success(), "{}", text(&o));
     }
+    // A policy of a richer layout evaluates through the same command.
+    let rich = dir.path().join("rich");
+    let o = run(
+        ACC_EVAL,
+        &["run", "--model", fixture("golden-16x16-lead4-prev.accp").to_str().unwrap(), "--out", rich.to_str().unwrap()],
+    );
+    assert!(o.status.success() && text(&o).contains("safe zone"), "{}", text(&o));
     let run_dir = dir.path().join("golden");
     std::fs::create_dir_all(&run_dir).unwrap();
     std::fs::copy(fixture("golden-16x16.accp"), run_dir.join("policy.accp")).unwrap();
@@ -122,6 +129,12 @@ fn eval_rejects_bad_input_cleanly() {
         "profile_easy.csv",
     );
     assert_bad(&run(ACC_EVAL, &["run", "--controller", "pid", "--out", s]), "pid");
+    // The oracle needs the noise-free speeds, which profiles read from files do not have.
+    acc_host::profiles::LevelProfiles::generate(3).write_dir(&pdir).unwrap();
+    assert_bad(
+        &run(ACC_EVAL, &["run", "--controller", "oracle", "--profiles", pdir.to_str().unwrap(), "--out", s]),
+        "the oracle needs generated profiles",
+    );
     assert_bad(&run(ACC_EVAL, &["compare", dir.path().join("nope").to_str().unwrap(), "--out", s]), "metrics.json");
     assert!(!out.exists(), "no output directory left behind by failed commands");
 }

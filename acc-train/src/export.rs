@@ -114,3 +114,33 @@ pub fn check_weights(w: &Weights) -> std::result::Result<(), String> {
     }
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_folded_scaling_gives_the_networks_action_on_raw_readings() {
+        let mut c = SacConfig::default().with_hidden(16);
+        c.observation = "lead4+prev".into();
+        c.normalise_inputs = true;
+        let layouts = Layouts::of(&c);
+        let mut rng = acc_core::random::stream(7, 0);
+        let params: Vec<f32> =
+            (0..layouts.actor_net.len()).map(|_| acc_core::random::unit_f32_of_u64(&mut rng) - 0.5).collect();
+        let folded = deployed_weights(&params, &c).to_mlp::<7, 16, 16, 1>().unwrap();
+        let trained = actor_weights(&params, &layouts.actor, c.action_scale).to_mlp::<7, 16, 16, 1>().unwrap();
+        assert_eq!(folded.observation, c.layout());
+        let scaling = InputScaling::of(c.layout());
+        for raw in [[10.0f32, 10.0, 17.5, 10.0, 10.0, 10.0, 0.0], [12.5, 7.25, 8.0, 9.5, 11.0, 6.0, -1.5]] {
+            let mut scaled = raw;
+            scaling.apply(&mut scaled);
+            let (got, want) = (folded.mean(&raw)[0], trained.mean(&scaled)[0]);
+            // The folded first layer sums the same terms in another order: f32 rounding only.
+            assert!((got - want).abs() < 1e-4 * want.abs().max(1.0), "{got} vs {want}");
+        }
+        // Without the setting the export is the networks' own weights.
+        c.normalise_inputs = false;
+        assert_eq!(deployed_weights(&params, &c).layers, actor_weights(&params, &layouts.actor, c.action_scale).layers);
+    }
+}

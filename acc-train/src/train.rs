@@ -573,6 +573,88 @@ mod tests {
         }
     }
 
+    /// A small run of a richer layout that validates every 300 steps and deploys the best.
+    fn validating(steps: u64) -> TrainConfig {
+        let mut sac =
+            crate::config::SacConfig { batch_size: 16, ..crate::config::SacConfig::default().with_hidden(16) };
+        sac.observation = "lead4+prev".into();
+        TrainConfig {
+            steps,
+            checkpoint_every: 400,
+            validate_every: 300,
+            select: "best".into(),
+            sac,
+            ..TrainConfig::default()
+        }
+    }
+
+    #[test]
+    fn a_validating_run_keeps_the_best_snapshot_and_resumes_with_its_history() {
+        let device = Device::flex().autodiff();
+        let cfg = validating(1_000);
+        let dir = tempfile::tempdir().unwrap();
+        let run = RunDir::new(dir.path());
+        let whole = train(dir.path(), &cfg, Mode::New, &device, &mut Silent).unwrap();
+        let rows = acc_host::validation_log::read(&run.validation()).unwrap();
+        // Every 300 steps at the next episode boundary (100-step episodes), then the end.
+        assert_eq!(rows.iter().map(|r| r.step).collect::<Vec<_>>(), [300, 600, 900, 1_000]);
+        let best = rows.iter().fold(&rows[0], |b, r| if r.beats(b) { r } else { b });
+        let best_bytes = std::fs::read(run.policy_best()).unwrap();
+        assert_eq!(acc_core::model::read_header(&best_bytes).unwrap().metadata.steps, best.step);
+        assert_eq!(whole.policy, best_bytes, "select = best deploys the best snapshot");
+        let last = std::fs::read(run.policy_final()).unwrap();
+        let header = acc_core::model::read_header(&last).unwrap();
+        assert_eq!(
+            (header.metadata.steps, header.observation.to_string(), header.shape.input),
+            (1_000, "lead4+prev".into(), 7)
+        );
+        // The validation is that of the deployed bytes, recomputed here.
+        let again = ValidationProfiles::default().validate(best.step, &best_bytes).unwrap();
+        assert_eq!(&again, best);
+        // Resumed from the newest checkpoint (step 800), the run ends with the same files.
+        let again = train(dir.path(), &cfg, Mode::Resume, &device, &mut Silent).unwrap();
+        assert_eq!(again.resumed_from, 800);
+        assert_eq!(again.policy, whole.policy);
+        assert_eq!(acc_host::validation_log::read(&run.validation()).unwrap(), rows);
+        assert_eq!(std::fs::read(run.policy_final()).unwrap(), last);
+    }
+
+    #[test]
+    fn validation_changes_nothing_the_run_trains_and_select_final_keeps_the_last() {
+        let device = Device::flex().autodiff();
+        let plain = TrainConfig { validate_every: 0, select: "final".into(), ..validating(700) };
+        let final_ = TrainConfig { select: "final".into(), ..validating(700) };
+        let (a, b) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
+        let p = train(a.path(), &plain, Mode::New, &device, &mut Silent).unwrap();
+        let v = train(b.path(), &final_, Mode::New, &device, &mut Silent).unwrap();
+        assert_eq!(p.log, v.log, "validation drew a number or touched the state");
+        assert_eq!(std::fs::read(RunDir::new(b.path()).policy_final()).unwrap(), v.policy);
+        assert!(!RunDir::new(a.path()).validation().exists() && !RunDir::new(a.path()).policy_best().exists());
+        // The policies differ only in the embedded configuration text.
+        let (wa, _) = acc_core::policy::Weights::from_model_bytes(&p.policy).unwrap();
+        let (wb, _) = acc_core::policy::Weights::from_model_bytes(&v.policy).unwrap();
+        assert_eq!(wa, wb);
+    }
+
+    #[test]
+    fn a_version_2_checkpoint_resumes_with_an_empty_validation() {
+        let device = Device::flex().autodiff();
+        let cfg = TrainConfig { validate_every: 0, select: "final".into(), ..validating(900) };
+        let dir = tempfile::tempdir().unwrap();
+        let whole = train(dir.path(), &cfg, Mode::New, &device, &mut Silent).unwrap();
+        // Rewrite the newest checkpoint as version 2: the body without the validation.
+        let path = checkpoint::list(dir.path()).remove(0);
+        let ck = checkpoint::load(&path).unwrap();
+        let mut bytes = b"ACCK".to_vec();
+        bytes.extend_from_slice(&2u32.to_le_bytes());
+        bytes.extend(postcard::to_stdvec(&ck).unwrap());
+        bytes.extend_from_slice(&crc::Crc::<u32>::new(&crc::CRC_32_ISO_HDLC).checksum(&bytes).to_le_bytes());
+        std::fs::write(&path, bytes).unwrap();
+        assert_eq!(checkpoint::load(&path).unwrap().validation, Validation::default());
+        let again = train(dir.path(), &cfg, Mode::Resume, &device, &mut Silent).unwrap();
+        assert_eq!((again.resumed_from, again.policy), (ck.step, whole.policy));
+    }
+
     #[test]
     fn the_last_progress_line_of_a_log_is_found() {
         let log = "warning: x\nprogress 500/2000\nprogress 1000/2000\nprogress 15\ntrained 1000 steps\n";

@@ -150,6 +150,15 @@ fn acc_train_rejects_bad_input_cleanly() {
     assert_bad(&run(ACC_TRAIN, &["train", "--out", s, "--bogus-flag"]), "--bogus-flag");
     assert_bad(&run(ACC_TRAIN, &["train", "--out", s, "--actor-hidden", "8"]), "two widths");
     assert_bad(&run(ACC_TRAIN, &["train", "--out", s, "--engine", "tch"]), "engine `tch`");
+    assert_bad(
+        &run(ACC_TRAIN, &["train", "--out", s, "--observation", "lead9"]),
+        "observation `lead9`: bad observation layout",
+    );
+    assert_bad(&run(ACC_TRAIN, &["train", "--out", s, "--select", "best"]), "select = best needs validate_every > 0");
+    assert_bad(
+        &run(ACC_TRAIN, &["train", "--out", s, "--observation", "lead4+prev", "--actor-hidden", "32,32"]),
+        "an actor 7→32→32→1 cannot be evaluated or deployed",
+    );
     // A width no evaluation or firmware build supports is refused before anything trains.
     assert_bad(
         &run(ACC_TRAIN, &["train", "--out", s, "--actor-hidden", "100,100"]),
