@@ -213,13 +213,9 @@ impl<T: Copy + Default> Window<T> {
     /// The policy's input in the layout's order (see the [module docs](self)).
     pub fn input(&self) -> Input<T> {
         let mut x = Input::new();
-        // The widths are bounded by MAX_INPUT, so no push can fail.
-        let older = (1..self.layout.lead_history()).map(|k| self.lead[(self.newest + MAX_HISTORY - k) % MAX_HISTORY]);
-        for v in self.reading.into_iter().chain(older) {
-            let _ = x.push(v);
-        }
-        if self.layout.previous_command {
-            let _ = x.push(self.previous);
+        for i in 0..self.layout.width() {
+            // The width is at most MAX_INPUT, so no push can fail.
+            let _ = x.push(self.value(i));
         }
         x
     }
@@ -229,13 +225,20 @@ impl<T: Copy + Default> Window<T> {
     /// for any other `IN` (a programmer error, caught by a debug assertion) the input is cut or
     /// padded with zeros: the control path never panics.
     pub fn input_array<const IN: usize>(&self) -> [T; IN] {
-        let x = self.input();
-        debug_assert_eq!(x.len(), IN, "a {IN}-input policy fed the {}-input layout {}", x.len(), self.layout);
-        let mut a = [T::default(); IN];
-        for (a, x) in a.iter_mut().zip(&x) {
-            *a = *x;
+        debug_assert_eq!(self.layout.width(), IN, "a {IN}-input policy fed the layout {}", self.layout);
+        let width = self.layout.width();
+        core::array::from_fn(|i| if i < width { self.value(i) } else { T::default() })
+    }
+
+    /// Input `i` of the layout (`i` below its width): the reading's three values, then the older
+    /// lead speeds newest first, then the previous command.
+    fn value(&self, i: usize) -> T {
+        let older = self.layout.lead_history() - 1;
+        match i {
+            0..OBS_DIM => self.reading[i % OBS_DIM],
+            _ if i < OBS_DIM + older => self.lead[(self.newest + MAX_HISTORY - (i - OBS_DIM + 1)) % MAX_HISTORY],
+            _ => self.previous,
         }
-        a
     }
 }
 
@@ -287,7 +290,7 @@ mod tests {
 
     #[test]
     #[cfg(debug_assertions)]
-    #[should_panic(expected = "a 3-input policy fed the 4-input layout prev")]
+    #[should_panic(expected = "a 3-input policy fed the layout prev")]
     fn a_policy_of_another_width_is_a_programmer_error() {
         let mut w = Window::new(Layout::new(1, true).unwrap());
         let _ = w.next::<3>([0.0f32; 3], 0.0);

@@ -13,7 +13,8 @@ use acc_eval::{
 };
 use acc_host::{
     files,
-    profiles::LevelProfiles,
+    policy::HostPolicy,
+    profiles::{HELD_OUT_SEEDS, LevelProfiles},
     rows,
     run_dir::RunDir,
     schedule_names,
@@ -62,6 +63,7 @@ pub fn write_report(
         let _ = writeln!(s, "{t}");
     }
     s.push_str(&anchors_md(controllers));
+    s.push_str(&deployment_md(runs, controllers, fixed));
     if let Some(t) = validation_md(runs)? {
         s.push_str(&t);
     }
@@ -190,40 +192,128 @@ fn anchors_md(controllers: &[RunResult]) -> String {
     s
 }
 
+/// Each learned policy against what deploying it needs (issue 26's targets): held-out reward
+/// above the tuned CTH's and IDM's, no collision on the test or held-out profiles, a safe zone of
+/// at least 99.9 % on each, a jerk variance at most twice CTH's (held-out means), and the
+/// quantised policy passing the check.
+fn deployment_md(runs: &[RunResult], controllers: &[RunResult], fixed: &[FixedResult]) -> String {
+    let anchor = |a: Anchor| controllers.iter().find(|c| c.schedule == a.name());
+    let (Some(cth), Some(idm)) = (anchor(Anchor::Cth), anchor(Anchor::Idm)) else {
+        return String::new();
+    };
+    let held = |r: &RunResult, f: fn(&acc_core::metrics::Metrics) -> f64| {
+        (!r.held_out.is_empty()).then(|| stats::mean(&r.held_out.iter().map(|m| f(&m.overall)).collect::<Vec<_>>()))
+    };
+    let (Some(cth_reward), Some(idm_reward), Some(cth_jerk)) =
+        (held(cth, |m| m.avg_reward), held(idm, |m| m.avg_reward), held(cth, |m| m.jerk_var))
+    else {
+        return String::new();
+    };
+    let mut s = format!(
+        "## Against the deployment targets\n\nHeld-out: the mean over profile seeds 1001–1005 (overall segment). CTH there: reward {cth_reward:.4}, \
+         jerk variance {cth_jerk:.4} m²/s⁶; IDM: reward {idm_reward:.4}. Safe zone: the lowest of the test and the five held-out \
+         sequences; collisions: summed over them. `check`: the quantised policy's `firmware-sim check` (or why it was not quantised).\n\n\
+         | run | reward (held-out) | − CTH | beats CTH | beats IDM | collisions | safe zone % (lowest) | jerk variance / CTH's | check |\n\
+         |---|---|---|---|---|---|---|---|---|\n"
+    );
+    let (mut beat_cth, mut beat_idm, mut clean, mut safe, mut smooth, mut passed, mut n) = (0, 0, 0, 0, 0, 0, 0);
+    for r in runs {
+        let (Some(reward), Some(jerk)) = (held(r, |m| m.avg_reward), held(r, |m| m.jerk_var)) else { continue };
+        n += 1;
+        let all = || std::iter::once(&r.metrics.overall).chain(r.held_out.iter().map(|m| &m.overall));
+        let collisions: u64 = all().map(|m| m.collisions).sum();
+        let lowest = all().map(|m| m.safe_zone_pct).fold(f64::INFINITY, f64::min);
+        let check = match fixed.iter().find(|f| f.dir == r.dir).map(|f| &f.deployment) {
+            Some(Deployment::Checked(c)) if c.passed() => "pass".to_string(),
+            Some(Deployment::Checked(_)) => "FAIL".to_string(),
+            Some(Deployment::Refused(_)) => "not quantised".to_string(),
+            None => "–".to_string(),
+        };
+        beat_cth += usize::from(reward > cth_reward);
+        beat_idm += usize::from(reward > idm_reward);
+        clean += usize::from(collisions == 0);
+        safe += usize::from(lowest >= 99.9);
+        smooth += usize::from(jerk <= 2.0 * cth_jerk);
+        passed += usize::from(check == "pass");
+        let yes = |b: bool| if b { "yes" } else { "no" };
+        let _ = writeln!(
+            s,
+            "| {} | {reward:.4} | {:+.4} | {} | {} | {collisions} | {lowest:.2} | {:.1} | {check} |",
+            r.dir,
+            reward - cth_reward,
+            yes(reward > cth_reward),
+            yes(reward > idm_reward),
+            jerk / cth_jerk
+        );
+    }
+    let _ = writeln!(
+        s,
+        "\nOf {n}: {beat_cth} beat CTH and {beat_idm} beat IDM on the held-out reward; {clean} never collide; {safe} keep ≥ 99.9 % \
+         in the safe zone everywhere; {smooth} have a jerk variance at most twice CTH's; {passed} pass `firmware-sim check`.\n"
+    );
+    s
+}
+
 /// The validation of the runs that validated during training: the final snapshot's and the
-/// best one's reward on the validation profiles, and which one policy.accp holds.
+/// best one's reward on the validation profiles, and both on the held-out profiles (the final
+/// snapshot evaluated here; policy.accp's from its `eval-heldout/`): the `select` ablation,
+/// paired by run.
 fn validation_md(runs: &[RunResult]) -> Result<Option<String>> {
     let mut s = String::from(
         "## Validation during training\n\nReward per step on the validation profiles (seeds 2001–2003, mean; collisions summed) \
-         of the last snapshot and of the best one (docs/SEMANTICS.md §7a).\n\n\
-         | run | final: reward, collisions | best: step, reward, collisions | policy.accp |\n|---|---|---|---|\n",
+         of the last snapshot and of the best one (docs/SEMANTICS.md §7a), and of both on the held-out profiles (mean over \
+         seeds 1001–1005, overall).\n\n\
+         | run | final: validation reward, collisions | best: step, validation reward, collisions | held-out: final → best | policy.accp |\n\
+         |---|---|---|---|---|\n",
     );
-    let mut any = false;
+    let mut pairs = Vec::new();
     for r in runs {
         let dir = RunDir::new(&r.dir);
         if !dir.validation().exists() {
             continue;
         }
-        any = true;
         let rows = validation_log::read(&dir.validation())?;
-        let (Some(last), Some(best)) = (
-            rows.last(),
-            rows.iter().fold(None::<&ValidationRow>, |b, r| match b {
-                Some(b) if !r.beats(b) => Some(b),
-                _ => Some(r),
-            }),
-        ) else {
-            continue;
-        };
-        let selected = if files::read(&dir.policy())? == files::read(&dir.policy_best())? { "best" } else { "final" };
+        let best = rows.iter().fold(None::<&ValidationRow>, |b, r| match b {
+            Some(b) if !r.beats(b) => Some(b),
+            _ => Some(r),
+        });
+        let (Some(last), Some(best)) = (rows.last(), best) else { continue };
+        let deployed = files::read(&dir.policy())?;
+        let selected = if deployed == files::read(&dir.policy_best())? { "best" } else { "final" };
+        let final_policy = HostPolicy::load(&dir.policy_final())?;
+        let final_held: Vec<f64> = HELD_OUT_SEEDS
+            .iter()
+            .map(|&seed| {
+                let p = LevelProfiles::generate(seed);
+                let r = final_policy.rollout(&p.test_sequence(), p.lengths(), None)?;
+                Ok(r.metrics.overall().finish().avg_reward)
+            })
+            .collect::<Result<_>>()?;
+        let (f, b) = (stats::mean(&final_held), held_out_reward(r).unwrap_or(f64::NAN));
+        let best_held = if selected == "best" { b } else { f64::NAN };
+        pairs.push((f, best_held));
         let _ = writeln!(
             s,
-            "| {} | {:.4}, {} | {}, {:.4}, {} | {selected} |",
+            "| {} | {:.4}, {} | {}, {:.4}, {} | {f:.4} → {best_held:.4} | {selected} |",
             r.dir, last.reward, last.collisions, best.step, best.reward, best.collisions
         );
     }
+    if pairs.is_empty() {
+        return Ok(None);
+    }
+    let diffs: Vec<f64> = pairs.iter().map(|(f, b)| b - f).filter(|d| d.is_finite()).collect();
+    if !diffs.is_empty() {
+        let _ = writeln!(
+            s,
+            "\nBest − final on the held-out reward: mean {:+.4} per step, median {:+.4}; the best snapshot scores higher on {} of {} runs.",
+            stats::mean(&diffs),
+            stats::median(&diffs),
+            diffs.iter().filter(|d| **d > 0.0).count(),
+            diffs.len()
+        );
+    }
     s.push('\n');
-    Ok(any.then_some(s))
+    Ok(Some(s))
 }
 
 /// Plain statements the numbers support, and the caveats they carry.

@@ -59,7 +59,13 @@ fn reproduce_end_to_end_on_tiny_runs() {
     // 200 steps leave every policy colliding: none is deployed, and the report says why.
     assert!(report.contains("not quantised: the float policy collides:"), "{report}");
     assert!(!out.join("anti-s0/policy.q8.accp").exists() && !out.join("anti-s0/firmware").exists());
-    for needle in ["## Anchors", "oracle: CTH on the noise-free lead speed", "CTH on a filtered lead speed"] {
+    for needle in [
+        "## Anchors",
+        "oracle: CTH on the noise-free lead speed",
+        "CTH on a filtered lead speed",
+        "## Against the deployment targets",
+        "Of 4: 0 beat CTH",
+    ] {
         assert!(report.contains(needle), "{needle} missing from REPORT.md");
     }
     // Forced, they are quantised and checked.

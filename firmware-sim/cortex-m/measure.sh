@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
 # Regenerates MEASUREMENTS.md: for the 16x16 golden fixture, the trained 64x64 policy
-# (docs/results/policy-64x64) and a trained 256x256 policy (docs/results/sweep/baseline-s0), on
+# (docs/results/policy-64x64), the deployable 64x64 policy of the lead4+prev layout
+# (docs/results/deploy/64x64/baseline-s0) and a trained 256x256 policy
+# (docs/results/sweep/baseline-s0), on
 # Cortex-M4 and Cortex-M0, with the deployed kernel and with acc-core's reference kernel:
 #  - the minimal image (src/bin/minimal.rs: controller and model only): flash, static RAM, the
 #    stack high-water of its step, instructions per control step from integer readings;
@@ -19,8 +21,9 @@ quantize() { # float model -> q8 path
   (cd "$root" && cargo run --quiet --release -p firmware-sim -- quantize --model "$1" --out "$2" >/dev/null)
 }
 quantize "$root/docs/results/policy-64x64/policy.accp" "$work/curriculum-s0-64x64.q8.accp"
+quantize "$root/docs/results/deploy/64x64/baseline-s0/policy.accp" "$work/deploy-s0-i7-64x64.q8.accp"
 quantize "$root/docs/results/sweep/baseline-s0/policy.accp" "$work/baseline-s0-256x256.q8.accp"
-models="$root/tests/fixtures/golden-16x16.q8.accp $work/curriculum-s0-64x64.q8.accp $work/baseline-s0-256x256.q8.accp"
+models="$root/tests/fixtures/golden-16x16.q8.accp $work/curriculum-s0-64x64.q8.accp $work/deploy-s0-i7-64x64.q8.accp $work/baseline-s0-256x256.q8.accp"
 
 build() { # bin target features model steps
   ACC_MODEL=$4 ACC_BENCH_STEPS=$5 cargo build --quiet --release --target "$2" --features "$3" --bin "$1"
@@ -48,13 +51,14 @@ sizes() { # elf -> "flash | ram"
 render() { # rows -> the whole of MEASUREMENTS.md on stdout
   local rows=$1
   # field KERNEL N: column N of the 16x16 row of that core and kernel
-  field() { printf '%s' "$rows" | awk -F' [|] ' -v k="$1" -v n="$2" '$1 ~ /16×16/ && $3 == k {print $n}'; }
+  field() { printf '%s' "$rows" | awk -F' [|] ' -v k="$1" -v n="$2" '$1 ~ /^\| 16×16/ && $3 == k {print $n}'; }
   echo "# Firmware measurements"
   echo
   echo "Regenerate with \`firmware-sim/cortex-m/measure.sh\` (no arguments; QEMU $(qemu-system-arm --version | head -1 | awk '{print $4}'), opt-level \"s\", LTO)."
   echo "Models: the golden fixture (16×16), the 64×64 policy trained by \`acc-train train --actor-hidden"
-  echo "64,64 --critic-hidden 64,64\` (docs/results/policy-64x64, curriculum seed 0) and the 256×256 baseline"
-  echo "seed-0 policy of the sweep (docs/results/sweep/baseline-s0), both quantised by \`firmware-sim quantize\`."
+  echo "64,64 --critic-hidden 64,64\` (docs/results/policy-64x64, curriculum seed 0), the deployable 64×64"
+  echo "policy of the \`lead4+prev\` layout (7 inputs: docs/results/deploy/64x64/baseline-s0) and the 256×256"
+  echo "baseline seed-0 policy of the sweep (docs/results/sweep/baseline-s0), each quantised by \`firmware-sim quantize\`."
   echo
   echo "- **Minimal image** (\`src/bin/minimal.rs\`): the controller (sensor guard, quantised policy on the"
   echo "  kernel named, saturation, safety envelope) and the model in flash, reading a sensor frame from RAM"
@@ -68,7 +72,7 @@ render() { # rows -> the whole of MEASUREMENTS.md on stdout
   echo "  self-test and semihosting output. Its stack figure is the high-water of the whole closed-loop run;"
   echo "  its instructions per step include the f32 → mm sensor decode (\`guard::frame_of\`, soft float on M0)."
   echo
-  echo "MACs per step: 3·H1 + H1·H2 + H2."
+  echo "MACs per step: IN·H1 + H1·H2 + H2 (IN = 3 but for the 7-input row)."
   echo
   echo "| policy | MACs | core, kernel | minimal: flash (B) | static RAM (B) | stack (B) | instructions / step | per MAC | harness: flash (B) | stack (B) | instructions / step with f32 decode |"
   echo "|---|---|---|---|---|---|---|---|---|---|---|"
@@ -102,7 +106,9 @@ rows=""
 for m in $models; do
   name=$(basename "$m" .q8.accp)
   h=$(echo "$name" | grep -o '[0-9]*x[0-9]*$' | cut -dx -f1)
-  macs=$((3 * h + h * h + h))
+  inputs=$(echo "$name" | sed -n 's/.*-i\([0-9]*\)-[0-9]*x[0-9]*$/\1/p'); inputs=${inputs:-3}
+  label="${h}×${h}"; [ "$inputs" -ne 3 ] && label="${h}×${h}, ${inputs} inputs"
+  macs=$((inputs * h + h * h + h))
   n=10; [ "$h" -ge 64 ] && n=4; [ "$h" -ge 256 ] && n=1
   for t in "thumbv7em-none-eabihf m4 mps2-an386 cortex-m4 DSP" "thumbv7em-none-eabihf m4,reference-kernel mps2-an386 cortex-m4 reference" \
            "thumbv6m-none-eabi m0 microbit cortex-m0 Thumb-1" "thumbv6m-none-eabi m0,reference-kernel microbit cortex-m0 reference"; do
@@ -118,7 +124,7 @@ for m in $models; do
     h_stack=$(qemu "$machine" "$cpu" "target/$target/release/acc-firmware" 2>/dev/null | sed -n 's/.*stack high-water \([0-9]*\) bytes.*/\1/p')
     h_insns=$(per_step acc-firmware "$target" "$feat" "$m" "$machine" "$cpu" "$n")
     per_mac=$(awk -v i="$min_insns" -v m="$macs" 'BEGIN {printf "%.2f", i / m}')
-    row="| ${h}×${h} | $macs | $cpu, $kernel | $min_sizes | $min_stack | $min_insns | $per_mac | $h_flash | $h_stack | $h_insns |"
+    row="| $label | $macs | $cpu, $kernel | $min_sizes | $min_stack | $min_insns | $per_mac | $h_flash | $h_stack | $h_insns |"
     echo "$row" >&2
     rows+="$row"$'\n'
   done

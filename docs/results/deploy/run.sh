@@ -13,3 +13,5 @@ reproduce --out docs/results/deploy/64x64 --seeds 0..10 --schedules baseline -- 
 # Ablations, each one change at seeds 0-4 (paired with the same seeds above).
 reproduce --out docs/results/deploy/ablation-paper-observation --seeds 0..5 --schedules baseline -- "${net[@]}" --observation paper
 reproduce --out docs/results/deploy/ablation-curriculum --seeds 0..5 --schedules curriculum -- "${net[@]}" --observation lead4+prev
+# The paper's budget, 100,000 steps, instead of 300,000.
+./target/release/acc-reproduce --profile-seed run --steps 100000 --out docs/results/deploy/ablation-100k --seeds 0..5 --schedules baseline -- "${net[@]}" --observation lead4+prev
