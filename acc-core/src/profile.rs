@@ -21,6 +21,11 @@ use crate::{
     random::{self, Gaussian},
 };
 
+/// The profile seeds a training run validates its snapshots on (docs/SEMANTICS.md §7a), and the
+/// deploy gates check a policy on: disjoint from the test seed 0, the held-out seeds 1001–1005
+/// and the training seeds the protocols use (0–999).
+pub const VALIDATION_SEEDS: [u64; 3] = [2001, 2002, 2003];
+
 /// Samples per level profile.
 pub const PROFILE_LEN: usize = 1200;
 /// Samples per training episode (one chunk of a profile).

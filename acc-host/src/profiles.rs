@@ -22,9 +22,7 @@ pub struct LevelProfiles {
 /// evaluated on each of their test sequences.
 pub const HELD_OUT_SEEDS: [u64; 5] = [1001, 1002, 1003, 1004, 1005];
 
-/// The profile seeds a training run validates its snapshots on (docs/SEMANTICS.md §7a): disjoint
-/// from the test seed 0, the held-out seeds and the training seeds the protocols use (0–999).
-pub const VALIDATION_SEEDS: [u64; 3] = [2001, 2002, 2003];
+pub use acc_core::profile::VALIDATION_SEEDS;
 
 /// The file name of a level's profile CSV (the paper's names).
 pub fn file_name(level: Level) -> String {

@@ -71,6 +71,19 @@ panic_never() { # variant target kernel-feature cpu gcc-flags...
   fi
 }
 rustup target add thumbv7em-none-eabihf thumbv6m-none-eabi >/dev/null 2>&1 || true
+# The deploy gate of the built-in model: the sweep's collapsed anti seed 7 collides, so the build
+# must refuse it, naming the profiles, and build it only when forced.
+"$root/target/release/firmware-sim" quantize --model "$root/docs/results/sweep/anti-s7/policy.accp" \
+  --out "$work/collapsed.q8.accp" >/dev/null
+if ACC_MODEL="$work/collapsed.q8.accp" cargo build --quiet --release --target thumbv6m-none-eabi --features thumb1 \
+    2>"$work/gate.log"; then
+  echo "-- FAILED: the library built a model that collides"; status=1
+elif grep -q "ACC_MODEL: the policy collides" "$work/gate.log" && ACC_DEPLOY_COLLIDING=1 \
+    ACC_MODEL="$work/collapsed.q8.accp" cargo build --quiet --release --target thumbv6m-none-eabi --features thumb1; then
+  echo "-- the built-in model's deploy gate refuses a colliding policy ($(sed -n 's/.*the policy collides (\(.*\)): not deployed.*/\1/p' "$work/gate.log" | head -1)), and builds it when forced"
+else
+  echo "-- FAILED: the deploy gate's refusal or its override did not behave"; sed 's/^/   /' "$work/gate.log" | tail -5; status=1
+fi
 for variant in copy builtin; do
   panic_never "$variant" thumbv7em-none-eabihf dsp cortex-m4 -mfloat-abi=hard -mfpu=fpv4-sp-d16
   panic_never "$variant" thumbv6m-none-eabi thumb1 cortex-m0 -mfloat-abi=soft
