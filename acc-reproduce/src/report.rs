@@ -162,7 +162,7 @@ pub fn write_report(
 
 /// The mean over the held-out seeds of a run's overall reward per step, when it has them.
 fn held_out_reward(r: &RunResult) -> Option<f64> {
-    (!r.held_out.is_empty()).then(|| stats::mean(&r.held_out.iter().map(|m| m.overall.avg_reward).collect::<Vec<_>>()))
+    r.held_out_score(&rows::AVG_REWARD, Segment::Overall)
 }
 
 /// The anchors on the test and on the held-out profiles: what "beats classical" is measured
@@ -192,7 +192,7 @@ fn anchors_md(controllers: &[RunResult]) -> String {
     s
 }
 
-/// Each learned policy against what deploying it needs (issue 26's targets): held-out reward
+/// Each learned policy against what deploying it needs: held-out reward
 /// above the tuned CTH's and IDM's, no collision on the test or held-out profiles, a safe zone of
 /// at least 99.9 % on each, a jerk variance at most twice CTH's (held-out means), and the
 /// quantised policy passing the check.
@@ -201,11 +201,8 @@ fn deployment_md(runs: &[RunResult], controllers: &[RunResult], fixed: &[FixedRe
     let (Some(cth), Some(idm)) = (anchor(Anchor::Cth), anchor(Anchor::Idm)) else {
         return String::new();
     };
-    let held = |r: &RunResult, f: fn(&acc_core::metrics::Metrics) -> f64| {
-        (!r.held_out.is_empty()).then(|| stats::mean(&r.held_out.iter().map(|m| f(&m.overall)).collect::<Vec<_>>()))
-    };
-    let (Some(cth_reward), Some(idm_reward), Some(cth_jerk)) =
-        (held(cth, |m| m.avg_reward), held(idm, |m| m.avg_reward), held(cth, |m| m.jerk_var))
+    let jerk = |r: &RunResult| r.held_out_score(&rows::JERK_VARIANCE, Segment::Overall);
+    let (Some(cth_reward), Some(idm_reward), Some(cth_jerk)) = (held_out_reward(cth), held_out_reward(idm), jerk(cth))
     else {
         return String::new();
     };
@@ -218,7 +215,7 @@ fn deployment_md(runs: &[RunResult], controllers: &[RunResult], fixed: &[FixedRe
     );
     let (mut beat_cth, mut beat_idm, mut clean, mut safe, mut smooth, mut passed, mut n) = (0, 0, 0, 0, 0, 0, 0);
     for r in runs {
-        let (Some(reward), Some(jerk)) = (held(r, |m| m.avg_reward), held(r, |m| m.jerk_var)) else { continue };
+        let (Some(reward), Some(jerk)) = (held_out_reward(r), jerk(r)) else { continue };
         n += 1;
         let all = || std::iter::once(&r.metrics.overall).chain(r.held_out.iter().map(|m| &m.overall));
         let collisions: u64 = all().map(|m| m.collisions).sum();
