@@ -250,10 +250,12 @@ impl Guard {
         let [ego, lead, gap] = &self.channels;
         let x = r.x;
         let v_pred = ego.value.saturating_add(self.a_prev).max(0);
-        let ego_previous = x[EGO] - ego.previous.saturating_add(self.a_prev).max(0);
+        // Once seen, the ego's estimate never ages (it is exact: our own commands, or the lead
+        // and the gap), so it is never re-acquired: no agreement with a predecessor overrules it.
+        let never_reacquired = i32::MAX;
         if r.ok[EGO] {
             r.drift[EGO] = ego.drift_after(x[EGO], x[EGO] - v_pred);
-            if ego.implausible(x[EGO], x[EGO] - v_pred, ego_previous, MAX_EGO_SPEED_SURPRISE_MM, r.drift[EGO]) {
+            if ego.implausible(x[EGO], x[EGO] - v_pred, never_reacquired, MAX_EGO_SPEED_SURPRISE_MM, r.drift[EGO]) {
                 reject(r, rep, EGO);
             }
         }
@@ -361,6 +363,11 @@ impl Guard {
                 ch.stale = 0;
                 ch.seen = true;
             } else if supported[c] && (ch.seen || c == EGO) {
+                if !ch.seen {
+                    // The ego rebuilt from the lead and the gap for the first time: exact, so
+                    // its age (the frames nothing gave it) starts over.
+                    ch.stale = 0;
+                }
                 ch.seen = true;
             } else {
                 ch.stale = ch.stale.saturating_add(1);
@@ -558,6 +565,18 @@ mod tests {
         let blamed: Vec<u8> =
             (1..=3).map(|k| g.check(&SensorFrame { d: STEADY.d + 250 * k, ..STEADY }).1.implausible).collect();
         assert_eq!(blamed, [0, 0, 1]);
+        // The same with the gap's estimate aged (gap and lead lost for two frames, then the
+        // lead back), so that no drift is summed: a gap off the repeated lead speed's prediction
+        // by more than MAX_GAP_SURPRISE_MM in one frame blames the lead, by exactly that not.
+        for (off, blamed) in [(MAX_GAP_SURPRISE_MM, 0), (MAX_GAP_SURPRISE_MM + 1, 1)] {
+            let mut g = Guard::new();
+            g.check(&STEADY);
+            for valid in [[true, false, false], [true, false, false], [true, true, false]] {
+                g.check(&SensorFrame { valid, ..STEADY });
+            }
+            let (_, rep) = g.check(&SensorFrame { d: STEADY.d + off, ..STEADY });
+            assert_eq!(rep.implausible, blamed, "off {off}: {rep:?}");
+        }
     }
 
     #[test]
@@ -785,6 +804,62 @@ mod tests {
             let (_, rep) = g.check(&SensorFrame { v: 10_000, v_lead: 10_000, d: 20_000, valid: [true; 3] });
             assert_eq!(rep, GuardReport::default());
         }
+    }
+
+    #[test]
+    fn a_biased_reading_never_overrules_an_exact_estimate() {
+        // From step 5 the lead sensor reads 10 m/s fast (more than a lead changes in a step),
+        // consistently with itself. Ego speed and gap are read, so the lead speed rebuilt from
+        // them is exact and does not age: the biased readings are rejected for good, however
+        // long they agree with each other (re-acquisition is for aged estimates only).
+        let mut g = Guard::new();
+        let mut p = Plant { v: 10_000, d: 40_000, lead: |k| 10_000 + 100 * k as i32 };
+        for k in 0..5 {
+            g.check(&p.frame(&g, k, [true; 3]));
+        }
+        for k in 5..5 + 2 * RECKON_STEPS as usize {
+            let f = p.frame(&g, k, [true; 3]);
+            let (verdict, rep) = g.check(&SensorFrame { v_lead: f.v_lead + 10_000, ..f });
+            assert_eq!((verdict, rep.implausible), (Verdict::Trust(p.truth(k)), 1), "step {k}");
+        }
+    }
+
+    #[test]
+    fn an_ego_rebuilt_from_the_lead_and_the_gap_is_exact_and_never_overruled() {
+        // Nothing read for three frames, then the lead speed and the gap: from their second
+        // frame the ego speed they give is exact, and its age starts over. An ego reading that
+        // then comes back 3 m/s off (consistently: a miscalibrated sensor, read while the ego
+        // speeds up, so not a stuck one) is rejected for good.
+        let mut g = Guard::new();
+        let mut p = Plant { v: 10_000, d: 40_000, lead: |k| 10_000 + 100 * k as i32 };
+        for k in 0..3 {
+            g.check(&p.frame(&g, k, [false; 3]));
+        }
+        for k in 3..5 {
+            g.check(&p.frame(&g, k, [false, true, true]));
+        }
+        g.commanded(100);
+        for k in 5..5 + 2 * RECKON_STEPS as usize {
+            let f = p.frame(&g, k, [true; 3]);
+            let (verdict, rep) = g.check(&SensorFrame { v: f.v + 3_000, ..f });
+            g.commanded(100);
+            assert_eq!((verdict, rep.implausible), (Verdict::Trust(p.truth(k)), 1), "step {k}");
+        }
+    }
+
+    #[test]
+    fn a_lost_ego_reading_is_predicted_from_the_command_once_the_ego_was_read() {
+        // Once the ego speed has been read, a lost ego reading is `v_prev + a_prev` (exact in
+        // this plant). The lead speed and the gap would give it too, `v_lead − (d − d_prev)`,
+        // but a gap reading carries its own error (here 1 m, within the gap's bound), which
+        // must not move the ego speed.
+        let mut g = Guard::new();
+        g.check(&STEADY);
+        g.commanded(300);
+        let d = STEADY.d + 10_100 - 10_300 + 1_000;
+        let (_, rep) = g.check(&SensorFrame { v: 0, v_lead: 10_100, d, valid: [false, true, true] });
+        assert_eq!((rep.held, rep.implausible), (1, 0), "{rep:?}");
+        assert_eq!(g.values(), [10_300, 10_100, d]);
     }
 
     #[test]
