@@ -88,7 +88,7 @@ pub fn step_with<const IN: usize, const H1: usize, const H2: usize, K: DenseKern
         let [v, v_lead, d] = guard.values();
         let (capped, changed) = e.apply(a, v, v_lead, d);
         rep.envelope = changed;
-        guard.faults.envelope_steps += u64::from(changed);
+        guard.faults.envelope_steps = guard.faults.envelope_steps.saturating_add(changed.into());
         a = capped;
     }
     guard.commanded(a);
@@ -141,13 +141,13 @@ mod tests {
         let q = quantized(&toy_policy());
         let e = Envelope::DEFAULT;
         let mut ctl = Controller::new(&q, Some(e));
-        let mut lowered = 0u64;
+        let mut lowered = 0u32;
         // Closing at 10 m/s from 30 m: a_req = 10⁸ / 56_000 ≈ 1.79 m/s² at once.
         drive(&mut ctl, (20_000, 30_000, 20), |f, a, rep, g| {
             let bare = q.forward(&g.values())[0].clamp(-2_000, 2_000);
             let (want, changed) = e.apply(bare, f.v, f.v_lead, f.d);
             assert_eq!((a, rep.envelope), (want, changed), "{f:?}");
-            lowered += u64::from(changed);
+            lowered += u32::from(changed);
             assert_eq!(g.faults.envelope_steps, lowered);
         });
         assert!(lowered > 0, "the approach never engaged the envelope");

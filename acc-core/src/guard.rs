@@ -68,20 +68,22 @@ pub struct GuardReport {
     pub envelope: bool,
 }
 
-/// Running counts of sensor faults, for reports.
+/// Running counts of sensor faults, for reports. Each saturates at `u32::MAX` (never wraps: at
+/// 100 steps a second that is 497 days of faults on every step); 32-bit, so that the controller's
+/// state needs no 64-bit arithmetic or alignment on a 32-bit core.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct FaultCounts {
     /// Channel readings held at their last valid value.
-    pub held: u64,
+    pub held: u32,
     /// Channel readings saturated into range.
-    pub saturated: u64,
+    pub saturated: u32,
     /// Channel readings rejected as implausible.
-    pub implausible: u64,
+    pub implausible: u32,
     /// Steps answered with the safe action.
-    pub safe_actions: u64,
+    pub safe_actions: u32,
     /// Steps whose command the safety envelope lowered (not a sensor fault: counted here so that
     /// one report holds what the controller overrode).
-    pub envelope_steps: u64,
+    pub envelope_steps: u32,
 }
 
 /// Index of the ego-speed channel in [`SensorFrame::valid`] and in the guard's arrays.
@@ -238,9 +240,9 @@ impl Guard {
         self.check_stuck_lead(&mut r, &mut rep, v);
         self.check_gap(&mut r, &mut rep, v);
         self.estimate(f, &r, v);
-        self.faults.held += rep.held as u64;
-        self.faults.saturated += rep.saturated as u64;
-        self.faults.implausible += rep.implausible as u64;
+        self.faults.held = self.faults.held.saturating_add(rep.held.into());
+        self.faults.saturated = self.faults.saturated.saturating_add(rep.saturated.into());
+        self.faults.implausible = self.faults.implausible.saturating_add(rep.implausible.into());
         (self.verdict(&mut rep), rep)
     }
 
@@ -393,7 +395,7 @@ impl Guard {
             return Verdict::Trust(self.values());
         }
         rep.safe_action = true;
-        self.faults.safe_actions += 1;
+        self.faults.safe_actions = self.faults.safe_actions.saturating_add(1);
         Verdict::Fallback(if ego.fresh() && lead.fresh() {
             ((lead.value - ego.value) / 2).clamp(-2000, 0)
         } else {
@@ -504,14 +506,14 @@ mod tests {
             SensorFrame { v: -600, v_lead: 10_000, d: 20_000, valid: [true; 3] },
         ];
         let want = [(0, 0, 0), (1, 1, 1), (2, 0, 0), (0, 1, 1)];
-        let (mut held, mut saturated, mut implausible) = (0u64, 0u64, 0u64);
+        let (mut held, mut saturated, mut implausible) = (0u32, 0u32, 0u32);
         for (f, (h, s, i)) in frames.iter().zip(want) {
             let (_, rep) = g.check(f);
             assert_eq!((rep.held, rep.saturated), (h, s), "{f:?}");
             assert!(rep.implausible >= i, "{f:?}: {rep:?}");
-            held += u64::from(rep.held);
-            saturated += u64::from(rep.saturated);
-            implausible += u64::from(rep.implausible);
+            held += u32::from(rep.held);
+            saturated += u32::from(rep.saturated);
+            implausible += u32::from(rep.implausible);
             assert_eq!((g.faults.held, g.faults.saturated, g.faults.implausible), (held, saturated, implausible));
         }
         assert!(g.faults.held == 3 && g.faults.saturated == 2 && g.faults.implausible >= 2, "{:?}", g.faults);

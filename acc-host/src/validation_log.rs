@@ -31,6 +31,15 @@ impl ValidationRow {
     }
 }
 
+/// The best of `rows` by [`ValidationRow::beats`]: the earliest that no later row beats (the
+/// snapshot `--select best` deploys).
+pub fn best(rows: &[ValidationRow]) -> Option<&ValidationRow> {
+    rows.iter().fold(None, |best, row| match best {
+        Some(b) if !row.beats(b) => Some(b),
+        _ => Some(row),
+    })
+}
+
 /// Writes `validation.csv` (one row per validation) atomically.
 pub fn write(path: &Path, rows: &[ValidationRow]) -> Result<()> {
     let mut w = csv::Writer::from_writer(Vec::new());

@@ -18,7 +18,7 @@ use acc_host::{
     rows,
     run_dir::RunDir,
     schedule_names,
-    validation_log::{self, ValidationRow},
+    validation_log,
 };
 use firmware_sim::check::{CheckReport, Tolerances};
 
@@ -270,11 +270,7 @@ fn validation_md(runs: &[RunResult]) -> Result<Option<String>> {
             continue;
         }
         let rows = validation_log::read(&dir.validation())?;
-        let best = rows.iter().fold(None::<&ValidationRow>, |b, r| match b {
-            Some(b) if !r.beats(b) => Some(b),
-            _ => Some(r),
-        });
-        let (Some(last), Some(best)) = (rows.last(), best) else { continue };
+        let (Some(last), Some(best)) = (rows.last(), validation_log::best(&rows)) else { continue };
         let deployed = files::read(&dir.policy())?;
         let selected = if deployed == files::read(&dir.policy_best())? { "best" } else { "final" };
         let final_policy = HostPolicy::load(&dir.policy_final())?;

@@ -39,7 +39,8 @@ impl Validation {
         Ok(self.rows.last().expect("just kept"))
     }
 
-    /// Appends `row` (of the snapshot `policy`), the best when it beats the best so far.
+    /// Appends `row` (of the snapshot `policy`), the best when it beats the best so far (so the
+    /// best is [`acc_host::validation_log::best`] of the rows).
     pub fn keep(&mut self, row: ValidationRow, policy: &[u8]) {
         if self.best.as_ref().is_none_or(|(b, _)| row.beats(b)) {
             self.best = Some((row.clone(), policy.to_vec()));
@@ -105,5 +106,7 @@ mod tests {
         }
         assert_eq!(v.rows.iter().map(|r| r.step).collect::<Vec<_>>(), [1, 2, 3, 4]);
         assert_eq!(v.best, Some((row(3, -0.6, 0), b"c".to_vec())));
+        // The report's reading of validation.csv picks the same row.
+        assert_eq!(acc_host::validation_log::best(&v.rows), v.best.as_ref().map(|(r, _)| r));
     }
 }

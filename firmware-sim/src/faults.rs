@@ -143,7 +143,7 @@ pub fn campaign(
     let mut rep = CampaignReport {
         episodes,
         clean,
-        clean_envelope_steps: clean_run.faults.envelope_steps,
+        clean_envelope_steps: clean_run.faults.envelope_steps.into(),
         min_safe_zone_pct: 100.0,
         ..Default::default()
     };
@@ -165,11 +165,11 @@ pub fn campaign(
                 safe_sum += m.safe_zone_pct;
                 reward_sum += m.avg_reward;
                 rep.min_safe_zone_pct = rep.min_safe_zone_pct.min(m.safe_zone_pct);
-                rep.held += s.faults.held;
-                rep.saturated += s.faults.saturated;
-                rep.implausible += s.faults.implausible;
-                rep.safe_actions += s.faults.safe_actions;
-                rep.envelope_steps += s.faults.envelope_steps;
+                rep.held += u64::from(s.faults.held);
+                rep.saturated += u64::from(s.faults.saturated);
+                rep.implausible += u64::from(s.faults.implausible);
+                rep.safe_actions += u64::from(s.faults.safe_actions);
+                rep.envelope_steps += u64::from(s.faults.envelope_steps);
             }
         }
     }

@@ -3,6 +3,7 @@
 //! `firmware-sim/tests`, `acc-reproduce/tests`), where Cargo builds the binary for them (`CARGO_BIN_EXE_*`).
 
 pub mod fuzz_checks;
+pub mod mutants;
 
 use std::{
     path::{Path, PathBuf},
