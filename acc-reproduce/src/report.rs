@@ -17,8 +17,7 @@ use acc_host::{
     profiles::{HELD_OUT_SEEDS, LevelProfiles},
     rows,
     run_dir::RunDir,
-    schedule_names,
-    validation_log,
+    schedule_names, validation_log,
 };
 use firmware_sim::check::{CheckReport, Tolerances};
 

@@ -35,7 +35,12 @@ impl Outcomes {
             lines.sort();
             Ok(lines)
         };
-        Ok(Outcomes { caught: list(LISTS[0])?, missed: list(LISTS[1])?, timeout: list(LISTS[2])?, unviable: list(LISTS[3])? })
+        Ok(Outcomes {
+            caught: list(LISTS[0])?,
+            missed: list(LISTS[1])?,
+            timeout: list(LISTS[2])?,
+            unviable: list(LISTS[3])?,
+        })
     }
 
     /// The lists in [`LISTS`]' order.
