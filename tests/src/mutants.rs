@@ -94,6 +94,13 @@ impl Counts {
     fn detected(&self) -> usize {
         self.caught + self.timeout
     }
+    /// The table's cells after the file: mutants, unviable, viable, caught, timed out, missed,
+    /// detected.
+    fn cells(&self) -> [String; 7] {
+        let n = [self.viable() + self.unviable, self.unviable, self.viable(), self.caught, self.timeout, self.missed];
+        let [a, b, c, d, e, f] = n.map(|x| x.to_string());
+        [a, b, c, d, e, f, percent(self.detected(), self.viable())]
+    }
 }
 
 fn percent(part: usize, whole: usize) -> String {
@@ -141,29 +148,10 @@ pub fn render(o: &Outcomes, equivalent: &[Equivalent]) -> Result<String, String>
     let _ = writeln!(w, "| file | mutants | unviable | viable | caught | timed out | missed | detected |");
     let _ = writeln!(w, "|---|---|---|---|---|---|---|---|");
     for (file, c) in &files {
-        let _ = writeln!(
-            w,
-            "| `{file}` | {} | {} | {} | {} | {} | {} | {} |",
-            c.viable() + c.unviable,
-            c.unviable,
-            c.viable(),
-            c.caught,
-            c.timeout,
-            c.missed,
-            percent(c.detected(), c.viable())
-        );
+        let _ = writeln!(w, "| `{file}` | {} |", c.cells().join(" | "));
     }
-    let _ = writeln!(
-        w,
-        "| **all** | **{}** | **{}** | **{}** | **{}** | **{}** | **{}** | **{}** |\n",
-        all.viable() + all.unviable,
-        all.unviable,
-        all.viable(),
-        all.caught,
-        all.timeout,
-        all.missed,
-        percent(all.detected(), all.viable())
-    );
+    let bold = all.cells().map(|c| format!("**{c}**"));
+    let _ = writeln!(w, "| **all** | {} |\n", bold.join(" | "));
     let _ = writeln!(
         w,
         "Counting the {} survivors judged equivalent below as detected: {}.\n",
