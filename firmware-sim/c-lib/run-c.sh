@@ -18,8 +18,10 @@ for tool in arm-none-eabi-gcc qemu-system-arm python3; do
 done
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
-(cd "$root" && cargo build --quiet --release -p firmware-sim)
-host=$("$root/target/release/firmware-sim" run --model "$model" --out "$work/host" --envelope on)
+# The host reference, built with the workspace's default profile (what `cargo test` builds too).
+(cd "$root" && cargo build --quiet -p firmware-sim)
+sim="$root/target/debug/firmware-sim"
+host=$("$sim" run --model "$model" --out "$work/host" --envelope on)
 hash=$(echo "$host" | sed -n 's/^trace hash (FNV-1a 64): //p')
 # Storage for the controller given its model at run time (the decoded policy and the guard):
 # about 1.25 H^2 + 60 H + 200 bytes, rounded up here; with the model built in, the guard only.
@@ -73,7 +75,7 @@ panic_never() { # variant target kernel-feature cpu gcc-flags...
 rustup target add thumbv7em-none-eabihf thumbv6m-none-eabi >/dev/null 2>&1 || true
 # The deploy gate of the built-in model: the sweep's collapsed anti seed 7 collides, so the build
 # must refuse it, naming the profiles, and build it only when forced.
-"$root/target/release/firmware-sim" quantize --model "$root/docs/results/sweep/anti-s7/policy.accp" \
+"$sim" quantize --model "$root/docs/results/sweep/anti-s7/policy.accp" \
   --out "$work/collapsed.q8.accp" >/dev/null
 if ACC_MODEL="$work/collapsed.q8.accp" cargo build --quiet --release --target thumbv6m-none-eabi --features thumb1 \
     2>"$work/gate.log"; then
