@@ -19,6 +19,7 @@ use acc_host::{
     run_dir::RunDir,
     schedule_names, validation_log,
 };
+use acc_train::config::{Select, TrainConfig};
 use firmware_sim::check::{CheckReport, Tolerances};
 
 use crate::{
@@ -270,8 +271,12 @@ fn validation_md(runs: &[RunResult]) -> Result<Option<String>> {
         }
         let rows = validation_log::read(&dir.validation())?;
         let (Some(last), Some(best)) = (rows.last(), validation_log::best(&rows)) else { continue };
-        let deployed = files::read(&dir.policy())?;
-        let selected = if deployed == files::read(&dir.policy_best())? { "best" } else { "final" };
+        // What the run deployed, as its configuration says (policy-best.accp, a copy of the best
+        // snapshot, is not among a committed run's files).
+        let selected = match TrainConfig::from_toml_file(&dir.config())?.select()? {
+            Select::Best => "best",
+            Select::Final => "final",
+        };
         let final_policy = HostPolicy::load(&dir.policy_final())?;
         let final_held: Vec<f64> = HELD_OUT_SEEDS
             .iter()
