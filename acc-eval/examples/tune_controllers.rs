@@ -3,10 +3,11 @@
 //! reports are fair: `cargo run --release -p acc-eval --example tune_controllers [SEED]`.
 
 use acc_core::{
-    classical::{Cth, FilteredCth, Idm, OracleCth},
+    classical::{Cth, FilteredCth, Idm, OracleCth, PredictedCth},
     dynamics::Observation,
     profile,
 };
+use acc_eval::anchors::fit_predictor;
 use acc_host::{profiles::LevelProfiles, rollout};
 
 fn score(p: &LevelProfiles, f: impl FnMut(Observation) -> f32) -> (f64, f64, u64) {
@@ -77,6 +78,26 @@ fn main() {
     }
     let (r, s, n) = filtered(best_f.1);
     println!("filtered CTH best on seed {seed}: {:?} -> reward {r:.4}, safe zone {s:.2}%, collisions {n}", best_f.1);
+    // The law on a predicted lead speed: the predictor fitted on this seed, then the law's gains.
+    let predictor = fit_predictor(&p).expect("generated profiles determine the predictor");
+    println!("predictor fitted on seed {seed}: {predictor:?}");
+    let predicted = |c: PredictedCth| {
+        let mut c = c;
+        score(&p, move |o| c.accel(o))
+    };
+    let mut best_p = (f64::NEG_INFINITY, PredictedCth::default());
+    for cth in laws() {
+        let c = PredictedCth::new(cth, predictor);
+        let (r, _, _) = predicted(c);
+        if r > best_p.0 {
+            best_p = (r, c);
+        }
+    }
+    let (r, s, n) = predicted(best_p.1);
+    println!(
+        "predicted CTH best on seed {seed}: {:?} -> reward {r:.4}, safe zone {s:.2}%, collisions {n}",
+        best_p.1.cth
+    );
     let mean: Vec<f32> = profile::noise_free_test_sequence().collect();
     let oracle = |c: OracleCth| {
         let mut k = 0;
@@ -99,6 +120,7 @@ fn main() {
         ("CTH default", score(&p, |o| Cth::default().accel(o))),
         ("IDM default", score(&p, |o| Idm::default().accel(o))),
         ("filtered CTH default", filtered(FilteredCth::default())),
+        ("predicted CTH default", predicted(PredictedCth::default())),
         ("oracle CTH default", oracle(OracleCth::default())),
     ] {
         println!("{name} on seed {seed}: reward {:.4}, safe zone {:.2}%, collisions {}", d.0, d.1, d.2);

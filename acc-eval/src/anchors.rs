@@ -1,9 +1,9 @@
 //! The reference controllers every evaluation puts beside the learned policies, named once:
-//! the tuned classical laws (IDM, CTH, CTH on a filtered lead speed) and the oracle that knows
-//! the noise-free lead speed (see [`acc_core::classical`]).
+//! the tuned classical laws (IDM, CTH, CTH on a filtered lead speed, CTH on a predicted lead
+//! speed) and the oracle that knows the noise-free lead speed (see [`acc_core::classical`]).
 
 use acc_core::{
-    classical::{Cth, FilteredCth, Idm, OracleCth},
+    classical::{Cth, FilteredCth, Idm, OracleCth, PredictedCth, Predictor},
     envelope::Envelope,
 };
 use acc_host::{
@@ -23,6 +23,9 @@ pub enum Anchor {
     /// The same law on an exponentially filtered lead speed: a classical controller given a
     /// history of readings.
     FilteredCth,
+    /// The same law on a linear prediction of the coming step's lead speed from exponential
+    /// filters of the readings: the most a classical controller here makes of their history.
+    PredictedCth,
     /// The same law on the noise-free lead speed of the coming step, which no causal controller
     /// knows.
     Oracle,
@@ -30,7 +33,7 @@ pub enum Anchor {
 
 impl Anchor {
     /// Every anchor, in the order reports list them.
-    pub const ALL: [Anchor; 4] = [Anchor::Idm, Anchor::Cth, Anchor::FilteredCth, Anchor::Oracle];
+    pub const ALL: [Anchor; 5] = [Anchor::Idm, Anchor::Cth, Anchor::FilteredCth, Anchor::PredictedCth, Anchor::Oracle];
 
     /// The name in run lists, directories and on the command line.
     pub const fn name(self) -> &'static str {
@@ -38,6 +41,7 @@ impl Anchor {
             Anchor::Idm => "idm",
             Anchor::Cth => "cth",
             Anchor::FilteredCth => "cth-filtered",
+            Anchor::PredictedCth => "cth-predicted",
             Anchor::Oracle => "oracle",
         }
     }
@@ -53,6 +57,7 @@ impl Anchor {
             Anchor::Idm => "IDM (tuned)",
             Anchor::Cth => "CTH (tuned)",
             Anchor::FilteredCth => "CTH on a filtered lead speed (tuned)",
+            Anchor::PredictedCth => "CTH on a predicted lead speed (fitted and tuned)",
             Anchor::Oracle => "oracle: CTH on the noise-free lead speed (tuned)",
         }
     }
@@ -74,6 +79,10 @@ impl Anchor {
                 let mut c = FilteredCth::default();
                 rollout::run(&lead, lengths, |o| limit(o, c.accel(o)))
             }
+            Anchor::PredictedCth => {
+                let mut c = PredictedCth::default();
+                rollout::run(&lead, lengths, |o| limit(o, c.accel(o)))
+            }
             Anchor::Oracle => {
                 let mean = profiles.noise_free_test_sequence().ok_or(Error::NoNoiseFreeProfile)?;
                 let (c, mut k) = (OracleCth::default(), 0);
@@ -85,6 +94,25 @@ impl Anchor {
         };
         Ok(r?)
     }
+}
+
+/// The least-squares [`Predictor`] of the noise-free lead speed of each step of `profiles`' test
+/// sequence, from the [`PredictedCth`]'s features of the readings before it (the features a
+/// controller has when it chooses that step's command). [`PredictedCth::default`] holds this fit
+/// on the tuning seed (`cargo run --release -p acc-eval --example tune_controllers 1`).
+///
+/// # Errors
+///
+/// [`Error::NoNoiseFreeProfile`] on profiles read from files; [`Error::PredictorFit`] when the
+/// readings do not determine the predictor.
+pub fn fit_predictor(profiles: &LevelProfiles) -> Result<Predictor> {
+    let mean = profiles.noise_free_test_sequence().ok_or(Error::NoNoiseFreeProfile)?;
+    let lead = profiles.test_sequence();
+    let mut filters = PredictedCth::default();
+    // The command for step `i` is chosen on the reading after step `i − 1` (the reset's for the
+    // first), and step `i` moves against lead speed `i` (acc_core::dynamics::Env).
+    let samples = mean.iter().enumerate().map(|(i, &m)| (filters.observe(lead[i.saturating_sub(1)]), m));
+    Predictor::fit(samples).ok_or(Error::PredictorFit)
 }
 
 /// Whether a run list's schedule name is an anchor's, not a learned policy's.
@@ -105,8 +133,18 @@ mod tests {
         let p = LevelProfiles::generate(1);
         let score = |a: Anchor| a.rollout(&p, None).unwrap().metrics.overall().finish().avg_reward;
         // The tuning seed's figures of the classical module's docs.
-        let (cth, filtered, oracle) = (score(Anchor::Cth), score(Anchor::FilteredCth), score(Anchor::Oracle));
-        assert_eq!([cth, filtered, oracle].map(|r| format!("{r:.4}")), ["-0.5150", "-0.5147", "-0.4394"]);
-        assert!(oracle > filtered && filtered > cth);
+        let [cth, filtered, predicted, oracle] =
+            [Anchor::Cth, Anchor::FilteredCth, Anchor::PredictedCth, Anchor::Oracle].map(score);
+        assert_eq!(
+            [cth, filtered, predicted, oracle].map(|r| format!("{r:.4}")),
+            ["-0.5150", "-0.5147", "-0.4930", "-0.4394"]
+        );
+        assert!(oracle > predicted && predicted > filtered && filtered > cth);
+    }
+
+    #[test]
+    fn the_predicted_law_holds_the_fit_on_the_tuning_seed() {
+        let fit = fit_predictor(&LevelProfiles::generate(1)).unwrap();
+        assert_eq!(fit, PredictedCth::default().predictor);
     }
 }

@@ -2,8 +2,8 @@
 //! `acc_host::eval_files` writes): figures, comparisons across runs and seeds, the statistics
 //! behind them, and the paper's own numbers.
 //!
-//! * [`anchors`]: the reference controllers (tuned IDM and CTH, CTH on a filtered lead speed,
-//!   the noise-free oracle), named once;
+//! * [`anchors`]: the reference controllers (tuned IDM and CTH, CTH on a filtered and on a
+//!   predicted lead speed, the noise-free oracle), named once;
 //! * [`figures`]: PNG and SVG charts with an embedded font;
 //! * [`compare`]: the paper's tables with one column per schedule, across seeds;
 //! * [`answer`]: what the runs say about the schedules: the paper's two planned contrasts and
@@ -42,6 +42,9 @@ pub enum Error {
     /// speeds are unknown.
     #[error("the oracle needs generated profiles (their noise-free lead speeds): profiles read from files have none")]
     NoNoiseFreeProfile,
+    /// The readings of the profiles do not determine the lead-speed predictor (constant speeds).
+    #[error("the profiles' lead readings do not determine the lead-speed predictor (are they constant?)")]
+    PredictorFit,
 }
 
 /// `Result` with this crate's [`Error`].

@@ -27,6 +27,9 @@ enum Controller {
     Cth,
     /// The CTH law on an exponentially filtered lead speed (tuned).
     CthFiltered,
+    /// The CTH law on a linear prediction of the lead speed from filters of its readings
+    /// (fitted and tuned).
+    CthPredicted,
     /// The CTH law on the noise-free lead speed: an oracle no causal controller matches.
     Oracle,
 }
@@ -37,6 +40,7 @@ impl From<Controller> for Anchor {
             Controller::Idm => Anchor::Idm,
             Controller::Cth => Anchor::Cth,
             Controller::CthFiltered => Anchor::FilteredCth,
+            Controller::CthPredicted => Anchor::PredictedCth,
             Controller::Oracle => Anchor::Oracle,
         }
     }

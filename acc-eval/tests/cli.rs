@@ -52,7 +52,7 @@ fn eval_metrics_equal_metrics_recomputed_from_the_trajectory() {
 #[test]
 fn controllers_and_compare() {
     let dir = tempfile::tempdir().unwrap();
-    for c in ["idm", "cth", "cth-filtered", "oracle"] {
+    for c in ["idm", "cth", "cth-filtered", "cth-predicted", "oracle"] {
         let out = dir.path().join(c);
         let o = run(ACC_EVAL, &["run", "--controller", c, "--out", out.to_str().unwrap()]);
         assert!(o.status.success(), "{}", text(&o));

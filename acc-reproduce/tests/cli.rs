@@ -63,6 +63,7 @@ fn reproduce_end_to_end_on_tiny_runs() {
         "## Anchors",
         "oracle: CTH on the noise-free lead speed",
         "CTH on a filtered lead speed",
+        "CTH on a predicted lead speed",
         "## Against the deployment targets",
         "Of 4: 0 beat CTH",
     ] {
