@@ -143,6 +143,18 @@ mod tests {
     }
 
     #[test]
+    fn the_predicted_law_beats_the_plain_one_on_every_held_out_seed_with_a_smoother_ride() {
+        // What the README and docs/results/deploy say of it, seed by seed.
+        for seed in acc_host::profiles::HELD_OUT_SEEDS {
+            let p = LevelProfiles::generate(seed);
+            let overall = |a: Anchor| a.rollout(&p, None).unwrap().metrics.overall().finish();
+            let (cth, predicted) = (overall(Anchor::Cth), overall(Anchor::PredictedCth));
+            assert!(predicted.avg_reward > cth.avg_reward + 0.015, "seed {seed}: {predicted:?} against {cth:?}");
+            assert!(predicted.jerk_var < cth.jerk_var && predicted.collisions == 0, "seed {seed}");
+        }
+    }
+
+    #[test]
     fn the_predicted_law_holds_the_fit_on_the_tuning_seed() {
         let fit = fit_predictor(&LevelProfiles::generate(1)).unwrap();
         assert_eq!(fit, PredictedCth::default().predictor);
