@@ -273,10 +273,7 @@ fn validation_md(runs: &[RunResult]) -> Result<Option<String>> {
         let (Some(last), Some(best)) = (rows.last(), validation_log::best(&rows)) else { continue };
         // What the run deployed, as its configuration says (policy-best.accp, a copy of the best
         // snapshot, is not among a committed run's files).
-        let selected = match TrainConfig::from_toml_file(&dir.config())?.select()? {
-            Select::Best => "best",
-            Select::Final => "final",
-        };
+        let selected = TrainConfig::from_toml_file(&dir.config())?.select()?;
         let final_policy = HostPolicy::load(&dir.policy_final())?;
         let final_held: Vec<f64> = HELD_OUT_SEEDS
             .iter()
@@ -287,7 +284,7 @@ fn validation_md(runs: &[RunResult]) -> Result<Option<String>> {
             })
             .collect::<Result<_>>()?;
         let (f, b) = (stats::mean(&final_held), held_out_reward(r).unwrap_or(f64::NAN));
-        let best_held = if selected == "best" { b } else { f64::NAN };
+        let best_held = if selected == Select::Best { b } else { f64::NAN };
         pairs.push((f, best_held));
         let _ = writeln!(
             s,
