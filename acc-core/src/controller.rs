@@ -157,7 +157,7 @@ mod tests {
     fn the_window_sees_the_guards_values_every_step_and_the_command_before() {
         // A zero policy of the layout lead2+prev: the window's contents are what is checked.
         let mut q = crate::quant::QActor::<16, 16, 5>::zeroed();
-        q.observation = crate::observation::Layout::new(2, true).unwrap();
+        q.observation = crate::observation::Layout::new(2, false, true).unwrap();
         let mut ctl = Controller::new(&q, None);
         let (mut v, mut d, mut last_lead) = (10_000, 17_500, 10_000);
         for k in 0..12 {

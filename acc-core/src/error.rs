@@ -102,7 +102,7 @@ impl fmt::Display for Error {
             Error::BadMagic => f.write_str("not a model file (the magic bytes are not `ACCP`)"),
             Error::UnsupportedVersion(v) => write!(
                 f,
-                "model file format version {v} is not supported (this reader knows versions {} and {})",
+                "model file format version {v} is not supported (this reader knows versions {} to {})",
                 crate::model::PAPER_VERSION,
                 crate::model::FORMAT_VERSION
             ),

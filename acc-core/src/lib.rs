@@ -9,6 +9,7 @@
 //!   profile CSV format;
 //! * [`random`]: every random draw, from named ChaCha8 streams;
 //! * [`metrics`]: streaming accumulators for every metric of the evaluation;
+//! * [`lead_filters`]: the bank of exponential filters of the lead-speed readings;
 //! * [`observation`]: what the policy sees (the paper's `[v, v_lead, d]` or a richer layout) and
 //!   the fixed-size window of past readings it needs;
 //! * [`policy`]: a fixed-size f32 MLP, the deterministic actor;
@@ -66,6 +67,7 @@ pub mod dynamics;
 pub mod envelope;
 mod error;
 pub mod guard;
+pub mod lead_filters;
 pub mod metrics;
 pub mod model;
 pub mod observation;

@@ -3,19 +3,22 @@
 //! ```text
 //! offset  size  field
 //! 0       4     magic "ACCP"
-//! 4       2     format version, u16 little-endian (this reader: 1 and 2)
+//! 4       2     format version, u16 little-endian (this reader: 1 to 3)
 //! 6       4     payload length L, u32 little-endian
-//! 10      L     payload: postcard(Header), in version 2 then postcard(Layout), then the
-//!               tensors, each as postcard bytes (LEB128 length, then the raw little-endian values)
+//! 10      L     payload: postcard(Header); in version 2 then the layout as postcard
+//!               (lead_history: u8, previous_command: bool), in version 3 as
+//!               (lead_history: u8, previous_command: bool, filters: bool); then the tensors,
+//!               each as postcard bytes (LEB128 length, then the raw little-endian values)
 //! 10+L    4     CRC-32/ISO-HDLC (the zlib / PNG CRC) of bytes [0, 10+L), u32 little-endian
 //! ```
 //!
 //! The [`Header`] records the number format, the four layer widths, the output scale, the
 //! training metadata (schedule, seeds, steps, the resolved config as TOML text) and the
 //! observation [`Layout`]. Version 1 has no layout field: its policies see the paper's
-//! `[v, v_lead, d]`. A writer writes version 1 for the paper's layout and version 2 for any other,
-//! so every paper-layout file stays byte-identical and readable by a version-1 reader, and a
-//! version-1 reader refuses a richer policy by its version instead of feeding it three inputs.
+//! `[v, v_lead, d]`; version 2's layout has no filters field. A writer writes the oldest version
+//! that can say the layout: 1 for the paper's, 2 for one without the lead-speed filters, 3 for one
+//! with them. So every file written before a version existed stays byte-identical, and an older
+//! reader refuses a richer policy by its version instead of feeding it the wrong inputs.
 //!
 //! * f32 tensors: `W1[H1][IN]`, `b1[H1]`, `W2[H2][H1]`, `b2[H2]`, `W3[OUT][H2]`, `b3[OUT]`.
 //! * int8 tensors: see [`crate::quant`].
@@ -32,9 +35,11 @@ use crate::{Error, observation::Layout};
 
 /// The first four bytes of every model file.
 pub const MAGIC: [u8; 4] = *b"ACCP";
-/// The newest format version this crate writes and reads (files of [`Layout::PAPER`] are written
-/// as version [`PAPER_VERSION`]).
-pub const FORMAT_VERSION: u16 = 2;
+/// The newest format version this crate writes and reads: layouts with the lead-speed filters
+/// (the others are written as [`PAPER_VERSION`] or [`HISTORY_VERSION`]).
+pub const FORMAT_VERSION: u16 = 3;
+/// The version of files whose layout has no filters: `(lead_history, previous_command)`.
+pub const HISTORY_VERSION: u16 = 2;
 /// The version of files whose policy sees the paper's `[v, v_lead, d]`: no layout field.
 pub const PAPER_VERSION: u16 = 1;
 /// Bytes before the payload: magic, version, payload length.
@@ -118,7 +123,7 @@ pub struct Header<'a> {
     /// Training metadata.
     #[serde(borrow)]
     pub metadata: Metadata<'a>,
-    /// What the policy sees. Not part of the postcard header: version 2 writes it after the
+    /// What the policy sees. Not part of the postcard header: versions 2 and 3 write it after the
     /// header, version 1 implies [`Layout::PAPER`].
     #[serde(skip)]
     pub observation: Layout,
@@ -136,10 +141,14 @@ impl Header<'_> {
         Ok(())
     }
 
-    /// The version this header is written as: [`PAPER_VERSION`] for the paper's layout, else
-    /// [`FORMAT_VERSION`].
+    /// The version this header is written as: [`PAPER_VERSION`] for the paper's layout,
+    /// [`HISTORY_VERSION`] for another without the filters, else [`FORMAT_VERSION`].
     pub fn version(&self) -> u16 {
-        if self.observation.is_paper() { PAPER_VERSION } else { FORMAT_VERSION }
+        match (self.observation.is_paper(), self.observation.filters()) {
+            (true, _) => PAPER_VERSION,
+            (false, false) => HISTORY_VERSION,
+            (false, true) => FORMAT_VERSION,
+        }
     }
 }
 
@@ -151,7 +160,7 @@ pub fn parse(bytes: &[u8]) -> Result<(Header<'_>, Blobs<'_>), Error> {
         return Err(Error::BadMagic);
     }
     let version = u16::from_le_bytes(array(bytes, 4).ok_or(Error::Truncated)?);
-    if version != PAPER_VERSION && version != FORMAT_VERSION {
+    if !(PAPER_VERSION..=FORMAT_VERSION).contains(&version) {
         return Err(Error::UnsupportedVersion(version));
     }
     let len = u32::from_le_bytes(array(bytes, 6).ok_or(Error::Truncated)?) as usize;
@@ -171,11 +180,17 @@ pub fn parse(bytes: &[u8]) -> Result<(Header<'_>, Blobs<'_>), Error> {
     }
     let payload = body.get(PREFIX_LEN..).ok_or(Error::Truncated)?;
     let (mut header, mut rest): (Header<'_>, _) = postcard::take_from_bytes(payload).map_err(|_| Error::Malformed)?;
-    if version == FORMAT_VERSION {
-        let (layout, after): (Layout, _) = postcard::take_from_bytes(rest).map_err(|_| Error::Malformed)?;
-        // A version-2 file of the paper's layout is never written, so it is not accepted either:
-        // one policy, one encoding.
-        if !layout.is_valid() || layout.is_paper() {
+    if version != PAPER_VERSION {
+        let ((k, prev, filters), after) = if version == HISTORY_VERSION {
+            let ((k, prev), after): ((u8, bool), _) = postcard::take_from_bytes(rest).map_err(|_| Error::Malformed)?;
+            ((k, prev, false), after)
+        } else {
+            postcard::take_from_bytes(rest).map_err(|_| Error::Malformed)?
+        };
+        let layout = Layout::new(usize::from(k), filters, prev)?;
+        // A layout is only written in the oldest version that can say it, so no other is
+        // accepted either: one policy, one encoding.
+        if (Header { observation: layout, ..header }).version() != version {
             return Err(Error::BadLayout);
         }
         (header.observation, rest) = (layout, after);
@@ -261,8 +276,11 @@ impl<'b> Writer<'b> {
         w.put(&header.version().to_le_bytes());
         w.put(&[0; 4]);
         w.postcard(header)?;
-        if header.version() == FORMAT_VERSION {
-            w.postcard(&header.observation)?;
+        let l = header.observation;
+        match header.version() {
+            PAPER_VERSION => {}
+            HISTORY_VERSION => w.postcard(&(l.lead_history() as u8, l.previous_command()))?,
+            _ => w.postcard(&(l.lead_history() as u8, l.previous_command(), l.filters()))?,
         }
         Ok(w)
     }
@@ -439,11 +457,14 @@ mod tests {
     fn the_layout_decides_the_version_and_must_match_the_input_width() {
         let bytes = file();
         assert_eq!(bytes[4..6], PAPER_VERSION.to_le_bytes());
-        let rich =
-            Header { shape: Shape { input: 7, ..HEADER.shape }, observation: Layout::new(4, true).unwrap(), ..HEADER };
+        let rich = Header {
+            shape: Shape { input: 7, ..HEADER.shape },
+            observation: Layout::new(4, false, true).unwrap(),
+            ..HEADER
+        };
         let write = |h: &Header<'_>| encode_to_vec(|buf| Writer::begin(buf, h)?.finish()).unwrap();
         let v2 = write(&rich);
-        assert_eq!(v2[4..6], FORMAT_VERSION.to_le_bytes());
+        assert_eq!(v2[4..6], HISTORY_VERSION.to_le_bytes());
         assert_eq!(read_header(&v2), Ok(rich));
         // The version-1 header is a prefix of the version-2 one: the same bytes but the layout.
         let v1_of_rich = write(&Header { observation: Layout::PAPER, ..rich });
@@ -453,14 +474,28 @@ mod tests {
         let payload = |v: &[u8]| v[PREFIX_LEN..v.len() - CRC_LEN].to_vec();
         let mut paper_v2 = payload(&write(&HEADER));
         paper_v2.extend([1, 0]); // postcard(Layout::PAPER)
-        assert_eq!(read_header(&seal_version(FORMAT_VERSION, &paper_v2)), Err(Error::BadLayout));
+        assert_eq!(read_header(&seal_version(HISTORY_VERSION, &paper_v2)), Err(Error::BadLayout));
         // The layout is the payload's last two bytes, `[lead_history, previous_command]`.
         let mut bad = payload(&v2);
         let n = bad.len();
         assert_eq!(bad[n - 2..], [4, 1]);
         bad[n - 2] = 9;
-        assert_eq!(read_header(&seal_version(FORMAT_VERSION, &bad)), Err(Error::BadLayout));
-        assert_eq!(read_header(&seal_version(3, &payload(&v2))), Err(Error::UnsupportedVersion(3)));
+        assert_eq!(read_header(&seal_version(HISTORY_VERSION, &bad)), Err(Error::BadLayout));
+        assert_eq!(read_header(&seal_version(4, &payload(&v2))), Err(Error::UnsupportedVersion(4)));
+
+        // The filters need version 3, whose layout has a third byte; a version-3 file without
+        // the filters is never written, so never read.
+        let filtered = Header { observation: Layout::from_name("filters+prev").unwrap(), ..rich };
+        let v3 = write(&filtered);
+        assert_eq!(v3[4..6], FORMAT_VERSION.to_le_bytes());
+        assert_eq!(read_header(&v3), Ok(filtered));
+        let p3 = payload(&v3);
+        assert_eq!(p3[p3.len() - 3..], [1, 1, 1]);
+        let mut v3_without = payload(&v2);
+        v3_without.push(0);
+        assert_eq!(read_header(&seal_version(FORMAT_VERSION, &v3_without)), Err(Error::BadLayout));
+        // Read as version 2, the third byte is left over: a width mismatch or trailing data.
+        assert!(read_header(&seal_version(HISTORY_VERSION, &p3)).is_err());
     }
 
     #[test]

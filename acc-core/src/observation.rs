@@ -6,28 +6,32 @@
 //! says which inputs the policy is given, always in this order:
 //!
 //! ```text
-//! [v, v_lead(t), d, v_lead(t-1), …, v_lead(t-K+1), a_prev]
-//!  └── the reading ┘ └── K − 1 older lead readings ──┘  └ if `previous_command`
+//! [v, v_lead(t), d, v_lead(t-1), …, v_lead(t-K+1), f½, f¼, f⅛, a_prev]
+//!  └── the reading ┘ └── K − 1 older lead readings ──┘ └ filters ┘  └ if `previous_command`
 //! ```
 //!
-//! `K = 1` without the previous command is the paper's `[v, v_lead, d]`, [`Layout::PAPER`]: the
-//! paper's inputs are a prefix of every layout. The previous command is the acceleration applied
-//! in the step just taken (m/s² on the float path, mm/s² on the integer path): the reward charges
-//! `0.1·|a − a_prev|`, and without it the policy cannot see the jerk it pays for.
+//! `K = 1` without filters or the previous command is the paper's `[v, v_lead, d]`,
+//! [`Layout::PAPER`]: the paper's inputs are a prefix of every layout. The filters are the
+//! [lead-speed filter bank](crate::lead_filters) (memories of about 2, 4 and 8 steps), the inputs
+//! [`PredictedCth`](crate::classical::PredictedCth) predicts the lead's coming speed from. The
+//! previous command is the acceleration applied in the step just taken (m/s² on the float path,
+//! mm/s² on the integer path): the reward charges `0.1·|a − a_prev|`, and without it the policy
+//! cannot see the jerk it pays for.
 //!
 //! A [`Window`] keeps what a layout needs between steps in fixed-size storage (a ring of the last
-//! [`MAX_HISTORY`] lead readings), generic over the number type: `f32` in SI units on the host,
-//! `i32` in mm/s and mm in the firmware. The input it builds is a [`heapless::Vec`]. The ring is
-//! not heapless's `HistoryBuf`: its `write` indexes the storage by a field the optimiser cannot
-//! bound, which links a panic path into the control step, and the firmware's panic-never proof
-//! (RELIABILITY.md) refuses that; an index taken modulo the (power-of-two) capacity has none. The first reading of
-//! an episode fills the history (its lead speed `K` times); before the first step the previous
-//! command is zero, as the plant's own `a_prev` is.
+//! [`MAX_HISTORY`] lead readings and the filters), generic over the number type: `f32` in SI units
+//! on the host, `i32` in mm/s and mm in the firmware. The input it builds is a [`heapless::Vec`].
+//! The ring is not heapless's `HistoryBuf`: its `write` indexes the storage by a field the
+//! optimiser cannot bound, which links a panic path into the control step, and the firmware's
+//! panic-never proof (RELIABILITY.md) refuses that; an index taken modulo the (power-of-two)
+//! capacity has none. The first reading of an episode fills the history (its lead speed `K`
+//! times) and starts the filters; before the first step the previous command is zero, as the
+//! plant's own `a_prev` is.
 //!
 //! ```
 //! use acc_core::observation::{Layout, Window};
 //!
-//! let layout = Layout::new(3, true).unwrap();
+//! let layout = Layout::new(3, false, true).unwrap();
 //! let mut w = Window::<f32>::new(layout);
 //! w.push([10.0, 10.0, 17.5], 0.0);
 //! assert_eq!(w.input().as_slice(), [10.0, 10.0, 17.5, 10.0, 10.0, 0.0]);
@@ -35,27 +39,39 @@
 //! w.push([11.0, 12.0, 19.0], 0.5);
 //! assert_eq!(w.input().as_slice(), [11.0, 12.0, 19.0, 11.0, 10.0, 0.5]);
 //! assert_eq!(layout.to_string(), "lead3+prev");
+//!
+//! let filters = Layout::from_name("filters+prev").unwrap();
+//! let mut w = Window::<f32>::new(filters);
+//! w.push([10.0, 8.0, 17.5], 0.0);
+//! w.push([10.0, 16.0, 17.5], 1.0);
+//! assert_eq!(w.input().as_slice(), [10.0, 16.0, 17.5, 12.0, 10.0, 9.0, 1.0]);
 //! ```
 
 use core::fmt;
 
 use serde::{Deserialize, Serialize};
 
-use crate::{Error, OBS_DIM};
+use crate::{
+    Error, OBS_DIM,
+    lead_filters::{FILTERS, LeadFilters, Smooth},
+};
 
 /// The longest lead-speed history a layout may ask for (a power of two: the ring's index is taken
 /// modulo it).
 pub const MAX_HISTORY: usize = 8;
 const _: () = assert!(MAX_HISTORY.is_power_of_two());
-/// The widest input a layout gives: the reading, `MAX_HISTORY − 1` older lead speeds and the
-/// previous command.
+/// The widest input a layout may give: the reading, `MAX_HISTORY − 1` older lead speeds and the
+/// previous command (with the filters, the history is shorter: [`Layout::new`] keeps every
+/// layout within this width).
 pub const MAX_INPUT: usize = OBS_DIM + MAX_HISTORY - 1 + 1;
 
-/// Which inputs the policy is given (see the [module docs](self)). Recorded in the model file.
+/// Which inputs the policy is given (see the [module docs](self)). Recorded in the model file
+/// (docs/SEMANTICS.md §8: version 2 without the filters field, version 3 with it).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 pub struct Layout {
     lead_history: u8,
     previous_command: bool,
+    filters: bool,
 }
 
 impl Default for Layout {
@@ -66,19 +82,24 @@ impl Default for Layout {
 
 impl Layout {
     /// The paper's `[v, v_lead, d]`.
-    pub const PAPER: Layout = Layout { lead_history: 1, previous_command: false };
+    pub const PAPER: Layout = Layout { lead_history: 1, previous_command: false, filters: false };
 
-    /// The last `lead_history` lead readings (the newest in the reading), and the previous
-    /// command when `previous_command`.
+    /// The last `lead_history` lead readings (the newest in the reading), the lead-speed filters
+    /// when `filters`, and the previous command when `previous_command`.
     ///
     /// # Errors
     ///
-    /// [`Error::BadLayout`] when `lead_history` is 0 or above [`MAX_HISTORY`].
-    pub const fn new(lead_history: usize, previous_command: bool) -> Result<Layout, Error> {
+    /// [`Error::BadLayout`] when `lead_history` is 0 or above [`MAX_HISTORY`], or the inputs
+    /// would be more than [`MAX_INPUT`].
+    pub const fn new(lead_history: usize, filters: bool, previous_command: bool) -> Result<Layout, Error> {
         if lead_history == 0 || lead_history > MAX_HISTORY {
             return Err(Error::BadLayout);
         }
-        Ok(Layout { lead_history: lead_history as u8, previous_command })
+        let layout = Layout { lead_history: lead_history as u8, previous_command, filters };
+        if layout.width() > MAX_INPUT {
+            return Err(Error::BadLayout);
+        }
+        Ok(layout)
     }
 
     /// [`Layout::new`] for a constant initialiser (generated source bakes a policy's layout so).
@@ -87,8 +108,8 @@ impl Layout {
     ///
     /// When [`Layout::new`] refuses the arguments; in a `static` or `const` initialiser that is a
     /// compile error, never a run-time panic.
-    pub const fn expect_valid(lead_history: usize, previous_command: bool) -> Layout {
-        match Layout::new(lead_history, previous_command) {
+    pub const fn expect_valid(lead_history: usize, filters: bool, previous_command: bool) -> Layout {
+        match Layout::new(lead_history, filters, previous_command) {
             Ok(l) => l,
             Err(_) => panic!("not a valid observation layout"),
         }
@@ -99,62 +120,88 @@ impl Layout {
         self.lead_history as usize
     }
 
+    /// Whether the policy sees the lead-speed filters.
+    pub const fn filters(self) -> bool {
+        self.filters
+    }
+
     /// Whether the policy sees the previous command.
     pub const fn previous_command(self) -> bool {
         self.previous_command
     }
 
-    /// The input width: `3 + (K − 1) + [previous command]`.
+    /// The input width: `3 + (K − 1) + 3·[filters] + [previous command]`.
     pub const fn width(self) -> usize {
-        OBS_DIM + self.lead_history as usize - 1 + self.previous_command as usize
+        OBS_DIM
+            + self.lead_history as usize
+            - 1
+            + if self.filters { FILTERS } else { 0 }
+            + self.previous_command as usize
     }
 
     /// Whether this is [`Layout::PAPER`].
     pub const fn is_paper(self) -> bool {
-        self.lead_history == 1 && !self.previous_command
+        self.lead_history == 1 && !self.previous_command && !self.filters
     }
 
     /// Whether a decoded layout is one this crate can build (a file's bytes may say anything).
     pub const fn is_valid(self) -> bool {
-        self.lead_history >= 1 && self.lead_history as usize <= MAX_HISTORY
+        Layout::new(self.lead_history as usize, self.filters, self.previous_command).is_ok()
     }
 
-    /// Parses the name [`Layout`]'s `Display` writes: `paper`, `prev`, `leadK` or `leadK+prev`
-    /// (`lead1` is `paper`).
+    /// Parses the name [`Layout`]'s `Display` writes: `paper`, or `+`-joined in this order
+    /// `leadK` (K > 1), `filters`, `prev`, such as `lead4+prev` or `filters+prev` (`lead1` is
+    /// accepted for `paper`, and `lead1+…` for the same without it).
     ///
     /// # Errors
     ///
-    /// [`Error::BadLayout`] for any other text, or a `K` outside `1..=MAX_HISTORY`.
+    /// [`Error::BadLayout`] for any other text, or a layout [`Layout::new`] refuses.
     pub fn from_name(name: &str) -> Result<Layout, Error> {
-        let (lead, prev) = match name.strip_suffix("+prev") {
-            Some(rest) => (rest, true),
-            None if name == "prev" => ("lead1", true),
-            None => (name, false),
-        };
-        if lead == "paper" && !prev {
+        if name == "paper" {
             return Ok(Layout::PAPER);
         }
-        let k = lead.strip_prefix("lead").and_then(|k| k.parse::<usize>().ok()).ok_or(Error::BadLayout)?;
-        Layout::new(k, prev)
+        let mut parts = name.split('+').peekable();
+        let mut k = 1;
+        if let Some(lead) = parts.peek().and_then(|p| p.strip_prefix("lead")) {
+            k = lead.parse::<usize>().map_err(|_| Error::BadLayout)?;
+            parts.next();
+        }
+        let filters = parts.next_if_eq(&"filters").is_some();
+        let prev = parts.next_if_eq(&"prev").is_some();
+        if parts.next().is_some() || name.is_empty() {
+            return Err(Error::BadLayout);
+        }
+        Layout::new(k, filters, prev)
     }
 }
 
 impl fmt::Display for Layout {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match (self.lead_history, self.previous_command) {
-            (1, false) => f.write_str("paper"),
-            (1, true) => f.write_str("prev"),
-            (k, prev) => write!(f, "lead{k}{}", if prev { "+prev" } else { "" }),
+        if self.is_paper() {
+            return f.write_str("paper");
         }
+        let mut sep = "";
+        if self.lead_history > 1 {
+            write!(f, "lead{}", self.lead_history)?;
+            sep = "+";
+        }
+        if self.filters {
+            write!(f, "{sep}filters")?;
+            sep = "+";
+        }
+        if self.previous_command {
+            write!(f, "{sep}prev")?;
+        }
+        Ok(())
     }
 }
 
 /// The inputs a policy is given at one step: the first [`Layout::width`] values.
 pub type Input<T> = heapless::Vec<T, MAX_INPUT>;
 
-/// What a [`Layout`] needs between steps: the newest reading, the last lead speeds and the
-/// previous command, in fixed-size storage. It starts empty; the first reading fills the lead
-/// history.
+/// What a [`Layout`] needs between steps: the newest reading, the last lead speeds, the
+/// lead-speed filters and the previous command, in fixed-size storage. It starts empty; the first
+/// reading fills the lead history and starts the filters.
 #[derive(Debug, Clone)]
 pub struct Window<T: Copy> {
     layout: Layout,
@@ -163,10 +210,11 @@ pub struct Window<T: Copy> {
     /// The last lead readings: the newest at `lead[newest]`, older ones before it (cyclically).
     lead: [T; MAX_HISTORY],
     newest: usize,
+    filters: LeadFilters<T>,
     previous: T,
 }
 
-impl<T: Copy + Default> Window<T> {
+impl<T: Copy + Default + Smooth> Window<T> {
     /// An empty window (before the episode's first reading).
     pub fn new(layout: Layout) -> Self {
         let zero = T::default();
@@ -176,19 +224,23 @@ impl<T: Copy + Default> Window<T> {
             reading: [zero; OBS_DIM],
             lead: [zero; MAX_HISTORY],
             newest: 0,
+            filters: LeadFilters::start(zero),
             previous: zero,
         }
     }
 
     /// Records a reading and the command applied in the step before it (zero before the first
-    /// step, as the plant's own `a_prev` is). The first reading fills the lead history.
+    /// step, as the plant's own `a_prev` is). The first reading fills the lead history and
+    /// starts the filters.
     pub fn push(&mut self, reading: [T; OBS_DIM], previous_command: T) {
         if !self.started {
             self.lead = [reading[1]; MAX_HISTORY];
+            self.filters = LeadFilters::start(reading[1]);
             self.started = true;
         } else {
             self.newest = (self.newest + 1) % MAX_HISTORY;
             self.lead[self.newest % MAX_HISTORY] = reading[1];
+            self.filters.update(reading[1]);
         }
         self.reading = reading;
         self.previous = previous_command;
@@ -231,12 +283,14 @@ impl<T: Copy + Default> Window<T> {
     }
 
     /// Input `i` of the layout (`i` below its width): the reading's three values, then the older
-    /// lead speeds newest first, then the previous command.
+    /// lead speeds newest first, then the filters, then the previous command.
     fn value(&self, i: usize) -> T {
-        let older = self.layout.lead_history() - 1;
+        let older = OBS_DIM + self.layout.lead_history() - 1;
+        let filters = older + if self.layout.filters() { FILTERS } else { 0 };
         match i {
             0..OBS_DIM => self.reading[i % OBS_DIM],
-            _ if i < OBS_DIM + older => self.lead[(self.newest + MAX_HISTORY - (i - OBS_DIM + 1)) % MAX_HISTORY],
+            _ if i < older => self.lead[(self.newest + MAX_HISTORY - (i - OBS_DIM + 1)) % MAX_HISTORY],
+            _ if i < filters => self.filters.values()[(i - older) % FILTERS],
             _ => self.previous,
         }
     }
@@ -248,22 +302,48 @@ mod tests {
 
     #[test]
     fn names_round_trip_and_widths() {
+        let mut layouts = 0;
         for k in 1..=MAX_HISTORY {
-            for prev in [false, true] {
-                let l = Layout::new(k, prev).unwrap();
-                assert_eq!(Layout::from_name(&l.to_string()), Ok(l));
-                assert_eq!(l.width(), 2 + k + prev as usize);
-                assert!(l.width() <= MAX_INPUT && l.is_valid());
+            for filters in [false, true] {
+                for prev in [false, true] {
+                    let Ok(l) = Layout::new(k, filters, prev) else {
+                        // Only the filters with the longest histories are too wide.
+                        assert!(filters && 2 + k + 3 + prev as usize > MAX_INPUT, "{k} {prev}");
+                        continue;
+                    };
+                    layouts += 1;
+                    assert_eq!(Layout::from_name(&l.to_string()), Ok(l));
+                    assert_eq!(l.width(), 2 + k + 3 * filters as usize + prev as usize);
+                    assert!(l.width() <= MAX_INPUT && l.is_valid());
+                }
             }
         }
+        assert_eq!(layouts, 16 + 6 + 5);
+        assert_eq!(Layout::from_name("filters+prev").unwrap().width(), 7);
+        assert_eq!(Layout::from_name("lead4+filters").unwrap().to_string(), "lead4+filters");
+        assert_eq!(Layout::from_name("lead1+filters"), Layout::from_name("filters"));
         assert_eq!(Layout::from_name("paper"), Ok(Layout::PAPER));
         assert_eq!(Layout::from_name("lead1"), Ok(Layout::PAPER));
         assert_eq!(Layout::from_name("prev").unwrap().width(), 4);
-        for bad in ["", "lead0", "lead9", "lead", "paper+prev", "lead4+prev+prev", "Lead4", "lead-1"] {
+        for bad in [
+            "",
+            "lead0",
+            "lead9",
+            "lead",
+            "paper+prev",
+            "lead4+prev+prev",
+            "Lead4",
+            "lead-1",
+            "prev+filters",
+            "filters+lead4",
+            "lead8+filters",
+            "lead2+",
+            "+prev",
+        ] {
             assert_eq!(Layout::from_name(bad), Err(Error::BadLayout), "{bad}");
         }
-        assert_eq!(Layout::new(0, true), Err(Error::BadLayout));
-        assert!(Layout::PAPER.is_paper() && !Layout::new(1, true).unwrap().is_paper());
+        assert_eq!(Layout::new(0, false, true), Err(Error::BadLayout));
+        assert!(Layout::PAPER.is_paper() && !Layout::new(1, false, true).unwrap().is_paper());
     }
 
     #[test]
@@ -275,7 +355,7 @@ mod tests {
 
     #[test]
     fn the_history_is_newest_first_and_fills_at_reset() {
-        let l = Layout::new(MAX_HISTORY, true).unwrap();
+        let l = Layout::new(MAX_HISTORY, false, true).unwrap();
         let mut w = Window::new(l);
         w.push([0, 100, 0], 0);
         assert_eq!(w.input().as_slice(), [0, 100, 0, 100, 100, 100, 100, 100, 100, 100, 0]);
@@ -284,15 +364,24 @@ mod tests {
         }
         // Newest lead reading 110 in the reading, then 109 … 103, then the last command.
         assert_eq!(w.input().as_slice(), [10, 110, 20, 109, 108, 107, 106, 105, 104, 103, -10]);
-        let short = Window { layout: Layout::new(2, false).unwrap(), ..w.clone() };
+        let short = Window { layout: Layout::new(2, false, false).unwrap(), ..w.clone() };
         assert_eq!(short.input().as_slice(), [10, 110, 20, 109]);
+    }
+
+    #[test]
+    fn the_filters_come_after_the_history_and_before_the_command() {
+        let mut w = Window::new(Layout::new(2, true, true).unwrap());
+        w.push([0, 8_000, 0], 0);
+        assert_eq!(w.input().as_slice(), [0, 8_000, 0, 8_000, 8_000, 8_000, 8_000, 0]);
+        w.push([1, 16_000, 2], -3);
+        assert_eq!(w.input().as_slice(), [1, 16_000, 2, 8_000, 12_000, 10_000, 9_000, -3]);
     }
 
     #[test]
     #[cfg(debug_assertions)]
     #[should_panic(expected = "a 3-input policy fed the layout prev")]
     fn a_policy_of_another_width_is_a_programmer_error() {
-        let mut w = Window::new(Layout::new(1, true).unwrap());
+        let mut w = Window::new(Layout::new(1, false, true).unwrap());
         let _ = w.next::<3>([0.0f32; 3], 0.0);
     }
 }

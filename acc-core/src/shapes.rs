@@ -100,9 +100,11 @@ mod tests {
         );
         // Every layout has an actor at the paper's, the microcontroller's and the fixtures' size.
         for k in 1..=crate::observation::MAX_HISTORY {
-            for prev in [false, true] {
-                let w = crate::observation::Layout::new(k, prev).unwrap().width();
-                assert!([256, 64, 16].iter().all(|&h| is_supported(w, h, h)), "{w}");
+            for (filters, prev) in [(false, false), (false, true), (true, false), (true, true)] {
+                if let Ok(l) = crate::observation::Layout::new(k, filters, prev) {
+                    let w = l.width();
+                    assert!([256, 64, 16].iter().all(|&h| is_supported(w, h, h)), "{w}");
+                }
             }
         }
     }

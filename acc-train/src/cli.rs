@@ -104,7 +104,9 @@ impl clap::FromArgMatches for SettingFlags {
 
 impl Args for SettingFlags {
     fn augment_args(cmd: clap::Command) -> clap::Command {
-        TrainConfig::flags(cmd.next_help_heading("Settings (override --config)"))
+        // A setting given twice takes its last value, so a script can override a list of flags.
+        TrainConfig::flags(cmd.next_help_heading("Settings (override --config; the last of a repeated flag wins)"))
+            .args_override_self(true)
     }
 
     fn augment_args_for_update(cmd: clap::Command) -> clap::Command {

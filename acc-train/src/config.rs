@@ -211,8 +211,10 @@ settings! {
         pub log_std_max: f32 = 2.0,
         /// Scale of the environment action `action_scale · tanh(u)`, m/s².
         pub action_scale: f32 = 2.0,
-        /// What the actor and the critics see: `paper` (`[v, v_lead, d]`), `prev` (and the
-        /// previous command), `leadK` (the last K lead speeds, K ≤ 8) or `leadK+prev`.
+        /// What the actor and the critics see: `paper` (`[v, v_lead, d]`), or `+`-joined in this
+        /// order `leadK` (the last K lead speeds, K ≤ 8), `filters` (three exponential filters of
+        /// the lead speed, memories of 2, 4 and 8 steps) and `prev` (the previous command), such
+        /// as `lead4+prev` or `filters+prev` (at most 11 inputs).
         #[serde(default = "paper", skip_serializing_if = "is_paper")]
         pub observation: String = paper(),
         /// Whether the networks see their inputs scaled to about unit range while training
@@ -237,6 +239,52 @@ fn is_false(b: &bool) -> bool {
 
 fn is_zero(n: &u64) -> bool {
     *n == 0
+}
+
+fn sac_learner() -> String {
+    Learner::Sac.to_string()
+}
+
+fn is_sac(s: &str) -> bool {
+    s == sac_learner()
+}
+
+fn is_zero_f64(x: &f64) -> bool {
+    *x == 0.0
+}
+
+fn dagger_rounds() -> usize {
+    10
+}
+
+fn is_dagger_rounds(n: &usize) -> bool {
+    *n == dagger_rounds()
+}
+
+fn dagger_epochs() -> usize {
+    20
+}
+
+fn is_dagger_epochs(n: &usize) -> bool {
+    *n == dagger_epochs()
+}
+
+fn dagger_learning_rate() -> f64 {
+    1e-3
+}
+
+fn is_dagger_learning_rate(x: &f64) -> bool {
+    *x == dagger_learning_rate()
+}
+
+named_setting! {
+    /// What trains the actor (the `learner` setting).
+    pub enum Learner = "learner" {
+        /// Soft actor-critic on the reward (the paper's).
+        Sac => "sac",
+        /// DAgger: regression of the actor on the oracle's commands at the states it visits.
+        Dagger => "dagger",
+    }
 }
 
 fn final_select() -> String {
@@ -295,8 +343,30 @@ settings! {
         /// no collision, then the highest reward; needs validate_every > 0).
         #[serde(default = "final_select", skip_serializing_if = "is_final")]
         pub select: String = final_select(),
+        /// What trains the actor: `sac` (soft actor-critic on the reward) or `dagger` (imitation:
+        /// the actor regressed on the oracle's commands at the states it visits, docs/SEMANTICS.md
+        /// §7b; generated profiles only, the fused or portable engine).
+        #[serde(default = "sac_learner", skip_serializing_if = "is_sac")]
+        pub learner: String = sac_learner(),
+        /// DAgger's rounds: each collects `steps / rounds` environment steps (the oracle drives in
+        /// the first, the actor after), then refits the actor on everything collected.
+        #[serde(default = "dagger_rounds", skip_serializing_if = "is_dagger_rounds")]
+        pub dagger_rounds: usize = dagger_rounds(),
+        /// DAgger's passes over the collected states after each round, epochs (minibatches of
+        /// `sac.batch_size`).
+        #[serde(default = "dagger_epochs", skip_serializing_if = "is_dagger_epochs")]
+        pub dagger_epochs: usize = dagger_epochs(),
+        /// DAgger's Adam learning rate, per minibatch.
+        #[serde(default = "dagger_learning_rate", skip_serializing_if = "is_dagger_learning_rate")]
+        pub dagger_learning_rate: f64 = dagger_learning_rate(),
+        /// DAgger's weight `μ` of the change of command in the fit: the actor minimises
+        /// `(a − a*)² + μ (a − a_prev)²` against the oracle's command `a*` (0: plain imitation;
+        /// a larger `μ` trades tracking for a smoother ride, as the reward's jerk term does).
+        #[serde(default, skip_serializing_if = "is_zero_f64")]
+        pub dagger_jerk_weight: f64 = 0.0,
         #[nested]
-        /// The SAC hyperparameters.
+        /// The SAC hyperparameters (DAgger uses the actor's widths, the observation, the input
+        /// scaling, the action scale, the batch size and Adam's epsilon).
         pub sac: SacConfig,
     }
 }
@@ -429,10 +499,33 @@ impl TrainConfig {
         self.select.parse()
     }
 
+    /// The learner setting, parsed.
+    pub fn learner(&self) -> Result<Learner> {
+        self.learner.parse()
+    }
+
     /// Checks every setting.
     pub fn validate(&self) -> Result<()> {
         self.schedule()?;
-        self.engine()?;
+        let engine = self.engine()?;
+        if self.learner()? == Learner::Dagger {
+            let bad = |m: &str| Err(Error::BadConfig(format!("learner = dagger: {m}")));
+            if self.profiles_dir.is_some() {
+                return bad("needs generated profiles (the oracle it imitates knows their noise-free lead speed)");
+            }
+            if engine == Engine::Burn {
+                return bad("runs on the fused or portable engine");
+            }
+            if self.dagger_rounds == 0 || self.dagger_epochs == 0 || self.steps < self.dagger_rounds as u64 {
+                return bad("dagger_rounds and dagger_epochs must be at least 1, and steps at least dagger_rounds");
+            }
+            if !(self.dagger_learning_rate > 0.0 && self.dagger_learning_rate.is_finite()) {
+                return bad("dagger_learning_rate must be positive");
+            }
+            if !(self.dagger_jerk_weight >= 0.0 && self.dagger_jerk_weight.is_finite()) {
+                return bad("dagger_jerk_weight must be at least 0");
+            }
+        }
         if self.select()? == Select::Best && self.validate_every == 0 {
             return Err(Error::BadConfig(
                 "select = best needs validate_every > 0 (the snapshots to choose from)".into(),
@@ -530,7 +623,7 @@ mod tests {
     fn every_setting_has_a_flag_with_its_doc_and_default() {
         let cmd = TrainConfig::flags(clap::Command::new("t").allow_negative_numbers(true));
         let keys = TrainConfig::keys();
-        assert_eq!(keys.len(), 11 + 19);
+        assert_eq!(keys.len(), 16 + 19);
         let m = cmd
             .clone()
             .try_get_matches_from(["t", "--tau", "0.01", "--seed", "7", "--target-entropy", "-2", "--profiles", "p"])

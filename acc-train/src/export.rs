@@ -60,7 +60,7 @@ pub fn deployed_weights(params: &[f32], c: &SacConfig) -> Weights {
 }
 
 /// The affine scaling `(x − m) / s` of each input of a layout that `normalise_inputs` trains on:
-/// speeds `(x − 10) / 3` (the profiles' mean and difficult amplitude), the gap `(d − 17.5) / 10`
+/// speeds and their filters `(x − 10) / 3` (the profiles' mean and difficult amplitude), the gap `(d − 17.5) / 10`
 /// (the reset gap; the safe zone is 25 m wide), the command `a / 2` (the action bound).
 #[derive(Debug, Clone, PartialEq)]
 pub struct InputScaling(pub Vec<(f32, f32)>);
@@ -71,6 +71,9 @@ impl InputScaling {
         let speed = (10.0, 3.0);
         let mut v = vec![speed, speed, (acc_core::dynamics::INITIAL_GAP, 10.0)];
         v.extend(std::iter::repeat_n(speed, layout.lead_history() - 1));
+        if layout.filters() {
+            v.extend([speed; acc_core::lead_filters::FILTERS]);
+        }
         if layout.previous_command() {
             v.push((0.0, acc_core::dynamics::A_MAX));
         }

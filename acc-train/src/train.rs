@@ -25,7 +25,7 @@ use crate::{
     Error, Result,
     agent::{Agent, UpdateStats},
     checkpoint::{self, Checkpoint},
-    config::{Select, TrainConfig},
+    config::{Learner, Select, TrainConfig},
     export::{self, InputScaling},
     replay::{Batch, ReplayBuffer},
     schedule::Schedule,
@@ -46,7 +46,7 @@ pub enum Mode {
 }
 
 /// Stream numbers of the run's ChaCha8 generators (all seeded from the run seed).
-mod stream {
+pub(crate) mod stream {
     pub const INIT: u64 = 0;
     pub const ENV: u64 = 1;
     pub const ACT: u64 = 2;
@@ -270,7 +270,15 @@ impl Observer for Progress {
 /// The phases: open the run (its directory, configuration and state, fresh or from the newest
 /// checkpoint), record the machine, run episodes until the step budget is spent (validating and
 /// checkpointing at episode boundaries), export the policy.
+///
+/// A run whose learner is `dagger` (its own configuration's, on resume) is trained by
+/// [`crate::dagger::train`] instead.
 pub fn train(dir: &Path, cfg: &TrainConfig, mode: Mode, device: &Device, obs: &mut dyn Observer) -> Result<Outcome> {
+    let resumed = (mode == Mode::Resume).then(|| TrainConfig::from_run_toml_file(&RunDir::new(dir).config()).ok());
+    let learner = resumed.flatten().as_ref().unwrap_or(cfg).learner()?;
+    if learner == Learner::Dagger {
+        return crate::dagger::train(dir, cfg, mode, obs);
+    }
     let (cfg, mut s) = open(dir, cfg, mode, device, obs)?;
     let resumed_from = s.step;
     record_machine(dir, &cfg, resumed_from)?;
@@ -288,7 +296,7 @@ pub fn train(dir: &Path, cfg: &TrainConfig, mode: Mode, device: &Device, obs: &m
         s.log.push(row);
         s.episode += 1;
         if let Some(profiles) = validation.as_ref().filter(|_| s.step >= next_validation && s.step < cfg.steps) {
-            validate(dir, &cfg, &mut s, profiles, obs)?;
+            validate(dir, &cfg, (s.step, &s.agent.state.actor), &mut s.validation, profiles, obs)?;
             next_validation = next_after(s.step);
         }
         if s.step >= next_checkpoint && s.step < cfg.steps {
@@ -299,45 +307,46 @@ pub fn train(dir: &Path, cfg: &TrainConfig, mode: Mode, device: &Device, obs: &m
         }
     }
     if let Some(profiles) = &validation {
-        validate(dir, &cfg, &mut s, profiles, obs)?;
+        validate(dir, &cfg, (s.step, &s.agent.state.actor), &mut s.validation, profiles, obs)?;
     }
-    let policy = write_policy(dir, &cfg, &s)?;
+    let policy = write_policy(dir, &cfg, (s.step, &s.agent.state.actor), &s.validation, &s.log)?;
     Ok(Outcome { dir: dir.into(), policy, log: s.log, resumed_from })
 }
 
-/// Validates the current snapshot, keeps it when it is the best so far, and writes
+/// Validates the snapshot of `actor` at `step`, keeps it when it is the best so far, and writes
 /// validation.csv and policy-best.accp (so an interrupted run already has its best snapshot).
-fn validate(
+pub(crate) fn validate(
     dir: &Path,
     cfg: &TrainConfig,
-    s: &mut State,
+    (step, actor): (u64, &[f32]),
+    validation: &mut Validation,
     profiles: &ValidationProfiles,
     obs: &mut dyn Observer,
 ) -> Result<()> {
-    let snapshot = snapshot(cfg, s)?;
-    let row = s.validation.record(s.step, &snapshot, profiles)?;
+    let snapshot = snapshot(cfg, step, actor)?;
+    let row = validation.record(step, &snapshot, profiles)?;
     obs.message(&format!(
         "validation at step {}: reward {:.4} per step (worst seed {:.4}), {} collision(s), safe zone ≥ {:.2} %",
         row.step, row.reward, row.worst_reward, row.collisions, row.min_safe_zone_pct
     ));
     let run = RunDir::new(dir);
-    acc_host::validation_log::write(&run.validation(), &s.validation.rows)?;
-    if let Some((_, best)) = &s.validation.best {
+    acc_host::validation_log::write(&run.validation(), &validation.rows)?;
+    if let Some((_, best)) = &validation.best {
         files::write_atomic(&run.policy_best(), best)?;
     }
     Ok(())
 }
 
-/// The deterministic actor now, as a model file with the run's metadata.
-fn snapshot(cfg: &TrainConfig, s: &State) -> Result<Vec<u8>> {
-    let weights = export::deployed_weights(&s.agent.state.actor, &cfg.sac);
+/// The deterministic actor `actor` after `step` steps, as a model file with the run's metadata.
+fn snapshot(cfg: &TrainConfig, step: u64, actor: &[f32]) -> Result<Vec<u8>> {
+    let weights = export::deployed_weights(actor, &cfg.sac);
     let config_toml = cfg.to_toml();
     let schedule_name = cfg.schedule()?.to_string();
     let meta = Metadata {
         schedule: &schedule_name,
         seed: cfg.seed,
         profile_seed: cfg.profile_seed,
-        steps: s.step,
+        steps: step,
         config: &config_toml,
     };
     Ok(weights.to_model_bytes(&meta)?)
@@ -375,7 +384,7 @@ fn open(
 
 /// Appends to `machine.txt` where this part of the run is computed (results depend on the CPU:
 /// docs/SEMANTICS.md §7) and with which engine.
-fn record_machine(dir: &Path, cfg: &TrainConfig, from_step: u64) -> Result<()> {
+pub(crate) fn record_machine(dir: &Path, cfg: &TrainConfig, from_step: u64) -> Result<()> {
     let record = format!(
         "from step {from_step}: {} ({}), engine {}\n",
         acc_host::machine::cpu_model(),
@@ -425,16 +434,7 @@ impl Episodes {
 
     /// The next episode's level: the teacher's choice, or the schedule's at this step.
     fn level(&mut self, s: &mut State, total: u64) -> Level {
-        match &self.teacher {
-            Some(t) => {
-                let (u1, u2) = (random::unit_f64(&mut s.env_rng), random::unit_f64(&mut s.env_rng));
-                t.choose(u1, u2)
-            }
-            None => {
-                let uniform = if self.schedule.is_random() { random::unit_f64(&mut s.env_rng) } else { 0.0 };
-                self.schedule.level_at(s.step, total, uniform)
-            }
-        }
+        next_level(&self.schedule, self.teacher.as_ref(), &mut s.env_rng, s.step, total)
     }
 
     /// One episode: a chunk of the level drawn uniformly, an action and (after the warm-up)
@@ -499,22 +499,49 @@ impl Episodes {
     }
 }
 
-/// Writes the training log and `policy.accp`: the final snapshot, or with `select = best` the
-/// best validated one (and, when the run validates, policy-final.accp beside it); returns the
-/// bytes of policy.accp.
-fn write_policy(dir: &Path, cfg: &TrainConfig, s: &State) -> Result<Vec<u8>> {
+/// Writes the training log and `policy.accp`: the final snapshot (of `actor` at `step`), or with
+/// `select = best` the best validated one (and, when the run validates, policy-final.accp beside
+/// it); returns the bytes of policy.accp.
+pub(crate) fn write_policy(
+    dir: &Path,
+    cfg: &TrainConfig,
+    (step, actor): (u64, &[f32]),
+    validation: &Validation,
+    log: &[LogRow],
+) -> Result<Vec<u8>> {
     let run = RunDir::new(dir);
-    let last = snapshot(cfg, s)?;
+    let last = snapshot(cfg, step, actor)?;
     if cfg.validate_every > 0 {
         files::write_atomic(&run.policy_final(), &last)?;
     }
-    let policy = match (cfg.select()?, &s.validation.best) {
+    let policy = match (cfg.select()?, &validation.best) {
         (Select::Best, Some((_, best))) => best.clone(),
         _ => last,
     };
-    training_log::write(&run.training_log(), &s.log)?;
+    training_log::write(&run.training_log(), log)?;
     files::write_atomic(&run.policy(), &policy)?;
     Ok(policy)
+}
+
+/// The next episode's level: the adaptive schedule's teacher's choice, or the schedule's at
+/// `step` of `total` (a random schedule's uniform draw from `rng`).
+pub(crate) fn next_level(
+    schedule: &Schedule,
+    teacher: Option<&Teacher>,
+    rng: &mut ChaCha8Rng,
+    step: u64,
+    total: u64,
+) -> Level {
+    match teacher {
+        Some(t) => {
+            let (u1, u2) = (random::unit_f64(rng), random::unit_f64(rng));
+            t.choose(u1, u2)
+        }
+        None => {
+            let uniform = if schedule.is_random() { random::unit_f64(rng) } else { 0.0 };
+            schedule.level_at(step, total, uniform)
+        }
+    }
 }
 
 #[cfg(test)]

@@ -47,7 +47,8 @@ fn train_writes_every_file_and_is_reproducible() {
     assert!(config.contains("schedule = \"easy:0.5,difficult:0.5\"") && config.contains("batch_size = 32"), "{config}");
 
     let b = dir.path().join("b");
-    assert!(train(&b, "300", &["--schedule", "easy:0.5,difficult:0.5"]).status.success());
+    // A repeated setting takes its last value.
+    assert!(train(&b, "300", &["--schedule", "difficult", "--schedule", "easy:0.5,difficult:0.5"]).status.success());
     assert_eq!(
         std::fs::read(a.join("policy.accp")).unwrap(),
         std::fs::read(b.join("policy.accp")).unwrap(),

@@ -77,7 +77,7 @@ fn the_richer_layout_fixture_is_golden_and_its_first_input_is_the_window_at_rese
     let fpath = acc_tests::fixture("golden-16x16-lead4-prev.accp");
     let bytes = std::fs::read(&fpath).unwrap();
     let header = model::read_header(&bytes).unwrap();
-    assert_eq!((bytes[4], header.observation, header.shape.input), (2, Layout::new(4, true).unwrap(), 7));
+    assert_eq!((bytes[4], header.observation, header.shape.input), (2, Layout::new(4, false, true).unwrap(), 7));
     let float = HostPolicy::decode(&fpath, &bytes).unwrap();
     let (q8, _) = firmware_sim::quantize_policy(&float, &LevelProfiles::generate(0), &header.metadata).unwrap();
     let qpath = acc_tests::fixture("golden-16x16-lead4-prev.q8.accp");

@@ -28,4 +28,4 @@ pub use cth::Cth;
 pub use filtered::FilteredCth;
 pub use idm::Idm;
 pub use oracle::OracleCth;
-pub use predicted::{Features, PredictedCth, Predictor, SMOOTHING};
+pub use predicted::{Features, PredictedCth, Predictor};

@@ -2,13 +2,10 @@
 //! lead readings and a linear prediction of the coming step's lead speed from them.
 
 use super::Cth;
-use crate::dynamics::Observation;
+use crate::{dynamics::Observation, lead_filters::LeadFilters};
 
-/// The smoothing `β` of the bank's filters, `f ← f + β (v_lead − f)`: memories of about 2, 4 and
-/// 8 steps (powers of two, so an integer controller can run them with shifts).
-pub const SMOOTHING: [f32; 3] = [0.5, 0.25, 0.125];
-
-/// What the predictor reads: the newest lead reading, then the bank's three filters of it.
+/// What the predictor reads: the newest lead reading, then the three filters of the
+/// [lead-speed filter bank](crate::lead_filters) (memories of about 2, 4 and 8 steps).
 pub type Features = [f32; 4];
 
 /// A linear prediction of the coming step's lead speed (m/s) from [`Features`]:
@@ -81,7 +78,7 @@ pub struct PredictedCth {
     pub cth: Cth,
     /// The lead-speed prediction the law is given.
     pub predictor: Predictor,
-    filters: Option<[f32; 3]>,
+    filters: Option<LeadFilters<f32>>,
 }
 
 impl Default for PredictedCth {
@@ -109,16 +106,15 @@ impl PredictedCth {
     /// Updates the filters with the lead reading `v_lead` and returns the features.
     pub fn observe(&mut self, v_lead: f32) -> Features {
         let filters = match self.filters {
-            None => [v_lead; 3],
+            None => LeadFilters::start(v_lead),
             Some(mut f) => {
-                for (f, beta) in f.iter_mut().zip(SMOOTHING) {
-                    *f += beta * (v_lead - *f);
-                }
+                f.update(v_lead);
                 f
             }
         };
         self.filters = Some(filters);
-        [v_lead, filters[0], filters[1], filters[2]]
+        let [f2, f4, f8] = filters.values();
+        [v_lead, f2, f4, f8]
     }
 
     /// Updates the filters with the reading and returns the acceleration.

@@ -44,13 +44,14 @@ pub fn policy_static<const H1: usize, const H2: usize, const IN: usize>(q: &QAct
     let _ = writeln!(
         out,
         "/// The baked policy (flash).\npub static POLICY: QActor<H1, H2, IN> = QMlp {{ input: {}, l1: {}, l2: {}, l3: {}, action_scale_mm: {}, \
-         observation: acc_core::observation::Layout::expect_valid({}, {}) }};",
+         observation: acc_core::observation::Layout::expect_valid({}, {}, {}) }};",
         requants(&q.input),
         dense(&q.l1),
         dense(&q.l2),
         dense(&q.l3),
         q.action_scale_mm,
         l.lead_history(),
+        l.filters(),
         l.previous_command()
     );
     out

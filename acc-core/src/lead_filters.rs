@@ -1,0 +1,112 @@
+//! The bank of exponential filters of the lead-speed readings (docs/SEMANTICS.md §4a): three
+//! memories of about 2, 4 and 8 steps, `f ← f + 2^-s (v_lead − f)` for `s = 1, 2, 3`.
+//!
+//! One definition serves the float path and the integer one: the smoothing is a power of two, so
+//! on `f32` it is an exact multiplication and on `i32` (mm/s) an arithmetic shift, which gives the
+//! same integers on every target. [`PredictedCth`](crate::classical::PredictedCth) reads the bank,
+//! and the observation layouts with filters ([`crate::observation`]) give it to the policy.
+//!
+//! ```
+//! use acc_core::lead_filters::LeadFilters;
+//!
+//! let mut f = LeadFilters::start(8.0f32);
+//! f.update(16.0);
+//! assert_eq!(f.values(), [12.0, 10.0, 9.0]);
+//! let mut i = LeadFilters::start(8_000i32);
+//! i.update(16_000);
+//! assert_eq!(i.values(), [12_000, 10_000, 9_000]);
+//! ```
+
+/// Filters in the bank.
+pub const FILTERS: usize = 3;
+
+/// The shift `s` of each filter: smoothing `2^-s`.
+pub const SHIFTS: [u32; FILTERS] = [1, 2, 3];
+
+/// The smoothing `β = 2^-s` of each filter, as `f32`.
+pub const SMOOTHING: [f32; FILTERS] = [0.5, 0.25, 0.125];
+const _: () = {
+    let mut i = 0;
+    while i < FILTERS {
+        assert!(SMOOTHING[i] * (1u32 << SHIFTS[i]) as f32 == 1.0);
+        i += 1;
+    }
+};
+
+/// A number a filter runs on: `f32` (SI units) or `i32` (mm/s).
+pub trait Smooth: Copy {
+    /// `self + 2^-shift (toward − self)`.
+    fn smooth(self, toward: Self, shift: u32) -> Self;
+}
+
+impl Smooth for f32 {
+    fn smooth(self, toward: f32, shift: u32) -> f32 {
+        // The same operations as `f + β (x − f)` with `β` exact: no rounding but the subtraction's,
+        // the product's (exact: a power of two) and the sum's.
+        self + SMOOTHING_BY_SHIFT[(shift as usize) % SMOOTHING_BY_SHIFT.len()] * (toward - self)
+    }
+}
+
+/// `2^-s` for `s` below 8 (the table keeps the float path free of a run-time power).
+const SMOOTHING_BY_SHIFT: [f32; 8] = [1.0, 0.5, 0.25, 0.125, 0.0625, 0.03125, 0.015625, 0.0078125];
+
+impl Smooth for i32 {
+    fn smooth(self, toward: i32, shift: u32) -> i32 {
+        // In i64 no difference of two i32 overflows; the result lies between `self` and `toward`
+        // (the shift rounds towards −∞), so it fits an i32 again.
+        let step = (i64::from(toward) - i64::from(self)) >> (shift % 32);
+        (i64::from(self) + step) as i32
+    }
+}
+
+/// The three filters' values, started by the first reading.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct LeadFilters<T> {
+    values: [T; FILTERS],
+}
+
+impl<T: Smooth> LeadFilters<T> {
+    /// Every filter at the first reading `v_lead`.
+    pub fn start(v_lead: T) -> Self {
+        LeadFilters { values: [v_lead; FILTERS] }
+    }
+
+    /// Moves each filter towards the reading `v_lead` by its smoothing.
+    pub fn update(&mut self, v_lead: T) {
+        for (f, s) in self.values.iter_mut().zip(SHIFTS) {
+            *f = f.smooth(v_lead, s);
+        }
+    }
+
+    /// The filters, shortest memory first.
+    pub fn values(&self) -> [T; FILTERS] {
+        self.values
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_float_filter_is_f_plus_beta_times_the_difference() {
+        let (f, x) = (10.3f32, 7.9f32);
+        for (i, s) in SHIFTS.into_iter().enumerate() {
+            assert_eq!(f.smooth(x, s).to_bits(), (f + SMOOTHING[i] * (x - f)).to_bits());
+        }
+    }
+
+    #[test]
+    fn the_integer_filter_shifts_and_never_overflows() {
+        assert_eq!(1000.smooth(0, 3), 875);
+        assert_eq!(0.smooth(-1, 1), -1); // rounds towards −∞
+        assert_eq!(i32::MIN.smooth(i32::MAX, 1), -1);
+        assert_eq!(i32::MAX.smooth(i32::MIN, 1), -1);
+        let mut f = LeadFilters::start(0i32);
+        for _ in 0..100 {
+            f.update(10_000);
+        }
+        // Each filter stops within 2^s − 1 mm/s below the reading (the shift drops the rest).
+        assert_eq!(f.values(), [9_999, 9_997, 9_993]);
+    }
+}

@@ -1,0 +1,374 @@
+//! The `dagger` learner (docs/SEMANTICS.md §7b): the actor imitates the oracle by DAgger (Ross,
+//! Gordon & Bagnell, "A Reduction of Imitation Learning and Structured Prediction to No-Regret
+//! Online Learning", AISTATS 2011).
+//!
+//! The oracle ([`OracleCth`]) knows the noise-free lead speed of the coming step, which no
+//! deployed controller does; the actor sees only its observation layout's inputs. The run goes in
+//! `dagger_rounds` rounds of `steps / rounds` environment steps each, drawn as SAC's episodes are
+//! (the schedule's level, a uniformly drawn chunk of it):
+//!
+//! 1. **collect**: at every visited state record the actor's input and the oracle's command
+//!    there (clamped to the action bound). The oracle drives the first round; the actor drives
+//!    every later one, so the states are the ones the actor's own mistakes lead to;
+//! 2. **fit**: `dagger_epochs` passes over everything collected so far, in minibatches of
+//!    `sac.batch_size` in a fresh random order, each an Adam step on the mean squared error
+//!    between the deployed command `action_scale · tanh(mean)` and the oracle's (m²/s⁴);
+//! 3. **validate** (when `validate_every > 0` and at least that many steps passed since the
+//!    last validation, and after the last round), exactly as a SAC run validates.
+//!
+//! The actor is [`SacState`]'s (the same initialisation and parameter layout; the log-std head
+//! and the critics stay as initialised, unused), so export, validation, selection and the
+//! deployed file are the SAC runs' own. The matrix products are the fused engine's kernels.
+//! DAgger keeps no checkpoints: a run trains in seconds to minutes, and `--resume` trains it
+//! again from step 0, which gives the same bits on the same machine.
+
+use std::path::Path;
+
+use acc_core::{
+    classical::OracleCth,
+    dynamics::Env,
+    observation::Window,
+    profile,
+    random,
+};
+use acc_host::training_log::LogRow;
+use rand_chacha::ChaCha8Rng;
+
+use crate::{
+    Result,
+    adam::Adam,
+    config::{Engine, TrainConfig},
+    export::InputScaling,
+    fused::dense::{Kernel, relu_mask},
+    layout::ActorLayout,
+    schedule::Schedule,
+    state::{Layouts, SacState},
+    teacher::Teacher,
+    train::{self, Mode, Observer, Outcome, stream},
+    validation::{Validation, ValidationProfiles},
+};
+
+/// The visited states' inputs and the oracle's commands at them.
+#[derive(Debug, Default)]
+struct Dataset {
+    /// Row-major, `width` values per state (scaled when the run trains on scaled inputs).
+    inputs: Vec<f32>,
+    /// The oracle's command at each state, m/s².
+    labels: Vec<f32>,
+}
+
+/// The actor's forward and backward passes on one minibatch, on preallocated buffers
+/// (column-major `[n × width]`, as [`crate::fused::dense`] takes them).
+#[derive(Debug)]
+struct Regression {
+    kernel: Kernel,
+    layout: ActorLayout,
+    action_scale: f32,
+    x: Vec<f32>,
+    h1: Vec<f32>,
+    h2: Vec<f32>,
+    z: Vec<f32>,
+    dz: Vec<f32>,
+    dh2: Vec<f32>,
+    dh1: Vec<f32>,
+    grad: Vec<f32>,
+}
+
+impl Regression {
+    fn new(cfg: &TrainConfig, kernel: Kernel) -> Self {
+        let layouts = Layouts::of(&cfg.sac);
+        Regression {
+            kernel,
+            layout: layouts.actor,
+            action_scale: cfg.sac.action_scale,
+            x: Vec::new(),
+            h1: Vec::new(),
+            h2: Vec::new(),
+            z: Vec::new(),
+            dz: Vec::new(),
+            dh2: Vec::new(),
+            dh1: Vec::new(),
+            // Zero everywhere the fit never writes: the log-std head gets no gradient.
+            grad: vec![0.0; layouts.actor_net.len()],
+        }
+    }
+
+    /// Gathers the samples `rows` of `data` into `x` (column-major) and runs the actor's
+    /// deterministic path up to the mean head: `z = mean(x)`.
+    fn forward(&mut self, actor: &[f32], data: &Dataset, rows: &[usize]) {
+        let (n, l) = (rows.len(), self.layout);
+        let width = l.l1.d_in;
+        self.x.resize(n * width, 0.0);
+        for (k, &r) in rows.iter().enumerate() {
+            for (i, &v) in data.inputs[r * width..(r + 1) * width].iter().enumerate() {
+                self.x[i * n + k] = v;
+            }
+        }
+        self.h1.resize(n * l.l1.d_out, 0.0);
+        self.h2.resize(n * l.l2.d_out, 0.0);
+        self.z.resize(n, 0.0);
+        self.kernel.forward(&self.x, n, actor, &l.l1, &mut self.h1, true);
+        self.kernel.forward(&self.h1, n, actor, &l.l2, &mut self.h2, true);
+        self.kernel.forward(&self.h2, n, actor, &l.mean, &mut self.z, false);
+    }
+
+    /// The deterministic command for one input, m/s² (the deployed policy's, before the plant's
+    /// clamp).
+    fn command(&mut self, actor: &[f32], x: &[f32]) -> f32 {
+        let one = Dataset { inputs: x.to_vec(), labels: Vec::new() };
+        self.forward(actor, &one, &[0]);
+        self.action_scale * libm::tanhf(self.z[0])
+    }
+
+    /// One Adam step on the minibatch `rows`; returns its mean squared error (m²/s⁴).
+    fn step(&mut self, actor: &mut [f32], adam: &mut Adam, data: &Dataset, rows: &[usize], lr: f64, eps: f32) -> f64 {
+        self.forward(actor, data, rows);
+        let (n, l, k) = (rows.len(), self.layout, self.kernel);
+        // L = mean (s·tanh z − y)²; ∂L/∂z = 2 (s·tanh z − y) · s (1 − tanh² z) / n.
+        self.dz.resize(n, 0.0);
+        let mut loss = 0.0f64;
+        for ((dz, &z), &r) in self.dz.iter_mut().zip(&self.z).zip(rows) {
+            let t = libm::tanhf(z);
+            let err = self.action_scale * t - data.labels[r];
+            loss += f64::from(err * err);
+            *dz = 2.0 * err * self.action_scale * (1.0 - t * t) / n as f32;
+        }
+        self.dh2.resize(n * l.l2.d_out, 0.0);
+        self.dh1.resize(n * l.l1.d_out, 0.0);
+        k.param_grads(&self.h2, n, &self.dz, &l.mean, &mut self.grad);
+        k.input_grad(&self.dz, n, actor, &l.mean, &mut self.dh2);
+        relu_mask(&mut self.dh2, &self.h2);
+        k.param_grads(&self.h1, n, &self.dh2, &l.l2, &mut self.grad);
+        k.input_grad(&self.dh2, n, actor, &l.l2, &mut self.dh1);
+        relu_mask(&mut self.dh1, &self.h1);
+        k.param_grads(&self.x, n, &self.dh1, &l.l1, &mut self.grad);
+        adam.step(actor, &self.grad, lr, eps);
+        loss / n as f64
+    }
+}
+
+/// `0..n` in a uniformly random order (Fisher–Yates).
+fn shuffled(n: usize, rng: &mut ChaCha8Rng) -> Vec<usize> {
+    let mut order: Vec<usize> = (0..n).collect();
+    for i in (1..n).rev() {
+        order.swap(i, random::index(rng, i + 1));
+    }
+    order
+}
+
+/// Trains the run `cfg` (whose learner is `dagger`) in `dir`: rounds of collection and fit,
+/// validation, export (see the [module docs](self)).
+pub fn train(dir: &Path, cfg: &TrainConfig, mode: Mode, obs: &mut dyn Observer) -> Result<Outcome> {
+    let cfg = train::prepare(dir, cfg, mode)?;
+    if mode == Mode::Resume {
+        obs.message("a DAgger run keeps no checkpoints: training it again from step 0");
+    }
+    train::record_machine(dir, &cfg, 0)?;
+    let kernel = if cfg.engine()? == Engine::Portable { Kernel::Portable } else { Kernel::Gemm };
+    let mut actor = SacState::init(&cfg.sac, &mut random::stream(cfg.seed, stream::INIT)).actor;
+    let mut adam = Adam::new(actor.len());
+    let mut env_rng = random::stream(cfg.seed, stream::ENV);
+    let mut update_rng = random::stream(cfg.seed, stream::UPDATE);
+    let schedule = cfg.schedule()?;
+    let mut teacher = (schedule == Schedule::Adaptive).then(|| Teacher::new(cfg.teacher_alpha, cfg.teacher_epsilon));
+    let profiles = train::profiles_for(&cfg)?;
+    let scaling = cfg.sac.normalise_inputs.then(|| InputScaling::of(cfg.sac.layout()));
+    let validation_profiles = (cfg.validate_every > 0).then(ValidationProfiles::default);
+    let mut validation = Validation::default();
+    let mut fit = Regression::new(&cfg, kernel);
+    let mut data = Dataset::default();
+    let mut log: Vec<LogRow> = Vec::new();
+    let (mut step, mut last_validation, mut last_level) = (0u64, 0u64, None);
+    let oracle = OracleCth::default();
+    let rounds = cfg.dagger_rounds as u64;
+
+    for round in 0..rounds {
+        let expert = round == 0;
+        let round_end = cfg.steps * (round + 1) / rounds;
+        while step < round_end {
+            let level = train::next_level(&schedule, teacher.as_ref(), &mut env_rng, step, cfg.steps);
+            if schedule.is_fixed() && last_level != Some(level) {
+                obs.on_phase(step, level);
+            }
+            last_level = Some(level);
+            let lead_profile = profiles.level(level);
+            let idx = random::index(&mut env_rng, profile::chunk_count(lead_profile.len()));
+            let lead = profile::chunk(lead_profile, idx).ok_or(acc_core::Error::EmptyProfile)?;
+            let (mut env, first) = Env::reset(lead)?;
+            let mut window = Window::new(cfg.sac.layout());
+            window.push(first, 0.0);
+            let (mut ret, mut n, mut a_prev) = (0.0f64, 0u64, 0.0f32);
+            loop {
+                let mut x = window.input();
+                if let Some(s) = &scaling {
+                    s.apply(&mut x);
+                }
+                // The oracle's command for the step about to be taken, against lead speed
+                // `idx·CHUNK + k` of the level (acc_core::dynamics::Env).
+                let t = idx * profile::CHUNK + env.steps();
+                let label = oracle.accel(window.reading(), profile::noise_free(level, t) as f32);
+                let label = label.clamp(-cfg.sac.action_scale, cfg.sac.action_scale);
+                // (a − a*)² + μ (a − a_prev)² is (1 + μ)(a − target)² plus a constant, for the
+                // blend below: the fit regresses on it (Adam does not see the constant factor).
+                let mu = cfg.dagger_jerk_weight as f32;
+                let target = (label + mu * a_prev) / (1.0 + mu);
+                data.inputs.extend_from_slice(&x);
+                data.labels.push(target);
+                let a = if expert { label } else { fit.command(&actor, &x) };
+                let st = env.step(a)?;
+                window.push(st.observation, st.record.a);
+                a_prev = st.record.a;
+                step += 1;
+                ret += f64::from(st.reward);
+                n += 1;
+                obs.on_step(step);
+                if st.truncated || step >= round_end {
+                    break;
+                }
+            }
+            let row = LogRow {
+                step,
+                episode: log.len() as u64,
+                level,
+                episode_return: ret,
+                mean_reward: ret / n as f64,
+                critic_loss: None,
+                actor_loss: None,
+                ent_coef: None,
+            };
+            obs.on_episode(&row);
+            if let Some(t) = &mut teacher {
+                t.observe(row.level, row.mean_reward);
+            }
+            log.push(row);
+        }
+
+        let (mut loss, mut batches) = (0.0f64, 0u64);
+        for _ in 0..cfg.dagger_epochs {
+            let order = shuffled(data.labels.len(), &mut update_rng);
+            for rows in order.chunks(cfg.sac.batch_size) {
+                loss += fit.step(&mut actor, &mut adam, &data, rows, cfg.dagger_learning_rate, cfg.sac.adam_epsilon);
+                batches += 1;
+            }
+        }
+        // The round's fit is the actor loss of its last episode's row.
+        if let Some(last) = log.last_mut() {
+            last.actor_loss = Some(loss / batches.max(1) as f64);
+        }
+        obs.message(&format!(
+            "round {}/{rounds}: {} states, fit error {:.5} (m/s²)²",
+            round + 1,
+            data.labels.len(),
+            loss / batches.max(1) as f64
+        ));
+
+        let last_round = round + 1 == rounds;
+        if let Some(profiles) = &validation_profiles
+            && (last_round || step - last_validation >= cfg.validate_every)
+        {
+            train::validate(dir, &cfg, (step, &actor), &mut validation, profiles, obs)?;
+            last_validation = step;
+        }
+    }
+    let policy = train::write_policy(dir, &cfg, (step, &actor), &validation, &log)?;
+    Ok(Outcome { dir: dir.into(), policy, log, resumed_from: 0 })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::Learner;
+
+    fn small(steps: u64) -> TrainConfig {
+        let mut c = TrainConfig {
+            learner: Learner::Dagger.to_string(),
+            schedule: "mixed".into(),
+            steps,
+            dagger_rounds: 3,
+            dagger_epochs: 4,
+            validate_every: 1,
+            select: "best".into(),
+            engine: Engine::Portable.to_string(),
+            ..TrainConfig::default()
+        };
+        c.sac = c.sac.with_hidden(16);
+        c.sac.observation = "filters+prev".into();
+        c.sac.normalise_inputs = true;
+        c.sac.batch_size = 64;
+        c
+    }
+
+    #[test]
+    fn the_fit_follows_the_gradient_of_the_squared_error() {
+        let cfg = small(300);
+        let mut fit = Regression::new(&cfg, Kernel::Portable);
+        let mut actor = SacState::init(&cfg.sac, &mut random::stream(3, 0)).actor;
+        let width = cfg.sac.layout().width();
+        let mut rng = random::stream(4, 0);
+        let data = Dataset {
+            inputs: (0..32 * width).map(|_| random::unit_f32_of_u64(&mut rng) * 2.0 - 1.0).collect(),
+            labels: (0..32).map(|i| (i as f32 / 16.0) - 1.0).collect(),
+        };
+        let rows: Vec<usize> = (0..32).collect();
+        let loss = |fit: &mut Regression, actor: &[f32]| {
+            fit.forward(actor, &data, &rows);
+            let s = fit.action_scale;
+            fit.z.iter().zip(&data.labels).map(|(&z, &y)| f64::from((s * libm::tanhf(z) - y).powi(2))).sum::<f64>()
+                / 32.0
+        };
+        // The analytic gradient of one weight of each layer against a central difference.
+        let mut adam = Adam::new(actor.len());
+        let before = actor.clone();
+        fit.step(&mut actor, &mut adam, &data, &rows, 0.0, 1e-8);
+        assert_eq!(actor, before, "a zero learning rate moves nothing");
+        let l = fit.layout;
+        for p in [l.l1.w + 3, l.l2.w + 17, l.mean.w + 5, l.mean.b] {
+            let h = 1e-2;
+            let mut up = actor.clone();
+            up[p] += h;
+            let mut down = actor.clone();
+            down[p] -= h;
+            let numeric = (loss(&mut fit, &up) - loss(&mut fit, &down)) / (2.0 * f64::from(h));
+            let analytic = f64::from(fit.grad[p]);
+            // f32 passes and a finite step: agreement to 1 % (and 1e-4 near zero).
+            assert!((numeric - analytic).abs() < 1e-2 * analytic.abs() + 1e-4, "param {p}: {numeric} vs {analytic}");
+        }
+        assert!(fit.grad[l.log_std.weight()].iter().all(|&g| g == 0.0));
+        // And Adam steps lower the loss.
+        let start = loss(&mut fit, &actor);
+        for _ in 0..200 {
+            fit.step(&mut actor, &mut adam, &data, &rows, 1e-2, 1e-8);
+        }
+        assert!(loss(&mut fit, &actor) < 0.5 * start, "{start}");
+    }
+
+    #[test]
+    fn a_short_run_imitates_validates_and_deploys_the_best_round() {
+        let dir = tempfile::tempdir().unwrap();
+        let cfg = small(300);
+        let out = train(dir.path(), &cfg, Mode::New, &mut train::Silent).unwrap();
+        // Three rounds of 100 steps: one chunk each, a validation after each.
+        assert_eq!(out.log.len(), 3);
+        assert_eq!(out.log.iter().map(|r| r.step).collect::<Vec<_>>(), [100, 200, 300]);
+        assert!(out.log.iter().all(|r| r.actor_loss.is_some_and(f64::is_finite) && r.critic_loss.is_none()));
+        let rows = acc_host::validation_log::read(&acc_host::run_dir::RunDir::new(dir.path()).validation()).unwrap();
+        assert_eq!(rows.iter().map(|r| r.step).collect::<Vec<_>>(), [100, 200, 300]);
+        let best = acc_host::validation_log::best(&rows).unwrap();
+        let header = acc_core::model::read_header(&out.policy).unwrap();
+        assert_eq!((header.metadata.steps, header.observation.to_string()), (best.step, "filters+prev".into()));
+        // The portable engine gives the same bits again, and resuming trains the same run again.
+        let again = train(dir.path(), &cfg, Mode::Resume, &mut train::Silent).unwrap();
+        assert_eq!(again.policy, out.policy);
+    }
+
+    #[test]
+    fn dagger_refuses_what_it_cannot_imitate() {
+        let bad = |c: TrainConfig| c.validate().unwrap_err().to_string();
+        let c = small(300);
+        assert!(c.validate().is_ok());
+        assert!(bad(TrainConfig { profiles_dir: Some("p".into()), ..c.clone() }).contains("generated profiles"));
+        assert!(bad(TrainConfig { engine: "burn".into(), ..c.clone() }).contains("fused or portable"));
+        assert!(bad(TrainConfig { dagger_rounds: 0, ..c.clone() }).contains("at least 1"));
+        assert!(bad(TrainConfig { learner: "ppo".into(), ..c }).contains("learner `ppo`"));
+    }
+}
