@@ -362,6 +362,22 @@ mod tests {
     }
 
     #[test]
+    fn the_filters_fixtures_own_configuration_retrains_it_bit_for_bit() {
+        // tests/fixtures/golden-16x16-filters-prev.accp: `acc-train train --seed 0 --actor-hidden
+        // 16,16 --critic-hidden 16,16 --learner dagger --observation filters+prev
+        // --normalise-inputs true --dagger-jerk-weight 1 --schedule mixed --steps 3600 --engine
+        // portable` (a release build). The portable engine gives the same bits in any build.
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../tests/fixtures/golden-16x16-filters-prev.accp");
+        let fixture = std::fs::read(path).unwrap();
+        let header = acc_core::model::read_header(&fixture).unwrap();
+        let cfg = TrainConfig::from_toml(header.metadata.config).unwrap();
+        assert_eq!((cfg.learner().unwrap(), cfg.engine().unwrap()), (Learner::Dagger, Engine::Portable));
+        let dir = tempfile::tempdir().unwrap();
+        let out = train(dir.path(), &cfg, Mode::New, &mut train::Silent).unwrap();
+        assert!(out.policy == fixture, "the retrained policy differs from the fixture");
+    }
+
+    #[test]
     fn dagger_refuses_what_it_cannot_imitate() {
         let bad = |c: TrainConfig| c.validate().unwrap_err().to_string();
         let c = small(300);

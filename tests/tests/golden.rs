@@ -96,3 +96,36 @@ fn the_richer_layout_fixture_is_golden_and_its_first_input_is_the_window_at_rese
     // A reader of the paper's shape refuses it by its shape, not by feeding it three inputs.
     assert!(matches!(QActor::<16, 16>::zeroed().decode_into(&q8), Err(acc_core::Error::ShapeMismatch { .. })));
 }
+
+/// The filters fixture (`filters+prev`: the reading, the three lead-speed filters and the previous
+/// command, 16 × 16; trained by the dagger learner on the portable engine, whose test in
+/// acc-train retrains it bit for bit, then `firmware-sim quantize`): its trace hash behind the
+/// envelope, which the Cortex-M images and the C library must also print (`.ci/run`).
+const FILTERS_PREV_TRACE_HASH: u64 = 0xc825_415d_1e40_1054;
+
+#[test]
+fn the_filters_fixture_is_golden_and_its_filters_start_at_the_first_reading() {
+    use acc_core::{envelope::Envelope, model, observation::Layout};
+    let fpath = acc_tests::fixture("golden-16x16-filters-prev.accp");
+    let bytes = std::fs::read(&fpath).unwrap();
+    let header = model::read_header(&bytes).unwrap();
+    let layout = Layout::new(1, true, true).unwrap();
+    assert_eq!((bytes[4], header.observation, header.shape.input), (3, layout, 7));
+    let float = HostPolicy::decode(&fpath, &bytes).unwrap();
+    let (q8, _) = firmware_sim::quantize_policy(&float, &LevelProfiles::generate(0), &header.metadata).unwrap();
+    let qpath = acc_tests::fixture("golden-16x16-filters-prev.q8.accp");
+    assert_eq!(q8, std::fs::read(&qpath).unwrap());
+    let q = QPolicy::load(&qpath).unwrap();
+    let run = run_firmware(&q, &LevelProfiles::generate(0), Some(Envelope::DEFAULT)).unwrap();
+    assert_eq!(run.summary.hash.0, FILTERS_PREV_TRACE_HASH, "trace hash {:016x}", run.summary.hash.0);
+    // The first step sees the first reading, its lead speed in each filter and no command.
+    let mut direct = Box::new(QActor::<16, 16, 7>::zeroed());
+    direct.decode_into(&q8).unwrap();
+    let v0 = acc_core::profile::generate(acc_core::profile::Level::Easy, 0)[0];
+    let f = acc_core::guard::frame_of(&[v0, v0, 17.5]);
+    let a = direct.forward(&[f.v, f.v_lead, f.d, f.v_lead, f.v_lead, f.v_lead, 0])[0];
+    let bare = run_firmware(&q, &LevelProfiles::generate(0), None).unwrap();
+    assert_eq!(bare.actions_mm[0], a.clamp(-2000, 2000));
+    // A version-2 reader would refuse the file by its version; this one reads the layout.
+    assert!(model::read_header(&model::seal_version(2, &bytes[model::PREFIX_LEN..bytes.len() - model::CRC_LEN])).is_err());
+}
