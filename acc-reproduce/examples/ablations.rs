@@ -1,7 +1,7 @@
-//! The deploy ablations (docs/results/deploy): each ablation's runs against the chosen
-//! configuration's runs of the same seeds, paired by seed, on the held-out reward and jerk
-//! variance (means over profile seeds 1001–1005, overall segment), from the committed
-//! `eval-heldout/*/metrics.json`. Writes docs/results/deploy/ABLATIONS.md:
+//! The deploy ablations (docs/results/deploy): each ablation's runs against its configuration's
+//! runs of the same seeds, paired by seed, on the held-out reward and jerk variance (means over
+//! profile seeds 1001–1005, overall segment), from the committed `eval-heldout/*/metrics.json`.
+//! Writes docs/results/deploy/ABLATIONS.md:
 //! `cargo run --release -p acc-reproduce --example ablations`.
 
 use std::{fmt::Write as _, path::Path};
@@ -10,14 +10,46 @@ use acc_eval::stats::{self, rank};
 use acc_host::{eval_files::EvalMetrics, files, profiles::HELD_OUT_SEEDS, run_dir::RunDir};
 
 const ROOT: &str = "docs/results/deploy";
-const CHOSEN: &str = "64x64";
-/// `(directory, the one change it makes)`.
-const ABLATIONS: [(&str, &str); 3] = [
-    ("ablation-paper-observation", "the paper's observation `[v, v_lead, d]` instead of `lead4+prev`"),
-    ("ablation-curriculum", "the curriculum schedule instead of the difficult level only"),
-    ("ablation-100k", "100,000 training steps instead of 300,000"),
-];
 const SEEDS: std::ops::Range<u64> = 0..5;
+
+/// A configuration and its one-change ablations.
+struct Study {
+    /// The table's heading.
+    title: &'static str,
+    /// The configuration's directory and its runs' schedule.
+    chosen: (&'static str, &'static str),
+    /// `(directory, its runs' schedule, the one change it makes)`.
+    ablations: &'static [(&'static str, &'static str, &'static str)],
+}
+
+const STUDIES: [Study; 2] = [
+    Study {
+        title: "The deployed configuration: DAgger over `filters+prev` (`dagger-64x64/`)",
+        chosen: ("dagger-64x64", "mixed"),
+        ablations: &[
+            ("dagger-ablation-no-jerk-weight", "mixed", "no weight on the change of command (μ = 0) instead of μ = 1"),
+            ("dagger-ablation-half-jerk-weight", "mixed", "μ = 0.5 instead of 1"),
+            ("dagger-ablation-lead4-prev", "mixed", "the last four lead speeds (`lead4+prev`) instead of the filters"),
+            ("dagger-ablation-paper-observation", "mixed", "the paper's observation `[v, v_lead, d]` instead of `filters+prev`"),
+            ("dagger-ablation-no-normalisation", "mixed", "raw inputs instead of scaled ones"),
+            ("dagger-ablation-difficult-only", "baseline", "the difficult level only instead of all three drawn uniformly"),
+            (
+                "dagger-ablation-one-round",
+                "mixed",
+                "one round (behaviour cloning on the oracle's own states) instead of ten DAgger rounds",
+            ),
+        ],
+    },
+    Study {
+        title: "SAC over `lead4+prev`, the configuration before DAgger (`64x64/`)",
+        chosen: ("64x64", "baseline"),
+        ablations: &[
+            ("ablation-paper-observation", "baseline", "the paper's observation `[v, v_lead, d]` instead of `lead4+prev`"),
+            ("ablation-curriculum", "curriculum", "the curriculum schedule instead of the difficult level only"),
+            ("ablation-100k", "baseline", "100,000 training steps instead of 300,000"),
+        ],
+    },
+];
 
 /// The held-out means of a run's overall reward and jerk variance.
 fn held_out(dir: &Path) -> anyhow::Result<(f64, f64)> {
@@ -30,42 +62,91 @@ fn held_out(dir: &Path) -> anyhow::Result<(f64, f64)> {
     Ok((mean(|m| m.overall.avg_reward), mean(|m| m.overall.jerk_var)))
 }
 
+/// The ten-seed configurations compared pairwise, seed by seed: `(a, b, what)`, each as
+/// `(directory, its runs' schedule)`.
+const PAIRS: [((&str, &str), (&str, &str), &str); 2] = [
+    (("dagger-64x64", "mixed"), ("64x64", "baseline"), "DAgger over `filters+prev` against SAC over `lead4+prev`, 64×64"),
+    (("dagger-256x256", "mixed"), ("dagger-64x64", "mixed"), "DAgger at 256×256 against DAgger at 64×64"),
+];
+
+/// The held-out means of seeds `seeds` of the runs in `dir` of `schedule`.
+fn runs_of(root: &Path, (dir, schedule): (&str, &str), seeds: std::ops::Range<u64>) -> anyhow::Result<Vec<(f64, f64)>> {
+    seeds.map(|s| held_out(&root.join(dir).join(format!("{schedule}-s{s}")))).collect()
+}
+
+/// The held-out means of seeds 0–4 of the runs in `dir` of `schedule`.
+fn runs(root: &Path, run: (&str, &str)) -> anyhow::Result<Vec<(f64, f64)>> {
+    runs_of(root, run, SEEDS)
+}
+
 fn main() -> anyhow::Result<()> {
     let root = Path::new(ROOT);
-    let chosen: Vec<(f64, f64)> =
-        SEEDS.map(|s| held_out(&root.join(CHOSEN).join(format!("baseline-s{s}")))).collect::<anyhow::Result<_>>()?;
     let mut md = String::from(
-        "# Ablations of the deploy configuration\n\nWritten by `cargo run --release -p acc-reproduce --example ablations` from the \
-         committed runs. Each ablation makes one change to the configuration of `64x64/` and trains seeds 0–4 (each on its own \
-         profile seed, as there); the difference is ablation − chosen, paired by seed, on the held-out means (profile seeds \
+        "# Ablations of the deploy configurations\n\nWritten by `cargo run --release -p acc-reproduce --example ablations` from \
+         the committed runs. Each ablation makes one change to a configuration and trains seeds 0–4 (each on its own profile \
+         seed, as there); the difference is ablation − chosen, paired by seed, on the held-out means (profile seeds \
          1001–1005, overall). p: the exact Wilcoxon signed-rank test of the five differences (the smallest two-sided p five \
-         pairs allow is 0.0625).\n\n\
-         | change | held-out reward: chosen → ablation | difference, mean [min, max] | chosen better on | p | jerk variance: chosen → ablation |\n\
-         |---|---|---|---|---|---|\n",
+         pairs allow is 0.0625).\n",
     );
-    for (dir, what) in ABLATIONS {
-        let schedule = if dir == "ablation-curriculum" { "curriculum" } else { "baseline" };
-        let runs: Vec<(f64, f64)> =
-            SEEDS.map(|s| held_out(&root.join(dir).join(format!("{schedule}-s{s}")))).collect::<anyhow::Result<_>>()?;
-        let d: Vec<f64> = runs.iter().zip(&chosen).map(|(a, c)| a.0 - c.0).collect();
+    for study in &STUDIES {
+        let chosen = runs(root, study.chosen)?;
+        let _ = write!(
+            md,
+            "\n## {}\n\n\
+             | change | held-out reward: chosen → ablation | difference, mean [min, max] | chosen better on | p | jerk variance: chosen → ablation |\n\
+             |---|---|---|---|---|---|\n",
+            study.title
+        );
+        for &(dir, schedule, what) in study.ablations {
+            let ablation = runs(root, (dir, schedule))?;
+            let d: Vec<f64> = ablation.iter().zip(&chosen).map(|(a, c)| a.0 - c.0).collect();
+            let (lo, hi) = d.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &x| (l.min(x), h.max(x)));
+            let mean = |v: &[(f64, f64)], f: fn(&(f64, f64)) -> f64| stats::mean(&v.iter().map(f).collect::<Vec<_>>());
+            let _ = writeln!(
+                md,
+                "| {what} (`{dir}/`) | {:.4} → {:.4} | {:+.4} [{lo:+.4}, {hi:+.4}] | {} of {} | {:.4} | {:.3} → {:.3} |",
+                mean(&chosen, |r| r.0),
+                mean(&ablation, |r| r.0),
+                stats::mean(&d),
+                d.iter().filter(|x| **x < 0.0).count(),
+                d.len(),
+                rank::signed_rank(&d).p_value,
+                mean(&chosen, |r| r.1),
+                mean(&ablation, |r| r.1)
+            );
+        }
+    }
+    let _ = write!(
+        md,
+        "\n## The ten-seed configurations, paired by seed\n\n\
+         Seeds 0–9 of each (the same seed trains on the same profile seed in both). p: the exact Wilcoxon signed-rank test \
+         of the ten differences.\n\n\
+         | comparison | held-out reward: first → second | difference first − second, mean [min, max] | first better on | p | jerk variance: first → second |\n\
+         |---|---|---|---|---|---|\n"
+    );
+    for (a, b, what) in PAIRS {
+        let (ra, rb) = (runs_of(root, a, 0..10)?, runs_of(root, b, 0..10)?);
+        let d: Vec<f64> = ra.iter().zip(&rb).map(|(x, y)| x.0 - y.0).collect();
         let (lo, hi) = d.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &x| (l.min(x), h.max(x)));
         let mean = |v: &[(f64, f64)], f: fn(&(f64, f64)) -> f64| stats::mean(&v.iter().map(f).collect::<Vec<_>>());
         let _ = writeln!(
             md,
-            "| {what} (`{dir}/`) | {:.4} → {:.4} | {:+.4} [{lo:+.4}, {hi:+.4}] | {} of {} | {:.4} | {:.3} → {:.3} |",
-            mean(&chosen, |r| r.0),
-            mean(&runs, |r| r.0),
+            "| {what} (`{}/` − `{}/`) | {:.4} → {:.4} | {:+.4} [{lo:+.4}, {hi:+.4}] | {} of {} | {:.4} | {:.3} → {:.3} |",
+            a.0,
+            b.0,
+            mean(&ra, |r| r.0),
+            mean(&rb, |r| r.0),
             stats::mean(&d),
-            d.iter().filter(|x| **x < 0.0).count(),
+            d.iter().filter(|x| **x > 0.0).count(),
             d.len(),
             rank::signed_rank(&d).p_value,
-            mean(&chosen, |r| r.1),
-            mean(&runs, |r| r.1)
+            mean(&ra, |r| r.1),
+            mean(&rb, |r| r.1)
         );
     }
     md.push_str(
-        "\nThe selection (best validated snapshot against the final one) is ablated on the same runs: `64x64/REPORT.md`, \
-         \"Validation during training\".\n",
+        "\nThe selection (the best validated snapshot against the final one) is ablated on the same runs: each \
+         configuration's `REPORT.md`, \"Validation during training\".\n",
     );
     files::write_atomic(&root.join("ABLATIONS.md"), md.as_bytes())?;
     print!("{md}");

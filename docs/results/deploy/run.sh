@@ -1,17 +1,39 @@
 #!/usr/bin/env bash
-# The deployable-policy runs (docs/results/deploy/README.md): the chosen configuration at 64x64
-# over ten seeds, each run on its own profile seed, then one ablation per change at five seeds.
-# Every call keeps the runs already trained, so this script resumes where it stopped.
+# The deployable-policy runs (docs/results/deploy/README.md). Every run trains on its own profile
+# seed (= its seed). Every call keeps the runs already trained, so this script resumes where it
+# stopped.
 set -euo pipefail
 cd "$(dirname "$0")/../../.."
 cargo build --release -p acc-reproduce
+out=docs/results/deploy
+
+# The answer: DAgger on the oracle (docs/SEMANTICS.md §7a) over the `filters+prev` inputs, scaled,
+# the change of command weighted 1 in the fit, all three levels drawn uniformly, 36,000 steps in 10
+# rounds, the best validated round deployed; ten seeds at 64x64 and at 256x256.
+dagger() { ./target/release/acc-reproduce --profile-seed run --steps 36000 "$@"; }
+chosen=(--learner dagger --observation filters+prev --normalise-inputs true --dagger-jerk-weight 1
+  --validate-every 3600 --select best)
+mcu=(--actor-hidden 64,64 --critic-hidden 64,64)
+dagger --out $out/dagger-64x64 --seeds 0..10 --schedules mixed -- "${mcu[@]}" "${chosen[@]}"
+dagger --out $out/dagger-256x256 --seeds 0..10 --schedules mixed -- "${chosen[@]}"
+# Its ablations at 64x64, seeds 0-4 (paired with the same seeds above): one change each; a later
+# flag overrides an earlier one.
+ablate() { dagger --out $out/dagger-ablation-$1 --seeds 0..5 --schedules "$2" -- "${mcu[@]}" "${chosen[@]}" "${@:3}"; }
+ablate no-jerk-weight mixed --dagger-jerk-weight 0
+ablate half-jerk-weight mixed --dagger-jerk-weight 0.5
+ablate lead4-prev mixed --observation lead4+prev
+ablate paper-observation mixed --observation paper
+ablate no-normalisation mixed --normalise-inputs false
+ablate difficult-only baseline
+ablate one-round mixed --dagger-rounds 1
+
+# SAC, the configuration of the previous stop: the last four lead speeds and the previous
+# command, the difficult level only, 300,000 steps, the best validated snapshot; 64x64, ten seeds.
 reproduce() { ./target/release/acc-reproduce --profile-seed run --steps 300000 "$@"; }
 net=(--actor-hidden 64,64 --critic-hidden 64,64 --validate-every 5000 --select best)
-# The configuration: the last four lead speeds and the previous command, the difficult level
-# only, the best validated snapshot.
-reproduce --out docs/results/deploy/64x64 --seeds 0..10 --schedules baseline -- "${net[@]}" --observation lead4+prev
-# Ablations, each one change at seeds 0-4 (paired with the same seeds above).
-reproduce --out docs/results/deploy/ablation-paper-observation --seeds 0..5 --schedules baseline -- "${net[@]}" --observation paper
-reproduce --out docs/results/deploy/ablation-curriculum --seeds 0..5 --schedules curriculum -- "${net[@]}" --observation lead4+prev
+reproduce --out $out/64x64 --seeds 0..10 --schedules baseline -- "${net[@]}" --observation lead4+prev
+# Its ablations, each one change at seeds 0-4.
+reproduce --out $out/ablation-paper-observation --seeds 0..5 --schedules baseline -- "${net[@]}" --observation paper
+reproduce --out $out/ablation-curriculum --seeds 0..5 --schedules curriculum -- "${net[@]}" --observation lead4+prev
 # The paper's budget, 100,000 steps, instead of 300,000.
-./target/release/acc-reproduce --profile-seed run --steps 100000 --out docs/results/deploy/ablation-100k --seeds 0..5 --schedules baseline -- "${net[@]}" --observation lead4+prev
+./target/release/acc-reproduce --profile-seed run --steps 100000 --out $out/ablation-100k --seeds 0..5 --schedules baseline -- "${net[@]}" --observation lead4+prev
