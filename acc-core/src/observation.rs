@@ -71,6 +71,8 @@ pub const MAX_INPUT: usize = OBS_DIM + MAX_HISTORY - 1 + 1;
 pub struct Layout {
     lead_history: u8,
     previous_command: bool,
+    /// Absent from the JSON interop files written before the filters existed.
+    #[serde(default)]
     filters: bool,
 }
 

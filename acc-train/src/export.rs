@@ -142,6 +142,16 @@ mod tests {
             // The folded first layer sums the same terms in another order: f32 rounding only.
             assert!((got - want).abs() < 1e-4 * want.abs().max(1.0), "{got} vs {want}");
         }
+        // The JSON interop form names the layout; a file from before the filters existed has
+        // no `filters` key and reads as a layout without them.
+        let json = serde_json::to_string(&deployed_weights(&params, &c)).unwrap();
+        assert!(json.contains(r#""observation":{"lead_history":4,"previous_command":true,"filters":false}"#), "{json}");
+        let old = json.replace(r#","filters":false"#, "");
+        assert_eq!(serde_json::from_str::<Weights>(&old).unwrap(), deployed_weights(&params, &c));
+        let mut f = c.clone();
+        f.observation = "filters+prev".into();
+        let w = Weights { observation: f.layout(), ..deployed_weights(&params, &c) };
+        assert_eq!(serde_json::from_str::<Weights>(&serde_json::to_string(&w).unwrap()).unwrap(), w);
         // Without the setting the export is the networks' own weights.
         c.normalise_inputs = false;
         assert_eq!(deployed_weights(&params, &c).layers, actor_weights(&params, &layouts.actor, c.action_scale).layers);
