@@ -3,7 +3,7 @@
 //!
 //! One definition serves the float path and the integer one: the smoothing is a power of two, so
 //! on `f32` it is an exact multiplication and on `i32` (mm/s) an arithmetic shift, which gives the
-//! same integers on every target. [`PredictedCth`](crate::classical::PredictedCth) reads the bank,
+//! same integers on every target (saturating: exact for every reading the sensor guard passes). [`PredictedCth`](crate::classical::PredictedCth) reads the bank,
 //! and the observation layouts with filters ([`crate::observation`]) give it to the policy.
 //!
 //! ```
@@ -52,10 +52,10 @@ const SMOOTHING_BY_SHIFT: [f32; 8] = [1.0, 0.5, 0.25, 0.125, 0.0625, 0.03125, 0.
 
 impl Smooth for i32 {
     fn smooth(self, toward: i32, shift: u32) -> i32 {
-        // In i64 no difference of two i32 overflows; the result lies between `self` and `toward`
-        // (the shift rounds towards −∞), so it fits an i32 again.
-        let step = (i64::from(toward) - i64::from(self)) >> (shift % 32);
-        (i64::from(self) + step) as i32
+        // Saturating, so that no input panics or wraps; exact whenever the difference fits an
+        // i32, which it always does for the guard's readings (speeds of at most 100 m/s). Then the
+        // result lies between `self` and `toward` (the shift rounds towards −∞).
+        self.saturating_add(toward.saturating_sub(self) >> (shift % 32))
     }
 }
 
@@ -100,8 +100,9 @@ mod tests {
     fn the_integer_filter_shifts_and_never_overflows() {
         assert_eq!(1000.smooth(0, 3), 875);
         assert_eq!(0.smooth(-1, 1), -1); // rounds towards −∞
-        assert_eq!(i32::MIN.smooth(i32::MAX, 1), -1);
-        assert_eq!(i32::MAX.smooth(i32::MIN, 1), -1);
+        // Beyond any reading the guard lets through, the difference saturates: no panic, no wrap.
+        assert_eq!(i32::MIN.smooth(i32::MAX, 1), i32::MIN + i32::MAX / 2);
+        assert_eq!(i32::MAX.smooth(i32::MIN, 1), i32::MAX + i32::MIN / 2);
         let mut f = LeadFilters::start(0i32);
         for _ in 0..100 {
             f.update(10_000);

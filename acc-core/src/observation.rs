@@ -267,10 +267,10 @@ impl<T: Copy + Default + Smooth> Window<T> {
     /// The policy's input in the layout's order (see the [module docs](self)).
     pub fn input(&self) -> Input<T> {
         let mut x = Input::new();
-        for i in 0..self.layout.width() {
-            // The width is at most MAX_INPUT, so no push can fail.
-            let _ = x.push(self.value(i));
-        }
+        // The width is at most MAX_INPUT, so no push can fail.
+        self.each(|v| {
+            let _ = x.push(v);
+        });
         x
     }
 
@@ -280,20 +280,28 @@ impl<T: Copy + Default + Smooth> Window<T> {
     /// padded with zeros: the control path never panics.
     pub fn input_array<const IN: usize>(&self) -> [T; IN] {
         debug_assert_eq!(self.layout.width(), IN, "a {IN}-input policy fed the layout {}", self.layout);
-        let width = self.layout.width();
-        core::array::from_fn(|i| if i < width { self.value(i) } else { T::default() })
+        let mut x = [T::default(); IN];
+        let mut slots = x.iter_mut();
+        self.each(|v| {
+            if let Some(slot) = slots.next() {
+                *slot = v;
+            }
+        });
+        x
     }
 
-    /// Input `i` of the layout (`i` below its width): the reading's three values, then the older
-    /// lead speeds newest first, then the filters, then the previous command.
-    fn value(&self, i: usize) -> T {
-        let older = OBS_DIM + self.layout.lead_history() - 1;
-        let filters = older + if self.layout.filters() { FILTERS } else { 0 };
-        match i {
-            0..OBS_DIM => self.reading[i % OBS_DIM],
-            _ if i < older => self.lead[(self.newest + MAX_HISTORY - (i - OBS_DIM + 1)) % MAX_HISTORY],
-            _ if i < filters => self.filters.values()[(i - older) % FILTERS],
-            _ => self.previous,
+    /// Hands `f` the layout's inputs in order: the reading's three values, the older lead speeds
+    /// newest first, the filters, the previous command.
+    fn each(&self, mut f: impl FnMut(T)) {
+        self.reading.into_iter().for_each(&mut f);
+        for back in 1..self.layout.lead_history() {
+            f(self.lead[(self.newest + MAX_HISTORY - back) % MAX_HISTORY]);
+        }
+        if self.layout.filters() {
+            self.filters.values().into_iter().for_each(&mut f);
+        }
+        if self.layout.previous_command() {
+            f(self.previous);
         }
     }
 }
