@@ -134,9 +134,7 @@ impl Layout {
 
     /// The input width: `3 + (K − 1) + 3·[filters] + [previous command]`.
     pub const fn width(self) -> usize {
-        OBS_DIM
-            + self.lead_history as usize
-            - 1
+        OBS_DIM + self.lead_history as usize - 1
             + if self.filters { FILTERS } else { 0 }
             + self.previous_command as usize
     }

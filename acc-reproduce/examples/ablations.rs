@@ -12,12 +12,15 @@ use acc_host::{eval_files::EvalMetrics, files, profiles::HELD_OUT_SEEDS, run_dir
 const ROOT: &str = "docs/results/deploy";
 const SEEDS: std::ops::Range<u64> = 0..5;
 
+/// A configuration's runs: their directory and their schedule (`mixed` names `mixed-s0`, …).
+type Runs = (&'static str, &'static str);
+
 /// A configuration and its one-change ablations.
 struct Study {
     /// The table's heading.
     title: &'static str,
     /// The configuration's directory and its runs' schedule.
-    chosen: (&'static str, &'static str),
+    chosen: Runs,
     /// `(directory, its runs' schedule, the one change it makes)`.
     ablations: &'static [(&'static str, &'static str, &'static str)],
 }
@@ -30,9 +33,17 @@ const STUDIES: [Study; 2] = [
             ("dagger-ablation-no-jerk-weight", "mixed", "no weight on the change of command (μ = 0) instead of μ = 1"),
             ("dagger-ablation-half-jerk-weight", "mixed", "μ = 0.5 instead of 1"),
             ("dagger-ablation-lead4-prev", "mixed", "the last four lead speeds (`lead4+prev`) instead of the filters"),
-            ("dagger-ablation-paper-observation", "mixed", "the paper's observation `[v, v_lead, d]` instead of `filters+prev`"),
+            (
+                "dagger-ablation-paper-observation",
+                "mixed",
+                "the paper's observation `[v, v_lead, d]` instead of `filters+prev`",
+            ),
             ("dagger-ablation-no-normalisation", "mixed", "raw inputs instead of scaled ones"),
-            ("dagger-ablation-difficult-only", "baseline", "the difficult level only instead of all three drawn uniformly"),
+            (
+                "dagger-ablation-difficult-only",
+                "baseline",
+                "the difficult level only instead of all three drawn uniformly",
+            ),
             (
                 "dagger-ablation-one-round",
                 "mixed",
@@ -44,7 +55,11 @@ const STUDIES: [Study; 2] = [
         title: "SAC over `lead4+prev`, the configuration before DAgger (`64x64/`)",
         chosen: ("64x64", "baseline"),
         ablations: &[
-            ("ablation-paper-observation", "baseline", "the paper's observation `[v, v_lead, d]` instead of `lead4+prev`"),
+            (
+                "ablation-paper-observation",
+                "baseline",
+                "the paper's observation `[v, v_lead, d]` instead of `lead4+prev`",
+            ),
             ("ablation-curriculum", "curriculum", "the curriculum schedule instead of the difficult level only"),
             ("ablation-100k", "baseline", "100,000 training steps instead of 300,000"),
         ],
@@ -64,18 +79,22 @@ fn held_out(dir: &Path) -> anyhow::Result<(f64, f64)> {
 
 /// The ten-seed configurations compared pairwise, seed by seed: `(a, b, what)`, each as
 /// `(directory, its runs' schedule)`.
-const PAIRS: [((&str, &str), (&str, &str), &str); 2] = [
-    (("dagger-64x64", "mixed"), ("64x64", "baseline"), "DAgger over `filters+prev` against SAC over `lead4+prev`, 64×64"),
+const PAIRS: [(Runs, Runs, &str); 2] = [
+    (
+        ("dagger-64x64", "mixed"),
+        ("64x64", "baseline"),
+        "DAgger over `filters+prev` against SAC over `lead4+prev`, 64×64",
+    ),
     (("dagger-256x256", "mixed"), ("dagger-64x64", "mixed"), "DAgger at 256×256 against DAgger at 64×64"),
 ];
 
 /// The held-out means of seeds `seeds` of the runs in `dir` of `schedule`.
-fn runs_of(root: &Path, (dir, schedule): (&str, &str), seeds: std::ops::Range<u64>) -> anyhow::Result<Vec<(f64, f64)>> {
+fn runs_of(root: &Path, (dir, schedule): Runs, seeds: std::ops::Range<u64>) -> anyhow::Result<Vec<(f64, f64)>> {
     seeds.map(|s| held_out(&root.join(dir).join(format!("{schedule}-s{s}")))).collect()
 }
 
 /// The held-out means of seeds 0–4 of the runs in `dir` of `schedule`.
-fn runs(root: &Path, run: (&str, &str)) -> anyhow::Result<Vec<(f64, f64)>> {
+fn runs(root: &Path, run: Runs) -> anyhow::Result<Vec<(f64, f64)>> {
     runs_of(root, run, SEEDS)
 }
 

@@ -24,13 +24,7 @@
 
 use std::path::Path;
 
-use acc_core::{
-    classical::OracleCth,
-    dynamics::Env,
-    observation::Window,
-    profile,
-    random,
-};
+use acc_core::{classical::OracleCth, dynamics::Env, observation::Window, profile, random};
 use acc_host::training_log::LogRow;
 use rand_chacha::ChaCha8Rng;
 

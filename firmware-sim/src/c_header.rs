@@ -59,7 +59,8 @@ pub fn c_header<const H1: usize, const H2: usize, const IN: usize>(q: &QActor<H1
         " *   requant(x, M, s) = (int64)x * M + (1 << (s - 1)) >> s   (round half toward +inf), then saturate"
     );
     let _ = writeln!(s, " *   x_i  = sat16(requant(input_i, INPUT_MULTIPLIER[i], INPUT_SHIFT[i]))");
-    let _ = writeln!(s, " *   input_i, the layout ACC_LAYOUT (acc-core/src/observation.rs): {}", input_list(q.observation));
+    let _ =
+        writeln!(s, " *   input_i, the layout ACC_LAYOUT (acc-core/src/observation.rs): {}", input_list(q.observation));
     let _ = writeln!(
         s,
         " *   h1_o = clamp(requant(L1_BIAS[o] + sum_i L1_WEIGHT[o][i] * x_i, L1_MULTIPLIER[o], L1_SHIFT[o]), 0, 32767)"

@@ -127,5 +127,7 @@ fn the_filters_fixture_is_golden_and_its_filters_start_at_the_first_reading() {
     let bare = run_firmware(&q, &LevelProfiles::generate(0), None).unwrap();
     assert_eq!(bare.actions_mm[0], a.clamp(-2000, 2000));
     // A version-2 reader would refuse the file by its version; this one reads the layout.
-    assert!(model::read_header(&model::seal_version(2, &bytes[model::PREFIX_LEN..bytes.len() - model::CRC_LEN])).is_err());
+    assert!(
+        model::read_header(&model::seal_version(2, &bytes[model::PREFIX_LEN..bytes.len() - model::CRC_LEN])).is_err()
+    );
 }
