@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Regenerates MEASUREMENTS.md: for the 16x16 golden fixture, the trained 64x64 policy
-# (docs/results/policy-64x64), the deployable 64x64 policy of the lead4+prev layout
-# (docs/results/deploy/64x64/baseline-s0) and a trained 256x256 policy
+# (docs/results/policy-64x64), the deployable 64x64 policy of the filters+prev layout
+# (docs/results/deploy/dagger-64x64/mixed-s0) and a trained 256x256 policy
 # (docs/results/sweep/baseline-s0), on
 # Cortex-M4 and Cortex-M0, with the deployed kernel and with acc-core's reference kernel:
 #  - the minimal image (src/bin/minimal.rs: controller and model only): flash, static RAM, the
@@ -21,7 +21,7 @@ quantize() { # float model -> q8 path
   (cd "$root" && cargo run --quiet --release -p firmware-sim -- quantize --model "$1" --out "$2" >/dev/null)
 }
 quantize "$root/docs/results/policy-64x64/policy.accp" "$work/curriculum-s0-64x64.q8.accp"
-quantize "$root/docs/results/deploy/64x64/baseline-s0/policy.accp" "$work/deploy-s0-i7-64x64.q8.accp"
+quantize "$root/docs/results/deploy/dagger-64x64/mixed-s0/policy.accp" "$work/deploy-s0-i7-64x64.q8.accp"
 quantize "$root/docs/results/sweep/baseline-s0/policy.accp" "$work/baseline-s0-256x256.q8.accp"
 models="$root/tests/fixtures/golden-16x16.q8.accp $work/curriculum-s0-64x64.q8.accp $work/deploy-s0-i7-64x64.q8.accp $work/baseline-s0-256x256.q8.accp"
 
@@ -57,7 +57,8 @@ render() { # rows -> the whole of MEASUREMENTS.md on stdout
   echo "Regenerate with \`firmware-sim/cortex-m/measure.sh\` (no arguments; QEMU $(qemu-system-arm --version | head -1 | awk '{print $4}'), opt-level \"s\", LTO)."
   echo "Models: the golden fixture (16×16), the 64×64 policy trained by \`acc-train train --actor-hidden"
   echo "64,64 --critic-hidden 64,64\` (docs/results/policy-64x64, curriculum seed 0), the deployable 64×64"
-  echo "policy of the \`lead4+prev\` layout (7 inputs: docs/results/deploy/64x64/baseline-s0) and the 256×256"
+  echo "policy of the \`filters+prev\` layout (7 inputs: the reading, three lead-speed filters and the previous"
+  echo "command; docs/results/deploy/dagger-64x64/mixed-s0) and the 256×256"
   echo "baseline seed-0 policy of the sweep (docs/results/sweep/baseline-s0), each quantised by \`firmware-sim quantize\`."
   echo
   echo "- **Minimal image** (\`src/bin/minimal.rs\`): the controller (sensor guard, quantised policy on the"
