@@ -24,8 +24,14 @@
 
 use std::path::Path;
 
-use acc_core::{classical::OracleCth, dynamics::Env, observation::Window, profile, random};
-use acc_host::training_log::LogRow;
+use acc_core::{
+    classical::OracleCth,
+    dynamics::Env,
+    observation::Window,
+    profile::{self, Level},
+    random,
+};
+use acc_host::{profiles::LevelProfiles, training_log::LogRow};
 use rand_chacha::ChaCha8Rng;
 
 use crate::{
@@ -47,7 +53,8 @@ use crate::{
 struct Dataset {
     /// Row-major, `width` values per state (scaled when the run trains on scaled inputs).
     inputs: Vec<f32>,
-    /// The oracle's command at each state, m/s².
+    /// The target at each state, m/s²: the oracle's command blended with the previous one
+    /// (module docs).
     labels: Vec<f32>,
 }
 
@@ -150,7 +157,132 @@ fn shuffled(n: usize, rng: &mut ChaCha8Rng) -> Vec<usize> {
     order
 }
 
-/// Trains the run `cfg` (whose learner is `dagger`) in `dir`: rounds of collection and fit,
+/// Who drives a collection episode.
+enum Driver<'a> {
+    /// The oracle (the first round).
+    Oracle,
+    /// The actor `actor`, through the fit's forward pass.
+    Actor(&'a mut Regression, &'a [f32]),
+}
+
+/// What collection keeps between episodes: the schedule (and the adaptive one's teacher), the
+/// profiles, the input scaling, the `ENV` stream and the last level (for phase messages).
+struct Collection<'a> {
+    cfg: &'a TrainConfig,
+    schedule: Schedule,
+    teacher: Option<Teacher>,
+    profiles: LevelProfiles,
+    scaling: Option<InputScaling>,
+    env_rng: ChaCha8Rng,
+    last_level: Option<Level>,
+}
+
+impl<'a> Collection<'a> {
+    fn new(cfg: &'a TrainConfig) -> Result<Self> {
+        let schedule = cfg.schedule()?;
+        Ok(Collection {
+            cfg,
+            teacher: (schedule == Schedule::Adaptive).then(|| Teacher::new(cfg.teacher_alpha, cfg.teacher_epsilon)),
+            schedule,
+            profiles: train::profiles_for(cfg)?,
+            scaling: cfg.sac.normalise_inputs.then(|| InputScaling::of(cfg.sac.layout())),
+            env_rng: random::stream(cfg.seed, stream::ENV),
+            last_level: None,
+        })
+    }
+
+    /// One episode (a chunk of the schedule's level, until its end or `round_end`), `driver`
+    /// driving: every visited state goes into `data` with the target of the
+    /// [module docs](self). Returns the episode's log row.
+    fn episode(
+        &mut self,
+        step: &mut u64,
+        round_end: u64,
+        mut driver: Driver<'_>,
+        data: &mut Dataset,
+        obs: &mut dyn Observer,
+    ) -> Result<LogRow> {
+        let cfg = self.cfg;
+        let level = train::next_level(&self.schedule, self.teacher.as_ref(), &mut self.env_rng, *step, cfg.steps);
+        if self.schedule.is_fixed() && self.last_level != Some(level) {
+            obs.on_phase(*step, level);
+        }
+        self.last_level = Some(level);
+        let lead_profile = self.profiles.level(level);
+        let idx = random::index(&mut self.env_rng, profile::chunk_count(lead_profile.len()));
+        let lead = profile::chunk(lead_profile, idx).ok_or(acc_core::Error::EmptyProfile)?;
+        let (mut env, first) = Env::reset(lead)?;
+        let mut window = Window::new(cfg.sac.layout());
+        window.push(first, 0.0);
+        let (oracle, mu) = (OracleCth::default(), cfg.dagger_jerk_weight as f32);
+        let (mut ret, mut n, mut a_prev) = (0.0f64, 0u64, 0.0f32);
+        loop {
+            let mut x = window.input();
+            if let Some(s) = &self.scaling {
+                s.apply(&mut x);
+            }
+            // The oracle's command for the step about to be taken, against lead speed
+            // `idx·CHUNK + k` of the level (acc_core::dynamics::Env).
+            let t = idx * profile::CHUNK + env.steps();
+            let label = oracle.accel(window.reading(), profile::noise_free(level, t) as f32);
+            let label = label.clamp(-cfg.sac.action_scale, cfg.sac.action_scale);
+            // (a − a*)² + μ (a − a_prev)² is (1 + μ)(a − target)² plus a constant, for the blend
+            // below: the fit regresses on it (Adam does not see the constant factor).
+            data.inputs.extend_from_slice(&x);
+            data.labels.push((label + mu * a_prev) / (1.0 + mu));
+            let a = match &mut driver {
+                Driver::Oracle => label,
+                Driver::Actor(fit, actor) => fit.command(actor, &x),
+            };
+            let st = env.step(a)?;
+            window.push(st.observation, st.record.a);
+            a_prev = st.record.a;
+            *step += 1;
+            ret += f64::from(st.reward);
+            n += 1;
+            obs.on_step(*step);
+            if st.truncated || *step >= round_end {
+                break;
+            }
+        }
+        if let Some(t) = &mut self.teacher {
+            t.observe(level, ret / n as f64);
+        }
+        Ok(LogRow {
+            step: *step,
+            episode: 0,
+            level,
+            episode_return: ret,
+            mean_reward: ret / n as f64,
+            critic_loss: None,
+            actor_loss: None,
+            ent_coef: None,
+        })
+    }
+}
+
+/// `dagger_epochs` passes over `data` in minibatches of `sac.batch_size`, each pass in a fresh
+/// order from `rng`; returns the mean minibatch error (m²/s⁴).
+fn refit(
+    cfg: &TrainConfig,
+    fit: &mut Regression,
+    actor: &mut [f32],
+    adam: &mut Adam,
+    data: &Dataset,
+    rng: &mut ChaCha8Rng,
+) -> f64 {
+    let (mut loss, mut batches) = (0.0f64, 0u64);
+    for _ in 0..cfg.dagger_epochs {
+        let order = shuffled(data.labels.len(), rng);
+        for rows in order.chunks(cfg.sac.batch_size) {
+            loss += fit.step(actor, adam, data, rows, cfg.dagger_learning_rate, cfg.sac.adam_epsilon);
+            batches += 1;
+        }
+    }
+    loss / batches.max(1) as f64
+}
+
+/// Trains the run `cfg` (whose learner is `dagger`) in `dir`: rounds of collection and refit,
 /// validation, export (see the [module docs](self)).
 pub fn train(dir: &Path, cfg: &TrainConfig, mode: Mode, obs: &mut dyn Observer) -> Result<Outcome> {
     let cfg = train::prepare(dir, cfg, mode)?;
@@ -161,104 +293,37 @@ pub fn train(dir: &Path, cfg: &TrainConfig, mode: Mode, obs: &mut dyn Observer) 
     let kernel = if cfg.engine()? == Engine::Portable { Kernel::Portable } else { Kernel::Gemm };
     let mut actor = SacState::init(&cfg.sac, &mut random::stream(cfg.seed, stream::INIT)).actor;
     let mut adam = Adam::new(actor.len());
-    let mut env_rng = random::stream(cfg.seed, stream::ENV);
     let mut update_rng = random::stream(cfg.seed, stream::UPDATE);
-    let schedule = cfg.schedule()?;
-    let mut teacher = (schedule == Schedule::Adaptive).then(|| Teacher::new(cfg.teacher_alpha, cfg.teacher_epsilon));
-    let profiles = train::profiles_for(&cfg)?;
-    let scaling = cfg.sac.normalise_inputs.then(|| InputScaling::of(cfg.sac.layout()));
+    let mut collection = Collection::new(&cfg)?;
     let validation_profiles = (cfg.validate_every > 0).then(ValidationProfiles::default);
     let mut validation = Validation::default();
     let mut fit = Regression::new(&cfg, kernel);
     let mut data = Dataset::default();
     let mut log: Vec<LogRow> = Vec::new();
-    let (mut step, mut last_validation, mut last_level) = (0u64, 0u64, None);
-    let oracle = OracleCth::default();
+    let (mut step, mut last_validation) = (0u64, 0u64);
     let rounds = cfg.dagger_rounds as u64;
 
     for round in 0..rounds {
-        let expert = round == 0;
         let round_end = cfg.steps * (round + 1) / rounds;
         while step < round_end {
-            let level = train::next_level(&schedule, teacher.as_ref(), &mut env_rng, step, cfg.steps);
-            if schedule.is_fixed() && last_level != Some(level) {
-                obs.on_phase(step, level);
-            }
-            last_level = Some(level);
-            let lead_profile = profiles.level(level);
-            let idx = random::index(&mut env_rng, profile::chunk_count(lead_profile.len()));
-            let lead = profile::chunk(lead_profile, idx).ok_or(acc_core::Error::EmptyProfile)?;
-            let (mut env, first) = Env::reset(lead)?;
-            let mut window = Window::new(cfg.sac.layout());
-            window.push(first, 0.0);
-            let (mut ret, mut n, mut a_prev) = (0.0f64, 0u64, 0.0f32);
-            loop {
-                let mut x = window.input();
-                if let Some(s) = &scaling {
-                    s.apply(&mut x);
-                }
-                // The oracle's command for the step about to be taken, against lead speed
-                // `idx·CHUNK + k` of the level (acc_core::dynamics::Env).
-                let t = idx * profile::CHUNK + env.steps();
-                let label = oracle.accel(window.reading(), profile::noise_free(level, t) as f32);
-                let label = label.clamp(-cfg.sac.action_scale, cfg.sac.action_scale);
-                // (a − a*)² + μ (a − a_prev)² is (1 + μ)(a − target)² plus a constant, for the
-                // blend below: the fit regresses on it (Adam does not see the constant factor).
-                let mu = cfg.dagger_jerk_weight as f32;
-                let target = (label + mu * a_prev) / (1.0 + mu);
-                data.inputs.extend_from_slice(&x);
-                data.labels.push(target);
-                let a = if expert { label } else { fit.command(&actor, &x) };
-                let st = env.step(a)?;
-                window.push(st.observation, st.record.a);
-                a_prev = st.record.a;
-                step += 1;
-                ret += f64::from(st.reward);
-                n += 1;
-                obs.on_step(step);
-                if st.truncated || step >= round_end {
-                    break;
-                }
-            }
-            let row = LogRow {
-                step,
-                episode: log.len() as u64,
-                level,
-                episode_return: ret,
-                mean_reward: ret / n as f64,
-                critic_loss: None,
-                actor_loss: None,
-                ent_coef: None,
-            };
+            let driver = if round == 0 { Driver::Oracle } else { Driver::Actor(&mut fit, &actor) };
+            let row = collection.episode(&mut step, round_end, driver, &mut data, obs)?;
+            let row = LogRow { episode: log.len() as u64, ..row };
             obs.on_episode(&row);
-            if let Some(t) = &mut teacher {
-                t.observe(row.level, row.mean_reward);
-            }
             log.push(row);
         }
-
-        let (mut loss, mut batches) = (0.0f64, 0u64);
-        for _ in 0..cfg.dagger_epochs {
-            let order = shuffled(data.labels.len(), &mut update_rng);
-            for rows in order.chunks(cfg.sac.batch_size) {
-                loss += fit.step(&mut actor, &mut adam, &data, rows, cfg.dagger_learning_rate, cfg.sac.adam_epsilon);
-                batches += 1;
-            }
-        }
+        let error = refit(&cfg, &mut fit, &mut actor, &mut adam, &data, &mut update_rng);
         // The round's fit is the actor loss of its last episode's row.
         if let Some(last) = log.last_mut() {
-            last.actor_loss = Some(loss / batches.max(1) as f64);
+            last.actor_loss = Some(error);
         }
         obs.message(&format!(
-            "round {}/{rounds}: {} states, fit error {:.5} (m/s²)²",
+            "round {}/{rounds}: {} states, fit error {error:.5} (m/s²)²",
             round + 1,
-            data.labels.len(),
-            loss / batches.max(1) as f64
+            data.labels.len()
         ));
-
-        let last_round = round + 1 == rounds;
         if let Some(profiles) = &validation_profiles
-            && (last_round || step - last_validation >= cfg.validate_every)
+            && (round + 1 == rounds || step - last_validation >= cfg.validate_every)
         {
             train::validate(dir, &cfg, (step, &actor), &mut validation, profiles, obs)?;
             last_validation = step;
