@@ -2,9 +2,10 @@
 //! memories of about 2, 4 and 8 steps, `f ← f + 2^-s (v_lead − f)` for `s = 1, 2, 3`.
 //!
 //! One definition serves the float path and the integer one: the smoothing is a power of two, so
-//! on `f32` it is an exact multiplication and on `i32` (mm/s) an arithmetic shift, which gives the
-//! same integers on every target (saturating: exact for every reading the sensor guard passes). [`PredictedCth`](crate::classical::PredictedCth) reads the bank,
-//! and the observation layouts with filters ([`crate::observation`]) give it to the policy.
+//! on `f32` the scaling is exact and on `i32` (mm/s) it is an arithmetic shift, which gives the
+//! same integers on every target (saturating: exact for every reading the sensor guard passes).
+//! [`PredictedCth`](crate::classical::PredictedCth) reads the bank, and the observation layouts
+//! with filters ([`crate::observation`]) give it to the policy.
 //!
 //! ```
 //! use acc_core::lead_filters::LeadFilters;
@@ -23,16 +24,6 @@ pub const FILTERS: usize = 3;
 /// The shift `s` of each filter: smoothing `2^-s`.
 pub const SHIFTS: [u32; FILTERS] = [1, 2, 3];
 
-/// The smoothing `β = 2^-s` of each filter, as `f32`.
-pub const SMOOTHING: [f32; FILTERS] = [0.5, 0.25, 0.125];
-const _: () = {
-    let mut i = 0;
-    while i < FILTERS {
-        assert!(SMOOTHING[i] * (1u32 << SHIFTS[i]) as f32 == 1.0);
-        i += 1;
-    }
-};
-
 /// A number a filter runs on: `f32` (SI units) or `i32` (mm/s).
 pub trait Smooth: Copy {
     /// `self + 2^-shift (toward − self)`.
@@ -41,14 +32,11 @@ pub trait Smooth: Copy {
 
 impl Smooth for f32 {
     fn smooth(self, toward: f32, shift: u32) -> f32 {
-        // The same operations as `f + β (x − f)` with `β` exact: no rounding but the subtraction's,
-        // the product's (exact: a power of two) and the sum's.
-        self + SMOOTHING_BY_SHIFT[(shift as usize) % SMOOTHING_BY_SHIFT.len()] * (toward - self)
+        // `f + 2^-s (x − f)`: dividing by a power of two is exact (the same bits as multiplying
+        // by `2^-s`), so only the subtraction and the sum round.
+        self + (toward - self) / (1u32 << (shift % 32)) as f32
     }
 }
-
-/// `2^-s` for `s` below 8 (the table keeps the float path free of a run-time power).
-const SMOOTHING_BY_SHIFT: [f32; 8] = [1.0, 0.5, 0.25, 0.125, 0.0625, 0.03125, 0.015625, 0.0078125];
 
 impl Smooth for i32 {
     fn smooth(self, toward: i32, shift: u32) -> i32 {
@@ -91,8 +79,8 @@ mod tests {
     #[test]
     fn the_float_filter_is_f_plus_beta_times_the_difference() {
         let (f, x) = (10.3f32, 7.9f32);
-        for (i, s) in SHIFTS.into_iter().enumerate() {
-            assert_eq!(f.smooth(x, s).to_bits(), (f + SMOOTHING[i] * (x - f)).to_bits());
+        for (s, beta) in SHIFTS.into_iter().zip([0.5f32, 0.25, 0.125]) {
+            assert_eq!(f.smooth(x, s).to_bits(), (f + beta * (x - f)).to_bits());
         }
     }
 
