@@ -24,27 +24,18 @@
 
 use std::path::Path;
 
-use acc_core::{
-    classical::OracleCth,
-    dynamics::Env,
-    observation::Window,
-    profile::{self, Level},
-    random,
-};
-use acc_host::{profiles::LevelProfiles, training_log::LogRow};
+use acc_core::{classical::OracleCth, profile, random};
+use acc_host::training_log::LogRow;
 use rand_chacha::ChaCha8Rng;
 
 use crate::{
     Result,
     adam::Adam,
     config::{Engine, TrainConfig},
-    export::InputScaling,
     fused::dense::{Kernel, relu_mask},
     layout::ActorLayout,
-    schedule::Schedule,
     state::{Layouts, SacState},
-    teacher::Teacher,
-    train::{self, Mode, Observer, Outcome, stream},
+    train::{self, EpisodeSource, Mode, Observer, Outcome, stream},
     validation::{Validation, ValidationProfiles},
 };
 
@@ -165,30 +156,17 @@ enum Driver<'a> {
     Actor(&'a mut Regression, &'a [f32]),
 }
 
-/// What collection keeps between episodes: the schedule (and the adaptive one's teacher), the
-/// profiles, the input scaling, the `ENV` stream and the last level (for phase messages).
+/// What collection keeps between episodes: where they come from (SAC's [`EpisodeSource`]) and
+/// the `ENV` stream they are drawn from.
 struct Collection<'a> {
     cfg: &'a TrainConfig,
-    schedule: Schedule,
-    teacher: Option<Teacher>,
-    profiles: LevelProfiles,
-    scaling: Option<InputScaling>,
+    source: EpisodeSource,
     env_rng: ChaCha8Rng,
-    last_level: Option<Level>,
 }
 
 impl<'a> Collection<'a> {
     fn new(cfg: &'a TrainConfig) -> Result<Self> {
-        let schedule = cfg.schedule()?;
-        Ok(Collection {
-            cfg,
-            teacher: (schedule == Schedule::Adaptive).then(|| Teacher::new(cfg.teacher_alpha, cfg.teacher_epsilon)),
-            schedule,
-            profiles: train::profiles_for(cfg)?,
-            scaling: cfg.sac.normalise_inputs.then(|| InputScaling::of(cfg.sac.layout())),
-            env_rng: random::stream(cfg.seed, stream::ENV),
-            last_level: None,
-        })
+        Ok(Collection { cfg, source: EpisodeSource::new(cfg, &[])?, env_rng: random::stream(cfg.seed, stream::ENV) })
     }
 
     /// One episode (a chunk of the schedule's level, until its end or `round_end`), `driver`
@@ -203,24 +181,12 @@ impl<'a> Collection<'a> {
         obs: &mut dyn Observer,
     ) -> Result<LogRow> {
         let cfg = self.cfg;
-        let level = train::next_level(&self.schedule, self.teacher.as_ref(), &mut self.env_rng, *step, cfg.steps);
-        if self.schedule.is_fixed() && self.last_level != Some(level) {
-            obs.on_phase(*step, level);
-        }
-        self.last_level = Some(level);
-        let lead_profile = self.profiles.level(level);
-        let idx = random::index(&mut self.env_rng, profile::chunk_count(lead_profile.len()));
-        let lead = profile::chunk(lead_profile, idx).ok_or(acc_core::Error::EmptyProfile)?;
-        let (mut env, first) = Env::reset(lead)?;
-        let mut window = Window::new(cfg.sac.layout());
-        window.push(first, 0.0);
+        let (level, idx) = self.source.draw(&mut self.env_rng, *step, cfg.steps, obs);
+        let (mut env, mut window) = self.source.reset(cfg, level, idx)?;
         let (oracle, mu) = (OracleCth::default(), cfg.dagger_jerk_weight as f32);
         let (mut ret, mut n, mut a_prev) = (0.0f64, 0u64, 0.0f32);
         loop {
-            let mut x = window.input();
-            if let Some(s) = &self.scaling {
-                s.apply(&mut x);
-            }
+            let x = self.source.inputs(&window);
             // The oracle's command for the step about to be taken, against lead speed
             // `idx·CHUNK + k` of the level (acc_core::dynamics::Env).
             let t = idx * profile::CHUNK + env.steps();
@@ -245,9 +211,7 @@ impl<'a> Collection<'a> {
                 break;
             }
         }
-        if let Some(t) = &mut self.teacher {
-            t.observe(level, ret / n as f64);
-        }
+        self.source.observe(level, ret / n as f64);
         Ok(LogRow {
             step: *step,
             episode: 0,

@@ -290,9 +290,7 @@ pub fn train(dir: &Path, cfg: &TrainConfig, mode: Mode, device: &Device, obs: &m
     while s.step < cfg.steps {
         let row = run.episode(&cfg, &mut s, obs)?;
         obs.on_episode(&row);
-        if let Some(t) = &mut run.teacher {
-            t.observe(row.level, row.mean_reward);
-        }
+        run.source.observe(row.level, row.mean_reward);
         s.log.push(row);
         s.episode += 1;
         if let Some(profiles) = validation.as_ref().filter(|_| s.step >= next_validation && s.step < cfg.steps) {
@@ -396,35 +394,77 @@ pub(crate) fn record_machine(dir: &Path, cfg: &TrainConfig, from_step: u64) -> R
     Ok(files::write_atomic(&path, format!("{previous}{record}").as_bytes())?)
 }
 
-/// What the episode loop keeps besides the [`State`]: the schedule, the profiles, the adaptive
-/// schedule's teacher, the last level (for phase messages), the input scaling (when the networks
-/// train on scaled inputs) and the minibatch buffer.
-struct Episodes {
+/// Where a run's episodes come from, for SAC's loop and DAgger's collection alike: the schedule
+/// (and the adaptive schedule's teacher), the profiles, the input scaling (when the networks train
+/// on scaled inputs) and the last level (for phase messages).
+pub(crate) struct EpisodeSource {
     schedule: Schedule,
     profiles: LevelProfiles,
     teacher: Option<Teacher>,
     last_level: Option<Level>,
     scaling: Option<InputScaling>,
-    batch: Batch,
 }
 
-impl Episodes {
-    fn new(cfg: &TrainConfig, s: &State) -> Result<Self> {
+impl EpisodeSource {
+    /// The source of the run `cfg` after the episodes of `log` (none for a fresh run; on resume
+    /// the adaptive schedule's teacher is rebuilt from them).
+    pub(crate) fn new(cfg: &TrainConfig, log: &[LogRow]) -> Result<Self> {
         let schedule = cfg.schedule()?;
-        // The adaptive schedule's teacher, rebuilt on resume from the episodes of the log.
         let teacher = (schedule == Schedule::Adaptive).then(|| {
             let mut t = Teacher::new(cfg.teacher_alpha, cfg.teacher_epsilon);
-            s.log.iter().for_each(|r| t.observe(r.level, r.mean_reward));
+            log.iter().for_each(|r| t.observe(r.level, r.mean_reward));
             t
         });
-        let last_level = s.log.last().map(|r| r.level);
-        let scaling = cfg.sac.normalise_inputs.then(|| InputScaling::of(cfg.sac.layout()));
-        Ok(Episodes { schedule, profiles: profiles_for(cfg)?, teacher, last_level, scaling, batch: Batch::default() })
+        Ok(EpisodeSource {
+            schedule,
+            profiles: profiles_for(cfg)?,
+            teacher,
+            last_level: log.last().map(|r| r.level),
+            scaling: cfg.sac.normalise_inputs.then(|| InputScaling::of(cfg.sac.layout())),
+        })
+    }
+
+    /// Draws the next episode at `step` of `total` from `rng`: the teacher's level or the
+    /// schedule's (a random schedule's uniform draw first), then a uniformly drawn chunk of it.
+    /// Tells `obs` when a fixed schedule moves to another level. Returns the level and the
+    /// chunk's index.
+    pub(crate) fn draw(
+        &mut self,
+        rng: &mut ChaCha8Rng,
+        step: u64,
+        total: u64,
+        obs: &mut dyn Observer,
+    ) -> (Level, usize) {
+        let level = match &self.teacher {
+            Some(t) => {
+                let (u1, u2) = (random::unit_f64(rng), random::unit_f64(rng));
+                t.choose(u1, u2)
+            }
+            None => {
+                let uniform = if self.schedule.is_random() { random::unit_f64(rng) } else { 0.0 };
+                self.schedule.level_at(step, total, uniform)
+            }
+        };
+        if self.schedule.is_fixed() && self.last_level != Some(level) {
+            obs.on_phase(step, level);
+        }
+        self.last_level = Some(level);
+        (level, random::index(rng, profile::chunk_count(self.profiles.level(level).len())))
+    }
+
+    /// The plant reset on chunk `chunk` of `level`, and the run's input window after that first
+    /// reading.
+    pub(crate) fn reset(&self, cfg: &TrainConfig, level: Level, chunk: usize) -> Result<(Env<'_>, Window<f32>)> {
+        let lead = profile::chunk(self.profiles.level(level), chunk).ok_or(acc_core::Error::EmptyProfile)?;
+        let (env, first) = Env::reset(lead)?;
+        let mut window = Window::new(cfg.sac.layout());
+        window.push(first, 0.0);
+        Ok((env, window))
     }
 
     /// The networks' input for the window's newest step: the layout's inputs, scaled when the run
     /// trains on scaled inputs.
-    fn inputs(&self, window: &Window<f32>) -> Input<f32> {
+    pub(crate) fn inputs(&self, window: &Window<f32>) -> Input<f32> {
         let mut x = window.input();
         if let Some(s) = &self.scaling {
             s.apply(&mut x);
@@ -432,26 +472,32 @@ impl Episodes {
         x
     }
 
-    /// The next episode's level: the teacher's choice, or the schedule's at this step.
-    fn level(&mut self, s: &mut State, total: u64) -> Level {
-        next_level(&self.schedule, self.teacher.as_ref(), &mut s.env_rng, s.step, total)
+    /// Tells the adaptive schedule's teacher (if any) the mean reward of an episode of `level`.
+    pub(crate) fn observe(&mut self, level: Level, mean_reward: f64) {
+        if let Some(t) = &mut self.teacher {
+            t.observe(level, mean_reward);
+        }
+    }
+}
+
+/// What the episode loop keeps besides the [`State`]: where the episodes come from and the
+/// minibatch buffer.
+struct Episodes {
+    source: EpisodeSource,
+    batch: Batch,
+}
+
+impl Episodes {
+    fn new(cfg: &TrainConfig, s: &State) -> Result<Self> {
+        Ok(Episodes { source: EpisodeSource::new(cfg, &s.log)?, batch: Batch::default() })
     }
 
     /// One episode: a chunk of the level drawn uniformly, an action and (after the warm-up)
     /// the gradient steps per environment step, until the chunk's time limit or the budget.
     fn episode(&mut self, cfg: &TrainConfig, s: &mut State, obs: &mut dyn Observer) -> Result<LogRow> {
-        let level = self.level(s, cfg.steps);
-        if self.schedule.is_fixed() && self.last_level != Some(level) {
-            obs.on_phase(s.step, level);
-        }
-        self.last_level = Some(level);
-        let lead_profile = self.profiles.level(level);
-        let idx = random::index(&mut s.env_rng, profile::chunk_count(lead_profile.len()));
-        let lead = profile::chunk(lead_profile, idx).ok_or(acc_core::Error::EmptyProfile)?;
-        let (mut env, first) = Env::reset(lead)?;
-        let mut window = Window::new(cfg.sac.layout());
-        window.push(first, 0.0);
-        let mut x = self.inputs(&window);
+        let (level, chunk) = self.source.draw(&mut s.env_rng, s.step, cfg.steps, obs);
+        let (mut env, mut window) = self.source.reset(cfg, level, chunk)?;
+        let mut x = self.source.inputs(&window);
 
         let (mut ret, mut n, mut updates) = (0.0f64, 0u64, 0u64);
         let mut sums = [0.0f64; 3];
@@ -463,7 +509,7 @@ impl Episodes {
             };
             let st = env.step(cfg.sac.action_scale * a_unit)?;
             window.push(st.observation, st.record.a);
-            let next = self.inputs(&window);
+            let next = self.source.inputs(&window);
             s.buffer.push(&x, a_unit, st.reward, &next, false, st.truncated);
             x = next;
             s.step += 1;
@@ -521,27 +567,6 @@ pub(crate) fn write_policy(
     training_log::write(&run.training_log(), log)?;
     files::write_atomic(&run.policy(), &policy)?;
     Ok(policy)
-}
-
-/// The next episode's level: the adaptive schedule's teacher's choice, or the schedule's at
-/// `step` of `total` (a random schedule's uniform draw from `rng`).
-pub(crate) fn next_level(
-    schedule: &Schedule,
-    teacher: Option<&Teacher>,
-    rng: &mut ChaCha8Rng,
-    step: u64,
-    total: u64,
-) -> Level {
-    match teacher {
-        Some(t) => {
-            let (u1, u2) = (random::unit_f64(rng), random::unit_f64(rng));
-            t.choose(u1, u2)
-        }
-        None => {
-            let uniform = if schedule.is_random() { random::unit_f64(rng) } else { 0.0 };
-            schedule.level_at(step, total, uniform)
-        }
-    }
 }
 
 #[cfg(test)]
