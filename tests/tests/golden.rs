@@ -71,21 +71,29 @@ fn the_check_names_the_worst_step_and_counts_the_steps_over() {
 /// (`.ci/run`).
 const LEAD4_PREV_TRACE_HASH: u64 = 0x28a0_a3f5_e205_940b;
 
-#[test]
-fn the_richer_layout_fixture_is_golden_and_its_first_input_is_the_window_at_reset() {
-    use acc_core::{envelope::Envelope, model, observation::Layout};
-    let fpath = acc_tests::fixture("golden-16x16-lead4-prev.accp");
+/// Checks a 16 × 16 fixture of a 7-input layout, `golden-16x16-{stem}.accp` and its quantised
+/// twin: the file's format version and layout, that quantising it gives the committed twin, the
+/// twin's trace hash behind the envelope, and its first command: at reset the window holds the
+/// first reading, its lead speed in the three inputs after it (older readings or filters alike)
+/// and no command. Returns the float file's and the twin's bytes.
+fn check_seven_input_fixture(
+    stem: &str,
+    version: u8,
+    layout: acc_core::observation::Layout,
+    trace_hash: u64,
+) -> (Vec<u8>, Vec<u8>) {
+    use acc_core::{envelope::Envelope, model};
+    let fpath = acc_tests::fixture(&format!("golden-16x16-{stem}.accp"));
     let bytes = std::fs::read(&fpath).unwrap();
     let header = model::read_header(&bytes).unwrap();
-    assert_eq!((bytes[4], header.observation, header.shape.input), (2, Layout::new(4, false, true).unwrap(), 7));
+    assert_eq!((bytes[4], header.observation, header.shape.input), (version, layout, 7));
     let float = HostPolicy::decode(&fpath, &bytes).unwrap();
     let (q8, _) = firmware_sim::quantize_policy(&float, &LevelProfiles::generate(0), &header.metadata).unwrap();
-    let qpath = acc_tests::fixture("golden-16x16-lead4-prev.q8.accp");
+    let qpath = acc_tests::fixture(&format!("golden-16x16-{stem}.q8.accp"));
     assert_eq!(q8, std::fs::read(&qpath).unwrap());
     let q = QPolicy::load(&qpath).unwrap();
     let run = run_firmware(&q, &LevelProfiles::generate(0), Some(Envelope::DEFAULT)).unwrap();
-    assert_eq!(run.summary.hash.0, LEAD4_PREV_TRACE_HASH, "trace hash {:016x}", run.summary.hash.0);
-    // The first step sees the first reading, its lead speed three more times and no command.
+    assert_eq!(run.summary.hash.0, trace_hash, "trace hash {:016x}", run.summary.hash.0);
     let mut direct = Box::new(QActor::<16, 16, 7>::zeroed());
     direct.decode_into(&q8).unwrap();
     let v0 = acc_core::profile::generate(acc_core::profile::Level::Easy, 0)[0];
@@ -93,6 +101,13 @@ fn the_richer_layout_fixture_is_golden_and_its_first_input_is_the_window_at_rese
     let a = direct.forward(&[f.v, f.v_lead, f.d, f.v_lead, f.v_lead, f.v_lead, 0])[0];
     let bare = run_firmware(&q, &LevelProfiles::generate(0), None).unwrap();
     assert_eq!(bare.actions_mm[0], a.clamp(-2000, 2000));
+    (bytes, q8)
+}
+
+#[test]
+fn the_richer_layout_fixture_is_golden_and_its_first_input_is_the_window_at_reset() {
+    let layout = acc_core::observation::Layout::new(4, false, true).unwrap();
+    let (_, q8) = check_seven_input_fixture("lead4-prev", 2, layout, LEAD4_PREV_TRACE_HASH);
     // A reader of the paper's shape refuses it by its shape, not by feeding it three inputs.
     assert!(matches!(QActor::<16, 16>::zeroed().decode_into(&q8), Err(acc_core::Error::ShapeMismatch { .. })));
 }
@@ -105,27 +120,9 @@ const FILTERS_PREV_TRACE_HASH: u64 = 0xc825_415d_1e40_1054;
 
 #[test]
 fn the_filters_fixture_is_golden_and_its_filters_start_at_the_first_reading() {
-    use acc_core::{envelope::Envelope, model, observation::Layout};
-    let fpath = acc_tests::fixture("golden-16x16-filters-prev.accp");
-    let bytes = std::fs::read(&fpath).unwrap();
-    let header = model::read_header(&bytes).unwrap();
-    let layout = Layout::new(1, true, true).unwrap();
-    assert_eq!((bytes[4], header.observation, header.shape.input), (3, layout, 7));
-    let float = HostPolicy::decode(&fpath, &bytes).unwrap();
-    let (q8, _) = firmware_sim::quantize_policy(&float, &LevelProfiles::generate(0), &header.metadata).unwrap();
-    let qpath = acc_tests::fixture("golden-16x16-filters-prev.q8.accp");
-    assert_eq!(q8, std::fs::read(&qpath).unwrap());
-    let q = QPolicy::load(&qpath).unwrap();
-    let run = run_firmware(&q, &LevelProfiles::generate(0), Some(Envelope::DEFAULT)).unwrap();
-    assert_eq!(run.summary.hash.0, FILTERS_PREV_TRACE_HASH, "trace hash {:016x}", run.summary.hash.0);
-    // The first step sees the first reading, its lead speed in each filter and no command.
-    let mut direct = Box::new(QActor::<16, 16, 7>::zeroed());
-    direct.decode_into(&q8).unwrap();
-    let v0 = acc_core::profile::generate(acc_core::profile::Level::Easy, 0)[0];
-    let f = acc_core::guard::frame_of(&[v0, v0, 17.5]);
-    let a = direct.forward(&[f.v, f.v_lead, f.d, f.v_lead, f.v_lead, f.v_lead, 0])[0];
-    let bare = run_firmware(&q, &LevelProfiles::generate(0), None).unwrap();
-    assert_eq!(bare.actions_mm[0], a.clamp(-2000, 2000));
+    use acc_core::model;
+    let layout = acc_core::observation::Layout::new(1, true, true).unwrap();
+    let (bytes, _) = check_seven_input_fixture("filters-prev", 3, layout, FILTERS_PREV_TRACE_HASH);
     // A version-2 reader would refuse the file by its version; this one reads the layout.
     assert!(
         model::read_header(&model::seal_version(2, &bytes[model::PREFIX_LEN..bytes.len() - model::CRC_LEN])).is_err()
