@@ -98,6 +98,32 @@ fn runs(root: &Path, run: Runs) -> anyhow::Result<Vec<(f64, f64)>> {
     runs_of(root, run, SEEDS)
 }
 
+/// One table row, paired by seed: `what`; the mean held-out reward of `first` → `second`; the
+/// seeds' differences `diff(first, second)` (mean, range); how many of them favour the first
+/// (`favours_first`); their signed-rank p; the mean jerk variance of `first` → `second`.
+fn row(
+    what: &str,
+    first: &[(f64, f64)],
+    second: &[(f64, f64)],
+    diff: fn(f64, f64) -> f64,
+    favours_first: fn(f64) -> bool,
+) -> String {
+    let d: Vec<f64> = first.iter().zip(second).map(|(a, b)| diff(a.0, b.0)).collect();
+    let (lo, hi) = d.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &x| (l.min(x), h.max(x)));
+    let mean = |v: &[(f64, f64)], f: fn(&(f64, f64)) -> f64| stats::mean(&v.iter().map(f).collect::<Vec<_>>());
+    format!(
+        "| {what} | {:.4} → {:.4} | {:+.4} [{lo:+.4}, {hi:+.4}] | {} of {} | {:.4} | {:.3} → {:.3} |\n",
+        mean(first, |r| r.0),
+        mean(second, |r| r.0),
+        stats::mean(&d),
+        d.iter().filter(|&&x| favours_first(x)).count(),
+        d.len(),
+        rank::signed_rank(&d).p_value,
+        mean(first, |r| r.1),
+        mean(second, |r| r.1)
+    )
+}
+
 fn main() -> anyhow::Result<()> {
     let root = Path::new(ROOT);
     let mut md = String::from(
@@ -118,21 +144,14 @@ fn main() -> anyhow::Result<()> {
         );
         for &(dir, schedule, what) in study.ablations {
             let ablation = runs(root, (dir, schedule))?;
-            let d: Vec<f64> = ablation.iter().zip(&chosen).map(|(a, c)| a.0 - c.0).collect();
-            let (lo, hi) = d.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &x| (l.min(x), h.max(x)));
-            let mean = |v: &[(f64, f64)], f: fn(&(f64, f64)) -> f64| stats::mean(&v.iter().map(f).collect::<Vec<_>>());
-            let _ = writeln!(
-                md,
-                "| {what} (`{dir}/`) | {:.4} → {:.4} | {:+.4} [{lo:+.4}, {hi:+.4}] | {} of {} | {:.4} | {:.3} → {:.3} |",
-                mean(&chosen, |r| r.0),
-                mean(&ablation, |r| r.0),
-                stats::mean(&d),
-                d.iter().filter(|x| **x < 0.0).count(),
-                d.len(),
-                rank::signed_rank(&d).p_value,
-                mean(&chosen, |r| r.1),
-                mean(&ablation, |r| r.1)
-            );
+            // The difference is ablation − chosen, so the chosen one is better where it is negative.
+            md.push_str(&row(
+                &format!("{what} (`{dir}/`)"),
+                &chosen,
+                &ablation,
+                |chosen, ablation| ablation - chosen,
+                |d| d < 0.0,
+            ));
         }
     }
     let _ = write!(
@@ -145,23 +164,7 @@ fn main() -> anyhow::Result<()> {
     );
     for (a, b, what) in PAIRS {
         let (ra, rb) = (runs_of(root, a, 0..10)?, runs_of(root, b, 0..10)?);
-        let d: Vec<f64> = ra.iter().zip(&rb).map(|(x, y)| x.0 - y.0).collect();
-        let (lo, hi) = d.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &x| (l.min(x), h.max(x)));
-        let mean = |v: &[(f64, f64)], f: fn(&(f64, f64)) -> f64| stats::mean(&v.iter().map(f).collect::<Vec<_>>());
-        let _ = writeln!(
-            md,
-            "| {what} (`{}/` − `{}/`) | {:.4} → {:.4} | {:+.4} [{lo:+.4}, {hi:+.4}] | {} of {} | {:.4} | {:.3} → {:.3} |",
-            a.0,
-            b.0,
-            mean(&ra, |r| r.0),
-            mean(&rb, |r| r.0),
-            stats::mean(&d),
-            d.iter().filter(|x| **x > 0.0).count(),
-            d.len(),
-            rank::signed_rank(&d).p_value,
-            mean(&ra, |r| r.1),
-            mean(&rb, |r| r.1)
-        );
+        md.push_str(&row(&format!("{what} (`{}/` − `{}/`)", a.0, b.0), &ra, &rb, |x, y| x - y, |d| d > 0.0));
     }
     md.push_str(
         "\nThe selection (the best validated snapshot against the final one) is ablated on the same runs: each \
