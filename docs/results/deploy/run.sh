@@ -27,7 +27,7 @@ ablate no-normalisation mixed --normalise-inputs false
 ablate difficult-only baseline
 ablate one-round mixed --dagger-rounds 1
 
-# SAC, the configuration of the previous stop: the last four lead speeds and the previous
+# SAC's best configuration: the last four lead speeds and the previous
 # command, the difficult level only, 300,000 steps, the best validated snapshot; 64x64, ten seeds.
 reproduce() { ./target/release/acc-reproduce --profile-seed run --steps 300000 "$@"; }
 net=(--actor-hidden 64,64 --critic-hidden 64,64 --validate-every 5000 --select best)
