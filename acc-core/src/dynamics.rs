@@ -74,9 +74,21 @@ impl<'a> Env<'a> {
     /// Starts an episode on `lead`: `v = v_L[0]`, `d = 17.5`, `a_prev = 0`, `k = 0`. Returns
     /// the environment and the first observation `[v, v_L[0], d]`.
     pub fn reset(lead: &'a [f32]) -> Result<(Self, Observation), Error> {
+        Self::reset_with_gap(lead, INITIAL_GAP)
+    }
+
+    /// Starts an episode as [`reset`](Self::reset) does, but at the gap `gap` (m) instead of
+    /// 17.5 m (beyond SPEC: the DAgger learner's collection starts some episodes elsewhere,
+    /// docs/SEMANTICS.md §7b).
+    ///
+    /// # Panics
+    ///
+    /// If `gap` is not a finite positive number (the caller's settings are checked first).
+    pub fn reset_with_gap(lead: &'a [f32], gap: f32) -> Result<(Self, Observation), Error> {
+        assert!(gap.is_finite() && gap > 0.0, "an episode starts at a finite positive gap, not {gap}");
         let &v0 = lead.first().ok_or(Error::EmptyProfile)?;
-        let env = Env { lead, v: v0, d: INITIAL_GAP, a_prev: 0.0, k: 0 };
-        Ok((env, [v0, v0, INITIAL_GAP]))
+        let env = Env { lead, v: v0, d: gap, a_prev: 0.0, k: 0 };
+        Ok((env, [v0, v0, gap]))
     }
 
     /// Advances one step with the policy output `u` (clamped to `[-2, 2]`).
@@ -137,6 +149,15 @@ mod tests {
         let s = env.step(0.0).unwrap();
         assert!(s.truncated);
         assert_eq!(env.step(0.0), Err(Error::EpisodeOver));
+    }
+
+    #[test]
+    fn reset_with_gap_starts_there_and_reset_at_the_set_gap() {
+        let lead = [10.0, 10.0];
+        let (mut env, obs) = Env::reset_with_gap(&lead, 9.0).unwrap();
+        assert_eq!(obs, [10.0, 10.0, 9.0]);
+        assert_eq!(env.step(-1.0).unwrap().record.d, 10.0);
+        assert_eq!(Env::reset(&lead).unwrap().1, Env::reset_with_gap(&lead, INITIAL_GAP).unwrap().1);
     }
 
     #[test]

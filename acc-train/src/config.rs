@@ -364,6 +364,11 @@ settings! {
         /// a larger `μ` trades tracking for a smoother ride, as the reward's jerk term does).
         #[serde(default, skip_serializing_if = "is_zero_f64")]
         pub dagger_jerk_weight: f64 = 0.0,
+        /// DAgger's spread of the collection episodes' initial gap, m: each starts at a gap drawn
+        /// uniformly from `17.5 ± spread` instead of the reset's 17.5 m (0: every episode at 17.5 m;
+        /// less than 17.5). Validation, evaluation and deployment are unchanged.
+        #[serde(default, skip_serializing_if = "is_zero_f64")]
+        pub dagger_gap_spread: f64 = 0.0,
         #[nested]
         /// The SAC hyperparameters (DAgger uses the actor's widths, the observation, the input
         /// scaling, the action scale, the batch size and Adam's epsilon).
@@ -524,6 +529,9 @@ impl TrainConfig {
             }
             if !(self.dagger_jerk_weight >= 0.0 && self.dagger_jerk_weight.is_finite()) {
                 return bad("dagger_jerk_weight must be at least 0");
+            }
+            if !(0.0..17.5).contains(&self.dagger_gap_spread) {
+                return bad("dagger_gap_spread must lie in [0, 17.5) m (an episode starts at a positive gap)");
             }
         }
         if self.select()? == Select::Best && self.validate_every == 0 {

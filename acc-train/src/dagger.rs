@@ -9,7 +9,9 @@
 //!
 //! 1. **collect**: at every visited state record the actor's input and the oracle's command
 //!    there (clamped to the action bound). The oracle drives the first round; the actor drives
-//!    every later one, so the states are the ones the actor's own mistakes lead to;
+//!    every later one, so the states are the ones the actor's own mistakes lead to. With
+//!    `dagger_gap_spread > 0` each episode starts at a gap drawn around 17.5 m, so the rare
+//!    states far from the set gap (a gap opening towards 30 m) are visited and labelled too;
 //! 2. **fit**: `dagger_epochs` passes over everything collected so far, in minibatches of
 //!    `sac.batch_size` in a fresh random order, each an Adam step on the mean squared error
 //!    between the deployed command `action_scale · tanh(mean)` and the oracle's (m²/s⁴);
@@ -24,7 +26,7 @@
 
 use std::path::Path;
 
-use acc_core::{classical::OracleCth, profile, random};
+use acc_core::{classical::OracleCth, dynamics::INITIAL_GAP, profile, random};
 use acc_host::training_log::LogRow;
 use rand_chacha::ChaCha8Rng;
 
@@ -182,7 +184,8 @@ impl<'a> Collection<'a> {
     ) -> Result<LogRow> {
         let cfg = self.cfg;
         let (level, idx) = self.source.draw(&mut self.env_rng, *step, cfg.steps, obs);
-        let (mut env, mut window) = self.source.reset(cfg, level, idx)?;
+        let gap = initial_gap(cfg.dagger_gap_spread, &mut self.env_rng);
+        let (mut env, mut window) = self.source.reset(cfg, level, idx, gap)?;
         let (oracle, mu) = (OracleCth::default(), cfg.dagger_jerk_weight as f32);
         let (mut ret, mut n, mut a_prev) = (0.0f64, 0u64, 0.0f32);
         loop {
@@ -223,6 +226,16 @@ impl<'a> Collection<'a> {
             ent_coef: None,
         })
     }
+}
+
+/// A collection episode's initial gap (m): 17.5 m ± `spread`, uniform, drawn from `rng` (the
+/// `ENV` stream, after the episode's chunk); exactly 17.5 m with no draw when `spread` is 0, so
+/// a run without a spread draws the chunks it always drew.
+fn initial_gap(spread: f64, rng: &mut ChaCha8Rng) -> f32 {
+    if spread == 0.0 {
+        return INITIAL_GAP;
+    }
+    (f64::from(INITIAL_GAP) + spread * (2.0 * random::unit_f64(rng) - 1.0)) as f32
 }
 
 /// `dagger_epochs` passes over `data` in minibatches of `sac.batch_size`, each pass in a fresh
@@ -408,6 +421,22 @@ mod tests {
         assert!(bad(TrainConfig { profiles_dir: Some("p".into()), ..c.clone() }).contains("generated profiles"));
         assert!(bad(TrainConfig { engine: "burn".into(), ..c.clone() }).contains("fused or portable"));
         assert!(bad(TrainConfig { dagger_rounds: 0, ..c.clone() }).contains("at least 1"));
+        for spread in [17.5, -1.0, f64::NAN] {
+            assert!(bad(TrainConfig { dagger_gap_spread: spread, ..c.clone() }).contains("dagger_gap_spread"));
+        }
         assert!(bad(TrainConfig { learner: "ppo".into(), ..c }).contains("learner `ppo`"));
+    }
+
+    #[test]
+    fn collection_episodes_start_within_the_gap_spread_and_without_one_draw_nothing() {
+        use rand_core::Rng;
+        let mut rng = random::stream(5, stream::ENV);
+        let mut untouched = rng.clone();
+        assert_eq!(initial_gap(0.0, &mut rng), INITIAL_GAP);
+        assert_eq!(rng.next_u64(), untouched.next_u64(), "no spread, no draw: the chunk draws stay as they were");
+        let gaps: Vec<f32> = (0..1000).map(|_| initial_gap(15.0, &mut rng)).collect();
+        assert!(gaps.iter().all(|g| (2.5..=32.5).contains(g)));
+        // Both ends of the interval are reached (uniform: 1000 draws land within 0.5 m of each).
+        assert!(gaps.iter().any(|&g| g < 3.0) && gaps.iter().any(|&g| g > 32.0));
     }
 }

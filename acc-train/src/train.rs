@@ -5,7 +5,7 @@
 use std::path::{Path, PathBuf};
 
 use acc_core::{
-    dynamics::Env,
+    dynamics::{Env, INITIAL_GAP},
     model::Metadata,
     observation::{Input, Window},
     profile::{self, Level},
@@ -452,11 +452,17 @@ impl EpisodeSource {
         (level, random::index(rng, profile::chunk_count(self.profiles.level(level).len())))
     }
 
-    /// The plant reset on chunk `chunk` of `level`, and the run's input window after that first
-    /// reading.
-    pub(crate) fn reset(&self, cfg: &TrainConfig, level: Level, chunk: usize) -> Result<(Env<'_>, Window<f32>)> {
+    /// The plant reset on chunk `chunk` of `level` at the gap `gap` (m; SAC's episodes start at
+    /// [`INITIAL_GAP`]), and the run's input window after that first reading.
+    pub(crate) fn reset(
+        &self,
+        cfg: &TrainConfig,
+        level: Level,
+        chunk: usize,
+        gap: f32,
+    ) -> Result<(Env<'_>, Window<f32>)> {
         let lead = profile::chunk(self.profiles.level(level), chunk).ok_or(acc_core::Error::EmptyProfile)?;
-        let (env, first) = Env::reset(lead)?;
+        let (env, first) = Env::reset_with_gap(lead, gap)?;
         let mut window = Window::new(cfg.sac.layout());
         window.push(first, 0.0);
         Ok((env, window))
@@ -496,7 +502,7 @@ impl Episodes {
     /// the gradient steps per environment step, until the chunk's time limit or the budget.
     fn episode(&mut self, cfg: &TrainConfig, s: &mut State, obs: &mut dyn Observer) -> Result<LogRow> {
         let (level, chunk) = self.source.draw(&mut s.env_rng, s.step, cfg.steps, obs);
-        let (mut env, mut window) = self.source.reset(cfg, level, chunk)?;
+        let (mut env, mut window) = self.source.reset(cfg, level, chunk, INITIAL_GAP)?;
         let mut x = self.source.inputs(&window);
 
         let (mut ret, mut n, mut updates) = (0.0f64, 0u64, 0u64);
