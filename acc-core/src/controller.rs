@@ -75,12 +75,12 @@ pub fn step_with<const IN: usize, const H1: usize, const H2: usize, K: DenseKern
     f: &SensorFrame,
 ) -> (i32, GuardReport) {
     let (verdict, mut rep) = guard.check(f);
+    // The window takes the guard's values every step (the trusted ones, or those it holds while it
+    // falls back), so one push serves both verdicts.
+    window.push(guard.values(), guard.last_command());
     let a = match verdict {
-        Verdict::Trust(x) => policy.forward_with(kernel, &window.next(x, guard.last_command()))[0],
-        Verdict::Fallback(a) => {
-            window.push(guard.values(), guard.last_command());
-            a
-        }
+        Verdict::Trust(_) => policy.forward_with(kernel, &window.input_array())[0],
+        Verdict::Fallback(a) => a,
     };
     let a_max = (A_MAX as i32) * 1000;
     let mut a = a.clamp(-a_max, a_max);

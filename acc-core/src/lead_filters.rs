@@ -61,9 +61,8 @@ impl<T: Smooth> LeadFilters<T> {
 
     /// Moves each filter towards the reading `v_lead` by its smoothing.
     pub fn update(&mut self, v_lead: T) {
-        for (f, s) in self.values.iter_mut().zip(SHIFTS) {
-            *f = f.smooth(v_lead, s);
-        }
+        let ([f1, f2, f3], [s1, s2, s3]) = (&mut self.values, SHIFTS);
+        (*f1, *f2, *f3) = (f1.smooth(v_lead, s1), f2.smooth(v_lead, s2), f3.smooth(v_lead, s3));
     }
 
     /// The filters, shortest memory first.

@@ -233,14 +233,15 @@ impl<T: Copy + Default + Smooth> Window<T> {
     /// step, as the plant's own `a_prev` is). The first reading fills the lead history and
     /// starts the filters.
     pub fn push(&mut self, reading: [T; OBS_DIM], previous_command: T) {
-        if !self.started {
-            self.lead = [reading[1]; MAX_HISTORY];
-            self.filters = LeadFilters::start(reading[1]);
-            self.started = true;
-        } else {
+        let v_lead = reading[1];
+        if self.started {
             self.newest = (self.newest + 1) % MAX_HISTORY;
-            self.lead[self.newest % MAX_HISTORY] = reading[1];
-            self.filters.update(reading[1]);
+            self.lead[self.newest] = v_lead;
+            self.filters.update(v_lead);
+        } else {
+            self.lead = [v_lead; MAX_HISTORY];
+            self.filters = LeadFilters::start(v_lead);
+            self.started = true;
         }
         self.reading = reading;
         self.previous = previous_command;
