@@ -277,6 +277,14 @@ fn is_dagger_learning_rate(x: &f64) -> bool {
     *x == dagger_learning_rate()
 }
 
+fn dagger_barrier_margin() -> f64 {
+    3.0
+}
+
+fn is_dagger_barrier_margin(x: &f64) -> bool {
+    *x == dagger_barrier_margin()
+}
+
 named_setting! {
     /// What trains the actor (the `learner` setting).
     pub enum Learner = "learner" {
@@ -369,6 +377,15 @@ settings! {
         /// less than 17.5). Validation, evaluation and deployment are unchanged.
         #[serde(default, skip_serializing_if = "is_zero_f64")]
         pub dagger_gap_spread: f64 = 0.0,
+        /// DAgger's safe-zone barrier gain, m/s² per m: the fit's target adds `gain·(d − (30 −
+        /// margin))` to the oracle's command above `30 − margin` and subtracts `gain·((5 + margin) −
+        /// d)` below `5 + margin` (0: the oracle's command alone).
+        #[serde(default, skip_serializing_if = "is_zero_f64")]
+        pub dagger_barrier_gain: f64 = 0.0,
+        /// DAgger's safe-zone barrier margin, m: how far inside the safe zone's edges (5 m, 30 m)
+        /// the barrier starts to pull; less than 12.5.
+        #[serde(default = "dagger_barrier_margin", skip_serializing_if = "is_dagger_barrier_margin")]
+        pub dagger_barrier_margin: f64 = dagger_barrier_margin(),
         #[nested]
         /// The SAC hyperparameters (DAgger uses the actor's widths, the observation, the input
         /// scaling, the action scale, the batch size and Adam's epsilon).
@@ -529,6 +546,14 @@ impl TrainConfig {
             }
             if !(self.dagger_jerk_weight >= 0.0 && self.dagger_jerk_weight.is_finite()) {
                 return bad("dagger_jerk_weight must be at least 0");
+            }
+            if !(self.dagger_barrier_gain >= 0.0 && self.dagger_barrier_gain.is_finite()) {
+                return bad("dagger_barrier_gain must be at least 0");
+            }
+            if !(0.0..12.5).contains(&self.dagger_barrier_margin) {
+                return bad(
+                    "dagger_barrier_margin must lie in [0, 12.5) m (the band inside the safe zone cannot be empty)",
+                );
             }
             if !(0.0..17.5).contains(&self.dagger_gap_spread) {
                 return bad("dagger_gap_spread must lie in [0, 17.5) m (an episode starts at a positive gap)");

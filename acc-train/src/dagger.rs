@@ -11,7 +11,9 @@
 //!    there (clamped to the action bound). The oracle drives the first round; the actor drives
 //!    every later one, so the states are the ones the actor's own mistakes lead to. With
 //!    `dagger_gap_spread > 0` each episode starts at a gap drawn around 17.5 m, so the rare
-//!    states far from the set gap (a gap opening towards 30 m) are visited and labelled too;
+//!    states far from the set gap (a gap opening towards 30 m) are visited and labelled too.
+//!    With `dagger_barrier_gain > 0` the target near the safe zone's edges adds a pull back
+//!    inside it ([`Barrier`]);
 //! 2. **fit**: `dagger_epochs` passes over everything collected so far, in minibatches of
 //!    `sac.batch_size` in a fresh random order, each an Adam step on the mean squared error
 //!    between the deployed command `action_scale · tanh(mean)` and the oracle's (m²/s⁴);
@@ -26,7 +28,12 @@
 
 use std::path::Path;
 
-use acc_core::{classical::OracleCth, dynamics::INITIAL_GAP, profile, random};
+use acc_core::{
+    classical::OracleCth,
+    dynamics::INITIAL_GAP,
+    profile, random,
+    reward::{SAFE_MAX, SAFE_MIN},
+};
 use acc_host::training_log::LogRow;
 use rand_chacha::ChaCha8Rng;
 
@@ -187,6 +194,7 @@ impl<'a> Collection<'a> {
         let gap = initial_gap(cfg.dagger_gap_spread, &mut self.env_rng);
         let (mut env, mut window) = self.source.reset(cfg, level, idx, gap)?;
         let (oracle, mu) = (OracleCth::default(), cfg.dagger_jerk_weight as f32);
+        let barrier = Barrier::of(cfg);
         let (mut ret, mut n, mut a_prev) = (0.0f64, 0u64, 0.0f32);
         loop {
             let x = self.source.inputs(&window);
@@ -194,6 +202,7 @@ impl<'a> Collection<'a> {
             // `idx·CHUNK + k` of the level (acc_core::dynamics::Env).
             let t = idx * profile::CHUNK + env.steps();
             let label = oracle.accel(window.reading(), profile::noise_free(level, t) as f32);
+            let label = barrier.pull(label, window.reading()[2]);
             let label = label.clamp(-cfg.sac.action_scale, cfg.sac.action_scale);
             // (a − a*)² + μ (a − a_prev)² is (1 + μ)(a − target)² plus a constant, for the blend
             // below: the fit regresses on it (Adam does not see the constant factor).
@@ -225,6 +234,43 @@ impl<'a> Collection<'a> {
             actor_loss: None,
             ent_coef: None,
         })
+    }
+}
+
+/// The safe-zone barrier of the fit's targets: beside the oracle's command, a pull of
+/// `dagger_barrier_gain` (m/s² per m) towards the safe zone's inside once the gap is within
+/// `dagger_barrier_margin` of either edge (5 m, 30 m). The oracle's linear law weighs the gap
+/// the same everywhere; the reward charges a steep price past either edge, and the actor, which
+/// does not know the noise-free lead speed, lags the oracle there.
+#[derive(Debug, Clone, Copy)]
+struct Barrier {
+    /// The gain, m/s² per m of gap past the band.
+    gain: f32,
+    /// The band's lower edge, m.
+    low: f32,
+    /// The band's upper edge, m.
+    high: f32,
+}
+
+impl Barrier {
+    /// The barrier of the run `cfg`.
+    fn of(cfg: &TrainConfig) -> Self {
+        let margin = cfg.dagger_barrier_margin as f32;
+        Barrier { gain: cfg.dagger_barrier_gain as f32, low: SAFE_MIN + margin, high: SAFE_MAX - margin }
+    }
+
+    /// `command` (m/s²) with the pull at gap `d` (m) added: `gain·(d − high)` above the band,
+    /// `−gain·(low − d)` below it; `command` itself (the same bits) inside it or with no gain.
+    fn pull(&self, command: f32, d: f32) -> f32 {
+        if self.gain == 0.0 {
+            command
+        } else if d > self.high {
+            command + self.gain * (d - self.high)
+        } else if d < self.low {
+            command - self.gain * (self.low - d)
+        } else {
+            command
+        }
     }
 }
 
@@ -421,10 +467,26 @@ mod tests {
         assert!(bad(TrainConfig { profiles_dir: Some("p".into()), ..c.clone() }).contains("generated profiles"));
         assert!(bad(TrainConfig { engine: "burn".into(), ..c.clone() }).contains("fused or portable"));
         assert!(bad(TrainConfig { dagger_rounds: 0, ..c.clone() }).contains("at least 1"));
+        assert!(bad(TrainConfig { dagger_barrier_gain: -0.1, ..c.clone() }).contains("dagger_barrier_gain"));
+        assert!(bad(TrainConfig { dagger_barrier_margin: 12.5, ..c.clone() }).contains("dagger_barrier_margin"));
         for spread in [17.5, -1.0, f64::NAN] {
             assert!(bad(TrainConfig { dagger_gap_spread: spread, ..c.clone() }).contains("dagger_gap_spread"));
         }
         assert!(bad(TrainConfig { learner: "ppo".into(), ..c }).contains("learner `ppo`"));
+    }
+
+    #[test]
+    fn the_barrier_pulls_back_inside_the_band_and_leaves_the_command_alone_within_it() {
+        let cfg = TrainConfig { dagger_barrier_gain: 0.5, dagger_barrier_margin: 3.0, ..small(300) };
+        let b = Barrier::of(&cfg);
+        assert_eq!((b.low, b.high), (8.0, 27.0));
+        for d in [8.0, 17.5, 27.0] {
+            assert_eq!(b.pull(-0.0f32, d).to_bits(), (-0.0f32).to_bits(), "inside the band at {d} m");
+        }
+        assert_eq!(b.pull(0.25, 29.0), 0.25 + 0.5 * 2.0);
+        assert_eq!(b.pull(0.25, 4.0), 0.25 - 0.5 * 4.0);
+        let off = Barrier::of(&small(300));
+        assert_eq!(off.pull(-0.0, 40.0).to_bits(), (-0.0f32).to_bits(), "no gain: the oracle's command, bit for bit");
     }
 
     #[test]
