@@ -32,6 +32,16 @@ const STUDIES: [Study; 2] = [
         ablations: &[
             ("dagger-ablation-no-jerk-weight", "mixed", "no weight on the change of command (μ = 0) instead of μ = 1"),
             ("dagger-ablation-half-jerk-weight", "mixed", "μ = 0.5 instead of 1"),
+            (
+                "dagger-ablation-no-gap-spread",
+                "mixed",
+                "every collection episode started at 17.5 m instead of 17.5 ± 15 m",
+            ),
+            (
+                "dagger-ablation-no-barrier",
+                "mixed",
+                "no safe-zone barrier in the targets instead of 0.3 m/s² per m within 3 m of the edges",
+            ),
             ("dagger-ablation-lead4-prev", "mixed", "the last four lead speeds (`lead4+prev`) instead of the filters"),
             (
                 "dagger-ablation-paper-observation",
@@ -66,15 +76,35 @@ const STUDIES: [Study; 2] = [
     },
 ];
 
-/// The held-out means of a run's overall reward and jerk variance.
-fn held_out(dir: &Path) -> anyhow::Result<(f64, f64)> {
+/// A run on the held-out profiles (overall segment).
+struct HeldOut {
+    /// The mean reward per step over the held-out seeds.
+    reward: f64,
+    /// The mean jerk variance over them, m²/s⁶.
+    jerk_var: f64,
+    /// The lowest safe zone % of them.
+    safe_zone: f64,
+    /// The steps outside the safe zone, summed over them.
+    outside: u64,
+}
+
+/// A run's held-out means and its lowest safe zone.
+fn held_out(dir: &Path) -> anyhow::Result<HeldOut> {
     let run = RunDir::new(dir);
     let m: Vec<EvalMetrics> = HELD_OUT_SEEDS
         .iter()
         .map(|&s| EvalMetrics::read(&run.held_out(s).join("metrics.json")))
         .collect::<Result<_, _>>()?;
     let mean = |f: fn(&EvalMetrics) -> f64| stats::mean(&m.iter().map(f).collect::<Vec<_>>());
-    Ok((mean(|m| m.overall.avg_reward), mean(|m| m.overall.jerk_var)))
+    Ok(HeldOut {
+        reward: mean(|m| m.overall.avg_reward),
+        jerk_var: mean(|m| m.overall.jerk_var),
+        safe_zone: m.iter().map(|m| m.overall.safe_zone_pct).fold(f64::INFINITY, f64::min),
+        outside: m
+            .iter()
+            .map(|m| ((100.0 - m.overall.safe_zone_pct) / 100.0 * m.overall.steps as f64).round() as u64)
+            .sum(),
+    })
 }
 
 /// The ten-seed configurations compared pairwise, seed by seed: `(a, b, what)`, each as
@@ -89,38 +119,45 @@ const PAIRS: [(Runs, Runs, &str); 2] = [
 ];
 
 /// The held-out means of seeds `seeds` of the runs in `dir` of `schedule`.
-fn runs_of(root: &Path, (dir, schedule): Runs, seeds: std::ops::Range<u64>) -> anyhow::Result<Vec<(f64, f64)>> {
+fn runs_of(root: &Path, (dir, schedule): Runs, seeds: std::ops::Range<u64>) -> anyhow::Result<Vec<HeldOut>> {
     seeds.map(|s| held_out(&root.join(dir).join(format!("{schedule}-s{s}")))).collect()
 }
 
 /// The held-out means of seeds 0–4 of the runs in `dir` of `schedule`.
-fn runs(root: &Path, run: Runs) -> anyhow::Result<Vec<(f64, f64)>> {
+fn runs(root: &Path, run: Runs) -> anyhow::Result<Vec<HeldOut>> {
     runs_of(root, run, SEEDS)
 }
 
 /// One table row, paired by seed: `what`; the mean held-out reward of `first` → `second`; the
 /// seeds' differences `diff(first, second)` (mean, range); how many of them favour the first
-/// (`favours_first`); their signed-rank p; the mean jerk variance of `first` → `second`.
+/// (`favours_first`); their signed-rank p; the mean jerk variance of `first` → `second`; how many
+/// runs of each keep ≥ 99.9 % in the safe zone on every held-out seed, and their steps outside it.
 fn row(
     what: &str,
-    first: &[(f64, f64)],
-    second: &[(f64, f64)],
+    first: &[HeldOut],
+    second: &[HeldOut],
     diff: fn(f64, f64) -> f64,
     favours_first: fn(f64) -> bool,
 ) -> String {
-    let d: Vec<f64> = first.iter().zip(second).map(|(a, b)| diff(a.0, b.0)).collect();
+    let d: Vec<f64> = first.iter().zip(second).map(|(a, b)| diff(a.reward, b.reward)).collect();
     let (lo, hi) = d.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &x| (l.min(x), h.max(x)));
-    let mean = |v: &[(f64, f64)], f: fn(&(f64, f64)) -> f64| stats::mean(&v.iter().map(f).collect::<Vec<_>>());
+    let mean = |v: &[HeldOut], f: fn(&HeldOut) -> f64| stats::mean(&v.iter().map(f).collect::<Vec<_>>());
+    let safe = |v: &[HeldOut]| v.iter().filter(|r| r.safe_zone >= 99.9).count();
+    let outside = |v: &[HeldOut]| v.iter().map(|r| r.outside).sum::<u64>();
     format!(
-        "| {what} | {:.4} → {:.4} | {:+.4} [{lo:+.4}, {hi:+.4}] | {} of {} | {:.4} | {:.3} → {:.3} |\n",
-        mean(first, |r| r.0),
-        mean(second, |r| r.0),
+        "| {what} | {:.4} → {:.4} | {:+.4} [{lo:+.4}, {hi:+.4}] | {} of {} | {:.4} | {:.3} → {:.3} | {} → {} | {} → {} |\n",
+        mean(first, |r| r.reward),
+        mean(second, |r| r.reward),
         stats::mean(&d),
         d.iter().filter(|&&x| favours_first(x)).count(),
         d.len(),
         rank::signed_rank(&d).p_value,
-        mean(first, |r| r.1),
-        mean(second, |r| r.1)
+        mean(first, |r| r.jerk_var),
+        mean(second, |r| r.jerk_var),
+        safe(first),
+        safe(second),
+        outside(first),
+        outside(second)
     )
 }
 
@@ -138,8 +175,8 @@ fn main() -> anyhow::Result<()> {
         let _ = write!(
             md,
             "\n## {}\n\n\
-             | change | held-out reward: chosen → ablation | difference, mean [min, max] | chosen better on | p | jerk variance: chosen → ablation |\n\
-             |---|---|---|---|---|---|\n",
+             | change | held-out reward: chosen → ablation | difference, mean [min, max] | chosen better on | p | jerk variance: chosen → ablation | runs ≥ 99.9 % safe zone on every held-out seed: chosen → ablation | steps outside the safe zone, all runs' held-out sequences: chosen → ablation |\n\
+             |---|---|---|---|---|---|---|---|\n",
             study.title
         );
         for &(dir, schedule, what) in study.ablations {
@@ -159,8 +196,8 @@ fn main() -> anyhow::Result<()> {
         "\n## The ten-seed configurations, paired by seed\n\n\
          Seeds 0–9 of each (the same seed trains on the same profile seed in both). p: the exact Wilcoxon signed-rank test \
          of the ten differences.\n\n\
-         | comparison | held-out reward: first → second | difference first − second, mean [min, max] | first better on | p | jerk variance: first → second |\n\
-         |---|---|---|---|---|---|\n"
+         | comparison | held-out reward: first → second | difference first − second, mean [min, max] | first better on | p | jerk variance: first → second | runs ≥ 99.9 % safe zone on every held-out seed: first → second | steps outside the safe zone, all runs' held-out sequences: first → second |\n\
+         |---|---|---|---|---|---|---|---|\n"
     );
     for (a, b, what) in PAIRS {
         let (ra, rb) = (runs_of(root, a, 0..10)?, runs_of(root, b, 0..10)?);
