@@ -13,7 +13,7 @@
 //!    `dagger_gap_spread > 0` each episode starts at a gap drawn around 17.5 m, so the rare
 //!    states far from the set gap (a gap opening towards 30 m) are visited and labelled too.
 //!    With `dagger_barrier_gain > 0` the target near the safe zone's edges adds a pull back
-//!    inside it ([`Barrier`]);
+//!    inside it (docs/SEMANTICS.md §7b);
 //! 2. **fit**: `dagger_epochs` passes over everything collected so far, in minibatches of
 //!    `sac.batch_size` in a fresh random order, each an Adam step on the mean squared error
 //!    between the deployed command `action_scale · tanh(mean)` and the oracle's (m²/s⁴);
