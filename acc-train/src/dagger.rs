@@ -306,21 +306,27 @@ fn refit(
 }
 
 /// Trains the run `cfg` (whose learner is `dagger`) in `dir`: rounds of collection and refit,
-/// validation, export (see the [module docs](self)).
+/// validation, export (see the [module docs](self)). With [`Mode::Resume`], `cfg` is replaced by
+/// the run's own.
 pub fn train(dir: &Path, cfg: &TrainConfig, mode: Mode, obs: &mut dyn Observer) -> Result<Outcome> {
-    let cfg = train::prepare(dir, cfg, mode)?;
+    train_prepared(dir, &train::prepare(dir, cfg, mode)?, mode, obs)
+}
+
+/// [`train`] for the configuration [`train::prepare`] already gave (the dispatcher in
+/// [`train::train`] reads the run's configuration once for both learners).
+pub(crate) fn train_prepared(dir: &Path, cfg: &TrainConfig, mode: Mode, obs: &mut dyn Observer) -> Result<Outcome> {
     if mode == Mode::Resume {
         obs.message("a DAgger run keeps no checkpoints: training it again from step 0");
     }
-    train::record_machine(dir, &cfg, 0)?;
+    train::record_machine(dir, cfg, 0)?;
     let kernel = if cfg.engine()? == Engine::Portable { Kernel::Portable } else { Kernel::Gemm };
     let mut actor = SacState::init(&cfg.sac, &mut random::stream(cfg.seed, stream::INIT)).actor;
     let mut adam = Adam::new(actor.len());
     let mut update_rng = random::stream(cfg.seed, stream::UPDATE);
-    let mut collection = Collection::new(&cfg)?;
+    let mut collection = Collection::new(cfg)?;
     let validation_profiles = (cfg.validate_every > 0).then(ValidationProfiles::default);
     let mut validation = Validation::default();
-    let mut fit = Regression::new(&cfg, kernel);
+    let mut fit = Regression::new(cfg, kernel);
     let mut data = Dataset::default();
     let mut log: Vec<LogRow> = Vec::new();
     let (mut step, mut last_validation) = (0u64, 0u64);
@@ -335,7 +341,7 @@ pub fn train(dir: &Path, cfg: &TrainConfig, mode: Mode, obs: &mut dyn Observer) 
             obs.on_episode(&row);
             log.push(row);
         }
-        let error = refit(&cfg, &mut fit, &mut actor, &mut adam, &data, &mut update_rng);
+        let error = refit(cfg, &mut fit, &mut actor, &mut adam, &data, &mut update_rng);
         // The round's fit is the actor loss of its last episode's row.
         if let Some(last) = log.last_mut() {
             last.actor_loss = Some(error);
@@ -348,11 +354,11 @@ pub fn train(dir: &Path, cfg: &TrainConfig, mode: Mode, obs: &mut dyn Observer) 
         if let Some(profiles) = &validation_profiles
             && (round + 1 == rounds || step - last_validation >= cfg.validate_every)
         {
-            train::validate(dir, &cfg, (step, &actor), &mut validation, profiles, obs)?;
+            train::validate(dir, cfg, (step, &actor), &mut validation, profiles, obs)?;
             last_validation = step;
         }
     }
-    let policy = train::write_policy(dir, &cfg, (step, &actor), &validation, &log)?;
+    let policy = train::write_policy(dir, cfg, (step, &actor), &validation, &log)?;
     Ok(Outcome { dir: dir.into(), policy, log, resumed_from: 0 })
 }
 
@@ -441,6 +447,12 @@ mod tests {
         // The portable engine gives the same bits again, and resuming trains the same run again.
         let again = train(dir.path(), &cfg, Mode::Resume, &mut train::Silent).unwrap();
         assert_eq!(again.policy, out.policy);
+        // Resuming through the dispatcher reads the run's own configuration (a DAgger run), not
+        // the one it is handed (the defaults: SAC).
+        let device = burn::tensor::Device::flex().autodiff();
+        let resumed =
+            train::train(dir.path(), &TrainConfig::default(), Mode::Resume, &device, &mut train::Silent).unwrap();
+        assert_eq!(resumed.policy, out.policy);
     }
 
     #[test]

@@ -274,12 +274,11 @@ impl Observer for Progress {
 /// A run whose learner is `dagger` (its own configuration's, on resume) is trained by
 /// [`crate::dagger::train`] instead.
 pub fn train(dir: &Path, cfg: &TrainConfig, mode: Mode, device: &Device, obs: &mut dyn Observer) -> Result<Outcome> {
-    let resumed = (mode == Mode::Resume).then(|| TrainConfig::from_run_toml_file(&RunDir::new(dir).config()).ok());
-    let learner = resumed.flatten().as_ref().unwrap_or(cfg).learner()?;
-    if learner == Learner::Dagger {
-        return crate::dagger::train(dir, cfg, mode, obs);
+    let cfg = prepare(dir, cfg, mode)?;
+    if cfg.learner()? == Learner::Dagger {
+        return crate::dagger::train_prepared(dir, &cfg, mode, obs);
     }
-    let (cfg, mut s) = open(dir, cfg, mode, device, obs)?;
+    let mut s = open(dir, &cfg, mode, device, obs)?;
     let resumed_from = s.step;
     record_machine(dir, &cfg, resumed_from)?;
     let mut run = Episodes::new(&cfg, &s)?;
@@ -350,16 +349,9 @@ fn snapshot(cfg: &TrainConfig, step: u64, actor: &[f32]) -> Result<Vec<u8>> {
     Ok(weights.to_model_bytes(&meta)?)
 }
 
-/// The run's configuration (on resume: its own) and its state: fresh, or from the newest
-/// usable checkpoint on resume (interrupted checkpoint writes removed first).
-fn open(
-    dir: &Path,
-    cfg: &TrainConfig,
-    mode: Mode,
-    device: &Device,
-    obs: &mut dyn Observer,
-) -> Result<(TrainConfig, State)> {
-    let cfg = prepare(dir, cfg, mode)?;
+/// The state of the run `cfg` (as [`prepare`] gave it): fresh, or from the newest usable
+/// checkpoint on resume (interrupted checkpoint writes removed first).
+fn open(dir: &Path, cfg: &TrainConfig, mode: Mode, device: &Device, obs: &mut dyn Observer) -> Result<State> {
     let interrupted = checkpoint::remove_interrupted_writes(dir);
     if interrupted > 0 {
         obs.message(&format!("removed {interrupted} interrupted checkpoint write(s)"));
@@ -368,16 +360,16 @@ fn open(
         Mode::Resume => match checkpoint::load_latest(dir, |w| obs.warn(w))? {
             Some((path, ck)) => {
                 obs.message(&format!("resuming from step {}", ck.step));
-                State::from_checkpoint(&cfg, device, ck, &path)?
+                State::from_checkpoint(cfg, device, ck, &path)?
             }
             None => {
                 obs.message("no checkpoint yet: starting from step 0");
-                State::fresh(&cfg, device)?
+                State::fresh(cfg, device)?
             }
         },
-        Mode::New | Mode::Force => State::fresh(&cfg, device)?,
+        Mode::New | Mode::Force => State::fresh(cfg, device)?,
     };
-    Ok((cfg, state))
+    Ok(state)
 }
 
 /// Appends to `machine.txt` where this part of the run is computed (results depend on the CPU:
