@@ -526,6 +526,13 @@ impl TrainConfig {
         self.learner.parse()
     }
 
+    /// The DAgger settings (`dagger_*`) that differ from their defaults, by name: the ones the
+    /// run's TOML writes (each is left out at its default).
+    fn dagger_settings_changed(&self) -> Vec<String> {
+        let table: toml::Table = toml::from_str(&self.to_toml()).expect("a TrainConfig's TOML parses");
+        table.into_iter().map(|(key, _)| key).filter(|key| key.starts_with("dagger_")).collect()
+    }
+
     /// Checks every setting.
     pub fn validate(&self) -> Result<()> {
         self.schedule()?;
@@ -557,6 +564,15 @@ impl TrainConfig {
             }
             if !(0.0..17.5).contains(&self.dagger_gap_spread) {
                 return bad("dagger_gap_spread must lie in [0, 17.5) m (an episode starts at a positive gap)");
+            }
+        } else {
+            let dagger = self.dagger_settings_changed();
+            if !dagger.is_empty() {
+                return Err(Error::BadConfig(format!(
+                    "{} set, but only learner = dagger reads them, and this run's learner is {}",
+                    dagger.join(", "),
+                    self.learner
+                )));
             }
         }
         if self.select()? == Select::Best && self.validate_every == 0 {

@@ -484,7 +484,19 @@ mod tests {
         for spread in [17.5, -1.0, f64::NAN] {
             assert!(bad(TrainConfig { dagger_gap_spread: spread, ..c.clone() }).contains("dagger_gap_spread"));
         }
-        assert!(bad(TrainConfig { learner: "ppo".into(), ..c }).contains("learner `ppo`"));
+        assert!(bad(TrainConfig { learner: "ppo".into(), ..c.clone() }).contains("learner `ppo`"));
+        // A DAgger setting on a SAC run is a mistake, named; at their defaults they are absent.
+        let sac = TrainConfig { learner: Learner::Sac.to_string(), ..c };
+        assert_eq!(
+            bad(sac.clone()),
+            "bad configuration: dagger_epochs, dagger_rounds set, but only learner = dagger reads them, and this \
+             run's learner is sac"
+        );
+        assert!(
+            bad(TrainConfig { dagger_rounds: 10, dagger_epochs: 20, dagger_barrier_gain: 0.3, ..sac })
+                .contains(": dagger_barrier_gain set, but only learner = dagger")
+        );
+        assert!(TrainConfig::default().validate().is_ok());
     }
 
     #[test]
