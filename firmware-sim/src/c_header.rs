@@ -33,8 +33,8 @@ fn input_list(layout: acc_core::observation::Layout) -> String {
     }
     if layout.filters() {
         v.push(
-            "f2, f4, f8 (mm/s: f += (v_lead - f) >> s for s = 1, 2, 3 in 64-bit arithmetic, each set to the first \
-             v_lead at reset)"
+            "f2, f4, f8 (mm/s: f += (v_lead - f) >> s for s = 1, 2, 3 in saturating 32-bit arithmetic, each set to \
+             the first v_lead at reset)"
                 .into(),
         );
     }
