@@ -201,8 +201,9 @@ impl<'a> Collection<'a> {
             // The oracle's command for the step about to be taken, against lead speed
             // `idx·CHUNK + k` of the level (acc_core::dynamics::Env).
             let t = idx * profile::CHUNK + env.steps();
-            let label = oracle.accel(window.reading(), profile::noise_free(level, t) as f32);
-            let label = barrier.pull(label, window.reading()[2]);
+            let reading = window.reading();
+            let label = oracle.accel(reading, profile::noise_free(level, t) as f32);
+            let label = barrier.pull(label, reading[2]);
             let label = label.clamp(-cfg.sac.action_scale, cfg.sac.action_scale);
             // (a − a*)² + μ (a − a_prev)² is (1 + μ)(a − target)² plus a constant, for the blend
             // below: the fit regresses on it (Adam does not see the constant factor).
