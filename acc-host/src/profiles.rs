@@ -24,6 +24,13 @@ pub const HELD_OUT_SEEDS: [u64; 5] = [1001, 1002, 1003, 1004, 1005];
 
 pub use acc_core::profile::VALIDATION_SEEDS;
 
+/// The development profile seeds: where settings of a configuration are compared before its
+/// answer is measured on the held-out seeds (`cargo run --release -p acc-reproduce --example
+/// development`; docs/results/deploy/README.md). Disjoint from the test seed 0, the training seeds
+/// the protocols use (0–999), the held-out and the validation seeds; no run trains, validates or
+/// is reported on them.
+pub const DEVELOPMENT_SEEDS: std::ops::RangeInclusive<u64> = 3001..=3050;
+
 /// The file name of a level's profile CSV (the paper's names).
 pub fn file_name(level: Level) -> String {
     format!("profile_{}.csv", level.name())
@@ -104,6 +111,18 @@ impl LevelProfiles {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn profile_seed_sets_are_disjoint() {
+        let training = 0..1000;
+        for seed in DEVELOPMENT_SEEDS {
+            assert!(!training.contains(&seed) && !HELD_OUT_SEEDS.contains(&seed) && !VALIDATION_SEEDS.contains(&seed));
+        }
+        for seed in HELD_OUT_SEEDS.iter().chain(&VALIDATION_SEEDS) {
+            assert!(!training.contains(seed));
+        }
+        assert!(HELD_OUT_SEEDS.iter().all(|s| !VALIDATION_SEEDS.contains(s)));
+    }
 
     #[test]
     fn dir_round_trip_and_errors_name_the_file() {
