@@ -40,7 +40,7 @@ const STUDIES: [Study; 2] = [
             (
                 "dagger-ablation-no-barrier",
                 "mixed",
-                "no safe-zone barrier in the targets instead of 0.3 m/s² per m within 3 m of the edges",
+                "no safe-zone barrier in the targets instead of 0.5 m/s² per m within 5 m of the edges",
             ),
             ("dagger-ablation-lead4-prev", "mixed", "the last four lead speeds (`lead4+prev`) instead of the filters"),
             (
