@@ -61,6 +61,14 @@ pub struct Metrics {
     pub min_time_gap: Option<f64>,
 }
 
+impl Metrics {
+    /// Steps outside the safe zone `[5, 30]` m: the count behind `safe_zone_pct` (exact, as
+    /// the share was computed from it).
+    pub fn steps_outside_safe_zone(&self) -> u64 {
+        self.steps - libm::round(self.safe_zone_pct / 100.0 * self.steps as f64) as u64
+    }
+}
+
 /// A streaming accumulator of [`Metrics`] for one segment.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Accumulator {
@@ -336,6 +344,14 @@ mod tests {
             acc.push(&rec(10.0, 10.0, d, 0.0, 0.0));
         }
         close(acc.finish().safe_zone_pct, 50.0);
+        assert_eq!(acc.finish().steps_outside_safe_zone(), 2);
+        // The count survives the share for a sequence's length (the zone's share of 3,600 steps).
+        let mut acc = Accumulator::new();
+        for k in 0..3600 {
+            acc.push(&rec(10.0, 10.0, if k % 900 == 0 { 31.0 } else { 17.5 }, 0.0, 0.0));
+        }
+        assert_eq!(acc.finish().steps_outside_safe_zone(), 4);
+        assert_eq!(Metrics::default().steps_outside_safe_zone(), 0);
     }
 
     #[test]

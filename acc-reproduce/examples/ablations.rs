@@ -100,10 +100,7 @@ fn held_out(dir: &Path) -> anyhow::Result<HeldOut> {
         reward: mean(|m| m.overall.avg_reward),
         jerk_var: mean(|m| m.overall.jerk_var),
         safe_zone: m.iter().map(|m| m.overall.safe_zone_pct).fold(f64::INFINITY, f64::min),
-        outside: m
-            .iter()
-            .map(|m| ((100.0 - m.overall.safe_zone_pct) / 100.0 * m.overall.steps as f64).round() as u64)
-            .sum(),
+        outside: m.iter().map(|m| m.overall.steps_outside_safe_zone()).sum(),
     })
 }
 

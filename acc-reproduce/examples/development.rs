@@ -15,6 +15,7 @@
 
 use std::path::{Path, PathBuf};
 
+use acc_core::metrics::Metrics;
 use acc_eval::stats;
 use acc_host::{
     files,
@@ -68,11 +69,11 @@ fn develop(run: &Path, profiles: &[LevelProfiles]) -> anyhow::Result<Development
         .iter()
         .map(|p| Ok(policy.rollout(&p.test_sequence(), p.lengths(), None)?.metrics.overall().finish()))
         .collect::<anyhow::Result<Vec<_>>>()?;
-    let mean = |f: fn(&acc_core::metrics::Metrics) -> f64| stats::mean(&metrics.iter().map(f).collect::<Vec<_>>());
+    let mean = |f: fn(&Metrics) -> f64| stats::mean(&metrics.iter().map(f).collect::<Vec<_>>());
     Ok(Development {
         reward: mean(|m| m.avg_reward),
         safe_zone: metrics.iter().map(|m| m.safe_zone_pct).fold(f64::INFINITY, f64::min),
-        outside: metrics.iter().map(|m| ((100.0 - m.safe_zone_pct) / 100.0 * m.steps as f64).round() as u64).sum(),
+        outside: metrics.iter().map(Metrics::steps_outside_safe_zone).sum(),
         collisions: metrics.iter().map(|m| m.collisions).sum(),
         jerk_var: mean(|m| m.jerk_var),
         gaps: metrics
