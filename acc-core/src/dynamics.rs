@@ -91,6 +91,13 @@ impl<'a> Env<'a> {
         Ok((env, [v0, v0, gap]))
     }
 
+    /// The plant in a given state on `lead` (its first sample is the next step's lead speed): ego
+    /// speed `v` (m/s), gap `d` (m), `a_prev = 0`, `k = 0`. Beyond SPEC: what-if rollouts from a
+    /// state reached elsewhere (docs/SEMANTICS.md §13, the unavoidable-collision check).
+    pub fn from_state(lead: &'a [f32], v: f32, d: f32) -> Self {
+        Env { lead, v, d, a_prev: 0.0, k: 0 }
+    }
+
     /// Advances one step with the policy output `u` (clamped to `[-2, 2]`).
     pub fn step(&mut self, u: f32) -> Result<Step, Error> {
         if !u.is_finite() {
@@ -106,6 +113,13 @@ impl<'a> Env<'a> {
         self.k += 1;
         let record = StepRecord { v: self.v, v_lead, d: self.d, a, jerk, reward: r };
         Ok(Step { observation: record.observation(), reward: r, record, truncated: self.k == self.lead.len() })
+    }
+
+    /// Sets the gap to `gap` (m) between two steps: the vehicle ahead changes (a cut-in at a
+    /// shorter gap, a cut-out revealing one further ahead; docs/SEMANTICS.md §13). The lead
+    /// profile from the next step on is that vehicle's speed.
+    pub fn set_gap(&mut self, gap: f32) {
+        self.d = gap;
     }
 
     /// Steps taken in this episode.
@@ -158,6 +172,17 @@ mod tests {
         assert_eq!(obs, [10.0, 10.0, 9.0]);
         assert_eq!(env.step(-1.0).unwrap().record.d, 10.0);
         assert_eq!(Env::reset(&lead).unwrap().1, Env::reset_with_gap(&lead, INITIAL_GAP).unwrap().1);
+    }
+
+    #[test]
+    fn set_gap_moves_the_vehicle_ahead_between_steps() {
+        let lead = [10.0, 8.0, 8.0];
+        let (mut env, _) = Env::reset(&lead).unwrap();
+        env.step(0.0).unwrap();
+        env.set_gap(6.0);
+        assert_eq!(env.observation(), [10.0, 10.0, 6.0]);
+        // The next step integrates from the new gap against the new lead's speed.
+        assert_eq!(env.step(0.0).unwrap().record.d, 4.0);
     }
 
     #[test]

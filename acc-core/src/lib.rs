@@ -9,6 +9,7 @@
 //!   profile CSV format;
 //! * [`random`]: every random draw, from named ChaCha8 streams;
 //! * [`metrics`]: streaming accumulators for every metric of the evaluation;
+//! * [`safety`]: collision events, time gap and time to collision, for lead behaviour at any speed;
 //! * [`lead_filters`]: the bank of exponential filters of the lead-speed readings;
 //! * [`observation`]: what the policy sees (the paper's `[v, v_lead, d]` or a richer layout) and
 //!   the fixed-size window of past readings it needs;
@@ -76,6 +77,7 @@ pub mod profile;
 pub mod quant;
 pub mod random;
 pub mod reward;
+pub mod safety;
 pub mod shapes;
 pub mod trace;
 

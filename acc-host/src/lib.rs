@@ -5,7 +5,13 @@
 //! * [`files`]: files written whole or not at all;
 //! * [`profiles`]: the three level profiles from a seed or a directory of CSVs;
 //! * [`policy`]: float policies of any shape this build supports ([`policy::HostPolicy`]);
+//! * [`qpolicy`]: their quantised twins read from files ([`qpolicy::QPolicy`]) and the
+//!   firmware controller over them;
 //! * [`rollout`]: the closed loop of any controller over a test sequence;
+//! * [`scenario`]: lead scenarios beyond the paper's sines (drive cycles, braking, queues,
+//!   cut-ins and cut-outs, reading noise) and the suite;
+//! * [`scenario_run`]: any controller through a scenario, or a platoon of them, with the
+//!   safety metrics and the avoidability of each collision;
 //! * [`run_dir`]: the layout of a run directory;
 //! * [`training_log`]: `training_log.csv`, its schema, writer and reader;
 //! * [`eval_files`]: an evaluation's `trajectory.csv`, `metrics.json` and `metrics.md`;
@@ -20,9 +26,12 @@ pub mod machine;
 pub mod parallel;
 pub mod policy;
 pub mod profiles;
+pub mod qpolicy;
 pub mod rollout;
 pub mod rows;
 pub mod run_dir;
+pub mod scenario;
+pub mod scenario_run;
 pub mod schedule_names;
 pub mod training_log;
 pub mod validation_log;
@@ -92,6 +101,12 @@ pub enum Error {
         step: Option<usize>,
         /// What the plant said.
         error: acc_core::Error,
+    },
+    /// A scenario name that the suite does not hold.
+    #[error("unknown scenario {name:?} (the suite: {})", crate::scenario::suite_names())]
+    UnknownScenario {
+        /// The name asked for.
+        name: String,
     },
 }
 

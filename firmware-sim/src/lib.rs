@@ -3,7 +3,8 @@
 //! sensor-fault campaign and the C header export. The loop itself is acc-core's
 //! [`acc_core::closed_loop::closed_loop`], the same code the Cortex-M images run.
 //!
-//! * [`policy`]: [`QPolicy`] (any supported shape) and [`quantize_policy`];
+//! * [`policy`]: [`quantize_policy`], [`quantise_file`] and [`c_header`] for a [`QPolicy`] of
+//!   any supported shape (acc-host's);
 //! * [`firmware`]: [`run_firmware`], the loop with its records;
 //! * [`check`]: the float-vs-fixed check and its tolerances;
 //! * [`faults`]: the seeded fault campaign;
@@ -16,7 +17,7 @@ pub mod firmware;
 pub mod policy;
 
 pub use firmware::{FirmwareRun, run_firmware};
-pub use policy::{QPolicy, calibrate, quantize_policy};
+pub use policy::{QPolicy, c_header, calibrate, quantise_file, quantize_policy};
 
 /// Errors of the firmware side.
 #[non_exhaustive]
@@ -29,9 +30,6 @@ pub enum Error {
     /// format): acc-core's error.
     #[error("quantisation: {0}")]
     Quantise(acc_core::Error),
-    /// The integer loop refused the lead profile (an empty profile): acc-core's error.
-    #[error("firmware loop: {0}")]
-    LeadProfile(acc_core::Error),
 }
 
 /// `Result` with this crate's [`Error`].

@@ -43,7 +43,7 @@ fn committed_trained_policies_survive_faulted_episodes() {
     for (path, episodes) in
         [("docs/results/policy-64x64/policy.accp", 200), ("docs/results/sweep/curriculum-s0/policy.accp", 20)]
     {
-        let q = QPolicy::quantise_file(&acc_tests::repo_file(path), &profiles).unwrap();
+        let q = firmware_sim::quantise_file(&acc_tests::repo_file(path), &profiles).unwrap();
         let r = campaign(&q, Some(Envelope::DEFAULT), episodes);
         assert!(claims_hold(&r), "{path}: {r:?}");
     }
@@ -53,7 +53,7 @@ fn committed_trained_policies_survive_faulted_episodes() {
 fn the_check_fails_on_a_policy_that_collides() {
     // anti-s7 collapsed at the end of training and collides on the clean test sequence, with the
     // envelope on and off (docs/results/REPORT.md): the same check must reject it.
-    let q = QPolicy::quantise_file(
+    let q = firmware_sim::quantise_file(
         &acc_tests::repo_file("docs/results/sweep/anti-s7/policy.accp"),
         &LevelProfiles::generate(0),
     )
