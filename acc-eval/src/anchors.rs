@@ -9,6 +9,7 @@ use acc_core::{
 use acc_host::{
     profiles::LevelProfiles,
     rollout::{self, Rollout},
+    scenario_run::{Driver, behind},
 };
 
 use crate::{Error, Result};
@@ -93,6 +94,27 @@ impl Anchor {
             }
         };
         Ok(r?)
+    }
+}
+
+impl Anchor {
+    /// The anchor as a scenario driver behind `envelope` (or none), fresh; `None` for the oracle,
+    /// which needs the noise-free lead speed that a scenario does not give.
+    pub fn driver(self, envelope: Option<Envelope>) -> Option<Driver<'static>> {
+        let limit = move |o: acc_core::dynamics::Observation, a| behind(envelope, a, &o);
+        Some(match self {
+            Anchor::Idm => Box::new(move |o, _| limit(o, Idm::default().accel(o))),
+            Anchor::Cth => Box::new(move |o, _| limit(o, Cth::default().accel(o))),
+            Anchor::FilteredCth => {
+                let mut c = FilteredCth::default();
+                Box::new(move |o, _| limit(o, c.accel(o)))
+            }
+            Anchor::PredictedCth => {
+                let mut c = PredictedCth::default();
+                Box::new(move |o, _| limit(o, c.accel(o)))
+            }
+            Anchor::Oracle => return None,
+        })
     }
 }
 

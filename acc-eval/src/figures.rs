@@ -10,7 +10,8 @@ use acc_host::{files, profiles::LevelProfiles, rollout::Rollout, training_log};
 
 use crate::{Error, Result, stats};
 
-const FONT: &str = "sans-serif";
+/// The font family every figure registers and uses (DejaVu Sans, embedded).
+pub const FONT: &str = "sans-serif";
 const SIZE: (u32, u32) = (1100, 420);
 const PALETTE: [RGBColor; 5] = [
     RGBColor(31, 119, 180),
@@ -19,6 +20,27 @@ const PALETTE: [RGBColor; 5] = [
     RGBColor(214, 39, 40),
     RGBColor(148, 103, 189),
 ];
+
+/// Black, then matplotlib's ten "tab10" colours: for charts of more than five series
+/// ([`Chart::wide_palette`]).
+const WIDE: [RGBColor; 11] = [
+    RGBColor(0, 0, 0),
+    RGBColor(31, 119, 180),
+    RGBColor(255, 127, 14),
+    RGBColor(44, 160, 44),
+    RGBColor(214, 39, 40),
+    RGBColor(148, 103, 189),
+    RGBColor(140, 86, 75),
+    RGBColor(227, 119, 194),
+    RGBColor(127, 127, 127),
+    RGBColor(188, 189, 34),
+    RGBColor(23, 190, 207),
+];
+
+/// Registers the embedded font under [`FONT`] (once), for drawings outside [`Chart`].
+pub fn register_fonts() {
+    fonts();
+}
 
 fn fonts() {
     static ONCE: Once = Once::new();
@@ -59,6 +81,12 @@ pub struct Chart {
     /// Category names printed at x = 1, 2, ... in place of numbers (a strip plot); the axis then
     /// names the series, and the legend is left out.
     pub x_names: Vec<String>,
+    /// Draw the series in black and the ten tab10 colours, series `i` in colour
+    /// `i + palette_offset` (so that panels sharing their series keep each one's colour when one
+    /// of them has an extra series first), instead of the five default colours.
+    pub wide_palette: bool,
+    /// See [`Chart::wide_palette`].
+    pub palette_offset: usize,
 }
 
 fn plot_err(path: &Path, e: impl std::fmt::Display) -> Error {
@@ -126,7 +154,7 @@ fn draw<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, c: &Chart) -> std::re
         }
     }
     for (i, s) in c.series.iter().enumerate() {
-        let color = PALETTE[i % PALETTE.len()];
+        let color = if c.wide_palette { WIDE[(i + c.palette_offset) % WIDE.len()] } else { PALETTE[i % PALETTE.len()] };
         let drawn = if s.dots {
             chart.draw_series(s.points.iter().map(|&p| Circle::new(p, 4, color.filled())))
         } else {
@@ -169,6 +197,18 @@ pub fn write_panels(stem: &Path, charts: &[Chart]) -> Result<()> {
     draw_stacked(SVGBackend::with_string(&mut text, (w, h)).into_drawing_area(), charts)
         .map_err(|e| plot_err(&svg, e))?;
     Ok(files::write_atomic(&svg, text.as_bytes())?)
+}
+
+/// Writes `stem.png` alone, `charts` stacked vertically at `width` pixels, each panel `height`
+/// high (the scenario figures, too many lines for an SVG worth its size).
+pub fn write_png(stem: &Path, charts: &[Chart], (width, height): (u32, u32)) -> Result<()> {
+    fonts();
+    let png = stem.with_extension("png");
+    let tmp_png = stem.with_extension("tmp.png");
+    let h = height * charts.len().max(1) as u32;
+    draw_stacked(BitMapBackend::new(&tmp_png, (width, h)).into_drawing_area(), charts)
+        .map_err(|e| plot_err(&png, e))?;
+    std::fs::rename(&tmp_png, &png).map_err(files::io_err(&png)).map_err(Error::from)
 }
 
 /// Draws `charts` stacked vertically on `root`, then presents it.

@@ -12,13 +12,16 @@
 //!   probability of improvement of every pair;
 //! * [`stats`]: mean, median, rliable's IQM, BCa intervals, the probability of improvement,
 //!   rank tests and shifts, the minimum detectable effect, Holm's correction;
-//! * [`paper`]: the paper's Tables I–IV.
+//! * [`paper`]: the paper's Tables I–IV;
+//! * [`scenarios`]: every controller through the scenario suite and in platoons, behind the
+//!   envelope and without it: the report, its JSON and figures.
 
 pub mod anchors;
 pub mod answer;
 pub mod compare;
 pub mod figures;
 pub mod paper;
+pub mod scenarios;
 pub mod stats;
 
 use std::path::PathBuf;

@@ -3,8 +3,12 @@
 use std::{path::PathBuf, process::ExitCode};
 
 use acc_core::envelope::Envelope;
-use acc_eval::{anchors::Anchor, answer, compare, figures};
-use acc_host::{cli::Switch, eval_files, files, policy::HostPolicy, profiles::LevelProfiles, run_dir};
+use acc_eval::{
+    anchors::Anchor,
+    answer, compare, figures,
+    scenarios::{self, Contender},
+};
+use acc_host::{cli::Switch, eval_files, files, policy::HostPolicy, profiles::LevelProfiles, run_dir, scenario};
 use anyhow::{Result, bail};
 use clap::{Parser, Subcommand, ValueEnum};
 
@@ -82,6 +86,48 @@ enum Command {
         #[arg(long)]
         out: PathBuf,
     },
+    /// Every controller (IDM, CTH, CTH on a predicted lead speed, and each model given), envelope
+    /// off and on, through the scenario suite (drive cycles, stop-and-go, braking to a standstill,
+    /// cut-ins and cut-outs, each with and without radar noise) and in platoons: REPORT.md,
+    /// scenarios.json, a figure per scenario and overview.png (docs/SEMANTICS.md §13).
+    Scenarios {
+        /// Model files to run beside the anchors, f32 or quantised (read from the header);
+        /// repeat the flag.
+        #[arg(long = "model")]
+        models: Vec<PathBuf>,
+        /// Only these scenarios (repeat the flag; default: the whole suite).
+        #[arg(long = "scenario")]
+        only: Vec<String>,
+        /// Followers of each platoon behind paper-seed-0, udds and hwfet (0: no platoons).
+        #[arg(long, default_value_t = 8)]
+        platoon: usize,
+        /// Output directory.
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// A platoon: FOLLOWERS copies of one controller, follower 1 behind a scenario's lead and
+    /// follower i behind follower i − 1: per follower the closest gap, collisions and the
+    /// amplification of speed deviations (platoon.md, platoon.png).
+    Platoon {
+        /// Followers.
+        #[arg(long, default_value_t = 8)]
+        followers: usize,
+        /// The head's scenario (a suite name: paper-seed-0, udds, hwfet, brake-20-at-2, ...).
+        #[arg(long, default_value = "paper-seed-0")]
+        head: String,
+        /// A model file (f32 or quantised) every follower runs.
+        #[arg(long, required_unless_present = "controller", conflicts_with = "controller")]
+        model: Option<PathBuf>,
+        /// A classical controller every follower runs instead.
+        #[arg(long, value_enum)]
+        controller: Option<Controller>,
+        /// The safety envelope behind each follower's controller.
+        #[arg(long, value_enum, default_value = "on")]
+        envelope: Switch,
+        /// Output directory.
+        #[arg(long)]
+        out: PathBuf,
+    },
 }
 
 fn run(cli: Cli) -> Result<()> {
@@ -131,6 +177,67 @@ fn run(cli: Cli) -> Result<()> {
             compare::write_combined_figures(&out, &results)?;
             compare::write_seed_figures(&out, &results)?;
             println!("{}", out.join("comparison.md").display());
+        }
+        Command::Scenarios { models, only, platoon, out } => {
+            let mut contenders: Vec<Contender> = scenarios::ANCHORS.into_iter().map(Contender::Anchor).collect();
+            for m in &models {
+                contenders.push(Contender::load(m)?);
+            }
+            let suite = if only.is_empty() {
+                scenario::suite()
+            } else {
+                only.iter().map(|n| scenario::Scenario::from_name(n)).collect::<Result<_, _>>()?
+            };
+            let mut command = String::from("acc-eval scenarios");
+            for m in &models {
+                command.push_str(&format!(" --model {}", m.display()));
+            }
+            for n in &only {
+                command.push_str(&format!(" --scenario {n}"));
+            }
+            if platoon != 8 {
+                command.push_str(&format!(" --platoon {platoon}"));
+            }
+            command.push_str(&format!(" --out {}", out.display()));
+            let result = scenarios::evaluate(suite, &contenders, platoon)?;
+            files::create_dir(&out)?;
+            result.write(&out, &command)?;
+            let avoidable: u64 = result.rows.iter().filter(|r| r.envelope).map(|r| r.avoidable).sum();
+            println!(
+                "{} scenarios x {} controllers: {avoidable} avoidable collision events behind the envelope -> {}",
+                result.scenarios.len(),
+                result.controllers.len(),
+                out.join("REPORT.md").display()
+            );
+        }
+        Command::Platoon { followers, head, model, controller, envelope, out } => {
+            if followers == 0 {
+                bail!("--followers must be at least 1");
+            }
+            let head = scenario::Scenario::from_name(&head)?;
+            let contender = match (model, controller) {
+                (Some(m), _) => Contender::load(&m)?,
+                (None, Some(c)) if Anchor::from(c) == Anchor::Oracle => {
+                    bail!(
+                        "--controller oracle needs the noise-free lead speed, which a platoon's followers do not have"
+                    )
+                }
+                (None, Some(c)) => Contender::Anchor(Anchor::from(c)),
+                (None, None) => bail!("give --model or --controller"),
+            };
+            let p = scenarios::platoon(&head, followers, &contender, envelope.then(Envelope::DEFAULT))?;
+            files::create_dir(&out)?;
+            let label = contender.label();
+            let table = scenarios::platoon_table(&p);
+            let md = format!(
+                "# Platoon of {followers} × {label} behind {} (envelope {})\n\n{}\n\n{table}",
+                head.name,
+                if envelope == Switch::On { "on" } else { "off" },
+                head.description
+            );
+            files::write_atomic(&out.join("platoon.md"), md.as_bytes())?;
+            figures::write_png(&out.join("platoon"), &scenarios::platoon_charts(&head, &label, &p), (1200, 380))?;
+            print!("{table}");
         }
     }
     Ok(())

@@ -153,3 +153,99 @@ fn unknown_flags_and_unwritable_output_are_clean_errors() {
     );
     assert_eq!(std::fs::read_to_string(&file).unwrap(), "x");
 }
+
+#[test]
+fn scenarios_report_rows_figures_and_platoons_and_a_rerun_rewrites_it_byte_for_byte() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("scenarios");
+    let (f32_model, q8_model) = (fixture("golden-16x16.accp"), fixture("golden-16x16.q8.accp"));
+    let args = [
+        "scenarios",
+        "--model",
+        f32_model.to_str().unwrap(),
+        "--model",
+        q8_model.to_str().unwrap(),
+        "--scenario",
+        "brake-20-at-2",
+        "--scenario",
+        "cut-in-close+noise",
+        "--platoon",
+        "2",
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    let o = run(ACC_EVAL, &args);
+    assert!(o.status.success(), "{}", text(&o));
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("scenarios.json")).unwrap()).unwrap();
+    let rows = json["rows"].as_array().unwrap();
+    // Two scenarios × (three anchors + the two models) × envelope off and on.
+    assert_eq!(rows.len(), 2 * 5 * 2);
+    for r in rows.iter().filter(|r| r["scenario"] == "cut-in-close+noise") {
+        // A vehicle 5 m ahead, 8 m/s slower, at 20 m/s: no controller can avoid it, and none
+        // is charged with it; braking at once reaches at best the least impact speed.
+        assert!(r["collision_events"].as_u64().unwrap() >= 1, "{r}");
+        assert_eq!(r["avoidable"], 0, "{r}");
+        assert!(r["max_impact_speed"].as_f64().unwrap() >= r["least_impact_speed"].as_f64().unwrap() - 1e-6, "{r}");
+    }
+    let controllers: Vec<&str> = rows.iter().map(|r| r["controller"].as_str().unwrap()).collect();
+    assert!(controllers.contains(&"golden-16x16 (float)") && controllers.contains(&"golden-16x16 (int8)"));
+    assert_eq!(json["platoons"].as_array().unwrap().len(), 3 * 5 * 2);
+    assert_eq!(json["platoons"][0]["closest_gaps"].as_array().unwrap().len(), 2);
+    // One figure per lead: the noisy cut-in has no clean twin here, so it is drawn itself.
+    for png in ["overview.png", "figures/brake-20-at-2.png", "figures/cut-in-close+noise.png"] {
+        let len = std::fs::metadata(out.join(png)).map(|m| m.len()).unwrap_or(0);
+        assert!(len > 10_000, "{png} is {len} bytes");
+    }
+    let md = std::fs::read_to_string(out.join("REPORT.md")).unwrap();
+    assert!(
+        md.contains("### cut-in-close+noise")
+            && md.contains("## Platoons of 2")
+            && md.contains("| cth | classical | on |")
+    );
+    // The same command again: the same bytes in every file.
+    let before: Vec<(std::path::PathBuf, Vec<u8>)> =
+        files_under(&out).into_iter().map(|p| (p.clone(), std::fs::read(p).unwrap())).collect();
+    let o = run(ACC_EVAL, &args);
+    assert!(o.status.success(), "{}", text(&o));
+    for (p, bytes) in before {
+        assert!(std::fs::read(&p).unwrap() == bytes, "{} changed on a rerun", p.display());
+    }
+}
+
+fn files_under(dir: &std::path::Path) -> Vec<std::path::PathBuf> {
+    let mut out = Vec::new();
+    for e in std::fs::read_dir(dir).unwrap() {
+        let p = e.unwrap().path();
+        if p.is_dir() { out.extend(files_under(&p)) } else { out.push(p) }
+    }
+    out.sort();
+    out
+}
+
+#[test]
+fn a_platoon_reports_each_follower_and_bad_platoon_or_scenario_input_exits_2() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("platoon");
+    let s = out.to_str().unwrap();
+    let o =
+        run(ACC_EVAL, &["platoon", "--followers", "3", "--controller", "cth", "--head", "brake-10-at-1", "--out", s]);
+    assert!(o.status.success(), "{}", text(&o));
+    let md = std::fs::read_to_string(out.join("platoon.md")).unwrap();
+    assert_eq!(md.lines().filter(|l| l.starts_with("| ") && !l.starts_with("| follower")).count(), 3, "{md}");
+    assert!(std::fs::metadata(out.join("platoon.png")).unwrap().len() > 10_000);
+    let bad = dir.path().join("bad");
+    let b = bad.to_str().unwrap();
+    assert_bad(&run(ACC_EVAL, &["platoon", "--followers", "0", "--controller", "cth", "--out", b]), "--followers");
+    assert_bad(&run(ACC_EVAL, &["platoon", "--controller", "oracle", "--out", b]), "noise-free");
+    assert_bad(
+        &run(ACC_EVAL, &["platoon", "--controller", "cth", "--head", "mars", "--out", b]),
+        "unknown scenario \"mars\"",
+    );
+    assert_bad(
+        &run(ACC_EVAL, &["scenarios", "--scenario", "udds", "--scenario", "nope", "--out", b]),
+        "unknown scenario \"nope\"",
+    );
+    assert_bad(&run(ACC_EVAL, &["scenarios", "--model", "/no/such.accp", "--out", b]), "/no/such.accp");
+    assert!(!bad.exists(), "no output directory left behind by failed commands");
+}

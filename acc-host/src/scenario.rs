@@ -1,7 +1,7 @@
 //! Lead scenarios beyond the paper's sines (docs/SEMANTICS.md §13): a lead-speed trace, the
 //! cut-ins and cut-outs that change the vehicle ahead, and an optional reading-noise layer.
 //!
-//! The suite ([`suite`]) holds the EPA's UDDS and HWFET cycles (vendored under `data/cycles/`,
+//! The suite ([`suite`]) holds the paper's test sequence of profile seed 0, the EPA's UDDS and HWFET cycles (vendored under `data/cycles/`,
 //! used as given), seeded stop-and-go queues, the lead braking to a standstill from 10, 20 and
 //! 30 m/s at 1, 2, 3 and 6 m/s², two cut-ins and two cut-outs; each once as it is and once with
 //! reading noise (`+noise`). Every scenario is a pure function of its name.
@@ -144,6 +144,16 @@ impl Scenario {
         Ok(Scenario::new(name.into(), description.into(), lead))
     }
 
+    /// The paper's test sequence of profile seed `seed` (easy ‖ medium ‖ difficult, 3,600 s; its
+    /// noise is in the lead's own speed, SPEC §2), named `paper-seed-N`.
+    pub fn paper(seed: u64) -> Self {
+        Scenario::new(
+            format!("paper-seed-{seed}"),
+            format!("the paper's test sequence of profile seed {seed}: noisy sines around 10 m/s"),
+            profile::TestSequence::generate(seed).as_slice().to_vec(),
+        )
+    }
+
     /// The lead cruises at `v0` m/s for [`SETTLE`] s, brakes at `rate` m/s² to a standstill and
     /// stands for 60 s.
     pub fn braking(v0: u32, rate: u32) -> Self {
@@ -273,7 +283,8 @@ fn hard_braking_onsets(lead: &[f32]) -> Vec<usize> {
 
 /// The suite without reading noise, in report order.
 pub fn clean_suite() -> Vec<Scenario> {
-    let mut s: Vec<Scenario> = CYCLES.iter().map(|c| Scenario::cycle(c.0).expect("a vendored cycle")).collect();
+    let mut s = vec![Scenario::paper(0)];
+    s.extend(CYCLES.iter().map(|c| Scenario::cycle(c.0).expect("a vendored cycle")));
     s.push(Scenario::stop_and_go(SUITE_SEED));
     for v0 in BRAKE_SPEEDS {
         for rate in BRAKE_RATES {

@@ -56,7 +56,7 @@ fn args() -> Result<Args> {
 
 fn load(path: &str, profiles: &LevelProfiles) -> Result<QPolicy> {
     let p = std::path::Path::new(path);
-    let q = if path.ends_with(".q8.accp") { QPolicy::load(p) } else { firmware_sim::quantise_file(p, profiles) };
+    let q = if path.ends_with(".q8.accp") { Ok(QPolicy::load(p)?) } else { firmware_sim::quantise_file(p, profiles) };
     q.with_context(|| format!("loading {path}"))
 }
 

@@ -3,7 +3,7 @@
 //! sensor-fault campaign and the C header export. The loop itself is acc-core's
 //! [`acc_core::closed_loop::closed_loop`], the same code the Cortex-M images run.
 //!
-//! * [`policy`]: [`quantize_policy`], [`quantise_file`] and [`c_header`] for a [`QPolicy`] of
+//! * [`policy`]: [`quantize_policy`], [`quantise_file`] and [`export_c`] for a [`QPolicy`] of
 //!   any supported shape (acc-host's);
 //! * [`firmware`]: [`run_firmware`], the loop with its records;
 //! * [`check`]: the float-vs-fixed check and its tolerances;
@@ -17,7 +17,7 @@ pub mod firmware;
 pub mod policy;
 
 pub use firmware::{FirmwareRun, run_firmware};
-pub use policy::{QPolicy, c_header, calibrate, quantise_file, quantize_policy};
+pub use policy::{QPolicy, calibrate, export_c, quantise_file, quantize_policy};
 
 /// Errors of the firmware side.
 #[non_exhaustive]

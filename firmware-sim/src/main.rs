@@ -266,7 +266,7 @@ fn run(cli: Cli) -> Result<u8> {
         }
         Command::ExportC { model, guard } => {
             let q = QPolicy::load(&model)?;
-            print!("{}", firmware_sim::c_header(&q, &guard));
+            print!("{}", firmware_sim::export_c(&q, &guard));
         }
     }
     Ok(0)

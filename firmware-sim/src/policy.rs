@@ -27,8 +27,8 @@ macro_rules! shapes {
             }
         }
 
-        /// The C header of a quantised policy.
-        pub fn c_header(q: &QPolicy, guard: &str) -> String {
+        /// The C header of a quantised policy (`firmware-sim export-c`).
+        pub fn export_c(q: &QPolicy, guard: &str) -> String {
             match q {
                 $(QPolicy::$variant(q) => crate::c_header::c_header(q, guard),)*
             }

@@ -1,0 +1,26 @@
+#!/usr/bin/env bash
+# The scenario suite's report (docs/results/scenarios/REPORT.md, docs/SEMANTICS.md §13): every
+# controller, envelope off and on, through every scenario and in platoons of 8. Rewrites this
+# directory byte for byte from the committed policies (about 10 s on 2 cores).
+set -euo pipefail
+cd "$(dirname "$0")/../../.."
+cargo build --release -p acc-eval -p firmware-sim
+out=docs/results/scenarios
+deploy=docs/results/deploy
+models=()
+# The deployed DAgger policies (seed 0 of each size), float and as deployed (int8).
+for size in 64x64 256x256; do
+  run=$deploy/dagger-$size/mixed-s0
+  models+=(--model "$run/policy.accp" --model "$run/policy.q8.accp")
+done
+# The sweep's seed-0 policies of each schedule, float and quantised (calibrated on their training
+# profiles, seed 0, as `firmware-sim quantize` does by default; kept under policies/ so that the
+# report's labels name the run).
+for schedule in curriculum anti baseline mixed adaptive; do
+  run=docs/results/sweep/$schedule-s0
+  q=$out/policies/sweep/$schedule-s0/policy.q8.accp
+  mkdir -p "$(dirname "$q")"
+  ./target/release/firmware-sim quantize --model "$run/policy.accp" --out "$q" >/dev/null
+  models+=(--model "$run/policy.accp" --model "$q")
+done
+./target/release/acc-eval scenarios "${models[@]}" --out $out
