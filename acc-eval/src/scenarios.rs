@@ -636,66 +636,57 @@ fn capitalise(s: &str) -> String {
 
 /// A scenario's two panels: every figure contender's gap, and the lead's and their speeds.
 fn scenario_charts(s: &Scenario, traces: &[Trace]) -> [Chart; 2] {
+    let runs: Vec<(String, &[StepRecord])> = traces.iter().map(|(l, r)| (l.clone(), r.as_slice())).collect();
+    gap_and_speed_charts(
+        (format!("{}: gap, envelope on", s.name), format!("{}: speeds", s.name)),
+        ("lead (true)", &s.lead),
+        &runs,
+    )
+}
+
+/// A platoon's two panels: each follower's gap and speed.
+pub fn platoon_charts(head: &Scenario, label: &str, p: &PlatoonRun) -> [Chart; 2] {
+    let runs: Vec<(String, &[StepRecord])> =
+        p.followers.iter().enumerate().map(|(i, r)| (format!("follower {}", i + 1), r.records.as_slice())).collect();
+    gap_and_speed_charts(
+        (format!("Platoon of {} × {label} behind {}: gaps", p.followers.len(), head.name), "speeds".into()),
+        ("head", &head.lead),
+        &runs,
+    )
+}
+
+/// The gap of each run over time, and the lead's and each run's speed, in one colour per run
+/// across both panels (the lead in black).
+fn gap_and_speed_charts(
+    (gap_title, speed_title): (String, String),
+    (lead_label, lead): (&str, &[f32]),
+    runs: &[(String, &[StepRecord])],
+) -> [Chart; 2] {
     let line = |label: &str, r: &[StepRecord], f: fn(&StepRecord) -> f32| Series {
         label: label.into(),
         points: r.iter().enumerate().map(|(k, x)| (k as f64, f(x) as f64)).collect(),
         dots: false,
     };
     let gap = Chart {
-        title: format!("{}: gap, envelope on", s.name),
+        title: gap_title,
         x_label: "time (s)".into(),
         y_label: "gap d (m)".into(),
-        series: traces.iter().map(|(l, r)| line(l, r, |x| x.d)).collect(),
+        series: runs.iter().map(|(l, r)| line(l, r, |x| x.d)).collect(),
         hlines: vec![(0.0, "contact".into())],
         wide_palette: true,
         palette_offset: 1,
         ..Chart::default()
     };
     let lead = Series {
-        label: "lead (true)".into(),
-        points: s.lead.iter().enumerate().map(|(k, &v)| (k as f64, v as f64)).collect(),
+        label: lead_label.into(),
+        points: lead.iter().enumerate().map(|(k, &v)| (k as f64, v as f64)).collect(),
         dots: false,
     };
     let speed = Chart {
-        title: format!("{}: speeds", s.name),
+        title: speed_title,
         x_label: "time (s)".into(),
         y_label: "speed (m/s)".into(),
-        series: std::iter::once(lead).chain(traces.iter().map(|(l, r)| line(l, r, |x| x.v))).collect(),
-        wide_palette: true,
-        ..Chart::default()
-    };
-    [gap, speed]
-}
-
-/// A platoon's two panels: each follower's gap and speed.
-pub fn platoon_charts(head: &Scenario, label: &str, p: &PlatoonRun) -> [Chart; 2] {
-    let line = |i: usize, r: &ScenarioRun, f: fn(&StepRecord) -> f32| Series {
-        label: format!("follower {}", i + 1),
-        points: r.records.iter().enumerate().map(|(k, x)| (k as f64, f(x) as f64)).collect(),
-        dots: false,
-    };
-    let gap = Chart {
-        title: format!("Platoon of {} × {label} behind {}: gaps", p.followers.len(), head.name),
-        x_label: "time (s)".into(),
-        y_label: "gap d (m)".into(),
-        series: p.followers.iter().enumerate().map(|(i, r)| line(i, r, |x| x.d)).collect(),
-        hlines: vec![(0.0, "contact".into())],
-        wide_palette: true,
-        palette_offset: 1,
-        ..Chart::default()
-    };
-    let head_line = Series {
-        label: "head".into(),
-        points: head.lead.iter().enumerate().map(|(k, &v)| (k as f64, v as f64)).collect(),
-        dots: false,
-    };
-    let speed = Chart {
-        title: "speeds".into(),
-        x_label: "time (s)".into(),
-        y_label: "speed (m/s)".into(),
-        series: std::iter::once(head_line)
-            .chain(p.followers.iter().enumerate().map(|(i, r)| line(i, r, |x| x.v)))
-            .collect(),
+        series: std::iter::once(lead).chain(runs.iter().map(|(l, r)| line(l, r, |x| x.v))).collect(),
         wide_palette: true,
         ..Chart::default()
     };
