@@ -41,8 +41,9 @@ impl<'p, const H1: usize, const H2: usize, K: DenseKernel, const IN: usize> Cont
     /// One control step: the commanded acceleration (mm/s², within ±2000) and what the guard and
     /// the envelope did (see [`Guard::check`], [`Envelope::apply`]). Never panics, for any frame.
     ///
-    /// The envelope acts on the guard's values (readings or estimates), after the policy or the
-    /// guard's fallback: it only ever lowers the command.
+    /// The envelope acts after the policy or the guard's fallback, on the guard's values with the
+    /// lower of value and valid reading for the lead speed and the gap
+    /// ([`Guard::cautious_values`]): it only ever lowers the command.
     pub fn step(&mut self, f: &SensorFrame) -> (i32, GuardReport) {
         step_with(&self.kernel, self.policy, self.envelope.as_ref(), &mut self.guard, &mut self.window, f)
     }
@@ -85,7 +86,7 @@ pub fn step_with<const IN: usize, const H1: usize, const H2: usize, K: DenseKern
     let a_max = (A_MAX as i32) * 1000;
     let mut a = a.clamp(-a_max, a_max);
     if let Some(e) = envelope {
-        let [v, v_lead, d] = guard.values();
+        let [v, v_lead, d] = guard.cautious_values();
         let (capped, changed) = e.apply(a, v, v_lead, d);
         rep.envelope = changed;
         guard.faults.envelope_steps = guard.faults.envelope_steps.saturating_add(changed.into());

@@ -1,49 +1,97 @@
 //! The safety envelope: a small, verifiable rule applied after the learned policy that bounds
-//! what it may command, from the (guarded) gap, ego speed and lead speed. The simplex
-//! architecture's safety controller, in integers (sensor units: mm, mm/s, mm/s²).
+//! what it may command, from the (guarded) gap, ego speed and lead speed, so that no lead within
+//! a declared contract can force a collision. The simplex architecture's safety controller, in
+//! integers (sensor units: mm, mm/s, mm/s²); docs/SEMANTICS.md §8 has the contract and the proof.
 //!
-//! With closing speed `Δv = v − v_lead > 0` and gap `d`, braking at `a_req` sheds `Δv` over a
-//! distance `Δv² / (2 a_req)` (the plant integrates exactly the command; the discrete step sheds
-//! it in slightly less). To keep [`Envelope::stop_gap_mm`] of gap left, the braking needed is
+//! The plant steps with `dt = 1 s`: `v ← max(0, v + a)`, then `d ← d + u − v`, where `u` is the
+//! lead's speed during the step; the reading after the step is `[v, u, d]`. The **contract**: the
+//! lead's speed falls by at most `b_L` ([`Envelope::lead_brake_mm_s2`]) per step, measured from its
+//! last reading less an allowance `J` ([`Envelope::lead_speed_allowance_mm_s`], 0 by default).
+//!
+//! A vehicle whose speed in the step just taken was `x` and that brakes at `b` from now on covers,
+//! in all the steps to come, the [`braking_distance`]
 //!
 //! ```text
-//! a_req = Δv² / (2 (d − stop_gap))
+//! D_b(x) = Σ_{i ≥ 1} max(0, x − i·b)
 //! ```
 //!
-//! The envelope's bound on the command is then, in order:
+//! A command `a` is **certified** when, with the ego's next speed `x' = max(0, v + a)` followed by
+//! full braking and the worst lead the contract allows (the speed `y = max(0, v_lead − J)` falling
+//! by `b_L` every step), every future gap stays above the standstill gap `g₀`
+//! ([`Envelope::standstill_gap_mm`]). With `u₀ = max(0, y − b_L)` (the worst lead's next speed),
+//! that is exactly
 //!
-//! 1. **critical region**: closing with `d ≤ stop_gap`, or `a_req ≥ max_brake`: full braking,
-//!    `−max_brake`;
-//! 2. **braking needed**: closing with `a_req ≥ trigger`: at most `−a_req`;
-//! 3. **no acceleration towards a close lead**: `d < min_gap` and not opening (`Δv ≥ 0`): at most 0;
-//! 4. otherwise the plant's own limit, `+2000`.
+//! ```text
+//! d + u₀ − x' > g₀    and    d + D_{b_L}(y) − x' − D_{b}(x') > g₀
+//! ```
 //!
+//! (the gap after the next step, and the gap once both have stopped: one of the two is the
+//! smallest future gap, because each later step's change has the sign of `u₀ − x'`). Both sides
+//! grow with `a`, so the envelope's bound is the largest certified command, found by inverting
+//! the piecewise-linear `x + D_b(x)` (one division); when no command is certified, full braking.
 //! The command sent is `min(policy's command, bound)`: the envelope only ever brakes harder than
-//! the policy, never less, and the result stays in `[−2000, 2000]`. Below `trigger` the policy
-//! is left alone, so that on clean data (where closing is slow) it rarely intervenes.
+//! the policy, never less, and the result stays in `[−max_brake, 2000]`.
+//!
+//! Why that is enough (§8 writes it out): full braking keeps a certificate true into the next step
+//! (with `J = 0`, so the envelope is never left without one once it had one), and while the
+//! contract holds, a certified step followed by full braking never closes the gap to `g₀`, so the
+//! gap stays above `g₀` at every step after the first certified one.
 
 use crate::dynamics::A_MAX;
 
 /// The plant's acceleration limit in mm/s².
 const A_MAX_MM: i32 = A_MAX as i32 * 1000;
 
-/// [`Envelope::required_brake`]'s cap (mm/s²): above the plant's 2,000 and any
-/// [`Envelope::max_brake_mm_s2`], so every decision that depends on the value sees it exactly.
-pub const BRAKE_CAP_MM_S2: i32 = 2047;
+/// The smallest braking rate (mm/s²) the envelope computes with: a parameter below it is taken
+/// as it, so that every distance stays within `i32` (a contract lead that never slows has no
+/// bounded braking distance).
+pub const MIN_BRAKE_MM_S2: i32 = 100;
+
+/// Gaps (mm) are saturated to `±GAP_LIMIT_MM` before the arithmetic (2^30 mm, far beyond any
+/// radar; a power of two, one instruction on a Cortex-M).
+const GAP_LIMIT_MM: i32 = 1 << 30;
+
+/// Speeds (mm/s) are saturated to `[0, SPEED_LIMIT_MM]` before the arithmetic: 2^17 mm/s
+/// (131 m/s), above the guard's [`crate::guard::SPEED_MAX_MM`], so every speed the guard passes is taken as it
+/// is, and every distance stays within `i32`.
+pub const SPEED_LIMIT_MM: i32 = 1 << 17;
+
+/// The largest standstill gap (mm) the envelope computes with.
+const STANDSTILL_LIMIT_MM: i32 = 1_000_000;
+
+/// The distance (mm) a vehicle covers in all the steps to come when its speed in the step just
+/// taken was `speed` (mm/s) and it brakes at `brake` (mm/s² > 0) every step from now on:
+/// `Σ_{i ≥ 1} max(0, speed − i·brake)`. With `n = ⌊speed / brake⌋` steps of motion that is
+/// `n·speed − brake·n(n+1)/2`.
+///
+/// # Panics
+///
+/// If `brake ≤ 0` (the envelope passes at least [`MIN_BRAKE_MM_S2`]), or on `i32` overflow with
+/// overflow checks on (not for speeds up to [`SPEED_LIMIT_MM`] plus the plant's 2 m/s and brakes
+/// of at least [`MIN_BRAKE_MM_S2`]).
+pub fn braking_distance(speed: i32, brake: i32) -> i32 {
+    let speed = speed.max(0);
+    let n = speed / brake;
+    n * speed - brake * (n * (n + 1) / 2)
+}
 
 /// The envelope's parameters: part of a controller's deployment configuration.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Envelope {
-    /// Gap below which the controller never accelerates towards a lead that is not pulling away
-    /// (mm). Default 5 m: the safe zone's lower edge.
-    pub min_gap_mm: i32,
-    /// Gap that braking must leave (mm); closing at or below it is the critical region. Default 2 m.
-    pub stop_gap_mm: i32,
-    /// Required deceleration from which the envelope caps the command (mm/s²). Default 1 m/s²:
-    /// half the plant's braking authority.
-    pub trigger_mm_s2: i32,
-    /// Full braking authority (mm/s²). Default 2 m/s², the plant's limit.
+    /// The gap (mm) that full braking must leave behind the worst lead of the contract: the
+    /// margin kept at standstill, and what covers the readings' rounding and small gap errors.
+    /// Default 1.5 m. Taken in `[0, 1000 m]`.
+    pub standstill_gap_mm: i32,
+    /// The contract: how much the lead's speed may fall per step of 1 s (mm/s²). Default 2 m/s²,
+    /// the ego's own braking authority. Taken as at least [`MIN_BRAKE_MM_S2`].
+    pub lead_brake_mm_s2: i32,
+    /// The ego's full braking authority (mm/s²). Default 2 m/s², the plant's limit. Taken in
+    /// `[MIN_BRAKE_MM_S2, 2000]`.
     pub max_brake_mm_s2: i32,
+    /// The contract's allowance on the lead speed (mm/s): the lead may from now on be this much
+    /// slower than read before its braking counts (reading noise, a lead speed that jumps). Default
+    /// 0.5 m/s. Taken in `[0, SPEED_LIMIT_MM]`.
+    pub lead_speed_allowance_mm_s: i32,
 }
 
 impl Default for Envelope {
@@ -54,56 +102,36 @@ impl Default for Envelope {
 
 impl Envelope {
     /// The deployed defaults (see each field).
-    pub const DEFAULT: Envelope =
-        Envelope { min_gap_mm: 5_000, stop_gap_mm: 2_000, trigger_mm_s2: 1_000, max_brake_mm_s2: A_MAX_MM };
+    pub const DEFAULT: Envelope = Envelope {
+        standstill_gap_mm: 1500,
+        lead_brake_mm_s2: 2_000,
+        max_brake_mm_s2: A_MAX_MM,
+        lead_speed_allowance_mm_s: 500,
+    };
 
-    /// The braking needed (mm/s², ≥ 0) to shed the closing speed `v − v_lead` before the gap
-    /// falls to [`Envelope::stop_gap_mm`], `⌊(v − v_lead)² / (2·room)⌋` capped at
-    /// [`BRAKE_CAP_MM_S2`]; `None` in the critical region (no gap left to brake in). 0 when not
-    /// closing.
-    pub fn required_brake(&self, v: i32, v_lead: i32, d: i32) -> Option<i32> {
-        // Saturated at 2^31 mm/s so that its square fits an i64; any closing speed near that
-        // (2,000 km/s) needs full braking anyway.
-        let closing = (v as i64 - v_lead as i64).min(1 << 31);
-        if closing <= 0 {
-            return Some(0);
-        }
-        let room = d as i64 - self.stop_gap_mm as i64;
-        if room <= 0 {
-            return None;
-        }
-        // closing ≤ 2^31 and 1 ≤ room < 2^33: num ≤ 2^62, den < 2^34, cap · den < 2^45.
-        let (num, den) = (closing * closing, 2 * room);
-        if num >= BRAKE_CAP_MM_S2 as i64 * den {
-            return Some(BRAKE_CAP_MM_S2);
-        }
-        // Now ⌊num / den⌋ < 2^11: restoring division, eleven quotient bits, shifts and
-        // subtractions only (a core without a divider would otherwise link a 64-bit division
-        // routine of ≈ 900 bytes). `den << 10 < 2^44`.
-        let (mut rem, mut q, mut step) = (num, 0i32, den << 10);
-        for bit in (0..11).rev() {
-            if rem >= step {
-                rem -= step;
-                q |= 1 << bit;
-            }
-            step >>= 1;
-        }
-        Some(q)
-    }
-
-    /// The largest command (mm/s²) the envelope allows in this state, in `[−max_brake, 2000]`.
+    /// The largest command (mm/s²) the envelope allows in this state, in `[−max_brake, 2000]`:
+    /// the largest certified one, or full braking when none is. Speeds are taken in
+    /// `[0, SPEED_LIMIT_MM]`, the gap in `±2^30 mm`. Never panics, for any input.
     pub fn bound(&self, v: i32, v_lead: i32, d: i32) -> i32 {
-        let max_brake = self.max_brake_mm_s2.clamp(0, A_MAX_MM);
-        // Rules 1 and 2 are for closing only: a zero or negative `max_brake` or `trigger` must
-        // not turn "no braking needed" (0) into a cap.
-        let closing = v > v_lead;
-        match self.required_brake(v, v_lead, d) {
-            None => -max_brake,
-            Some(req) if closing && req >= max_brake => -max_brake,
-            Some(req) if closing && req >= self.trigger_mm_s2 => -req,
-            Some(_) if d < self.min_gap_mm && v >= v_lead => 0,
-            Some(_) => A_MAX_MM,
+        let g0 = self.standstill_gap_mm.clamp(0, STANDSTILL_LIMIT_MM);
+        let lead_brake = self.lead_brake_mm_s2.max(MIN_BRAKE_MM_S2);
+        let full = self.max_brake_mm_s2.clamp(MIN_BRAKE_MM_S2, A_MAX_MM);
+        // The ego's braking in the certificate: never harder than the lead's (see the type's docs).
+        let brake = full.min(lead_brake);
+        let allowance = self.lead_speed_allowance_mm_s.clamp(0, SPEED_LIMIT_MM);
+        let v = v.clamp(0, SPEED_LIMIT_MM);
+        // The worst lead: speed `lead` now, `lead_next` (u₀) in the coming step, then braking.
+        let lead = (v_lead.clamp(0, SPEED_LIMIT_MM) - allowance).max(0);
+        let lead_next = (lead - lead_brake).max(0);
+        let room = d.clamp(-GAP_LIMIT_MM, GAP_LIMIT_MM) - g0;
+        // The ego's next speed `x` must keep both gaps above g₀: after the step, x < room + u₀
+        // (C1); once both stand, x + D(x) < room + D_L(lead) = reach (C2).
+        let reach = room + braking_distance(lead, lead_brake);
+        let mut x = (v + A_MAX_MM).min(room + lead_next - 1);
+        if x >= 0 && x + braking_distance(x, brake) >= reach {
+            x = largest_below(reach, brake);
         }
+        if x < 0 || x - v < -full { -full } else { x - v }
     }
 
     /// The command to send: `min(a, bound)`, within `[−2000, 2000]`; and whether the envelope
@@ -127,105 +155,96 @@ impl Envelope {
     }
 }
 
+/// The largest speed `x ≥ 0` (mm/s) with `x + D_b(x) < reach`, or −1 when there is none.
+///
+/// `h(x) = x + D_b(x)` is increasing and linear between multiples of `b`: on `[n·b, (n+1)·b]` it
+/// is `(n+1)·x − T(n)` with `T(n) = h(n·b) = b·n(n+1)/2`. The loop finds the segment holding
+/// `reach − 1`, one division the point. Called with `reach ≤ h(v + 2 m/s)`, so `n ≤ (v + 2 m/s)/b`.
+fn largest_below(reach: i32, b: i32) -> i32 {
+    let target = reach - 1;
+    if target < 0 {
+        return -1;
+    }
+    let (mut n, mut t) = (0, 0);
+    while t + b * (n + 1) <= target {
+        n += 1;
+        t += b * n;
+    }
+    // `max(1)`: a divisor the optimiser sees is positive, so the division has no panic path.
+    (target + t) / (n + 1).max(1)
+}
+
 #[cfg(test)]
 mod tests {
-    #[test]
-    fn the_division_free_brake_is_the_capped_quotient() {
-        let e = Envelope::DEFAULT;
-        let mut st = 0x1357_9bdfu32;
-        let mut next = || {
-            st ^= st << 13;
-            st ^= st >> 17;
-            st ^= st << 5;
-            st
-        };
-        let mut cases = edge_cases();
-        for _ in 0..20_000 {
-            let v = (next() % 80_000) as i32;
-            let v_lead = (next() % 80_000) as i32;
-            let d = (next() % 260_000) as i32;
-            cases.push((v, v_lead, d));
-        }
-        for (v, v_lead, d) in cases {
-            let closing = (v as i64 - v_lead as i64).min(1 << 31);
-            let room = d as i64 - e.stop_gap_mm as i64;
-            let exact = if closing <= 0 {
-                Some(0)
-            } else if room <= 0 {
-                None
-            } else {
-                Some((closing * closing / (2 * room)).min(BRAKE_CAP_MM_S2 as i64) as i32)
-            };
-            assert_eq!(e.required_brake(v, v_lead, d), exact, "v {v}, v_lead {v_lead}, d {d}");
-        }
-    }
-
-    /// The edges: quotients at and around the cap, the smallest room, extreme readings.
-    fn edge_cases() -> std::vec::Vec<(i32, i32, i32)> {
-        let mut c = std::vec![(i32::MAX, i32::MIN, i32::MAX), (i32::MAX, 0, 2_001), (1, 0, 2_001), (0, 0, 0)];
-        // closing² / (2·room) = 2047 and 2046 exactly, and just below/above
-        for q in [2046i64, 2047, 2048] {
-            let room = 10_000i64;
-            let closing = libm::sqrt((q * 2 * room) as f64) as i64;
-            for dc in -1..=1 {
-                c.push(((closing + dc) as i32, 0, (room + 2_000) as i32));
-            }
-        }
-        c
-    }
-
     use super::*;
 
-    const E: Envelope = Envelope::DEFAULT;
+    /// The contract in round numbers: a 2 m standstill gap, no allowance.
+    const E: Envelope = Envelope { standstill_gap_mm: 2_000, lead_speed_allowance_mm_s: 0, ..Envelope::DEFAULT };
 
     #[test]
-    fn the_rules_by_hand() {
-        // Not closing, far: the policy is free.
-        assert_eq!(E.bound(10_000, 10_000, 20_000), 2_000);
-        // Closing at 3 m/s with 20 m: a_req = 9e6 / (2 · 18_000) = 250 mm/s² < trigger: free.
-        assert_eq!(E.bound(13_000, 10_000, 20_000), 2_000);
-        // Closing at 6 m/s with 12 m: a_req = 36e6 / 20_000 = 1_800: capped at −1.8 m/s².
-        assert_eq!(E.bound(16_000, 10_000, 12_000), -1_800);
-        // Closing at 8 m/s with 12 m: a_req = 3_200 ≥ 2_000: full braking.
-        assert_eq!(E.bound(18_000, 10_000, 12_000), -2_000);
-        // Closing inside the stop gap: full braking.
-        assert_eq!(E.bound(10_001, 10_000, 2_000), -2_000);
-        assert_eq!(E.bound(10_001, 10_000, -50_000), -2_000);
-        // Close but slowly closing or level: no acceleration.
-        assert_eq!(E.bound(10_000, 10_000, 4_000), 0);
-        assert_eq!(E.bound(10_500, 10_000, 4_999), 0);
-        // Close but opening: free.
-        assert_eq!(E.bound(9_000, 10_000, 3_000), 2_000);
-        // apply never raises a command, and says when it lowers one.
-        assert_eq!(E.apply(1_500, 16_000, 10_000, 12_000), (-1_800, true));
-        assert_eq!(E.apply(-2_000, 16_000, 10_000, 12_000), (-2_000, false));
-        assert_eq!(E.apply(5_000, 10_000, 10_000, 20_000), (2_000, false));
-        assert_eq!(E.apply_si(1.5, &[16.0, 10.0, 12.0]), -1.8);
-        assert_eq!(E.apply_si(1.5, &[f32::NAN, 10.0, 12.0]), 1.5);
-        // Braking rules apply only when closing, whatever the thresholds: with no braking
-        // authority and no trigger, an opening lead far ahead still leaves the policy free (the
-        // envelope oracle found these returning 0).
-        let degenerate = Envelope { trigger_mm_s2: 0, max_brake_mm_s2: 0, ..E };
-        assert_eq!(degenerate.bound(9_000, 10_000, 50_000), 2_000);
-        assert_eq!(Envelope { trigger_mm_s2: -5, ..E }.bound(10_000, 10_000, 50_000), 2_000);
+    fn braking_distances_by_hand() {
+        // From 10 m/s at 2 m/s²: 8 + 6 + 4 + 2 m.
+        assert_eq!(braking_distance(10_000, 2_000), 20_000);
+        assert_eq!(braking_distance(10_999, 2_000), 8_999 + 6_999 + 4_999 + 2_999 + 999);
+        assert_eq!(braking_distance(2_000, 2_000), 0);
+        assert_eq!(braking_distance(0, 2_000), 0);
+        assert_eq!(braking_distance(-5, 2_000), 0);
+        for x in 0..=20_000 {
+            let sum: i32 = (1..=10).map(|i| (x - i * 2_000).max(0)).sum();
+            assert_eq!(braking_distance(x, 2_000), sum, "{x}");
+        }
     }
 
     #[test]
-    fn exhaustive_sweep_over_a_coarse_integer_grid() {
-        // Speeds 0..70 m/s and gaps −10..250 m in 1 m/s and 1 m steps, commands −2..2 m/s² in
-        // 0.25 m/s² steps and far beyond: the bound's three properties hold everywhere.
-        let commands: Vec<i32> = (-8..=8).map(|k| k * 250).chain([i32::MIN, -5_000, 5_000, i32::MAX]).collect();
-        for v in (0..=70_000).step_by(1_000) {
-            for v_lead in (0..=70_000).step_by(1_000) {
-                for d in (-10_000..=250_000).step_by(1_000) {
-                    let critical = v > v_lead && E.required_brake(v, v_lead, d).is_none_or(|r| r >= 2_000);
-                    for &a in &commands {
-                        let (out, _) = E.apply(a, v, v_lead, d);
-                        assert!((-2_000..=2_000).contains(&out), "{out} at {v} {v_lead} {d} {a}");
-                        assert!(out <= a.clamp(-2_000, 2_000), "raised {a} to {out} at {v} {v_lead} {d}");
-                        if critical {
-                            assert_eq!(out, -2_000, "no full braking at {v} {v_lead} {d}");
-                        }
+    fn the_bound_by_hand() {
+        // Following at 10 m/s behind a lead at 10 m/s: the worst lead covers 8 + 6 + 4 + 2 m from
+        // here on, the ego holding 10 m/s then braking 10 + 8 + 6 + 4 + 2 m, so holding speed is
+        // certified from a gap of 12 m + 1 mm (g₀ = 2 m) and one mm/s less below it.
+        assert_eq!(E.bound(10_000, 10_000, 12_001), 0);
+        assert_eq!(E.bound(10_000, 10_000, 12_000), -1);
+        // Far behind: the plant's limit.
+        assert_eq!(E.bound(10_000, 10_000, 100_000), 2_000);
+        // 10 m behind a stopped car at 10 m/s: braking covers 20 m, nothing is certified.
+        assert_eq!(E.bound(10_000, 0, 10_000), -2_000);
+        // Standing behind a stopped car: moving off is certified only while the step leaves more
+        // than g₀ (here 3 m: a step at 0.999 m/s).
+        assert_eq!(E.bound(0, 0, 3_000), 999);
+        assert_eq!(E.bound(0, 0, 2_000), -2_000);
+        // A lead much faster than the ego: free, even inside g₀ (the gap opens at once).
+        assert_eq!(E.bound(5_000, 20_000, 1_000), 2_000);
+        // apply never raises a command, and says when it lowers one.
+        assert_eq!(E.apply(1_500, 10_000, 10_000, 12_000), (-1, true));
+        assert_eq!(E.apply(-2_000, 10_000, 0, 10_000), (-2_000, false));
+        assert_eq!(E.apply(5_000, 10_000, 10_000, 100_000), (2_000, false));
+        assert_eq!(E.apply_si(1.5, &[10.0, 10.0, 12.0]), -0.001);
+        assert_eq!(E.apply_si(1.5, &[f32::NAN, 10.0, 12.0]), 1.5);
+        // The allowance: a lead that may be 1 m/s slower than read needs more room.
+        let wary = Envelope { lead_speed_allowance_mm_s: 1_000, ..E };
+        assert!(wary.bound(10_000, 10_000, 12_001) < 0);
+        assert_eq!(wary.bound(10_000, 11_000, 12_001), 0);
+        // The deployed envelope: 1.5 m and 0.5 m/s, so holding 10 m/s behind a lead read at
+        // 10 m/s needs 1.5 m + 10 m + 0.5 m/s over the four steps the worst lead still moves.
+        assert_eq!(Envelope::DEFAULT.bound(10_000, 10_000, 13_501), 0);
+        assert_eq!(Envelope::DEFAULT.bound(10_000, 10_000, 13_500), -1);
+    }
+
+    #[test]
+    fn the_bound_is_the_largest_certified_command() {
+        // The certificate written as its two conditions, checked beside the bound over a grid.
+        let certified = |a: i32, v: i32, v_lead: i32, d: i32| {
+            let x = (v + a).max(0);
+            let lead_next = (v_lead - 2_000).max(0);
+            d + lead_next - x > 2_000 && d + braking_distance(v_lead, 2_000) - x - braking_distance(x, 2_000) > 2_000
+        };
+        for v in (0..=36_000).step_by(500) {
+            for v_lead in (0..=36_000).step_by(500) {
+                for d in (-1_000..=160_000).step_by(250) {
+                    let b = E.bound(v, v_lead, d);
+                    assert!((-2_000..=2_000).contains(&b));
+                    if certified(b, v, v_lead, d) {
+                        assert!(b == 2_000 || !certified(b + 1, v, v_lead, d), "not the largest at {v} {v_lead} {d}");
+                    } else {
+                        assert!(b == -2_000 && !certified(-2_000, v, v_lead, d), "{b} uncertified at {v} {v_lead} {d}");
                     }
                 }
             }
@@ -234,13 +253,14 @@ mod tests {
 
     proptest::proptest! {
         #[test]
-        fn bounds_hold_for_every_input(v: i32, v_lead: i32, d: i32, a: i32) {
-            let (out, changed) = E.apply(a, v, v_lead, d);
-            proptest::prop_assert!((-2_000..=2_000).contains(&out));
-            proptest::prop_assert!(out <= a.clamp(-2_000, 2_000));
-            proptest::prop_assert_eq!(changed, out != a.clamp(-2_000, 2_000));
-            if v > v_lead && E.required_brake(v, v_lead, d).is_none_or(|r| r >= 2_000) {
-                proptest::prop_assert_eq!(out, -2_000);
+        fn bounds_hold_for_every_input(v: i32, v_lead: i32, d: i32, a: i32, g0: i32, bl: i32, be: i32, j: i32) {
+            for e in [E, Envelope { standstill_gap_mm: g0, lead_brake_mm_s2: bl, max_brake_mm_s2: be, lead_speed_allowance_mm_s: j }] {
+                let (out, changed) = e.apply(a, v, v_lead, d);
+                let brake = e.max_brake_mm_s2.clamp(MIN_BRAKE_MM_S2, 2_000);
+                proptest::prop_assert!((-2_000..=2_000).contains(&out));
+                proptest::prop_assert!(e.bound(v, v_lead, d) >= -brake);
+                proptest::prop_assert!(out <= a.clamp(-2_000, 2_000));
+                proptest::prop_assert_eq!(changed, out != a.clamp(-2_000, 2_000));
             }
         }
     }

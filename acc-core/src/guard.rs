@@ -195,6 +195,21 @@ impl Guard {
         self.channels.map(|c| c.value)
     }
 
+    /// The values the safety envelope bounds the command on: [`Guard::values`], but for the lead
+    /// speed and the gap the lower of the value and the last frame's reading when that was flagged
+    /// valid (saturated into range, so a negative reading counts as 0).
+    ///
+    /// The guard rejects a reading that breaks the plant's kinematics, and a real cut-in does (a
+    /// vehicle enters at a shorter gap, at another speed): for the policy the estimate is the better
+    /// guess, but the envelope must hold against either, so it takes the more dangerous of the two.
+    /// A reading too low for no reason (a faulty or sign-flipped sensor) costs braking while it
+    /// lasts, never a collision. The ego speed is the guard's: our own commands predict it.
+    pub fn cautious_values(&self) -> [i32; 3] {
+        let lower = |c: &Channel| if c.previous_valid { c.value.min(c.previous) } else { c.value };
+        let [ego, lead, gap] = &self.channels;
+        [ego.value, lower(lead), lower(gap)]
+    }
+
     /// The last command recorded with [`Guard::commanded`] (mm/s²).
     pub fn last_command(&self) -> i32 {
         self.a_prev
@@ -491,6 +506,26 @@ mod tests {
         fn truth(&self, k: usize) -> [i32; 3] {
             [self.v, (self.lead)(k), self.d]
         }
+    }
+
+    #[test]
+    fn the_cautious_values_are_the_lower_of_value_and_valid_reading() {
+        let f = |v, v_lead, d, valid| SensorFrame { v, v_lead, d, valid };
+        let mut g = Guard::new();
+        g.check(&f(20_000, 20_000, 30_000, [true; 3]));
+        g.commanded(0);
+        // A vehicle cuts in 12 m ahead at 15 m/s: the gap's jump is implausible (the guard keeps
+        // its estimate, d + v_lead − v), the lead speed's is not; the envelope sees the reading.
+        let (_, rep) = g.check(&f(20_000, 15_000, 12_000, [true; 3]));
+        assert_eq!(rep.implausible, 1);
+        assert_eq!(g.values(), [20_000, 15_000, 25_000]);
+        assert_eq!(g.cautious_values(), [20_000, 15_000, 12_000]);
+        // A reading flagged invalid is no reading; a negative one counts as 0; the ego speed is
+        // always the guard's.
+        g.commanded(0);
+        g.check(&f(25_000, -3_000, 9_000, [true, true, false]));
+        let [v, _, gap] = g.values();
+        assert_eq!(g.cautious_values(), [v, 0, gap]);
     }
 
     #[test]

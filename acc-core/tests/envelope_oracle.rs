@@ -1,103 +1,135 @@
-//! The safety envelope against an oracle written apart from it, in exact arithmetic: the rules
-//! of `acc_core::envelope` restated over `i128` with the required braking kept as the rational
-//! `Δv² / (2·room)` (compared by cross-multiplying, floored only where the rule commands it), no
-//! saturation, no division-free quotient, no shared helper.
+//! The safety envelope against an oracle written apart from it: the contract's worst lead and the
+//! ego's "this command, then full braking" rolled out step by step in `i128` on the integer plant
+//! (`v ← max(0, v + a)`, `d ← d + u − v`, dt = 1 s), with no closed form, no division and no shared
+//! helper. A command is *certified* when every gap of that rollout stays above the standstill gap.
 //!
-//! What is exhaustive and what is sampled (RELIABILITY.md repeats it):
-//! - **every breakpoint ± 1 mm** of the deployed envelope's bound, for every closing speed that
-//!   is a whole number of cm/s up to 70 m/s (the guard's largest plausible speed) and for closing
-//!   speeds −2 … +2 mm/s: the stop gap, the 5 m gap, the full-braking edge and the gap at which
-//!   the capped command steps to each of its values between −2.000 and −1.000 m/s²;
-//! - **a dense grid where the bound binds**: every closing speed that is a whole number of cm/s
-//!   in [−70, 70] m/s, against every gap that is a whole number of cm from −1 m to 1 m past the
-//!   gap where braking stops being needed (and to 6 m, past the 5 m rule), at most 250 m (the
-//!   guard's largest gap); the lead speed runs over every cm/s of [0, 70] m/s across the sweep;
-//! - **sampled**: 4,096 proptest cases each aimed at the braking region (closing, with the gap
-//!   inside the braking distance) and at arbitrary readings, for random envelope parameters too.
+//! Three properties, each over a grid and sampled beyond it (RELIABILITY.md repeats which):
+//! - **the bound is the largest certified command** (or full braking when none is);
+//! - **the invariant is inductive**: in every state where full braking is certified, the commanded
+//!   step leaves full braking certified, for every next lead speed the contract admits (the
+//!   lowest, `max(0, y − b_L)`, and faster ones);
+//! - **no collision**: from a certified state, random contract leads and random policy commands
+//!   through the envelope never bring the gap to the standstill gap, over 300 steps.
+//!
+//! What is exhaustive: every ego and lead speed on a 0.5 m/s grid to 40 m/s against every gap on a
+//! 1 cm grid through the band where the bound moves (from 1 m below the gap where full braking
+//! stops being certified to 1 m past the gap where full acceleration is); every ego speed on a
+//! 1 cm/s grid to 36 m/s, the lead at ten offsets from it, every gap on a 10 cm grid through the
+//! same band. Sampled: 4,096 proptest cases over random readings and random envelope parameters.
 
 use acc_core::envelope::Envelope;
 use proptest::prelude::*;
 
 /// The plant's acceleration limit (mm/s²).
 const PLANT: i128 = 2_000;
-/// The guard's largest plausible speed (mm/s) and gap (mm).
-const SPEED_MAX: i32 = 70_000;
-const GAP_MAX: i32 = 250_000;
 
-/// The largest command the envelope allows (mm/s²), from the rules alone.
-fn oracle_bound(e: &Envelope, v: i32, v_lead: i32, d: i32) -> i32 {
-    let closing = i128::from(v) - i128::from(v_lead);
-    let room = i128::from(d) - i128::from(e.stop_gap_mm);
-    let full = i128::from(e.max_brake_mm_s2).clamp(0, PLANT);
-    let trigger = i128::from(e.trigger_mm_s2);
-    if closing > 0 {
-        // Rule 1: no room left, or the braking needed Δv²/(2·room) is at least full braking.
-        if room <= 0 || closing * closing >= full * 2 * room {
-            return -(full as i32);
-        }
-        // Rule 2: the braking needed is at least the trigger: command at most −⌊Δv²/(2·room)⌋.
-        if closing * closing >= trigger * 2 * room {
-            return -((closing * closing / (2 * room)) as i32);
-        }
-    }
-    // Rule 3: close and not opening: no acceleration.
-    if i128::from(d) < i128::from(e.min_gap_mm) && closing >= 0 {
-        return 0;
-    }
-    PLANT as i32
+/// The envelope's parameters as the oracle reads them, clamped as the envelope documents.
+struct Params {
+    /// The standstill gap (mm).
+    g0: i128,
+    /// The contract lead's braking (mm/s²).
+    lead_brake: i128,
+    /// The ego's braking after the command in a certificate: its full authority, but never
+    /// harder than the lead's (mm/s²).
+    fallback: i128,
+    /// The ego's full braking authority (mm/s²): the command when nothing is certified.
+    full: i128,
+    /// The lead-speed allowance (mm/s).
+    allowance: i128,
 }
 
-/// The command the envelope sends for a policy command `a`.
-fn oracle_apply(e: &Envelope, a: i32, v: i32, v_lead: i32, d: i32) -> (i32, bool) {
-    let a = i128::from(a).clamp(-PLANT, PLANT) as i32;
-    let b = oracle_bound(e, v, v_lead, d);
-    (a.min(b), b < a)
+fn params(e: &Envelope) -> Params {
+    let lead_brake = i128::from(e.lead_brake_mm_s2).max(100);
+    let full = i128::from(e.max_brake_mm_s2).clamp(100, PLANT);
+    Params {
+        g0: i128::from(e.standstill_gap_mm).clamp(0, 1_000_000),
+        lead_brake,
+        fallback: full.min(lead_brake),
+        full,
+        allowance: i128::from(e.lead_speed_allowance_mm_s).clamp(0, 1 << 17),
+    }
 }
 
-/// Checks one state against the oracle, for a few policy commands around the bound.
-fn check(e: &Envelope, v: i32, v_lead: i32, d: i32) {
-    let want = oracle_bound(e, v, v_lead, d);
-    assert_eq!(e.bound(v, v_lead, d), want, "bound at v {v}, v_lead {v_lead}, d {d}");
-    for a in [want - 1, want, want + 1, i32::MIN, i32::MAX] {
-        assert_eq!(
-            e.apply(a, v, v_lead, d),
-            oracle_apply(e, a, v, v_lead, d),
-            "apply {a} at v {v}, v_lead {v_lead}, d {d}"
+/// Whether command `a` is certified at ego speed `v`, lead reading `v_lead`, gap `d`: the ego
+/// at `max(0, v + a)` and then braking at the fallback rate, the lead from `max(0, v_lead − J)`
+/// braking at `b_L` every step, every gap stays above `g₀` until both stand.
+fn certified(e: &Envelope, a: i128, v: i32, v_lead: i32, d: i32) -> bool {
+    let Params { g0, lead_brake, fallback: brake, allowance, .. } = params(e);
+    let mut x = (i128::from(v).clamp(0, 1 << 17) + a).max(0);
+    let mut u = (i128::from(v_lead).clamp(0, 1 << 17) - allowance).max(0);
+    let mut gap = i128::from(d).clamp(-(1 << 30), 1 << 30);
+    loop {
+        u = (u - lead_brake).max(0);
+        gap += u - x;
+        if gap <= g0 {
+            return false;
+        }
+        if x == 0 && u == 0 {
+            return true;
+        }
+        x = (x - brake).max(0);
+    }
+}
+
+/// Checks that the envelope's bound is the largest certified command, in one state.
+fn check_bound(e: &Envelope, v: i32, v_lead: i32, d: i32) -> i32 {
+    let Params { fallback, full, .. } = params(e);
+    let b = e.bound(v, v_lead, d);
+    let at = |a: i128| certified(e, a, v, v_lead, d);
+    if at(i128::from(b)) {
+        assert!(b == PLANT as i32 || !at(i128::from(b) + 1), "a larger command is certified at {v} {v_lead} {d}: {b}");
+        assert!(b == PLANT as i32 || !at(PLANT), "full acceleration is certified at {v} {v_lead} {d}: {b}");
+        assert!(i128::from(b) >= -fallback || !at(-fallback), "below the fallback at {v} {v_lead} {d}: {b}");
+    } else {
+        assert!(b == -(full as i32), "{b} is not certified at {v} {v_lead} {d}");
+        assert!(!at(-full), "full braking is certified at {v} {v_lead} {d}, the bound {b}");
+    }
+    b
+}
+
+/// Checks the induction in one state: when full braking is certified, the envelope's command
+/// leaves it certified after every admissible lead step.
+fn check_step(e: &Envelope, v: i32, v_lead: i32, d: i32) {
+    let Params { lead_brake, fallback: brake, .. } = params(e);
+    if !certified(e, -brake, v, v_lead, d) {
+        return;
+    }
+    let a = e.bound(v, v_lead, d);
+    let x = (v + a).max(0);
+    let lowest = (i128::from(v_lead) - lead_brake).max(0) as i32;
+    for u in [lowest, lowest + 1, v_lead, v_lead + 2_000] {
+        let d_next = d + u - x;
+        assert!(
+            certified(e, -brake, x, u, d_next),
+            "the step {a} from {v} {v_lead} {d} leaves no certificate after lead speed {u}"
         );
     }
 }
 
-/// A lead speed for closing speed `dv` that keeps both speeds in [0, 70] m/s, walking through
-/// the whole range as `k` grows.
-fn lead_for(dv: i32, k: u64) -> i32 {
-    let span = SPEED_MAX - dv.max(0) + dv.min(0);
-    let offset = (k.wrapping_mul(0x9e37_79b9) % (span as u64 / 10 + 1)) as i32 * 10;
-    offset - dv.min(0)
+/// The gaps of one (ego, lead) pair where the bound moves: from 1 m below the smallest gap at
+/// which full braking is certified to 1 m past the smallest at which full acceleration is.
+fn band(e: &Envelope, v: i32, v_lead: i32) -> (i32, i32) {
+    let first = |a: i128| {
+        let (mut lo, mut hi) = (-1_000_000i32, 2_000_000i32);
+        while lo < hi {
+            let mid = lo + (hi - lo) / 2;
+            if certified(e, a, v, v_lead, mid) { hi = mid } else { lo = mid + 1 }
+        }
+        lo
+    };
+    (first(-params(e).fallback) - 1_000, first(PLANT) + 1_000)
 }
 
 #[test]
-fn every_breakpoint_plus_and_minus_one_mm() {
+fn every_speed_on_a_half_metre_grid_and_every_centimetre_of_gap() {
     let e = Envelope::DEFAULT;
-    let stop = e.stop_gap_mm;
-    let speeds = (0..=SPEED_MAX).step_by(10).chain(-2..=2);
     let mut checked = 0u64;
-    for (k, dv) in speeds.enumerate() {
-        let v_lead = lead_for(dv, k as u64);
-        let v = v_lead + dv;
-        let mut edges = vec![stop, e.min_gap_mm];
-        if dv > 0 {
-            let sq = i64::from(dv) * i64::from(dv);
-            // The gap at which ⌊Δv²/(2·room)⌋ falls below `level`: room > Δv²/(2·level).
-            for level in i64::from(e.trigger_mm_s2)..=i64::from(e.max_brake_mm_s2) {
-                let edge = i64::from(stop) + sq / (2 * level) + 1;
-                if edge <= i64::from(GAP_MAX) {
-                    edges.push(edge as i32);
-                }
-            }
-        }
-        for edge in edges {
-            for d in edge - 1..=edge + 1 {
-                check(&e, v, v_lead, d);
+    for v in (0..=40_000).step_by(500) {
+        for v_lead in (0..=40_000).step_by(500) {
+            let (from, to) = band(&e, v, v_lead);
+            for d in (from..=to).step_by(10) {
+                check_bound(&e, v, v_lead, d);
+                check_step(&e, v, v_lead, d);
                 checked += 1;
             }
         }
@@ -106,63 +138,88 @@ fn every_breakpoint_plus_and_minus_one_mm() {
 }
 
 #[test]
-fn a_dense_grid_where_the_bound_binds() {
+fn every_centimetre_per_second_of_ego_speed() {
     let e = Envelope::DEFAULT;
-    let mut k = 0u64;
-    for dv in (-SPEED_MAX..=SPEED_MAX).step_by(10) {
-        // Past the gap where braking stops being needed (Δv²/(2·room) < trigger), plus 1 m.
-        let sq = i64::from(dv.max(0)).pow(2);
-        let binds_to = i64::from(e.stop_gap_mm) + sq / (2 * i64::from(e.trigger_mm_s2)) + 1_000;
-        let to = binds_to.max(i64::from(e.min_gap_mm) + 1_000).min(i64::from(GAP_MAX)) as i32;
-        for d in (-1_000..=to).step_by(10) {
-            let v_lead = lead_for(dv, k);
-            k += 1;
-            let v = v_lead + dv;
-            let want = oracle_bound(&e, v, v_lead, d);
-            assert_eq!(e.bound(v, v_lead, d), want, "bound at v {v}, v_lead {v_lead}, d {d}");
+    let mut checked = 0u64;
+    for v in (0..=36_000).step_by(10) {
+        for offset in [-20_000, -8_000, -3_000, -1_000, -10, 0, 10, 1_000, 3_000, 8_000] {
+            let v_lead = (v + offset).max(0);
+            let (from, to) = band(&e, v, v_lead);
+            for d in (from..=to).step_by(100) {
+                check_bound(&e, v, v_lead, d);
+                check_step(&e, v, v_lead, d);
+                checked += 1;
+            }
         }
     }
-    assert!(k > 50_000_000, "{k}");
+    assert!(checked > 5_000_000, "{checked}");
 }
 
-/// Envelope parameters around the deployed ones, including degenerate orders.
+/// A small deterministic generator for the rollouts (xorshift).
+struct Draw(u64);
+
+impl Draw {
+    fn below(&mut self, n: u64) -> i32 {
+        self.0 ^= self.0 << 13;
+        self.0 ^= self.0 >> 7;
+        self.0 ^= self.0 << 17;
+        (self.0 % n) as i32
+    }
+}
+
+#[test]
+fn contract_leads_never_bring_the_gap_to_the_standstill_gap() {
+    let e = Envelope::DEFAULT;
+    let mut draw = Draw(0x2545_f491_4f6c_dd1d);
+    let mut episodes = 0;
+    while episodes < 20_000 {
+        let (mut v, mut u) = (draw.below(36_001), draw.below(36_001));
+        let mut d = draw.below(150_000);
+        if !certified(&e, -2_000, v, u, d) {
+            continue;
+        }
+        episodes += 1;
+        for step in 0..300 {
+            // The policy: anything, often full acceleration. The lead: any speed the contract
+            // admits, often its hardest braking.
+            let policy = if draw.below(3) == 0 { 2_000 } else { draw.below(4_001) - 2_000 };
+            let (a, _) = e.apply(policy, v, u, d);
+            v = (v + a).max(0);
+            u = match draw.below(4) {
+                0 | 1 => (u - 2_000).max(0),
+                _ => (u - 2_000 + draw.below(4_001)).clamp(0, 40_000),
+            };
+            d += u - v;
+            assert!(d > e.standstill_gap_mm, "gap {d} at step {step} of episode {episodes}");
+        }
+    }
+}
+
+/// Envelope parameters around the deployed ones, including degenerate ones.
 fn envelopes() -> impl Strategy<Value = Envelope> {
-    (0..=20_000i32, 0..=10_000i32, 0..=3_000i32, -500..=3_000i32).prop_map(
-        |(min_gap_mm, stop_gap_mm, trigger, brake)| Envelope {
-            min_gap_mm,
-            stop_gap_mm,
-            trigger_mm_s2: trigger,
-            max_brake_mm_s2: brake,
-        },
-    )
+    (-1_000..=20_000i32, -500..=8_000i32, -500..=3_000i32, -500..=5_000i32).prop_map(|(g0, bl, be, j)| Envelope {
+        standstill_gap_mm: g0,
+        lead_brake_mm_s2: bl,
+        max_brake_mm_s2: be,
+        lead_speed_allowance_mm_s: j,
+    })
 }
 
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(4096))]
 
     #[test]
-    fn the_braking_region_matches_the_oracle(
-        dv in 1..=SPEED_MAX,
-        // Inside the braking distance for decelerations from 0.25 to 4 m/s² (the trigger and full
-        // braking edges and beyond), or just past the stop gap.
-        per_mille in 0u32..=1_000,
-        v_lead in 0..=SPEED_MAX,
-        a in any::<i32>(),
-        deployed in any::<bool>(),
+    fn random_states_and_parameters_match_the_oracle(
+        // Past the guard's 70 m/s, to 120 m/s: below the envelope's 131 m/s saturation, plus the
+        // step's 2 m/s (beyond it the envelope computes with a slower ego than the plant's).
+        v in 0..=120_000i32,
+        v_lead in 0..=120_000i32,
+        d in -5_000..=400_000i32,
         custom in envelopes(),
     ) {
-        let e = if deployed { Envelope::DEFAULT } else { custom };
-        let v_lead = v_lead.min(SPEED_MAX - dv);
-        let distance = i64::from(dv).pow(2) / 500; // Δv² / (2 · 250 mm/s²)
-        let d = (i64::from(e.stop_gap_mm) + 1 + distance * i64::from(per_mille) / 1_000).min(i64::from(i32::MAX)) as i32;
-        prop_assert_eq!(e.bound(v_lead + dv, v_lead, d), oracle_bound(&e, v_lead + dv, v_lead, d));
-        prop_assert_eq!(e.apply(a, v_lead + dv, v_lead, d), oracle_apply(&e, a, v_lead + dv, v_lead, d));
-    }
-
-    #[test]
-    fn any_readings_match_the_oracle(v: i32, v_lead: i32, d: i32, a: i32, custom in envelopes()) {
         for e in [Envelope::DEFAULT, custom] {
-            prop_assert_eq!(e.apply(a, v, v_lead, d), oracle_apply(&e, a, v, v_lead, d));
+            check_bound(&e, v, v_lead, d);
+            check_step(&Envelope { lead_speed_allowance_mm_s: 0, ..e }, v, v_lead, d);
         }
     }
 }

@@ -19,6 +19,7 @@
 pub mod anchors;
 pub mod answer;
 pub mod compare;
+pub mod envelope_cost;
 pub mod figures;
 pub mod paper;
 pub mod scenarios;

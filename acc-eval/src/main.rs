@@ -5,7 +5,7 @@ use std::{path::PathBuf, process::ExitCode};
 use acc_core::envelope::Envelope;
 use acc_eval::{
     anchors::Anchor,
-    answer, compare, figures,
+    answer, compare, envelope_cost, figures,
     scenarios::{self, Contender},
 };
 use acc_host::{cli::Switch, eval_files, files, policy::HostPolicy, profiles::LevelProfiles, run_dir, scenario};
@@ -101,6 +101,18 @@ enum Command {
         /// Followers of each platoon behind paper-seed-0, udds and hwfet (0: no platoons).
         #[arg(long, default_value_t = 8)]
         platoon: usize,
+        /// Output directory.
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// The safety envelope on the paper's lead family: how often its lead breaks the envelope's
+    /// contract, per level and allowance, and what the envelope costs IDM, CTH, CTH on a predicted
+    /// lead speed and each model given on the held-out profile seeds: ENVELOPE.md, envelope.json
+    /// (docs/SEMANTICS.md §8).
+    EnvelopeCost {
+        /// Model files to run beside the anchors, f32 or quantised; repeat the flag.
+        #[arg(long = "model")]
+        models: Vec<PathBuf>,
         /// Output directory.
         #[arg(long)]
         out: PathBuf,
@@ -209,6 +221,21 @@ fn run(cli: Cli) -> Result<()> {
                 result.controllers.len(),
                 out.join("REPORT.md").display()
             );
+        }
+        Command::EnvelopeCost { models, out } => {
+            let mut contenders: Vec<Contender> = scenarios::ANCHORS.into_iter().map(Contender::Anchor).collect();
+            for m in &models {
+                contenders.push(Contender::load(m)?);
+            }
+            // The model list is long (docs/results/scenarios/run.sh gives forty): the report names
+            // the files' count, run.sh the files.
+            let command =
+                format!("acc-eval envelope-cost --model … ({} model files) --out {}", models.len(), out.display());
+            let contract = envelope_cost::contract_rows();
+            let cost = envelope_cost::cost_rows(&contenders)?;
+            files::create_dir(&out)?;
+            envelope_cost::write(&out, &contract, &cost, &command)?;
+            println!("{} controllers x 3 settings -> {}", contenders.len(), out.join("ENVELOPE.md").display());
         }
         Command::Platoon { followers, head, model, controller, envelope, out } => {
             if followers == 0 {

@@ -354,9 +354,11 @@ impl SuiteResult {
              the start; a lead braking harder, a cut-in and a cut-out are threats from the step a \
              controller first sees them. So an **unavoidable** collision is one no controller in that \
              state could have avoided — though a controller that followed further behind might not \
-             have been in that state. The envelope is today's (docs/SEMANTICS.md §8), the deployed \
-             default; `int8` policies run through the firmware controller (sensor guard, input \
-             window, integer policy, envelope) exactly as deployed.\n"
+             have been in that state. The envelope is the deployed one (docs/SEMANTICS.md §8: its \
+             contract, the proof that no lead within it can force a collision, its parameters; \
+             ENVELOPE.md here: how often the paper's own lead breaks the contract and what the \
+             envelope costs there); `int8` policies run through the firmware controller (sensor \
+             guard, input window, integer policy, envelope) exactly as deployed.\n"
         );
         let _ = writeln!(md, "![overview](overview.png)\n");
         let _ = writeln!(md, "## Safe where?\n");

@@ -243,8 +243,9 @@ mod tests {
     #[test]
     fn behind_reports_only_a_lowered_command() {
         let e = Some(Envelope::DEFAULT);
-        assert_eq!(behind(e, 1.5, &[16.0, 10.0, 12.0]), (-1.8, true));
-        assert_eq!(behind(e, 3.0, &[10.0, 10.0, 20.0]), (2.0, false));
+        assert_eq!(behind(e, 1.5, &[16.0, 10.0, 12.0]), (-2.0, true));
+        assert_eq!(behind(e, 3.0, &[10.0, 10.0, 20.0]), (1.083, true));
+        assert_eq!(behind(e, 3.0, &[10.0, 10.0, 30.0]), (2.0, false));
         assert_eq!(behind(None, 3.0, &[16.0, 10.0, 1.0]), (3.0, false));
     }
 

@@ -14,8 +14,16 @@ fn firmware_run_files_agree_and_carry_the_golden_hash() {
         FIRMWARE_SIM,
         &["run", "--model", fixture("golden-16x16.q8.accp").to_str().unwrap(), "--out", fw.to_str().unwrap()],
     );
-    assert!(o.status.success() && text(&o).contains("4d88975f709e8cbd"), "{}", text(&o));
+    // Behind the envelope (the default): its golden hash; without it, the fixture's own (golden.rs).
+    assert!(o.status.success() && text(&o).contains("648fbeb3c40d3ad5"), "{}", text(&o));
     assert_eq!(EvalMetrics::read(&fw.join("metrics.json")).unwrap(), recompute(&fw.join("trajectory.csv")));
+    let bare = dir.path().join("bare");
+    let q8 = fixture("golden-16x16.q8.accp");
+    let o = run(
+        FIRMWARE_SIM,
+        &["run", "--model", q8.to_str().unwrap(), "--envelope", "off", "--out", bare.to_str().unwrap()],
+    );
+    assert!(o.status.success() && text(&o).contains("4d88975f709e8cbd"), "{}", text(&o));
 }
 
 #[test]

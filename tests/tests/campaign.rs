@@ -50,16 +50,20 @@ fn committed_trained_policies_survive_faulted_episodes() {
 }
 
 #[test]
-fn the_check_fails_on_a_policy_that_collides() {
-    // anti-s7 collapsed at the end of training and collides on the clean test sequence, with the
-    // envelope on and off (docs/results/REPORT.md): the same check must reject it.
+fn the_check_fails_on_a_policy_that_collides_and_the_envelope_keeps_it_from_colliding() {
+    // anti-s7 collapsed at the end of training and collides on the clean test sequence without
+    // the envelope (docs/results/REPORT.md): the same check must reject it. Behind the envelope it
+    // does not collide, clean or faulted (the difficult level's lead breaks the envelope's contract
+    // on a few % of its steps, ENVELOPE.md, never by enough here), though the envelope overrides
+    // it on more than a quarter of the steps.
     let q = firmware_sim::quantise_file(
         &acc_tests::repo_file("docs/results/sweep/anti-s7/policy.accp"),
         &LevelProfiles::generate(0),
     )
     .unwrap();
-    for envelope in [Some(Envelope::DEFAULT), None] {
-        let r = campaign(&q, envelope, 5);
-        assert!(!claims_hold(&r) && r.episodes_with_collision > 0 && r.clean.collisions > 0, "{r:?}");
-    }
+    let bare = campaign(&q, None, 5);
+    assert!(!claims_hold(&bare) && bare.episodes_with_collision > 0 && bare.clean.collisions > 0, "{bare:?}");
+    let guarded = campaign(&q, Some(Envelope::DEFAULT), 5);
+    assert!(claims_hold(&guarded), "{guarded:?}");
+    assert!(guarded.envelope_steps > 5 * 3_600 / 4, "{guarded:?}");
 }

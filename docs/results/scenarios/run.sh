@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # The scenario suite's report (docs/results/scenarios/REPORT.md, docs/SEMANTICS.md §13): every
-# controller, envelope off and on, through every scenario and in platoons of 8. Rewrites this
+# controller, envelope off and on, through every scenario and in platoons of 8, and the envelope on
+# the paper's lead family (ENVELOPE.md). Rewrites this
 # directory byte for byte from the committed policies (about 10 s on 2 cores).
 set -euo pipefail
 cd "$(dirname "$0")/../../.."
@@ -24,3 +25,14 @@ for schedule in curriculum anti baseline mixed adaptive; do
   models+=(--model "$run/policy.accp" --model "$q")
 done
 ./target/release/acc-eval scenarios "${models[@]}" --out $out
+# The envelope on the paper's lead family: how often its lead breaks the contract, and what the
+# envelope costs the twenty deployed DAgger policies (float and int8) and the anchors on the
+# held-out profile seeds (ENVELOPE.md, envelope.json).
+cost=()
+for size in 64x64 256x256; do
+  for seed in 0 1 2 3 4 5 6 7 8 9; do
+    run=$deploy/dagger-$size/mixed-s$seed
+    cost+=(--model "$run/policy.accp" --model "$run/policy.q8.accp")
+  done
+done
+./target/release/acc-eval envelope-cost "${cost[@]}" --out $out
