@@ -74,7 +74,9 @@ pub fn quantise_file(path: &Path, profiles: &LevelProfiles) -> Result<QPolicy> {
 
 /// Calibration data: closed-loop rollouts of the float policy (a) over the test sequence of
 /// `profiles` and (b) over every training chunk of every level from the episode reset state.
-/// Returns the calibration and the number of inputs seen (each the policy's layout of one step).
+/// The previous command's input, in a layout that has one, is calibrated to at least the plant's
+/// ±2 m/s² (docs/SEMANTICS.md §8). Returns the calibration and the number of inputs seen (each the
+/// policy's layout of one step).
 pub fn calibrate<const H1: usize, const H2: usize, const IN: usize>(
     m: &Actor<H1, H2, IN>,
     profiles: &LevelProfiles,
@@ -95,6 +97,13 @@ pub fn calibrate<const H1: usize, const H2: usize, const IN: usize>(
             means.observe(m, &x);
             m.forward(&x)[0]
         })?;
+    }
+    // The previous command is bounded by the plant, not by what the policy happens to command:
+    // behind the safety envelope it can be anything in ±2 m/s² (full braking included), so its
+    // range is the plant's whole range, whatever the rollouts saw.
+    if m.observation.previous_command() {
+        let last = &mut cal.input[IN - 1];
+        *last = last.max(acc_core::dynamics::A_MAX);
     }
     Ok((cal, means))
 }

@@ -69,7 +69,7 @@ fn the_check_names_the_worst_step_and_counts_the_steps_over() {
 /// --critic-hidden 16,16 --observation lead4+prev`, then `firmware-sim quantize`): its trace hash
 /// behind the envelope, which the Cortex-M images and the C library must also print
 /// (`.ci/run`).
-const LEAD4_PREV_TRACE_HASH: u64 = 0x1c32_a80a_3e86_6eb5;
+const LEAD4_PREV_TRACE_HASH: u64 = 0x9b90_fe9f_5e15_aa7d;
 
 /// Checks a 16 × 16 fixture of a 7-input layout, `golden-16x16-{stem}.accp` and its quantised
 /// twin: the file's format version and layout, that quantising it gives the committed twin, the
@@ -116,7 +116,7 @@ fn the_richer_layout_fixture_is_golden_and_its_first_input_is_the_window_at_rese
 /// command, 16 × 16; trained by the dagger learner on the portable engine, whose test in
 /// acc-train retrains it bit for bit, then `firmware-sim quantize`): its trace hash behind the
 /// envelope, which the Cortex-M images and the C library must also print (`.ci/run`).
-const FILTERS_PREV_TRACE_HASH: u64 = 0x69ed_8c1f_322f_fc1d;
+const FILTERS_PREV_TRACE_HASH: u64 = 0x6502_fe41_8cc2_88ae;
 
 #[test]
 fn the_filters_fixture_is_golden_and_its_filters_start_at_the_first_reading() {
