@@ -117,6 +117,18 @@ enum Command {
         #[arg(long)]
         out: PathBuf,
     },
+    /// Writes one scenario's lead speeds (m/s; the profile CSV format: a header, one per line):
+    /// what the Cortex-M harness image runs instead of the test sequence when built with
+    /// `ACC_LEAD=FILE` (firmware-sim/cortex-m/run-qemu.sh). Only scenarios without cuts and
+    /// without reading noise: a lead file holds the lead's speeds, nothing else.
+    ScenarioLead {
+        /// The scenario (a suite name: udds, hwfet, stop-and-go, brake-20-at-2, ...).
+        #[arg(long)]
+        scenario: String,
+        /// The file to write.
+        #[arg(long)]
+        out: PathBuf,
+    },
     /// A platoon: FOLLOWERS copies of one controller, follower 1 behind a scenario's lead and
     /// follower i behind follower i − 1: per follower the closest gap, collisions and the
     /// amplification of speed deviations (platoon.md, platoon.png).
@@ -236,6 +248,21 @@ fn run(cli: Cli) -> Result<()> {
             files::create_dir(&out)?;
             envelope_cost::write(&out, &contract, &cost, &command)?;
             println!("{} controllers x 3 settings -> {}", contenders.len(), out.join("ENVELOPE.md").display());
+        }
+        Command::ScenarioLead { scenario, out } => {
+            let s = scenario::Scenario::from_name(&scenario)?;
+            if !s.cuts.is_empty() || s.noise.is_some() {
+                bail!(
+                    "{}: it has {}; a lead file holds the lead's speeds only (the scenarios without cuts \
+                     or reading noise: the cycles, stop-and-go, the braking leads, paper-seed-0)",
+                    s.name,
+                    if s.cuts.is_empty() { "reading noise" } else { "cuts" }
+                );
+            }
+            let mut text = String::new();
+            acc_core::profile::write_csv(&mut text, &s.lead).expect("writing to a String cannot fail");
+            files::write_atomic(&out, text.as_bytes())?;
+            println!("{}: {} lead speeds -> {}", s.name, s.lead.len(), out.display());
         }
         Command::Platoon { followers, head, model, controller, envelope, out } => {
             if followers == 0 {

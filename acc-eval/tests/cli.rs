@@ -249,3 +249,21 @@ fn a_platoon_reports_each_follower_and_bad_platoon_or_scenario_input_exits_2() {
     assert_bad(&run(ACC_EVAL, &["scenarios", "--model", "/no/such.accp", "--out", b]), "/no/such.accp");
     assert!(!bad.exists(), "no output directory left behind by failed commands");
 }
+
+#[test]
+fn a_scenario_lead_file_reads_back_as_its_lead_and_scenarios_it_cannot_hold_are_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("udds.csv");
+    let o = run(ACC_EVAL, &["scenario-lead", "--scenario", "udds", "--out", file.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", text(&o));
+    let text_in = std::fs::read_to_string(&file).unwrap();
+    let mut lead = vec![0.0f32; text_in.lines().count()];
+    let n = acc_core::profile::parse_csv(&text_in, &mut lead).unwrap();
+    assert_eq!(lead[..n], acc_host::scenario::Scenario::from_name("udds").unwrap().lead[..]);
+    let bad = dir.path().join("bad.csv");
+    let b = bad.to_str().unwrap();
+    assert_bad(&run(ACC_EVAL, &["scenario-lead", "--scenario", "cut-in", "--out", b]), "cut-in: it has cuts");
+    assert_bad(&run(ACC_EVAL, &["scenario-lead", "--scenario", "udds+noise", "--out", b]), "reading noise");
+    assert_bad(&run(ACC_EVAL, &["scenario-lead", "--scenario", "mars", "--out", b]), "unknown scenario \"mars\"");
+    assert!(!bad.exists(), "no file left behind by a refused scenario");
+}

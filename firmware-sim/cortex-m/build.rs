@@ -1,22 +1,28 @@
-//! Bakes the quantised model (`ACC_MODEL`, default: the golden test fixture), the test sequence,
-//! the safety envelope setting (`ACC_ENVELOPE=on|off`, default on, as deployed) and the host's
-//! trace hash into the image as `static` data, and picks the memory map.
+//! Bakes the quantised model (`ACC_MODEL`, default: the golden test fixture), the lead speeds (the
+//! test sequence of profile seed 0, or `ACC_LEAD`: a profile CSV of one scenario's lead, as
+//! `acc-eval scenario-lead` writes it), the safety envelope setting (`ACC_ENVELOPE=on|off`,
+//! default on, as deployed) and the host's trace hash into the image as `static` data, and picks
+//! the memory map.
 
 use std::{env, fmt::Write as _, fs, path::PathBuf};
 
-use acc_core::{envelope::Envelope, model, profile::TestSequence, quant::QActor};
+use acc_core::{
+    envelope::Envelope,
+    model,
+    profile::{self, TestSequence},
+    quant::QActor,
+};
 
 fn emit<const H1: usize, const H2: usize, const IN: usize>(
     bytes: &[u8],
-    lead: &[f32],
+    (lead, lengths): (&[f32], [usize; 3]),
     envelope: bool,
     out: &mut String,
 ) {
     let mut q = Box::new(QActor::<H1, H2, IN>::zeroed());
     q.decode_into(bytes).expect("a quantised model file");
     let env = envelope.then_some(Envelope::DEFAULT);
-    let expected =
-        acc_core::closed_loop::closed_loop(&q, env, lead, [1200; 3], |_, o| o, |_, _| {}).expect("host loop");
+    let expected = acc_core::closed_loop::closed_loop(&q, env, lead, lengths, |_, o| o, |_, _| {}).expect("host loop");
     let _ = writeln!(
         out,
         "pub const ENVELOPE: Option<acc_core::envelope::Envelope> = {};",
@@ -34,6 +40,7 @@ fn main() {
     println!("cargo:rerun-if-env-changed=ACC_MODEL");
     println!("cargo:rerun-if-env-changed=ACC_BENCH_STEPS");
     println!("cargo:rerun-if-env-changed=ACC_ENVELOPE");
+    println!("cargo:rerun-if-env-changed=ACC_LEAD");
     let envelope = match env::var("ACC_ENVELOPE").as_deref() {
         Ok("off") => false,
         Ok("on") | Err(_) => true,
@@ -43,14 +50,27 @@ fn main() {
     let bytes = fs::read(&model_path).unwrap_or_else(|e| panic!("{}: {e}", model_path.display()));
     let shape = model::read_header(&bytes).expect("model header").shape;
     let test = TestSequence::generate(0);
-    let lead = test.as_slice();
+    // A scenario's lead is one segment; the test sequence is the paper's three levels.
+    let (owned, lengths) = match env::var("ACC_LEAD") {
+        Ok(path) => {
+            println!("cargo:rerun-if-changed={path}");
+            let text = fs::read_to_string(&path).unwrap_or_else(|e| panic!("ACC_LEAD={path}: {e}"));
+            let mut lead = vec![0.0f32; text.lines().count()];
+            let n = profile::parse_csv(&text, &mut lead).unwrap_or_else(|e| panic!("ACC_LEAD={path}: {e}"));
+            assert!(n > 0, "ACC_LEAD={path}: no lead speeds");
+            lead.truncate(n);
+            (Some(lead), [n, 0, 0])
+        }
+        Err(_) => (None, [profile::PROFILE_LEN; 3]),
+    };
+    let lead = owned.as_deref().unwrap_or(test.as_slice());
 
     let mut out = String::from("use acc_core::quant::{QActor, QDense, QMlp, Requant};\n");
     // One arm per shape of acc-core's one list.
     macro_rules! dispatch {
         ($($variant:ident => ($in:literal, $h1:literal, $h2:literal)),* $(,)?) => {
             match (shape.input, shape.hidden1, shape.hidden2) {
-                $(($in, $h1, $h2) => emit::<$h1, $h2, $in>(&bytes, lead, envelope, &mut out),)*
+                $(($in, $h1, $h2) => emit::<$h1, $h2, $in>(&bytes, (lead, lengths), envelope, &mut out),)*
                 _ => panic!("no firmware build for the shape {shape} (supported: {})", acc_core::shapes::SupportedList),
             }
         };
@@ -63,6 +83,10 @@ fn main() {
     );
     let bits: Vec<String> = lead.iter().map(|v| format!("f32::from_bits(0x{:08x})", v.to_bits())).collect();
     let _ = writeln!(out, "pub static LEAD: [f32; {}] = [{}];", lead.len(), bits.join(","));
+    let _ = writeln!(
+        out,
+        "/// The segments of `LEAD` the metrics are kept for.\npub const LENGTHS: [usize; 3] = {lengths:?};"
+    );
     // The minimal image's measurement frames: the first lead speeds in mm/s (no f32 decode).
     let mm: Vec<String> =
         lead.iter().take(64).map(|&v| acc_core::guard::to_milli(v).unwrap_or(0).to_string()).collect();

@@ -3,6 +3,9 @@
 # runs the test sequence on each, and fails unless each prints a trace hash equal to the host's
 # (computed at build time from the same model). Prints flash and static RAM of each image.
 #   ACC_MODEL=path/to/policy.q8.accp firmware-sim/cortex-m/run-qemu.sh   (default: the golden fixture)
+#   ACC_LEAD=lead.csv firmware-sim/cortex-m/run-qemu.sh   (a scenario's lead instead of the test
+#   sequence, from `acc-eval scenario-lead`; the minimal image and the panic-never proof, which do
+#   not depend on the lead, are skipped)
 set -euo pipefail
 cd "$(dirname "$0")"
 command -v qemu-system-arm >/dev/null || { echo "qemu-system-arm not installed (apt-get install -y qemu-system-arm)"; exit 2; }
@@ -12,7 +15,7 @@ run() { # target feature machine cpu
   local target=$1 feature=$2 machine=$3 cpu=$4
   cargo build --quiet --release --features "$feature" --target "$target" --bin acc-firmware
   local elf="target/$target/release/acc-firmware"
-  echo "-- $cpu ($machine), $(basename "${ACC_MODEL:-golden-16x16.q8.accp}")"
+  echo "-- $cpu ($machine), $(basename "${ACC_MODEL:-golden-16x16.q8.accp}"), lead: $(basename "${ACC_LEAD:-the test sequence}")"
   "$SIZE" -A "$elf" | awk '/^\.(text|rodata|vector_table)/ {flash += $2} /^\.(data)/ {flash += $2; ram += $2} /^\.(bss|uninit)/ {ram += $2} END {printf "   flash %d bytes, static RAM %d bytes (stack not included)\n", flash, ram}'
   if timeout 600 qemu-system-arm -machine "$machine" -cpu "$cpu" -nographic -monitor none \
       -semihosting-config enable=on,target=native -kernel "$elf"; then
@@ -25,6 +28,7 @@ run() { # target feature machine cpu
 rustup target add thumbv7em-none-eabihf thumbv6m-none-eabi >/dev/null 2>&1 || true
 run thumbv7em-none-eabihf m4 mps2-an386 cortex-m4
 run thumbv6m-none-eabi m0 microbit cortex-m0
+[ -z "${ACC_LEAD:-}" ] || exit $status
 echo "-- the minimal deployable image (controller and model only), one measured step"
 for t in "thumbv7em-none-eabihf m4 mps2-an386 cortex-m4" "thumbv6m-none-eabi m0 microbit cortex-m0"; do
   set -- $t

@@ -1,5 +1,5 @@
 //! The firmware image: the quantised controller in closed loop with the f32 plant over the
-//! whole test sequence, on the target. It prints its trace hash and exits (semihosting) with
+//! whole test sequence (or the scenario lead baked with `ACC_LEAD`), on the target. It prints its trace hash and exits (semihosting) with
 //! success exactly when the hash equals the host's, computed at build time, and the deployed
 //! kernel passed its self-test. The instruction-count build (`ACC_BENCH_STEPS`) checks neither
 //! and always exits with failure.
@@ -19,7 +19,7 @@ mod generated {
     #![allow(dead_code, clippy::all, missing_docs)]
     include!(concat!(env!("OUT_DIR"), "/generated.rs"));
 }
-use generated::{BENCH_STEPS, ENVELOPE, EXPECTED_HASH, H1, H2, IN, LEAD, POLICY};
+use generated::{BENCH_STEPS, ENVELOPE, EXPECTED_HASH, H1, H2, IN, LEAD, LENGTHS, POLICY};
 
 #[panic_handler]
 fn panic(_: &core::panic::PanicInfo) -> ! {
@@ -66,7 +66,7 @@ fn main() -> ! {
         &POLICY,
         ENVELOPE,
         &LEAD,
-        [1200; 3],
+        LENGTHS,
         |_, o| o,
         |_, _| {},
     ) {
