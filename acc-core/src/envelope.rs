@@ -4,9 +4,10 @@
 //! integers (sensor units: mm, mm/s, mm/s²); docs/SEMANTICS.md §8 has the contract and the proof.
 //!
 //! The plant steps with `dt = 1 s`: `v ← max(0, v + a)`, then `d ← d + u − v`, where `u` is the
-//! lead's speed during the step; the reading after the step is `[v, u, d]`. The **contract**: the
-//! lead's speed falls by at most `b_L` ([`Envelope::lead_brake_mm_s2`]) per step, measured from its
-//! last reading less an allowance `J` ([`Envelope::lead_speed_allowance_mm_s`], 0 by default).
+//! lead's speed during the step; the reading after the step is `[v, u, d]`. The **contract**: from
+//! its reading, the lead covers at least what a lead from the reading less an allowance `J`
+//! ([`Envelope::lead_speed_allowance_mm_s`]) braking at `b_L` ([`Envelope::lead_brake_mm_s2`])
+//! every step covers (a lead whose speed falls by at most `b_L` per step always does).
 //!
 //! A vehicle whose speed in the step just taken was `x` and that brakes at `b` from now on covers,
 //! in all the steps to come, the [`braking_distance`]
@@ -16,26 +17,28 @@
 //! ```
 //!
 //! A command `a` is **certified** when, with the ego's next speed `x' = max(0, v + a)` followed by
-//! full braking and the worst lead the contract allows (the speed `y = max(0, v_lead − J)` falling
-//! by `b_L` every step), every future gap stays above the standstill gap `g₀`
-//! ([`Envelope::standstill_gap_mm`]). With `u₀ = max(0, y − b_L)` (the worst lead's next speed),
-//! that is exactly
+//! braking at `β = min(max_brake, b_L)` and the worst lead the contract allows (the speed
+//! `y = max(0, v_lead − J)` falling by `b_L` every step), every future gap stays above the
+//! standstill gap `g₀` ([`Envelope::standstill_gap_mm`]). With `u₀ = max(0, y − b_L)` (the worst
+//! lead's next speed), that is exactly
 //!
 //! ```text
-//! d + u₀ − x' > g₀    and    d + D_{b_L}(y) − x' − D_{b}(x') > g₀
+//! d + u₀ − x' > g₀    and    d + D_{b_L}(y) − x' − D_β(x') > g₀
 //! ```
 //!
-//! (the gap after the next step, and the gap once both have stopped: one of the two is the
-//! smallest future gap, because each later step's change has the sign of `u₀ − x'`). Both sides
-//! grow with `a`, so the envelope's bound is the largest certified command, found by inverting
-//! the piecewise-linear `x + D_b(x)` (one division); when no command is certified, full braking.
-//! The command sent is `min(policy's command, bound)`: the envelope only ever brakes harder than
-//! the policy, never less, and the result stays in `[−max_brake, 2000]`.
+//! the gap after the next step and the gap once both have stopped: because the ego sheds speed no
+//! faster than the lead, the gap either only falls (ego faster) or rises and then falls, so one of
+//! the two is the smallest future gap. Both sides fall as `a` grows, so the envelope's bound is the
+//! largest certified command, found by inverting the piecewise-linear `x + D_β(x)` (a loop over its
+//! segments, one division); when no command is certified, full braking. The command sent is
+//! `min(policy's command, bound)`: the envelope only ever brakes harder than the policy, never
+//! less, and the result stays in `[−max_brake, 2000]`.
 //!
-//! Why that is enough (§8 writes it out): full braking keeps a certificate true into the next step
-//! (with `J = 0`, so the envelope is never left without one once it had one), and while the
-//! contract holds, a certified step followed by full braking never closes the gap to `g₀`, so the
-//! gap stays above `g₀` at every step after the first certified one.
+//! Why that is enough (§8 writes it out): while the contract holds, a certified step followed by
+//! braking never closes the gap to `g₀`, and when nothing is certified full braking stays behind
+//! the last certified rollout, so the gap stays above `g₀` at every step after the first certified
+//! one, whatever the policy commands. For a lead that brakes at most `b_L` per step from its exact
+//! reading the certificate is also inductive: braking stays certified into the next step.
 
 use crate::dynamics::A_MAX;
 

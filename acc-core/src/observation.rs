@@ -310,6 +310,17 @@ mod tests {
     use super::*;
 
     #[test]
+    fn a_window_reports_its_layout_and_its_newest_reading() {
+        let layout = Layout::new(4, false, true).unwrap();
+        let mut w = Window::<i32>::new(layout);
+        assert_eq!(w.layout(), layout);
+        w.push([10_000, 9_500, 17_500], 0);
+        w.push([10_200, 9_800, 17_100], 200);
+        assert_eq!(w.reading(), [10_200, 9_800, 17_100]);
+        assert_eq!(w.input().as_slice(), [10_200, 9_800, 17_100, 9_500, 9_500, 9_500, 200]);
+    }
+
+    #[test]
     fn names_round_trip_and_widths() {
         let mut layouts = 0;
         for k in 1..=MAX_HISTORY {
@@ -328,6 +339,12 @@ mod tests {
             }
         }
         assert_eq!(layouts, 16 + 6 + 5);
+        // A decoded layout may hold anything: the ones `new` refuses are not valid.
+        for (k, filters, prev) in [(0, false, false), (MAX_HISTORY + 1, false, true), (MAX_HISTORY, true, true)] {
+            let l = Layout { lead_history: k as u8, filters, previous_command: prev };
+            assert_eq!(l.is_valid(), Layout::new(k, filters, prev).is_ok(), "{k} {filters} {prev}");
+            assert!(!l.is_valid(), "{k} {filters} {prev}");
+        }
         assert_eq!(Layout::from_name("filters+prev").unwrap().width(), 7);
         assert_eq!(Layout::from_name("lead4+filters").unwrap().to_string(), "lead4+filters");
         assert_eq!(Layout::from_name("lead1+filters"), Layout::from_name("filters"));
