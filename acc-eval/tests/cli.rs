@@ -267,3 +267,28 @@ fn a_scenario_lead_file_reads_back_as_its_lead_and_scenarios_it_cannot_hold_are_
     assert_bad(&run(ACC_EVAL, &["scenario-lead", "--scenario", "mars", "--out", b]), "unknown scenario \"mars\"");
     assert!(!bad.exists(), "no file left behind by a refused scenario");
 }
+
+#[test]
+fn the_envelope_cost_report_names_every_setting_and_a_rerun_rewrites_it_byte_for_byte() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("envelope");
+    let s = out.to_str().unwrap();
+    let o = run(ACC_EVAL, &["envelope-cost", "--out", s]);
+    assert!(o.status.success(), "{}", text(&o));
+    let md = std::fs::read_to_string(out.join("ENVELOPE.md")).unwrap();
+    for setting in ["| cth | off |", "| cth | J = 0 |", "| cth | deployed |", "| difficult | 0.5 |"] {
+        assert!(md.contains(setting), "{setting} missing from\n{md}");
+    }
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("envelope.json")).unwrap()).unwrap();
+    assert_eq!(json["cost"].as_array().unwrap().len(), 3 * 3, "three anchors, three settings");
+    let first = std::fs::read(out.join("ENVELOPE.md")).unwrap();
+    assert!(run(ACC_EVAL, &["envelope-cost", "--out", s]).status.success());
+    assert_eq!(std::fs::read(out.join("ENVELOPE.md")).unwrap(), first);
+    let bad = dir.path().join("bad");
+    assert_bad(
+        &run(ACC_EVAL, &["envelope-cost", "--model", "/no/such.accp", "--out", bad.to_str().unwrap()]),
+        "/no/such.accp",
+    );
+    assert!(!bad.exists(), "no output directory left behind");
+}
