@@ -333,6 +333,55 @@ impl SuiteResult {
         self.rows.iter().filter(move |r| r.scenario == scenario && r.envelope == envelope)
     }
 
+    /// The report's opening answer, from the rows: who collides avoidably behind the envelope,
+    /// within the contract and beyond it, and which scenarios' collisions no controller in that
+    /// state could have avoided.
+    fn in_short_md(&self) -> String {
+        let within =
+            |name: &str| self.scenarios.iter().any(|s| s.name == name && s.hardest_braking() <= CONTRACT_LEAD_BRAKING);
+        let on: Vec<&Row> = self.rows.iter().filter(|r| r.envelope).collect();
+        let clean_within = self
+            .controllers
+            .iter()
+            .filter(|c| !on.iter().any(|r| &r.controller == *c && r.avoidable > 0 && within(&r.scenario)))
+            .count();
+        let mut beyond: Vec<String> = on
+            .iter()
+            .filter(|r| r.avoidable > 0 && !within(&r.scenario))
+            .map(|r| format!("{} behind {}", r.controller, r.scenario))
+            .collect();
+        beyond.dedup();
+        let unavoidable: Vec<&str> = self
+            .scenarios
+            .iter()
+            .map(|s| s.name.as_str())
+            .filter(|n| {
+                let rows: Vec<&&Row> = on.iter().filter(|r| r.scenario == *n && r.collision_events > 0).collect();
+                !rows.is_empty() && rows.iter().all(|r| r.avoidable == 0)
+            })
+            .collect();
+        let mut md = String::from("## In short\n\n");
+        let _ = writeln!(
+            md,
+            "- Behind the envelope, **{clean_within} of {} controllers have no avoidable collision on any \
+             scenario whose lead brakes within the contract** ({CONTRACT_LEAD_BRAKING} m/s² per step; \
+             cuts included).",
+            self.controllers.len()
+        );
+        let _ = writeln!(
+            md,
+            "- Avoidable collisions behind the envelope beyond the contract: {}.",
+            if beyond.is_empty() { "none".to_string() } else { beyond.join("; ") }
+        );
+        let _ = writeln!(
+            md,
+            "- Scenarios where every collision behind the envelope was unavoidable from the state the \
+             controller was in: {}.\n",
+            if unavoidable.is_empty() { "none".to_string() } else { unavoidable.join(", ") }
+        );
+        md
+    }
+
     /// `REPORT.md`: what the suite says, then a table per scenario.
     pub fn report_md(&self, command: &str) -> String {
         let mut md = String::new();
@@ -361,6 +410,7 @@ impl SuiteResult {
              guard, input window, integer policy, envelope) exactly as deployed.\n"
         );
         let _ = writeln!(md, "![overview](overview.png)\n");
+        md.push_str(&self.in_short_md());
         let _ = writeln!(md, "## Safe where?\n");
         let _ = writeln!(
             md,
