@@ -360,6 +360,13 @@ impl SuiteResult {
                 !rows.is_empty() && rows.iter().all(|r| r.avoidable == 0)
             })
             .collect();
+        // The largest excess of an unavoidable collision's impact speed over the least one that
+        // full braking from the threat allowed, behind the envelope.
+        let excess = on
+            .iter()
+            .filter(|r| r.collision_events > 0 && r.avoidable == 0)
+            .map(|r| (r.max_impact_speed - r.least_impact_speed, *r))
+            .max_by(|a, b| a.0.total_cmp(&b.0));
         let mut md = String::from("## In short\n\n");
         let _ = writeln!(
             md,
@@ -379,6 +386,16 @@ impl SuiteResult {
              controller was in: {}.\n",
             if unavoidable.is_empty() { "none".to_string() } else { unavoidable.join(", ") }
         );
+        if let Some((gap, r)) = excess.filter(|(gap, _)| *gap > 0.05) {
+            let _ = writeln!(
+                md,
+                "- The impact speeds of unavoidable collisions behind the envelope exceed the least that \
+                 full braking from the threat allowed by up to {gap:.1} m/s ({} behind {}: {:.1} against {:.1} m/s): beyond the \
+                 contract the certificate still assumes the contract's braking for the steps after the \
+                 lead's harder drop.\n",
+                r.controller, r.scenario, r.max_impact_speed, r.least_impact_speed
+            );
+        }
         md
     }
 
