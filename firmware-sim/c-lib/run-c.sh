@@ -7,6 +7,7 @@
 # built in (ACC_MODEL at build time: weights in flash, a few hundred bytes of storage).
 #   ACC_MODEL=path/to/policy.q8.accp ACC_HIDDEN=64 firmware-sim/c-lib/run-c.sh   (default: the 16x16 golden fixture)
 # A model of a richer observation layout also needs its input width: ACC_INPUTS=7 (default 3).
+# ACC_LEAD=lead.csv runs a scenario's lead (`acc-eval scenario-lead`) instead of the test sequence.
 set -euo pipefail
 cd "$(dirname "$0")"
 root=$(cd ../.. && pwd)
@@ -21,7 +22,21 @@ trap 'rm -rf "$work"' EXIT
 # The host reference, built with the workspace's default profile (what `cargo test` builds too).
 (cd "$root" && cargo build --quiet -p firmware-sim)
 sim="$root/target/debug/firmware-sim"
-host=$("$sim" run --model "$model" --out "$work/host" --envelope on)
+# ACC_LEAD=lead.csv (from `acc-eval scenario-lead`): a scenario's lead instead of the test
+# sequence. The host reference reads it as a profiles directory of three consecutive parts, which
+# it runs as one continuous episode, as it does the test sequence.
+profiles=()
+if [ -n "${ACC_LEAD:-}" ]; then
+  lead_dir="$work/lead"
+  mkdir -p "$lead_dir"
+  header=$(head -1 "$ACC_LEAD")
+  third=$((($(wc -l <"$ACC_LEAD") - 1) / 3))
+  { echo "$header"; tail -n +2 "$ACC_LEAD" | head -n "$third"; } >"$lead_dir/profile_easy.csv"
+  { echo "$header"; tail -n +$((2 + third)) "$ACC_LEAD" | head -n "$third"; } >"$lead_dir/profile_medium.csv"
+  { echo "$header"; tail -n +$((2 + 2 * third)) "$ACC_LEAD"; } >"$lead_dir/profile_difficult.csv"
+  profiles=(--profiles "$lead_dir")
+fi
+host=$("$sim" run --model "$model" --out "$work/host" --envelope on "${profiles[@]}")
 hash=$(echo "$host" | sed -n 's/^trace hash (FNV-1a 64): //p')
 # Storage for the controller given its model at run time (the decoded policy and the guard):
 # about 1.25 H^2 + 60 H + 200 bytes, rounded up here; with the model built in, the guard only.
