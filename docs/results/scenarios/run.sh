@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # The scenario suite's report (docs/results/scenarios/REPORT.md, docs/SEMANTICS.md §13): every
-# controller, envelope off and on, through every scenario and in platoons of 8, and the envelope on
-# the paper's lead family (ENVELOPE.md). Rewrites this
-# directory byte for byte from the committed policies (about 10 s on 2 cores).
+# controller, envelope off and on, through every scenario and in platoons of 8; and the envelope
+# on the paper's lead family (ENVELOPE.md, §8). Rewrites this directory byte for byte from the
+# committed policies (about a minute on 2 cores).
 set -euo pipefail
 cd "$(dirname "$0")/../../.."
 cargo build --release -p acc-eval -p firmware-sim
