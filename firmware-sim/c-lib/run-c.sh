@@ -31,9 +31,10 @@ if [ -n "${ACC_LEAD:-}" ]; then
   mkdir -p "$lead_dir"
   header=$(head -1 "$ACC_LEAD")
   third=$((($(wc -l <"$ACC_LEAD") - 1) / 3))
-  { echo "$header"; tail -n +2 "$ACC_LEAD" | head -n "$third"; } >"$lead_dir/profile_easy.csv"
-  { echo "$header"; tail -n +$((2 + third)) "$ACC_LEAD" | head -n "$third"; } >"$lead_dir/profile_medium.csv"
-  { echo "$header"; tail -n +$((2 + 2 * third)) "$ACC_LEAD"; } >"$lead_dir/profile_difficult.csv"
+  # `sed -n`, not `tail | head`: head closing the pipe early would fail the pipeline (pipefail).
+  { echo "$header"; sed -n "2,$((1 + third))p" "$ACC_LEAD"; } >"$lead_dir/profile_easy.csv"
+  { echo "$header"; sed -n "$((2 + third)),$((1 + 2 * third))p" "$ACC_LEAD"; } >"$lead_dir/profile_medium.csv"
+  { echo "$header"; sed -n "$((2 + 2 * third)),\$p" "$ACC_LEAD"; } >"$lead_dir/profile_difficult.csv"
   profiles=(--profiles "$lead_dir")
 fi
 host=$("$sim" run --model "$model" --out "$work/host" --envelope on "${profiles[@]}")
