@@ -337,20 +337,20 @@ impl SuiteResult {
     /// within the contract and beyond it, and which scenarios' collisions no controller in that
     /// state could have avoided.
     fn in_short_md(&self) -> String {
-        let within =
-            |name: &str| self.scenarios.iter().any(|s| s.name == name && s.hardest_braking() <= CONTRACT_LEAD_BRAKING);
+        let within_names: Vec<&str> =
+            self.scenarios.iter().filter(|s| s.brakes_within_contract()).map(|s| s.name.as_str()).collect();
+        let within = |name: &str| within_names.contains(&name);
         let on: Vec<&Row> = self.rows.iter().filter(|r| r.envelope).collect();
         let clean_within = self
             .controllers
             .iter()
             .filter(|c| !on.iter().any(|r| &r.controller == *c && r.avoidable > 0 && within(&r.scenario)))
             .count();
-        let mut beyond: Vec<String> = on
+        let beyond: Vec<String> = on
             .iter()
             .filter(|r| r.avoidable > 0 && !within(&r.scenario))
             .map(|r| format!("{} behind {}", r.controller, r.scenario))
             .collect();
-        beyond.dedup();
         let unavoidable: Vec<&str> = self
             .scenarios
             .iter()
@@ -479,7 +479,7 @@ impl SuiteResult {
                 "{} ({} s; the lead's hardest braking {hard:.2} m/s², {} the contract{}).\n",
                 capitalise(&s.description),
                 s.lead.len(),
-                if hard <= CONTRACT_LEAD_BRAKING { "within" } else { "beyond" },
+                if s.brakes_within_contract() { "within" } else { "beyond" },
                 if s.cuts.is_empty() { "" } else { "; a cut is a threat outside it" },
             );
             // One figure per lead, drawn without the reading noise where both variants ran.

@@ -7,7 +7,7 @@
 //! profile seed 0 (docs/SEMANTICS.md §8 and §13).
 
 use acc_eval::scenarios::{self, Contender};
-use acc_host::scenario::{self, CONTRACT_LEAD_BRAKING};
+use acc_host::scenario;
 
 #[test]
 fn no_avoidable_collision_behind_the_envelope_within_the_contract() {
@@ -28,7 +28,7 @@ fn no_avoidable_collision_behind_the_envelope_within_the_contract() {
     // to the same here.
     let within: Vec<_> = scenario::suite()
         .into_iter()
-        .filter(|s| s.hardest_braking() <= CONTRACT_LEAD_BRAKING + 1e-3 || s.name.starts_with("paper-seed-0"))
+        .filter(|s| s.brakes_within_contract() || s.name.starts_with("paper-seed-0"))
         .collect();
     assert_eq!(within.len(), 28, "the suite's 40 less the 3 and 6 m/s² stops");
     let result = scenarios::evaluate(within, &contenders, 8).unwrap();

@@ -259,6 +259,12 @@ impl Scenario {
             .fold(0.0, libm::fmaxf)
     }
 
+    /// Whether the lead never brakes harder than [`CONTRACT_LEAD_BRAKING`] (cuts aside, as in
+    /// [`Scenario::hardest_braking`]).
+    pub fn brakes_within_contract(&self) -> bool {
+        self.hardest_braking() <= CONTRACT_LEAD_BRAKING
+    }
+
     /// The scenario of a suite name (see [`suite`]).
     ///
     /// # Errors
