@@ -13,13 +13,8 @@ use crate::{Error, Result, stats};
 /// The font family every figure registers and uses (DejaVu Sans, embedded).
 pub const FONT: &str = "sans-serif";
 const SIZE: (u32, u32) = (1100, 420);
-const PALETTE: [RGBColor; 5] = [
-    RGBColor(31, 119, 180),
-    RGBColor(255, 127, 14),
-    RGBColor(44, 160, 44),
-    RGBColor(214, 39, 40),
-    RGBColor(148, 103, 189),
-];
+/// The first five "tab10" colours of [`WIDE`].
+const PALETTE: [RGBColor; 5] = [WIDE[1], WIDE[2], WIDE[3], WIDE[4], WIDE[5]];
 
 /// Black, then matplotlib's ten "tab10" colours: for charts of more than five series
 /// ([`Chart::wide_palette`]).
