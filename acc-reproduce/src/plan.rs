@@ -14,7 +14,7 @@ use std::{
 use std::io::IsTerminal;
 
 use acc_host::{files, run_dir::RunDir};
-use acc_train::train::last_progress;
+use acc_train::progress::last_progress;
 use indicatif::{ProgressBar, ProgressStyle};
 
 use crate::{Error, Result};

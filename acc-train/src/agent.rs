@@ -1,36 +1,22 @@
-//! The agent a run trains, and the SAC update, written once for both engines.
+//! The agent a run trains, and the SAC update, written once for every engine.
 //!
 //! The update reads top to bottom like CleanRL's `sac_continuous_action.py`: target under no
 //! grad, critic loss, actor loss, entropy coefficient, Polyak update. What an engine does is
-//! compute the losses and their gradients ([`Gradients`]): burn by autodiff ([`crate::sac`]), the
-//! fused engine by hand on preallocated buffers ([`crate::fused`]). The state they read, the
-//! Adam steps on it and the Polyak average are the same code for both ([`SacState`], [`Adam`]).
+//! compute the losses and their gradients ([`Gradients`]): burn by autodiff, the fused engines by
+//! hand on preallocated buffers ([`crate::engines`]). The state they read, the Adam steps on it
+//! and the Polyak average are the same code for all of them ([`SacState`], [`Adam`]).
 //!
 //! [`Adam`]: crate::adam::Adam
 
 use acc_core::random::Gaussian;
-use burn::tensor::Device;
 use rand_chacha::ChaCha8Rng;
 
 use crate::{
     config::{Engine, SacConfig},
-    fused::{FusedSac, dense::Kernel},
+    engines::{self, Gradients, Minibatch},
     replay::Batch,
-    sac::BurnSac,
     state::SacState,
 };
-
-/// What the actor's step measured, and the entropy coefficient's gradient (from the same
-/// `log π`).
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
-pub struct ActorLoss {
-    /// `mean(α log π(ã|s) - min Q(s, ã))`.
-    pub actor_loss: f32,
-    /// `-mean(log α · (log π + target_entropy))`, `log π` detached.
-    pub ent_coef_loss: f32,
-    /// Its gradient with respect to `log α`: `-mean(log π + target_entropy)`.
-    pub ent_coef_grad: f32,
-}
 
 /// What one gradient step measured.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
@@ -43,41 +29,6 @@ pub struct UpdateStats {
     pub ent_coef: f32,
     /// `-mean(log α · (log π + target_entropy))`.
     pub ent_coef_loss: f32,
-}
-
-/// What a loss is computed on: the state, the minibatch and the `α` of this update.
-#[derive(Debug, Clone, Copy)]
-pub struct Minibatch<'a> {
-    /// The agent's parameters (the critics already stepped when the actor loss is asked for).
-    pub state: &'a SacState,
-    /// The sampled transitions.
-    pub batch: &'a Batch,
-    /// `α`, computed once at the start of the update.
-    pub ent_coef: f32,
-}
-
-/// How an engine computes the SAC losses and their gradients from a [`SacState`].
-///
-/// The reparameterisation noise is drawn from `rng` in one order for every engine: the next
-/// actions' noise (the target), then the current actions' (the actor loss), one value per sample.
-pub trait Gradients: std::fmt::Debug {
-    /// `α = exp(log α)`.
-    fn ent_coef(&self, log_ent_coef: f32) -> f32;
-
-    /// Samples an exploration action in `[-1, 1]` for one observation, with noise `eps ~ N(0, 1)`.
-    fn act(&mut self, s: &SacState, obs: &[f32], eps: f32) -> f32;
-
-    /// The soft TD target `y = r + γ (1 - terminated) (min Q'(s', a') - α log π(a'|s'))` under no
-    /// grad (truncation is not termination: the target bootstraps through it), then the critic
-    /// loss `½ Σ_i MSE(Q_i(s, a), y)`; writes its gradient with respect to `state.critic` into
-    /// `grad` and returns the loss.
-    fn critic_loss(&mut self, on: Minibatch<'_>, rng: &mut Gaussian<ChaCha8Rng>, grad: &mut [f32]) -> f32;
-
-    /// The actor loss `mean(α log π(ã|s) - min Q(s, ã))`, `ã` reparameterised, through the
-    /// critics of `state` (already stepped) whose weights get no gradient; writes its gradient
-    /// with respect to `state.actor` into `grad`; with the same `log π`, the entropy coefficient's loss
-    /// and gradient.
-    fn actor_loss(&mut self, on: Minibatch<'_>, rng: &mut Gaussian<ChaCha8Rng>, grad: &mut [f32]) -> ActorLoss;
 }
 
 /// The training state and the engine that takes its gradient steps.
@@ -93,14 +44,9 @@ pub struct Agent {
 }
 
 impl Agent {
-    /// The agent holding `state`, stepped by `engine` (burn's runs on `device`, an autodiff
-    /// device; the fused engines use none).
-    pub fn new(config: &SacConfig, state: SacState, engine: Engine, device: &Device) -> Self {
-        let engine: Box<dyn Gradients> = match engine {
-            Engine::Burn => Box::new(BurnSac::new(config, device)),
-            Engine::Fused => Box::new(FusedSac::new(config, Kernel::Gemm)),
-            Engine::Portable => Box::new(FusedSac::new(config, Kernel::Portable)),
-        };
+    /// The agent holding `state`, stepped by `engine`.
+    pub fn new(config: &SacConfig, state: SacState, engine: Engine) -> Self {
+        let engine = engines::new(engine, config);
         Agent {
             config: config.clone(),
             actor_grad: vec![0.0; state.actor.len()],

@@ -13,14 +13,15 @@ use std::{
 };
 
 use acc_host::{files, run_dir::RunDir};
-use burn::tensor::Device;
 use clap::{Args, Parser, Subcommand};
 
 use crate::{
     Error, Result, bench,
     config::{Engine, TrainConfig},
     export,
-    train::{self, Mode, Progress},
+    progress::Progress,
+    run::Mode,
+    train,
 };
 
 /// `acc-train`.
@@ -186,22 +187,19 @@ pub fn resolve_train_args(args: &[String]) -> Result<TrainConfig> {
 }
 
 /// The `acc-train` program on the command line `args` (its first item the program name): parses
-/// it, runs it on the training device, and maps the outcome to the exit status of every binary
+/// it, runs it, and maps the outcome to the exit status of every binary
 /// here ([`acc_host::cli::main`]: 0 done, 2 bad input or a failed run). Both programs that train
-/// call it, `acc-train` and the protocol's training children, so they train the same way and
-/// neither names a burn type; the device is chosen here, once: burn's pure-Rust CPU backend
-/// with autodiff.
+/// call it, `acc-train` and the protocol's training children, so they train the same way.
 pub fn main<I, T>(args: I) -> ExitCode
 where
     I: IntoIterator<Item = T>,
     T: Into<OsString> + Clone,
 {
-    let device = Device::flex().autodiff();
-    acc_host::cli::main_from(args, |cli: Cli| run(cli, &device).map(|()| 0))
+    acc_host::cli::main_from(args, |cli: Cli| run(cli).map(|()| 0))
 }
 
-/// Runs a parsed command line on `device` (an autodiff device).
-pub fn run(cli: Cli, device: &Device) -> Result<()> {
+/// Runs a parsed command line.
+pub fn run(cli: Cli) -> Result<()> {
     match cli.command {
         Command::Train(args) => {
             let (dir, mode) = match (&args.resume, &args.out) {
@@ -224,7 +222,7 @@ pub fn run(cli: Cli, device: &Device) -> Result<()> {
                 progress = progress.with_lines(n);
             }
             let start = Instant::now();
-            let out = train::train(&dir, &cfg, mode, device, &mut progress)?;
+            let out = train::train(&dir, &cfg, mode, &mut progress)?;
             progress.bar.finish_and_clear();
             let steps = out.log.last().map_or(0, |r| r.step) - out.resumed_from;
             eprintln!(
@@ -252,7 +250,7 @@ pub fn run(cli: Cli, device: &Device) -> Result<()> {
             eprintln!("wrote {}", out.display());
         }
         Command::Bench { steps, window, sizes, engine } => {
-            bench::run(&bench::BenchConfig { steps, window, sizes, engines: engine }, device)?
+            bench::run(&bench::BenchConfig { steps, window, sizes, engines: engine })?
         }
     }
     Ok(())

@@ -455,9 +455,9 @@ impl SacConfig {
 named_setting! {
     /// The engine of the gradient step (the `engine` setting).
     pub enum Engine = "engine" {
-        /// burn's autodiff update ([`crate::sac`]): the reference.
+        /// burn's autodiff update (`crate::engines::burn`): the reference.
         Burn => "burn",
-        /// The hand-written update on preallocated buffers (`crate::fused`), checked against burn.
+        /// The hand-written update on preallocated buffers (`crate::engines::fused`), checked against burn.
         Fused => "fused",
         /// The fused update with plain-loop matrix products in a fixed order: the same bits on
         /// every IEEE-754 machine (the others depend on the CPU's kernels and caches), slower.

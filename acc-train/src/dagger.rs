@@ -41,10 +41,15 @@ use crate::{
     Result,
     adam::Adam,
     config::{Engine, TrainConfig},
-    fused::dense::{Kernel, relu_mask},
+    engines::fused::{
+        actor::{ActorPass, Heads},
+        dense::Kernel,
+    },
+    episodes::EpisodeSource,
     layout::ActorLayout,
+    progress::Observer,
+    run::{self, Mode, Outcome, stream},
     state::{Layouts, SacState},
-    train::{self, EpisodeSource, Mode, Observer, Outcome, stream},
     validation::{Validation, ValidationProfiles},
 };
 
@@ -58,17 +63,16 @@ struct Dataset {
     labels: Vec<f32>,
 }
 
-/// The actor's forward and backward passes on one minibatch, on preallocated buffers
-/// (column-major `[n × width]`, as [`crate::fused::dense`] takes them).
+/// The actor's regression on the collected states: its forward and backward passes
+/// ([`ActorPass`], the fused engine's) on one minibatch at a time, on preallocated buffers.
 #[derive(Debug)]
 struct Regression {
     kernel: Kernel,
     layout: ActorLayout,
     action_scale: f32,
+    /// The minibatch's inputs, column-major `[n × width]`.
     x: Vec<f32>,
-    h1: Vec<f32>,
-    h2: Vec<f32>,
-    z: Vec<f32>,
+    pass: ActorPass,
     dz: Vec<f32>,
     dh2: Vec<f32>,
     dh1: Vec<f32>,
@@ -83,9 +87,7 @@ impl Regression {
             layout: layouts.actor,
             action_scale: cfg.sac.action_scale,
             x: Vec::new(),
-            h1: Vec::new(),
-            h2: Vec::new(),
-            z: Vec::new(),
+            pass: ActorPass::default(),
             dz: Vec::new(),
             dh2: Vec::new(),
             dh1: Vec::new(),
@@ -95,7 +97,7 @@ impl Regression {
     }
 
     /// Gathers the samples `rows` of `data` into `x` (column-major) and runs the actor's
-    /// deterministic path up to the mean head: `z = mean(x)`.
+    /// deterministic path up to the mean head (`pass.mean`).
     fn forward(&mut self, actor: &[f32], data: &Dataset, rows: &[usize]) {
         let (n, l) = (rows.len(), self.layout);
         let width = l.l1.d_in;
@@ -105,12 +107,8 @@ impl Regression {
                 self.x[i * n + k] = v;
             }
         }
-        self.h1.resize(n * l.l1.d_out, 0.0);
-        self.h2.resize(n * l.l2.d_out, 0.0);
-        self.z.resize(n, 0.0);
-        self.kernel.forward(&self.x, n, actor, &l.l1, &mut self.h1, true);
-        self.kernel.forward(&self.h1, n, actor, &l.l2, &mut self.h2, true);
-        self.kernel.forward(&self.h2, n, actor, &l.mean, &mut self.z, false);
+        self.pass.resize(n, &l);
+        self.pass.forward(self.kernel, actor, &l, &self.x, n, Heads::Mean);
     }
 
     /// The deterministic command for one input, m/s² (the deployed policy's, before the plant's
@@ -118,7 +116,7 @@ impl Regression {
     fn command(&mut self, actor: &[f32], x: &[f32]) -> f32 {
         let one = Dataset { inputs: x.to_vec(), labels: Vec::new() };
         self.forward(actor, &one, &[0]);
-        self.action_scale * libm::tanhf(self.z[0])
+        self.action_scale * libm::tanhf(self.pass.mean[0])
     }
 
     /// One Adam step on the minibatch `rows`; returns its mean squared error (m²/s⁴).
@@ -128,21 +126,16 @@ impl Regression {
         // L = mean (s·tanh z − y)²; ∂L/∂z = 2 (s·tanh z − y) · s (1 − tanh² z) / n.
         self.dz.resize(n, 0.0);
         let mut loss = 0.0f64;
-        for ((dz, &z), &r) in self.dz.iter_mut().zip(&self.z).zip(rows) {
+        for ((dz, &z), &r) in self.dz.iter_mut().zip(&self.pass.mean).zip(rows) {
             let t = libm::tanhf(z);
             let err = self.action_scale * t - data.labels[r];
             loss += f64::from(err * err);
             *dz = 2.0 * err * self.action_scale * (1.0 - t * t) / n as f32;
         }
         self.dh2.resize(n * l.l2.d_out, 0.0);
-        self.dh1.resize(n * l.l1.d_out, 0.0);
-        k.param_grads(&self.h2, n, &self.dz, &l.mean, &mut self.grad);
-        k.input_grad(&self.dz, n, actor, &l.mean, &mut self.dh2);
-        relu_mask(&mut self.dh2, &self.h2);
-        k.param_grads(&self.h1, n, &self.dh2, &l.l2, &mut self.grad);
-        k.input_grad(&self.dh2, n, actor, &l.l2, &mut self.dh1);
-        relu_mask(&mut self.dh1, &self.h1);
-        k.param_grads(&self.x, n, &self.dh1, &l.l1, &mut self.grad);
+        self.dh1.resize(n * l.l1.d_out.max(l.l2.d_out), 0.0);
+        let scratch = (self.dh2.as_mut_slice(), self.dh1.as_mut_slice());
+        self.pass.backward(k, actor, &l, &self.x, n, (&self.dz, None), scratch, &mut self.grad);
         adam.step(actor, &self.grad, lr, eps);
         loss / n as f64
     }
@@ -306,20 +299,13 @@ fn refit(
     loss / batches.max(1) as f64
 }
 
-/// Trains the run `cfg` (whose learner is `dagger`) in `dir`: rounds of collection and refit,
-/// validation, export (see the [module docs](self)). With [`Mode::Resume`], `cfg` is replaced by
-/// the run's own.
+/// Trains the run `cfg` (whose learner is `dagger`, its directory prepared by [`run::prepare`]) in
+/// `dir`: rounds of collection and refit, validation, export (see the [module docs](self)).
 pub fn train(dir: &Path, cfg: &TrainConfig, mode: Mode, obs: &mut dyn Observer) -> Result<Outcome> {
-    train_prepared(dir, &train::prepare(dir, cfg, mode)?, mode, obs)
-}
-
-/// [`train`] for the configuration [`train::prepare`] already gave (the dispatcher in
-/// [`train::train`] reads the run's configuration once for both learners).
-pub(crate) fn train_prepared(dir: &Path, cfg: &TrainConfig, mode: Mode, obs: &mut dyn Observer) -> Result<Outcome> {
     if mode == Mode::Resume {
         obs.message("a DAgger run keeps no checkpoints: training it again from step 0");
     }
-    train::record_machine(dir, cfg, 0)?;
+    run::record_machine(dir, cfg, 0)?;
     let kernel = if cfg.engine()? == Engine::Portable { Kernel::Portable } else { Kernel::Gemm };
     let mut actor = SacState::init(&cfg.sac, &mut random::stream(cfg.seed, stream::INIT)).actor;
     let mut adam = Adam::new(actor.len());
@@ -355,18 +341,18 @@ pub(crate) fn train_prepared(dir: &Path, cfg: &TrainConfig, mode: Mode, obs: &mu
         if let Some(profiles) = &validation_profiles
             && (round + 1 == rounds || step - last_validation >= cfg.validate_every)
         {
-            train::validate(dir, cfg, (step, &actor), &mut validation, profiles, obs)?;
+            run::validate(dir, cfg, (step, &actor), &mut validation, profiles, obs)?;
             last_validation = step;
         }
     }
-    let policy = train::write_policy(dir, cfg, (step, &actor), &validation, &log)?;
+    let policy = run::write_policy(dir, cfg, (step, &actor), &validation, &log)?;
     Ok(Outcome { dir: dir.into(), policy, log, resumed_from: 0 })
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::config::Learner;
+    use crate::{config::Learner, progress::Silent, train};
 
     fn small(steps: u64) -> TrainConfig {
         let mut c = TrainConfig {
@@ -402,7 +388,12 @@ mod tests {
         let loss = |fit: &mut Regression, actor: &[f32]| {
             fit.forward(actor, &data, &rows);
             let s = fit.action_scale;
-            fit.z.iter().zip(&data.labels).map(|(&z, &y)| f64::from((s * libm::tanhf(z) - y).powi(2))).sum::<f64>()
+            fit.pass
+                .mean
+                .iter()
+                .zip(&data.labels)
+                .map(|(&z, &y)| f64::from((s * libm::tanhf(z) - y).powi(2)))
+                .sum::<f64>()
                 / 32.0
         };
         // The analytic gradient of one weight of each layer against a central difference.
@@ -435,7 +426,7 @@ mod tests {
     fn a_short_run_imitates_validates_and_deploys_the_best_round() {
         let dir = tempfile::tempdir().unwrap();
         let cfg = small(300);
-        let out = train(dir.path(), &cfg, Mode::New, &mut train::Silent).unwrap();
+        let out = train::train(dir.path(), &cfg, Mode::New, &mut Silent).unwrap();
         // Three rounds of 100 steps: one chunk each, a validation after each.
         assert_eq!(out.log.len(), 3);
         assert_eq!(out.log.iter().map(|r| r.step).collect::<Vec<_>>(), [100, 200, 300]);
@@ -446,13 +437,11 @@ mod tests {
         let header = acc_core::model::read_header(&out.policy).unwrap();
         assert_eq!((header.metadata.steps, header.observation.to_string()), (best.step, "filters+prev".into()));
         // The portable engine gives the same bits again, and resuming trains the same run again.
-        let again = train(dir.path(), &cfg, Mode::Resume, &mut train::Silent).unwrap();
+        let again = train::train(dir.path(), &cfg, Mode::Resume, &mut Silent).unwrap();
         assert_eq!(again.policy, out.policy);
         // Resuming through the dispatcher reads the run's own configuration (a DAgger run), not
         // the one it is handed (the defaults: SAC).
-        let device = burn::tensor::Device::flex().autodiff();
-        let resumed =
-            train::train(dir.path(), &TrainConfig::default(), Mode::Resume, &device, &mut train::Silent).unwrap();
+        let resumed = train::train(dir.path(), &TrainConfig::default(), Mode::Resume, &mut Silent).unwrap();
         assert_eq!(resumed.policy, out.policy);
     }
 
@@ -468,7 +457,7 @@ mod tests {
         let cfg = TrainConfig::from_toml(header.metadata.config).unwrap();
         assert_eq!((cfg.learner().unwrap(), cfg.engine().unwrap()), (Learner::Dagger, Engine::Portable));
         let dir = tempfile::tempdir().unwrap();
-        let out = train(dir.path(), &cfg, Mode::New, &mut train::Silent).unwrap();
+        let out = train::train(dir.path(), &cfg, Mode::New, &mut Silent).unwrap();
         assert!(out.policy == fixture, "the retrained policy differs from the fixture");
     }
 

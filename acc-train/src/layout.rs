@@ -4,7 +4,7 @@
 //! The order is burn's visit order (for each layer: the weight, then the bias), and a weight is
 //! stored as burn stores it, `weight[in][out]` row-major. So a network's parameters, cut by
 //! [`NetLayout::split`], are the parameters of the burn module in the order burn visits them
-//! (a test in [`crate::sac`] fails, naming the parameter, if a burn upgrade changed that).
+//! (a test in [`crate::engines::burn`] fails, naming the parameter, if a burn upgrade changed that).
 
 /// One dense layer's place in a flat parameter vector.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

@@ -1,441 +1,361 @@
-//! The burn engine: the SAC losses on burn's modules, their gradients by burn's autodiff. It is
-//! the reference the fused engine is checked against, and `--engine burn` trains with it.
-//!
-//! The modules are built from the engine-neutral [`SacState`] for each loss (a copy of the flat
-//! parameters, burn's `[in, out]` weight layout), and the gradients are read back into flat
-//! vectors in burn's visit order, which is [`crate::layout`]'s; Adam and the Polyak average are
-//! [`crate::agent::Agent::update`]'s. Actions live in `[-1, 1]` inside the agent (what the
-//! critics see and the replay buffer stores); the environment receives `action_scale · a`.
-//!
-//! All randomness (initial weights, exploration noise, the reparameterisation noise of each
-//! update) comes from the run's ChaCha streams on the host, so a run is reproducible bit for bit
-//! on one machine and burn's own RNG is never used.
+//! The `sac` learner: episodes drawn by the schedule, one SAC gradient step per environment step
+//! ([`crate::agent::Agent::update`]), a log row per episode, validations and checkpoints at
+//! episode boundaries, and the exported actor.
 
-use acc_core::random::Gaussian;
-use burn::{
-    module::{Module, Param, ParamId},
-    nn::Linear,
-    optim::GradientsParams,
-    tensor::{Device, Tensor, TensorData, activation::relu},
+use std::path::Path;
+
+use acc_core::{
+    dynamics::INITIAL_GAP,
+    random::{self, Gaussian},
+};
+use acc_host::{
+    run_dir::RunDir,
+    training_log::{self, LogRow},
 };
 use rand_chacha::ChaCha8Rng;
 
 use crate::{
-    agent::{ActorLoss, Gradients, Minibatch},
-    config::SacConfig,
-    layout::Dense,
-    state::{Layouts, SacState},
+    Error, Result,
+    agent::{Agent, UpdateStats},
+    checkpoint::{self, Checkpoint},
+    config::TrainConfig,
+    episodes::EpisodeSource,
+    progress::Observer,
+    replay::{Batch, ReplayBuffer},
+    run::{self, Mode, Outcome, stream},
+    state::SacState,
+    validation::{Validation, ValidationProfiles},
 };
 
-/// `ln(sqrt(2π))`, the Gaussian log-density's constant.
-pub(crate) const HALF_LN_2PI: f32 = 0.918_938_5;
-/// Added inside `log(1 - tanh(u)²)` as stable-baselines3 does.
-pub(crate) const SQUASH_EPS: f32 = 1e-6;
-
-/// A linear layer holding `params[layer]` (burn's layout: `weight[in][out]`), tracked by
-/// autodiff when `grad`.
-fn linear(params: &[f32], l: &Dense, device: &Device, grad: bool) -> Linear {
-    fn param<const D: usize>(v: &[f32], shape: [usize; D], device: &Device, grad: bool) -> Param<Tensor<D>> {
-        let t = Tensor::from_data(TensorData::new(v.to_vec(), shape), device);
-        Param::initialized(ParamId::new(), if grad { t.require_grad() } else { t })
-    }
-    Linear {
-        weight: param(&params[l.weight()], [l.d_in, l.d_out], device, grad),
-        bias: Some(param(&params[l.bias()], [l.d_out], device, grad)),
-    }
+/// Everything that evolves during a run.
+struct State {
+    step: u64,
+    episode: u64,
+    agent: Agent,
+    env_rng: ChaCha8Rng,
+    act_rng: Gaussian<ChaCha8Rng>,
+    update_rng: Gaussian<ChaCha8Rng>,
+    buffer: ReplayBuffer,
+    log: Vec<LogRow>,
+    validation: Validation,
 }
 
-/// The gradient of every parameter of `layers` (a module's, in visit order) into `grad` at the
-/// layout's places (zero for a parameter the loss does not reach).
-fn gradients_into(grads: &GradientsParams, layers: &[(&Linear, Dense)], grad: &mut [f32]) {
-    fn copy<const D: usize>(t: Option<Tensor<D>>, out: &mut [f32]) {
-        match t {
-            Some(t) => out.copy_from_slice(&t.into_data().convert::<f32>().try_to_vec::<f32>().expect("f32 gradient")),
-            None => out.fill(0.0),
+impl State {
+    fn fresh(cfg: &TrainConfig) -> Result<Self> {
+        let sac = SacState::init(&cfg.sac, &mut random::stream(cfg.seed, stream::INIT));
+        Ok(State {
+            step: 0,
+            episode: 0,
+            agent: Agent::new(&cfg.sac, sac, cfg.engine()?),
+            env_rng: random::stream(cfg.seed, stream::ENV),
+            act_rng: Gaussian::new(random::stream(cfg.seed, stream::ACT)),
+            update_rng: Gaussian::new(random::stream(cfg.seed, stream::UPDATE)),
+            buffer: ReplayBuffer::new(cfg.sac.buffer_size, cfg.sac.obs_dim()),
+            log: Vec::new(),
+            validation: Validation::default(),
+        })
+    }
+
+    fn checkpoint(&self, cfg: &TrainConfig) -> Checkpoint {
+        Checkpoint {
+            step: self.step,
+            episode: self.episode,
+            config_toml: cfg.to_toml(),
+            sac: self.agent.state.clone(),
+            env_rng: self.env_rng.clone(),
+            act_rng: self.act_rng.clone().into_parts(),
+            update_rng: self.update_rng.clone().into_parts(),
+            buffer: self.buffer.clone(),
+            log: self.log.clone(),
+            validation: self.validation.clone(),
         }
     }
-    for (lin, l) in layers {
-        copy(grads.get::<2>(lin.weight.id), &mut grad[l.weight()]);
-        copy(lin.bias.as_ref().and_then(|b| grads.get::<1>(b.id)), &mut grad[l.bias()]);
+
+    /// The state of checkpoint `ck` for the run `cfg`. The engine may differ from the one that
+    /// wrote it (the state is engine-neutral); every other setting must be the checkpoint's.
+    fn from_checkpoint(cfg: &TrainConfig, ck: Checkpoint, path: &Path) -> Result<Self> {
+        let bad = |message: String| Error::BadCheckpoint { path: path.into(), message };
+        let written = TrainConfig::from_run_toml(&ck.config_toml).ok();
+        if written.map(|w| TrainConfig { engine: cfg.engine.clone(), ..w }).as_ref() != Some(cfg) {
+            return Err(bad("its configuration differs from the run's config.toml".into()));
+        }
+        ck.sac.check_shape(&cfg.sac).map_err(&bad)?;
+        if ck.buffer.capacity() != cfg.sac.buffer_size {
+            return Err(bad("replay buffer capacity differs from the configuration".into()));
+        }
+        Ok(State {
+            step: ck.step,
+            episode: ck.episode,
+            agent: Agent::new(&cfg.sac, ck.sac, cfg.engine()?),
+            env_rng: ck.env_rng,
+            act_rng: Gaussian::from_parts(ck.act_rng.0, ck.act_rng.1),
+            update_rng: Gaussian::from_parts(ck.update_rng.0, ck.update_rng.1),
+            buffer: ck.buffer,
+            log: ck.log,
+            validation: ck.validation,
+        })
     }
 }
 
-/// The squashed-Gaussian actor: observation → two ReLU layers → mean and log-std heads.
-#[derive(Module, Debug)]
-pub struct Actor {
-    /// Observation to first hidden layer.
-    pub l1: Linear,
-    /// First to second hidden layer.
-    pub l2: Linear,
-    /// Mean head (pre-tanh).
-    pub mean: Linear,
-    /// Log-standard-deviation head.
-    pub log_std: Linear,
+/// Trains the run `cfg` (whose learner is `sac`, its directory prepared by [`run::prepare`]) in
+/// `dir`: open its state (fresh, or from the newest checkpoint on resume), record the machine,
+/// run episodes until the step budget is spent (validating and checkpointing at episode
+/// boundaries), export the policy.
+pub fn train(dir: &Path, cfg: &TrainConfig, mode: Mode, obs: &mut dyn Observer) -> Result<Outcome> {
+    let cfg = cfg.clone();
+    let mut s = open(dir, &cfg, mode, obs)?;
+    let resumed_from = s.step;
+    run::record_machine(dir, &cfg, resumed_from)?;
+    let mut run = Episodes::new(&cfg, &s)?;
+    let mut next_checkpoint = (s.step / cfg.checkpoint_every + 1) * cfg.checkpoint_every;
+    let validation = (cfg.validate_every > 0).then(ValidationProfiles::default);
+    let next_after = |step: u64| (step / cfg.validate_every.max(1) + 1) * cfg.validate_every.max(1);
+    let mut next_validation = next_after(s.step);
+    while s.step < cfg.steps {
+        let row = run.episode(&cfg, &mut s, obs)?;
+        obs.on_episode(&row);
+        run.source.observe(row.level, row.mean_reward);
+        s.log.push(row);
+        s.episode += 1;
+        if let Some(profiles) = validation.as_ref().filter(|_| s.step >= next_validation && s.step < cfg.steps) {
+            run::validate(dir, &cfg, (s.step, &s.agent.state.actor), &mut s.validation, profiles, obs)?;
+            next_validation = next_after(s.step);
+        }
+        if s.step >= next_checkpoint && s.step < cfg.steps {
+            let path = checkpoint::save(dir, &s.checkpoint(&cfg))?;
+            training_log::write(&RunDir::new(dir).training_log(), &s.log)?;
+            obs.message(&format!("checkpoint {}", path.display()));
+            next_checkpoint = (s.step / cfg.checkpoint_every + 1) * cfg.checkpoint_every;
+        }
+    }
+    if let Some(profiles) = &validation {
+        run::validate(dir, &cfg, (s.step, &s.agent.state.actor), &mut s.validation, profiles, obs)?;
+    }
+    let policy = run::write_policy(dir, &cfg, (s.step, &s.agent.state.actor), &s.validation, &s.log)?;
+    Ok(Outcome { dir: dir.into(), policy, log: s.log, resumed_from })
 }
 
-impl Actor {
-    /// The actor holding `params` (laid out as `layouts.actor`).
-    pub fn from_flat(params: &[f32], layouts: &Layouts, device: &Device, grad: bool) -> Self {
-        let l = &layouts.actor;
-        let lin = |d: &Dense| linear(params, d, device, grad);
-        Actor { l1: lin(&l.l1), l2: lin(&l.l2), mean: lin(&l.mean), log_std: lin(&l.log_std) }
+/// The state of the run `cfg` (as [`prepare`] gave it): fresh, or from the newest usable
+/// checkpoint on resume (interrupted checkpoint writes removed first).
+fn open(dir: &Path, cfg: &TrainConfig, mode: Mode, obs: &mut dyn Observer) -> Result<State> {
+    let interrupted = checkpoint::remove_interrupted_writes(dir);
+    if interrupted > 0 {
+        obs.message(&format!("removed {interrupted} interrupted checkpoint write(s)"));
+    }
+    let state = match mode {
+        Mode::Resume => match checkpoint::load_latest(dir, |w| obs.warn(w))? {
+            Some((path, ck)) => {
+                obs.message(&format!("resuming from step {}", ck.step));
+                State::from_checkpoint(cfg, ck, &path)?
+            }
+            None => {
+                obs.message("no checkpoint yet: starting from step 0");
+                State::fresh(cfg)?
+            }
+        },
+        Mode::New | Mode::Force => State::fresh(cfg)?,
+    };
+    Ok(state)
+}
+
+/// What the episode loop keeps besides the [`State`]: where the episodes come from and the
+/// minibatch buffer.
+struct Episodes {
+    source: EpisodeSource,
+    batch: Batch,
+}
+
+impl Episodes {
+    fn new(cfg: &TrainConfig, s: &State) -> Result<Self> {
+        Ok(Episodes { source: EpisodeSource::new(cfg, &s.log)?, batch: Batch::default() })
     }
 
-    /// Mean and clamped log-std of the pre-tanh Gaussian, each `[batch, 1]`.
-    pub fn forward(&self, obs: Tensor<2>, log_std_min: f32, log_std_max: f32) -> (Tensor<2>, Tensor<2>) {
-        let h = relu(self.l2.forward(relu(self.l1.forward(obs))));
-        (self.mean.forward(h.clone()), self.log_std.forward(h).clamp(log_std_min, log_std_max))
+    /// One episode: a chunk of the level drawn uniformly, an action and (after the warm-up)
+    /// the gradient steps per environment step, until the chunk's time limit or the budget.
+    fn episode(&mut self, cfg: &TrainConfig, s: &mut State, obs: &mut dyn Observer) -> Result<LogRow> {
+        let (level, chunk) = self.source.draw(&mut s.env_rng, s.step, cfg.steps, obs);
+        let (mut env, mut window) = self.source.reset(cfg, level, chunk, INITIAL_GAP)?;
+        let mut x = self.source.inputs(&window);
+
+        let (mut ret, mut n, mut updates) = (0.0f64, 0u64, 0u64);
+        let mut sums = [0.0f64; 3];
+        loop {
+            let a_unit = if s.step < cfg.sac.learning_starts {
+                2.0 * random::unit_f32_of_u64(s.act_rng.rng()) - 1.0
+            } else {
+                s.agent.act(&x, s.act_rng.sample_f32())
+            };
+            let st = env.step(cfg.sac.action_scale * a_unit)?;
+            window.push(st.observation, st.record.a);
+            let next = self.source.inputs(&window);
+            s.buffer.push(&x, a_unit, st.reward, &next, false, st.truncated);
+            x = next;
+            s.step += 1;
+            ret += st.reward as f64;
+            n += 1;
+            if s.step > cfg.sac.learning_starts {
+                for _ in 0..cfg.sac.gradient_steps {
+                    s.buffer.sample_into(cfg.sac.batch_size, s.update_rng.rng(), &mut self.batch);
+                    let UpdateStats { critic_loss, actor_loss, ent_coef, .. } =
+                        s.agent.update(&self.batch, &mut s.update_rng);
+                    sums[0] += critic_loss as f64;
+                    sums[1] += actor_loss as f64;
+                    sums[2] += ent_coef as f64;
+                    updates += 1;
+                }
+            }
+            obs.on_step(s.step);
+            if st.truncated || s.step >= cfg.steps {
+                break;
+            }
+        }
+        let mean = |x: f64| (updates > 0).then(|| x / updates as f64);
+        Ok(LogRow {
+            step: s.step,
+            episode: s.episode,
+            level,
+            episode_return: ret,
+            mean_reward: ret / n as f64,
+            critic_loss: mean(sums[0]),
+            actor_loss: mean(sums[1]),
+            ent_coef: mean(sums[2]),
+        })
     }
-
-    /// Its layers beside their places in the flat vector, in visit order.
-    fn layers<'a>(&'a self, layouts: &Layouts) -> [(&'a Linear, Dense); 4] {
-        let l = &layouts.actor;
-        [(&self.l1, l.l1), (&self.l2, l.l2), (&self.mean, l.mean), (&self.log_std, l.log_std)]
-    }
-}
-
-/// Reparameterised sample of the tanh-squashed Gaussian: with `u = mean + std·ε`, the action
-/// `a = tanh(u)` in `[-1, 1]` and its log-probability
-/// `log N(u; mean, std) - log(1 - a² + 1e-6)` (stable-baselines3's correction), each `[batch, 1]`.
-pub fn squashed_sample(mean: Tensor<2>, log_std: Tensor<2>, eps: Tensor<2>) -> (Tensor<2>, Tensor<2>) {
-    let u = mean + log_std.clone().exp() * eps.clone();
-    let a = u.tanh();
-    let gauss = eps.powi_scalar(2).mul_scalar(-0.5) - log_std - HALF_LN_2PI;
-    let squash = (a.clone().powi_scalar(2).neg() + (1.0 + SQUASH_EPS)).log();
-    (a, (gauss - squash).sum_dim(1))
-}
-
-/// One Q-network `Q(obs, a)` on the concatenation `[v, v_lead, d, a]`.
-#[derive(Module, Debug)]
-pub struct Critic {
-    /// Input to first hidden layer.
-    pub l1: Linear,
-    /// First to second hidden layer.
-    pub l2: Linear,
-    /// Second hidden layer to the value.
-    pub out: Linear,
-}
-
-impl Critic {
-    /// `Q(x)` for `x = [obs, a]`, `[batch, 1]`.
-    pub fn forward(&self, x: Tensor<2>) -> Tensor<2> {
-        self.out.forward(relu(self.l2.forward(relu(self.l1.forward(x)))))
-    }
-}
-
-/// The two critics of clipped double-Q learning.
-#[derive(Module, Debug)]
-pub struct TwinCritic {
-    /// First critic.
-    pub q1: Critic,
-    /// Second critic.
-    pub q2: Critic,
-}
-
-impl TwinCritic {
-    /// The twin critics holding `params` (laid out as `layouts.critic`).
-    pub fn from_flat(params: &[f32], layouts: &Layouts, device: &Device, grad: bool) -> Self {
-        let one = |l: &crate::layout::CriticLayout| {
-            let lin = |d: &Dense| linear(params, d, device, grad);
-            Critic { l1: lin(&l.l1), l2: lin(&l.l2), out: lin(&l.out) }
-        };
-        let [q1, q2] = &layouts.critic;
-        TwinCritic { q1: one(q1), q2: one(q2) }
-    }
-
-    /// Both values for observations `obs` and unit actions `a`.
-    pub fn forward(&self, obs: Tensor<2>, a: Tensor<2>) -> (Tensor<2>, Tensor<2>) {
-        let x = Tensor::cat(vec![obs, a], 1);
-        (self.q1.forward(x.clone()), self.q2.forward(x))
-    }
-
-    /// `min(Q1, Q2)`.
-    pub fn min_q(&self, obs: Tensor<2>, a: Tensor<2>) -> Tensor<2> {
-        let (q1, q2) = self.forward(obs, a);
-        q1.min_pair(q2)
-    }
-
-    /// Its layers beside their places in the flat vector, in visit order.
-    fn layers<'a>(&'a self, layouts: &Layouts) -> [(&'a Linear, Dense); 6] {
-        let [a, b] = &layouts.critic;
-        let (q1, q2) = (&self.q1, &self.q2);
-        [(&q1.l1, a.l1), (&q1.l2, a.l2), (&q1.out, a.out), (&q2.l1, b.l1), (&q2.l2, b.l2), (&q2.out, b.out)]
-    }
-}
-
-/// The automatically tuned entropy coefficient `α = exp(log α)`.
-#[derive(Module, Debug)]
-pub struct EntCoef {
-    /// `log α`, shape `[1]`.
-    pub log_ent_coef: Param<Tensor<1>>,
-}
-
-/// The burn engine: the settings, the networks' layouts and the autodiff device.
-pub struct BurnSac {
-    /// The settings.
-    pub config: SacConfig,
-    layouts: Layouts,
-    /// The autodiff device.
-    pub device: Device,
-}
-
-impl std::fmt::Debug for BurnSac {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("BurnSac").field("config", &self.config).field("device", &self.device).finish_non_exhaustive()
-    }
-}
-
-fn host_tensor(data: &[f32], rows: usize, cols: usize, device: &Device) -> Tensor<2> {
-    Tensor::from_data(TensorData::new(data.to_vec(), [rows, cols]), device)
-}
-
-fn scalar(t: Tensor<1>) -> f32 {
-    t.into_scalar::<f32>()
-}
-
-/// `n` reparameterisation draws as a `[n, 1]` tensor.
-fn noise(rng: &mut Gaussian<ChaCha8Rng>, n: usize, device: &Device) -> Tensor<2> {
-    host_tensor(&(0..n).map(|_| rng.sample_f32()).collect::<Vec<_>>(), n, 1, device)
-}
-
-impl BurnSac {
-    /// The engine for networks of `config` on `device` (an autodiff device).
-    pub fn new(config: &SacConfig, device: &Device) -> Self {
-        BurnSac { config: config.clone(), layouts: Layouts::of(config), device: device.clone() }
-    }
-}
-
-impl Gradients for BurnSac {
-    fn ent_coef(&self, log_ent_coef: f32) -> f32 {
-        let inner = self.device.clone().inner();
-        scalar(Tensor::<1>::from_data(TensorData::new(vec![log_ent_coef], [1]), &inner).exp())
-    }
-
-    fn act(&mut self, s: &SacState, obs: &[f32], eps: f32) -> f32 {
-        let inner = self.device.clone().inner();
-        let actor = Actor::from_flat(&s.actor, &self.layouts, &inner, false);
-        let (mean, log_std) =
-            actor.forward(host_tensor(obs, 1, obs.len(), &inner), self.config.log_std_min, self.config.log_std_max);
-        let (a, _) = squashed_sample(mean, log_std, host_tensor(&[eps], 1, 1, &inner));
-        a.into_scalar::<f32>()
-    }
-
-    fn critic_loss(&mut self, on: Minibatch<'_>, rng: &mut Gaussian<ChaCha8Rng>, grad: &mut [f32]) -> f32 {
-        let Minibatch { state: s, batch, ent_coef } = on;
-        let (c, l, dev, n) = (&self.config, &self.layouts, &self.device, batch.len());
-        let inner = dev.clone().inner();
-
-        // The soft TD target, under no grad (on the inner backend).
-        let target_q = {
-            let actor = Actor::from_flat(&s.actor, l, &inner, false);
-            let critic_target = TwinCritic::from_flat(&s.critic_target, l, &inner, false);
-            let next_obs = host_tensor(&batch.next_obs, n, self.layouts.actor.l1.d_in, &inner);
-            let (mean, log_std) = actor.forward(next_obs.clone(), c.log_std_min, c.log_std_max);
-            let (next_a, next_log_pi) = squashed_sample(mean, log_std, noise(rng, n, &inner));
-            let min_q_next = critic_target.min_q(next_obs, next_a);
-            let rewards = host_tensor(&batch.rewards, n, 1, &inner);
-            let terminated = host_tensor(&batch.terminated, n, 1, &inner);
-            soft_target(rewards, terminated, min_q_next, next_log_pi, ent_coef, c.gamma)
-        };
-
-        // The critic loss and its gradient.
-        let critic = TwinCritic::from_flat(&s.critic, l, dev, true);
-        let (q1, q2) = critic.forward(
-            host_tensor(&batch.obs, n, self.layouts.actor.l1.d_in, dev),
-            host_tensor(&batch.actions, n, 1, dev),
-        );
-        let loss = critic_loss(q1, q2, target_q);
-        let grads = GradientsParams::from_grads(loss.backward(), &critic);
-        gradients_into(&grads, &critic.layers(l), grad);
-        scalar(loss.inner())
-    }
-
-    fn actor_loss(&mut self, on: Minibatch<'_>, rng: &mut Gaussian<ChaCha8Rng>, grad: &mut [f32]) -> ActorLoss {
-        let Minibatch { state: s, batch, ent_coef } = on;
-        let (c, l, dev, n) = (&self.config, &self.layouts, &self.device, batch.len());
-        let obs = host_tensor(&batch.obs, n, self.layouts.actor.l1.d_in, dev);
-
-        // The actor loss through critics whose weights are not tracked: the gradient reaches ã.
-        let actor = Actor::from_flat(&s.actor, l, dev, true);
-        let (mean, log_std) = actor.forward(obs.clone(), c.log_std_min, c.log_std_max);
-        let (a_pi, log_pi) = squashed_sample(mean, log_std, noise(rng, n, dev));
-        let min_q_pi = TwinCritic::from_flat(&s.critic, l, dev, false).min_q(obs, a_pi);
-        let actor_loss = (log_pi.clone().mul_scalar(ent_coef) - min_q_pi).mean();
-        let grads = GradientsParams::from_grads(actor_loss.backward(), &actor);
-        gradients_into(&grads, &actor.layers(l), grad);
-
-        // The entropy coefficient's loss, log π detached, and its gradient.
-        let log_alpha = Tensor::from_data(TensorData::new(vec![s.log_ent_coef], [1]), dev).require_grad();
-        let ent = EntCoef { log_ent_coef: Param::initialized(ParamId::new(), log_alpha) };
-        let ent_loss = ent_coef_loss(ent.log_ent_coef.val(), log_pi.inner(), c.target_entropy);
-        let ent_grads = GradientsParams::from_grads(ent_loss.backward(), &ent);
-        let ent_coef_grad = ent_grads.get::<1>(ent.log_ent_coef.id).map_or(0.0, scalar);
-        ActorLoss { actor_loss: scalar(actor_loss.inner()), ent_coef_loss: scalar(ent_loss.inner()), ent_coef_grad }
-    }
-}
-
-/// The soft TD target `y = r + γ (1 - terminated) (min Q' - α log π')`, `[batch, 1]`.
-pub fn soft_target(
-    rewards: Tensor<2>,
-    terminated: Tensor<2>,
-    min_q_next: Tensor<2>,
-    next_log_pi: Tensor<2>,
-    ent_coef: f32,
-    gamma: f32,
-) -> Tensor<2> {
-    let soft_q = min_q_next - next_log_pi.mul_scalar(ent_coef);
-    rewards + (terminated.neg() + 1.0) * soft_q.mul_scalar(gamma)
-}
-
-/// `½ (MSE(Q1, y) + MSE(Q2, y))`, stable-baselines3's critic loss.
-pub fn critic_loss(q1: Tensor<2>, q2: Tensor<2>, target: Tensor<2>) -> Tensor<1> {
-    ((q1 - target.clone()).powi_scalar(2).mean() + (q2 - target).powi_scalar(2).mean()).mul_scalar(0.5)
-}
-
-/// `-mean(log α · (log π + target_entropy))` with `log π` treated as a constant; its gradient
-/// with respect to `log α` is `-mean(log π + target_entropy)`.
-pub fn ent_coef_loss(log_ent_coef: Tensor<1>, log_pi: Tensor<2>, target_entropy: f32) -> Tensor<1> {
-    (log_ent_coef.unsqueeze_dim::<2>(0) * (log_pi.detach() + target_entropy)).mean().neg()
 }
 
 #[cfg(test)]
 mod tests {
+    use acc_core::profile::Level;
+    use acc_host::files;
+
     use super::*;
-    use rand_core::SeedableRng;
-
-    /// Every float parameter of a module, in burn's visit order.
-    fn params_of<M: Module>(m: &M) -> Vec<Vec<f32>> {
-        struct Collect(Vec<Vec<f32>>);
-        impl burn::module::ModuleVisitor for Collect {
-            fn visit_float<const D: usize>(&mut self, p: &Param<Tensor<D>>) {
-                self.0.push(p.val().inner().into_data().convert::<f32>().try_to_vec::<f32>().expect("f32 data"));
-            }
-        }
-        let mut c = Collect(Vec::new());
-        m.visit(&mut c);
-        c.0
-    }
-
-    fn device() -> Device {
-        Device::flex().autodiff()
-    }
-
-    fn t2(v: &[f32], device: &Device) -> Tensor<2> {
-        host_tensor(v, v.len(), 1, device)
-    }
-
-    fn vals<const D: usize>(t: Tensor<D>) -> Vec<f32> {
-        t.inner().into_data().convert::<f32>().try_to_vec::<f32>().unwrap()
-    }
-
-    fn close(a: f32, b: f64, tol: f64) {
-        assert!(((a as f64) - b).abs() < tol, "{a} vs {b}");
-    }
+    use crate::{config::Engine, progress::Silent, train::train};
 
     #[test]
-    fn tanh_gaussian_log_probability_by_hand() {
-        let d = device();
-        let (mean, log_std, eps) = ([0.5f32, -1.0, 0.0], [-1.0f32, 0.3, -20.0], [0.3f32, -2.0, 1.0]);
-        let (a, logp) = squashed_sample(t2(&mean, &d), t2(&log_std, &d), t2(&eps, &d));
-        let (a, logp) = (vals(a), vals(logp));
-        for i in 0..3 {
-            let (m, ls, e) = (mean[i] as f64, log_std[i] as f64, eps[i] as f64);
-            let u = m + ls.exp() * e;
-            let act = u.tanh();
-            let expected = -0.5 * e * e - ls - 0.5 * (2.0 * std::f64::consts::PI).ln() - (1.0 - act * act + 1e-6).ln();
-            close(a[i], act, 1e-6);
-            close(logp[i], expected, 1e-4);
-        }
-    }
-
-    #[test]
-    fn soft_target_bootstraps_unless_terminated() {
-        let d = device();
-        let y = vals(soft_target(
-            t2(&[1.0, 1.0], &d),
-            t2(&[0.0, 1.0], &d),
-            t2(&[10.0, 10.0], &d),
-            t2(&[-2.0, -2.0], &d),
-            0.5,
-            0.9,
-        ));
-        // not terminated: 1 + 0.9 (10 + 0.5·2) = 10.9; terminated: 1
-        close(y[0], 10.9, 1e-5);
-        close(y[1], 1.0, 1e-6);
-        let l = vals(critic_loss(t2(&[1.0, 2.0], &d), t2(&[0.0, 0.0], &d), t2(&[0.0, 1.0], &d)));
-        // ½ ((1 + 1)/2 + (0 + 1)/2) = 0.75
-        close(l[0], 0.75, 1e-6);
-    }
-
-    #[test]
-    fn ent_coef_loss_value_and_gradient_by_hand() {
-        let d = device();
-        let log_alpha = Tensor::<1>::from_data(TensorData::new(vec![0.2f32], [1]), &d).require_grad();
-        let log_pi = t2(&[-0.5, 1.5, 0.0], &d);
-        let loss = ent_coef_loss(log_alpha.clone(), log_pi, -1.0);
-        // mean(log π + target) = (-1.5 + 0.5 - 1) / 3 = -2/3; loss = -0.2 · (-2/3); d/dlog α = 2/3
-        close(vals(loss.clone())[0], 0.2 * 2.0 / 3.0, 1e-6);
-        let grads = loss.backward();
-        close(vals(log_alpha.grad(&grads).unwrap())[0], 2.0 / 3.0, 1e-6);
-    }
-
-    #[test]
-    fn burn_visits_the_parameters_in_the_layouts_order() {
-        // Distinct values at every place of the flat vectors: burn's visit order must give them
-        // back in order, parameter by parameter (weight, bias, weight, ...), each `[in, out]`.
-        let cfg = SacConfig {
-            actor_hidden1: 5,
-            actor_hidden2: 7,
-            critic_hidden1: 6,
-            critic_hidden2: 4,
-            ..SacConfig::default()
+    fn the_adaptive_schedule_tries_every_level_and_resumes_exactly() {
+        let cfg = TrainConfig {
+            schedule: "adaptive".into(),
+            steps: 1_500,
+            checkpoint_every: 500,
+            teacher_epsilon: 0.3,
+            sac: crate::config::SacConfig { batch_size: 16, ..crate::config::SacConfig::default().with_hidden(8) },
+            ..TrainConfig::default()
         };
-        let l = Layouts::of(&cfg);
-        let d = device();
-        for (what, net, visited) in [
-            ("actor", &l.actor_net, {
-                let v: Vec<f32> = (0..l.actor_net.len()).map(|i| i as f32).collect();
-                (v.clone(), params_of(&Actor::from_flat(&v, &l, &d, false)))
-            }),
-            ("twin critic", &l.critic_net, {
-                let v: Vec<f32> = (0..l.critic_net.len()).map(|i| i as f32).collect();
-                (v.clone(), params_of(&TwinCritic::from_flat(&v, &l, &d, false)))
-            }),
-        ] {
-            let (flat, params) = visited;
-            let expected = net.split(&flat);
-            assert_eq!(
-                params.len(),
-                expected.len(),
-                "burn's {what} has {} parameters, the layout {}",
-                params.len(),
-                expected.len()
-            );
-            for (k, (p, e)) in params.iter().zip(&expected).enumerate() {
-                assert_eq!(
-                    p, e,
-                    "burn's visit order or weight layout changed: {what} parameter {k} is not the layout's"
-                );
-            }
-        }
-        // A weight is `[in, out]`: the first layer's first row is the weights out of input 0.
-        let actor = Actor::from_flat(&(0..l.actor_net.len()).map(|i| i as f32).collect::<Vec<_>>(), &l, &d, false);
-        assert_eq!(actor.l1.weight.val().dims(), [3, 5]);
+        let dir = tempfile::tempdir().unwrap();
+        let first = train(dir.path(), &cfg, Mode::New, &mut Silent).unwrap();
+        let levels: Vec<Level> = first.log.iter().map(|r| r.level).collect();
+        assert_eq!(levels[..3], Level::ALL, "the warm-up tries each level once, in order");
+        assert!(levels[3..].iter().any(|&l| l != levels[3]), "the teacher never changed its mind: {levels:?}");
+        // Resume from the newest checkpoint (mid-run): the teacher is rebuilt from the log.
+        let again = train(dir.path(), &cfg, Mode::Resume, &mut Silent).unwrap();
+        assert!(again.resumed_from > 0 && again.resumed_from < 1_500);
+        assert_eq!(again.policy, first.policy);
+        assert_eq!(again.log, first.log);
     }
 
     #[test]
-    fn actor_loss_leaves_critic_weights_without_gradient() {
-        let d = device();
-        let cfg = SacConfig::default().with_hidden(4);
-        let l = Layouts::of(&cfg);
-        let s = SacState::init(&cfg, &mut ChaCha8Rng::seed_from_u64(3));
-        let (actor, critic) =
-            (Actor::from_flat(&s.actor, &l, &d, true), TwinCritic::from_flat(&s.critic, &l, &d, false));
-        let obs = host_tensor(&[10.0, 10.0, 17.5, 9.0, 11.0, 20.0], 2, 3, &d);
-        let (mean, log_std) = actor.forward(obs.clone(), -20.0, 2.0);
-        let (a, _) = squashed_sample(mean, log_std, t2(&[0.1, -0.1], &d));
-        let loss = critic.min_q(obs, a).mean().neg();
-        let grads = loss.backward();
-        assert_eq!(GradientsParams::from_grads(grads, &critic).len(), 0, "critic weights got gradients");
+    fn a_checkpoint_of_either_engine_resumes_in_the_other() {
+        for (first, then) in [(Engine::Fused, Engine::Burn), (Engine::Burn, Engine::Fused)] {
+            let cfg = TrainConfig {
+                steps: 1_000,
+                checkpoint_every: 400,
+                engine: first.to_string(),
+                sac: crate::config::SacConfig { batch_size: 16, ..crate::config::SacConfig::default().with_hidden(8) },
+                ..TrainConfig::default()
+            };
+            let dir = tempfile::tempdir().unwrap();
+            let whole = train(dir.path(), &cfg, Mode::New, &mut Silent).unwrap();
+            // The run's config now names the other engine; the checkpoint is the same file.
+            let other = TrainConfig { engine: then.to_string(), ..cfg.clone() };
+            files::write_atomic(&RunDir::new(dir.path()).config(), other.to_toml().as_bytes()).unwrap();
+            let resumed = train(dir.path(), &cfg, Mode::Resume, &mut Silent).unwrap();
+            let at = resumed.resumed_from;
+            assert!(at > 0 && at < 1_000, "{first} → {then}: resumed from {at}");
+            let before = whole.log.iter().take_while(|r| r.step <= at).count();
+            assert_eq!(resumed.log[..before], whole.log[..before], "{first} → {then}: the log before the checkpoint");
+            assert_eq!(resumed.log.last().unwrap().step, 1_000);
+            let machine = std::fs::read_to_string(RunDir::new(dir.path()).machine()).unwrap();
+            assert!(machine.contains(&format!("engine {first}")) && machine.contains(&format!("from step {at}: ")));
+            assert!(machine.trim_end().ends_with(&format!("engine {then}")), "{machine}");
+        }
+    }
+
+    /// A small run of a richer layout that validates every 300 steps and deploys the best.
+    fn validating(steps: u64) -> TrainConfig {
+        let mut sac =
+            crate::config::SacConfig { batch_size: 16, ..crate::config::SacConfig::default().with_hidden(16) };
+        sac.observation = "lead4+prev".into();
+        TrainConfig {
+            steps,
+            checkpoint_every: 400,
+            validate_every: 300,
+            select: "best".into(),
+            sac,
+            ..TrainConfig::default()
+        }
+    }
+
+    #[test]
+    fn a_validating_run_keeps_the_best_snapshot_and_resumes_with_its_history() {
+        let cfg = validating(1_000);
+        let dir = tempfile::tempdir().unwrap();
+        let run = RunDir::new(dir.path());
+        let whole = train(dir.path(), &cfg, Mode::New, &mut Silent).unwrap();
+        let rows = acc_host::validation_log::read(&run.validation()).unwrap();
+        // Every 300 steps at the next episode boundary (100-step episodes), then the end.
+        assert_eq!(rows.iter().map(|r| r.step).collect::<Vec<_>>(), [300, 600, 900, 1_000]);
+        let best = rows.iter().fold(&rows[0], |b, r| if r.beats(b) { r } else { b });
+        let best_bytes = std::fs::read(run.policy_best()).unwrap();
+        assert_eq!(acc_core::model::read_header(&best_bytes).unwrap().metadata.steps, best.step);
+        assert_eq!(whole.policy, best_bytes, "select = best deploys the best snapshot");
+        let last = std::fs::read(run.policy_final()).unwrap();
+        let header = acc_core::model::read_header(&last).unwrap();
+        assert_eq!(
+            (header.metadata.steps, header.observation.to_string(), header.shape.input),
+            (1_000, "lead4+prev".into(), 7)
+        );
+        // The validation is that of the deployed bytes, recomputed here.
+        let again = ValidationProfiles::default().validate(best.step, &best_bytes).unwrap();
+        assert_eq!(&again, best);
+        // Resumed from the newest checkpoint (step 800), the run ends with the same files.
+        let again = train(dir.path(), &cfg, Mode::Resume, &mut Silent).unwrap();
+        assert_eq!(again.resumed_from, 800);
+        assert_eq!(again.policy, whole.policy);
+        assert_eq!(acc_host::validation_log::read(&run.validation()).unwrap(), rows);
+        assert_eq!(std::fs::read(run.policy_final()).unwrap(), last);
+    }
+
+    #[test]
+    fn validation_changes_nothing_the_run_trains_and_select_final_keeps_the_last() {
+        let plain = TrainConfig { validate_every: 0, select: "final".into(), ..validating(700) };
+        let final_ = TrainConfig { select: "final".into(), ..validating(700) };
+        let (a, b) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
+        let p = train(a.path(), &plain, Mode::New, &mut Silent).unwrap();
+        let v = train(b.path(), &final_, Mode::New, &mut Silent).unwrap();
+        assert_eq!(p.log, v.log, "validation drew a number or touched the state");
+        assert_eq!(std::fs::read(RunDir::new(b.path()).policy_final()).unwrap(), v.policy);
+        assert!(!RunDir::new(a.path()).validation().exists() && !RunDir::new(a.path()).policy_best().exists());
+        // The policies differ only in the embedded configuration text.
+        let (wa, _) = acc_core::policy::Weights::from_model_bytes(&p.policy).unwrap();
+        let (wb, _) = acc_core::policy::Weights::from_model_bytes(&v.policy).unwrap();
+        assert_eq!(wa, wb);
+    }
+
+    #[test]
+    fn a_version_2_checkpoint_resumes_with_an_empty_validation() {
+        let cfg = TrainConfig { validate_every: 0, select: "final".into(), ..validating(900) };
+        let dir = tempfile::tempdir().unwrap();
+        let whole = train(dir.path(), &cfg, Mode::New, &mut Silent).unwrap();
+        // Rewrite the newest checkpoint as version 2: the body without the validation.
+        let path = checkpoint::list(dir.path()).remove(0);
+        let ck = checkpoint::load(&path).unwrap();
+        let mut bytes = b"ACCK".to_vec();
+        bytes.extend_from_slice(&2u32.to_le_bytes());
+        bytes.extend(postcard::to_stdvec(&ck).unwrap());
+        bytes.extend_from_slice(&crc::Crc::<u32>::new(&crc::CRC_32_ISO_HDLC).checksum(&bytes).to_le_bytes());
+        std::fs::write(&path, bytes).unwrap();
+        assert_eq!(checkpoint::load(&path).unwrap().validation, Validation::default());
+        let again = train(dir.path(), &cfg, Mode::Resume, &mut Silent).unwrap();
+        assert_eq!((again.resumed_from, again.policy), (ck.step, whole.policy));
     }
 }

@@ -7,7 +7,6 @@
 use std::{path::PathBuf, time::Instant};
 
 use acc_host::machine::cpu_model;
-use burn::tensor::Device;
 
 pub mod floor;
 
@@ -15,7 +14,9 @@ use self::floor::{FMA_CHAINS, Gemm, fma_peak, kernel_rate, time_gemms, update_ge
 use crate::{
     Result,
     config::{Engine, SacConfig, TrainConfig},
-    train::{self, Mode},
+    progress::Observer,
+    run::Mode,
+    train,
 };
 
 /// What `acc-train bench` measures.
@@ -50,7 +51,7 @@ pub struct BenchRow {
 }
 
 /// Times `cfg.steps` steps at each width in windows of `cfg.window` steps, and the reference.
-pub fn measure(cfg: &BenchConfig, device: &Device) -> Result<Vec<BenchRow>> {
+pub fn measure(cfg: &BenchConfig) -> Result<Vec<BenchRow>> {
     let mut rows = Vec::new();
     for (&h, &engine) in cfg.sizes.iter().flat_map(|h| cfg.engines.iter().map(move |e| (h, e))) {
         let dir = tempdir()?;
@@ -66,7 +67,7 @@ pub fn measure(cfg: &BenchConfig, device: &Device) -> Result<Vec<BenchRow>> {
             last: Instant,
             rates: Vec<(u64, f64)>,
         }
-        impl train::Observer for Windows {
+        impl Observer for Windows {
             fn on_step(&mut self, step: u64) {
                 if step.is_multiple_of(self.window) {
                     let now = Instant::now();
@@ -76,7 +77,7 @@ pub fn measure(cfg: &BenchConfig, device: &Device) -> Result<Vec<BenchRow>> {
             }
         }
         let mut w = Windows { window: cfg.window.max(1), last: Instant::now(), rates: Vec::new() };
-        train::train(&dir, &run, Mode::Force, device, &mut w)?;
+        train::train(&dir, &run, Mode::Force, &mut w)?;
         let _ = std::fs::remove_dir_all(&dir);
         let late: Vec<f64> = w.rates.iter().skip(w.rates.len() / 2).map(|r| r.1).collect();
         let gemms = update_gemms(&run.sac);
@@ -94,13 +95,13 @@ pub fn measure(cfg: &BenchConfig, device: &Device) -> Result<Vec<BenchRow>> {
 
 /// Runs [`measure`] and prints every window, then a summary row per width: the sustained
 /// steps/s beside the reference's updates/s, with the CPU model.
-pub fn run(cfg: &BenchConfig, device: &Device) -> Result<()> {
+pub fn run(cfg: &BenchConfig) -> Result<()> {
     println!("CPU: {} ({})", cpu_model(), acc_host::machine::caches());
     println!(
         "training throughput (env step + one SAC update, batch 256), 1 thread, {} steps per width and engine in windows of {}",
         cfg.steps, cfg.window
     );
-    let rows = measure(cfg, device)?;
+    let rows = measure(cfg)?;
     for r in &rows {
         let cells: Vec<String> = r.windows.iter().map(|(s, v)| format!("{s}: {v:.0}")).collect();
         println!(

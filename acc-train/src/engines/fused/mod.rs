@@ -1,5 +1,5 @@
 //! The fused engine: the SAC losses and their gradients written out by hand on preallocated
-//! buffers, with burn's autodiff ([`crate::sac`]) as its reference.
+//! buffers, with burn's autodiff ([`super::burn`]) as its reference.
 //!
 //! What is fused: the bias and the ReLU into each layer's forward pass (one pass over the
 //! output); the ReLU backward into the gradient products (a mask on the output gradient). The
@@ -14,29 +14,20 @@
 //! the engine test checks parameters, losses and `α` against burn after 1 and 50 updates from
 //! the same state on the same minibatches (tolerances stated there).
 
+pub mod actor;
 pub mod dense;
 
 use acc_core::random::Gaussian;
 use rand_chacha::ChaCha8Rng;
 
+use super::{ActorLoss, Gradients, HALF_LN_2PI, Minibatch, SQUASH_EPS};
 use crate::{
-    agent::{ActorLoss, Gradients, Minibatch},
     config::SacConfig,
     layout::{ActorLayout, CriticLayout},
-    sac::{HALF_LN_2PI, SQUASH_EPS},
     state::{Layouts, SacState},
 };
+use actor::{ActorPass, Heads};
 use dense::{Kernel, relu_mask};
-
-/// The actor's activations for a batch of `n`.
-#[derive(Debug, Default)]
-struct ActorPass {
-    h1: Vec<f32>,
-    h2: Vec<f32>,
-    mean: Vec<f32>,
-    /// The log-std head's output before the clamp.
-    log_std_raw: Vec<f32>,
-}
 
 /// One critic's activations.
 #[derive(Debug, Default)]
@@ -150,15 +141,10 @@ impl FusedSac {
     /// The actor's mean and raw log-std for the `n` observations in the first three columns of
     /// `s.x`.
     fn actor_forward(kern: Kernel, actor: &[f32], l: &ActorLayout, s: &mut Scratch) {
-        let n = s.n;
-        let p = &mut s.actor;
-        kern.forward(&s.x, n, actor, &l.l1, &mut p.h1, true);
-        kern.forward(&p.h1, n, actor, &l.l2, &mut p.h2, true);
-        kern.forward(&p.h2, n, actor, &l.mean, &mut p.mean, false);
-        kern.forward(&p.h2, n, actor, &l.log_std, &mut p.log_std_raw, false);
+        s.actor.forward(kern, actor, l, &s.x, s.n, Heads::MeanAndLogStd);
     }
 
-    /// `a = tanh(mean + std·ε)` and `log π(a)` for the noise in `s.eps` (as [`crate::sac::squashed_sample`]).
+    /// `a = tanh(mean + std·ε)` and `log π(a)` for the noise in `s.eps` (as [`super::burn::squashed_sample`]).
     fn squashed_sample(c: &SacConfig, s: &mut Scratch) {
         for k in 0..s.n {
             let log_std = s.actor.log_std_raw[k].clamp(c.log_std_min, c.log_std_max);
@@ -317,22 +303,10 @@ impl Gradients for FusedSac {
             let inside = (c.log_std_min..=c.log_std_max).contains(&raw);
             s.d_log_std[k] = if inside { g_u * libm::expf(s.log_std[k]) * s.eps[k] - d_log_pi } else { 0.0 };
         }
-        let (a1, a2) = (al.l1.d_out, al.l2.d_out);
-        let p = &s.actor;
-        kern.param_grads(&p.h2, n, &s.d_mean, &al.mean, grad);
-        kern.param_grads(&p.h2, n, &s.d_log_std, &al.log_std, grad);
-        kern.input_grad(&s.d_mean, n, &state.actor, &al.mean, &mut s.d2);
-        kern.input_grad(&s.d_log_std, n, &state.actor, &al.log_std, &mut s.d1);
-        for (d, &e) in s.d2[..n * a2].iter_mut().zip(&s.d1[..n * a2]) {
-            *d += e;
-        }
-        relu_mask(&mut s.d2[..n * a2], &p.h2);
-        kern.param_grads(&p.h1, n, &s.d2, &al.l2, grad);
-        kern.input_grad(&s.d2, n, &state.actor, &al.l2, &mut s.d1);
-        relu_mask(&mut s.d1[..n * a1], &p.h1);
-        // The first three columns of `s.x` still hold the observations (only the action column
-        // changed since the actor's forward pass).
-        kern.param_grads(&s.x, n, &s.d1, &al.l1, grad);
+        // The first columns of `s.x` still hold the observations (only the action column changed
+        // since the actor's forward pass).
+        let heads = (s.d_mean.as_slice(), Some(s.d_log_std.as_slice()));
+        s.actor.backward(kern, &state.actor, &al, &s.x, n, heads, (&mut s.d2, &mut s.d1), grad);
 
         // The entropy coefficient's loss -mean(log α · (log π + target_entropy)), log π detached.
         let mean_gap = s.log_pi.iter().map(|&l| l + c.target_entropy).sum::<f32>() * inv_n;

@@ -1,6 +1,5 @@
 //! The fused update against burn's, from the same state on the same minibatches.
 
-use burn::tensor::Device;
 use rand_core::SeedableRng;
 
 use super::*;
@@ -49,9 +48,8 @@ impl Pair {
     fn with_kernel(cfg: SacConfig, engine: Engine) -> Self {
         let n = cfg.batch_size;
         let state = SacState::init(&cfg, &mut ChaCha8Rng::seed_from_u64(11));
-        let device = Device::flex().autodiff();
-        let burn = Agent::new(&cfg, state.clone(), Engine::Burn, &device);
-        let fused = Agent::new(&cfg, state, engine, &device);
+        let burn = Agent::new(&cfg, state.clone(), Engine::Burn);
+        let fused = Agent::new(&cfg, state, engine);
         let g = || Gaussian::new(ChaCha8Rng::seed_from_u64(12));
         Pair { burn, fused, noise: (g(), g()), data: ChaCha8Rng::seed_from_u64(13), n }
     }
@@ -148,23 +146,22 @@ fn the_state_is_the_whole_agent_in_either_engine() {
     // the state trained by one engine goes on in the other.
     let mut data = ChaCha8Rng::seed_from_u64(5);
     let batches: Vec<Batch> = (0..40).map(|_| batch(&mut data, 32)).collect();
-    let device = Device::flex().autodiff();
     for engine in [Engine::Burn, Engine::Fused, Engine::Portable] {
         let p = Pair::new(16, 32);
         let cfg = p.fused.config.clone();
-        let mut whole = Agent::new(&cfg, p.fused.state.clone(), engine, &device);
+        let mut whole = Agent::new(&cfg, p.fused.state.clone(), engine);
         let mut noise = Gaussian::new(ChaCha8Rng::seed_from_u64(6));
         for b in &batches[..20] {
             whole.update(b, &mut noise);
         }
-        let mut resumed = Agent::new(&cfg, whole.state.clone(), engine, &device);
+        let mut resumed = Agent::new(&cfg, whole.state.clone(), engine);
         let mut noise_resumed = noise.clone();
         for b in &batches[20..] {
             assert_eq!(whole.update(b, &mut noise), resumed.update(b, &mut noise_resumed), "{engine}");
         }
         assert_eq!(whole.state, resumed.state, "{engine}: the resumed agent differs");
         let other = if engine == Engine::Burn { Engine::Fused } else { Engine::Burn };
-        let mut moved = Agent::new(&cfg, whole.state.clone(), other, &device);
+        let mut moved = Agent::new(&cfg, whole.state.clone(), other);
         let stats = moved.update(&batches[0], &mut noise);
         assert!(stats.critic_loss.is_finite() && moved.state.critic_adam.time == 41, "{engine} → {other}");
     }
