@@ -273,7 +273,7 @@ fn validation_md(runs: &[RunResult]) -> Result<Option<String>> {
         let (Some(last), Some(best)) = (rows.last(), validation_log::best(&rows)) else { continue };
         // What the run deployed, as its configuration says (policy-best.accp, a copy of the best
         // snapshot, is not among a committed run's files).
-        let selected = TrainConfig::from_toml_file(&dir.config())?.select()?;
+        let selected = TrainConfig::from_toml_file(&dir.config())?.select;
         let final_policy = HostPolicy::load(&dir.policy_final())?;
         let final_held: Vec<f64> = HELD_OUT_SEEDS
             .iter()

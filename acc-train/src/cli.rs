@@ -19,6 +19,7 @@ use crate::{
     Error, Result, bench,
     config::{Engine, TrainConfig},
     export,
+    preset::Preset,
     progress::Progress,
     run::Mode,
     train,
@@ -29,7 +30,7 @@ use crate::{
 #[command(
     name = "acc-train",
     version,
-    about = "Train Soft Actor-Critic ACC policies under curriculum, anti-curriculum and baseline schedules"
+    about = "Train ACC policies by Soft Actor-Critic (on the burn, fused or portable engine) or DAgger imitation, under curriculum, anti-curriculum, baseline and other schedules"
 )]
 pub struct Cli {
     /// What to do.
@@ -121,7 +122,12 @@ pub struct TrainArgs {
     /// The run directory.
     #[arg(long, required_unless_present = "resume")]
     pub out: Option<PathBuf>,
-    /// A TOML configuration file; the settings flags override it.
+    /// Start from a named configuration instead of the defaults: `paper` (the defaults) or
+    /// `deploy` (the deployable DAgger controller, 64×64; acc-train/presets/NAME.toml). A
+    /// --config file and the settings flags override it.
+    #[arg(long, value_name = "NAME", value_parser = |s: &str| s.parse::<Preset>().map_err(|e| e.to_string()))]
+    pub preset: Option<Preset>,
+    /// A TOML configuration file over the preset (or the defaults); the settings flags override it.
     #[arg(long)]
     pub config: Option<PathBuf>,
     /// Continue the run in --out (or the directory given here) from its last checkpoint.
@@ -149,12 +155,13 @@ pub struct TrainArgs {
 }
 
 impl TrainArgs {
-    /// The configuration these arguments give: the defaults, the `--config` file over them, the
-    /// settings flags over both; validated.
+    /// The configuration these arguments give: the preset's (or the defaults), the `--config`
+    /// file over it, the settings flags over both; validated.
     pub fn resolve(&self) -> Result<TrainConfig> {
+        let base = self.preset.map_or_else(TrainConfig::default, Preset::config);
         let mut c = match &self.config {
-            Some(p) => TrainConfig::from_toml_file(p)?,
-            None => TrainConfig::default(),
+            Some(p) => TrainConfig::from_toml_file_over(p, &base)?,
+            None => base,
         };
         c.apply_flags(&self.settings.0);
         let pair = |flag: &str, h: &[usize]| match h {

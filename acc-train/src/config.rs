@@ -4,7 +4,14 @@
 //! Each setting is written once, in a `settings!` block below: its rustdoc line (what it is,
 //! its unit), its type, its default. The block derives the struct, its `Default`, its TOML form
 //! and one `--flag` per setting whose help shows the doc line and the default. A run's settings
-//! are the defaults, then a `--config` file over them, then the flags over both.
+//! are the defaults (or a preset's), then a `--config` file over them, then the flags over all.
+//!
+//! Every enumerated setting is an enum ([`Engine`], [`Select`], [`Learner`], the [`Schedule`],
+//! the observation [`Layout`]), parsed once where the text is read, the error naming the key and
+//! the allowed values. The settings group by who reads them: [`TrainConfig`] (the run),
+//! [`DaggerConfig`] (only the `dagger` learner) and [`SacConfig`] (the networks and SAC's
+//! hyperparameters, the `[sac]` table). The TOML text is what runs have always written (it is
+//! embedded in every model file): the DAgger settings stay top-level `dagger_*` keys.
 //!
 //! This module has no burn dependency: a config reads, validates and round-trips without the
 //! training engine (the `config_toml` fuzz target and `reproduce`'s up-front check use it so).
@@ -12,6 +19,8 @@
 use std::path::Path;
 
 use serde::{Deserialize, Serialize};
+
+use acc_core::observation::Layout;
 
 use crate::{Error, Result, schedule::Schedule};
 
@@ -37,6 +46,53 @@ macro_rules! plain_setting_values {
 }
 
 plain_setting_values!(u64, usize, f32, f64, bool, String);
+
+impl SettingValue for Schedule {
+    fn parse_setting(text: &str) -> std::result::Result<Self, String> {
+        text.parse().map_err(|e: Error| e.to_string())
+    }
+    fn show_setting(&self) -> String {
+        self.to_string()
+    }
+}
+
+impl Serialize for Schedule {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> std::result::Result<S::Ok, S::Error> {
+        s.collect_str(self)
+    }
+}
+
+impl<'de> Deserialize<'de> for Schedule {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> std::result::Result<Self, D::Error> {
+        String::deserialize(d)?.parse().map_err(serde::de::Error::custom)
+    }
+}
+
+impl SettingValue for Layout {
+    fn parse_setting(text: &str) -> std::result::Result<Self, String> {
+        layout_name::parse(text)
+    }
+    fn show_setting(&self) -> String {
+        self.to_string()
+    }
+}
+
+/// The observation layout in TOML: its name (`lead4+prev`).
+mod layout_name {
+    use super::*;
+
+    pub(super) fn parse(text: &str) -> std::result::Result<Layout, String> {
+        Layout::from_name(text).map_err(|e| format!("bad configuration: observation `{text}`: {e}"))
+    }
+
+    pub(super) fn serialize<S: serde::Serializer>(l: &Layout, s: S) -> std::result::Result<S::Ok, S::Error> {
+        s.collect_str(l)
+    }
+
+    pub(super) fn deserialize<'de, D: serde::Deserializer<'de>>(d: D) -> std::result::Result<Layout, D::Error> {
+        parse(&String::deserialize(d)?).map_err(serde::de::Error::custom)
+    }
+}
 
 /// An enum setting whose variants are named by text: each name written once, beside its variant;
 /// it derives `name`, `ALL`, `Display` and a `FromStr` whose error names the setting and lists
@@ -81,6 +137,27 @@ macro_rules! named_setting {
                 })
             }
         }
+
+        impl Serialize for $name {
+            fn serialize<S: serde::Serializer>(&self, s: S) -> std::result::Result<S::Ok, S::Error> {
+                s.serialize_str(self.name())
+            }
+        }
+
+        impl<'de> Deserialize<'de> for $name {
+            fn deserialize<D: serde::Deserializer<'de>>(d: D) -> std::result::Result<Self, D::Error> {
+                String::deserialize(d)?.parse().map_err(serde::de::Error::custom)
+            }
+        }
+
+        impl SettingValue for $name {
+            fn parse_setting(text: &str) -> std::result::Result<Self, String> {
+                text.parse().map_err(|e: Error| e.to_string())
+            }
+            fn show_setting(&self) -> String {
+                self.name().to_string()
+            }
+        }
     };
 }
 
@@ -93,29 +170,37 @@ impl SettingValue for Option<String> {
     }
 }
 
-/// One flag of a setting: `--field-name` (or the name given), its help the doc text and default.
-fn flag<T: SettingValue>(field: &'static str, name: Option<&'static str>, doc: &str, default: &T) -> clap::Arg {
+/// One flag of a setting: `--key-name` (or the name given), its help the doc text and default.
+fn flag<T: SettingValue>(key: &'static str, name: Option<&'static str>, doc: &str, default: &T) -> clap::Arg {
     let help = doc.split('\n').map(str::trim).collect::<Vec<_>>().join(" ");
-    clap::Arg::new(field)
-        .long(name.map_or_else(|| field.replace('_', "-"), str::to_string))
+    clap::Arg::new(key)
+        .long(name.map_or_else(|| key.replace('_', "-"), str::to_string))
         .value_name("VALUE")
         .help(format!("{} [default: {}]", help.trim(), default.show_setting()))
         .value_parser(|s: &str| T::parse_setting(s))
 }
 
-/// Defines a settings struct: each field with its doc lines, an optional `#[flag = "name"]`, an
-/// optional `#[serde(..)]`, its type and its default; at most one trailing `#[nested]` settings
-/// struct (a TOML table of its own).
+/// Defines a settings struct: each field with its doc lines, an optional `#[key = "name"]` (its
+/// TOML key and flag when not the field's name), an optional `#[flag = "name"]`, an optional
+/// `#[serde(..)]`, its type and its default; then at most one `#[flatten]` settings struct (its
+/// keys in this struct's table) and at most one `#[nested]` one (a TOML table of its own).
 macro_rules! settings {
     (
         $(#[doc = $sdoc:literal])+
+        $(#[serde($($sserde:tt)*)])?
         pub struct $name:ident {
             $(
                 $(#[doc = $doc:literal])+
+                $(#[key = $key:literal])?
                 $(#[flag = $flag:literal])?
                 $(#[serde($($serde:tt)*)])?
                 pub $field:ident : $ty:ty = $default:expr,
             )*
+            $(
+                #[flatten]
+                $(#[doc = $fdoc:literal])+
+                pub $ffield:ident : $fty:ty,
+            )?
             $(
                 #[nested]
                 $(#[doc = $ndoc:literal])+
@@ -125,13 +210,19 @@ macro_rules! settings {
     ) => {
         $(#[doc = $sdoc])+
         #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-        #[serde(deny_unknown_fields)]
+        $(#[serde($($sserde)*)])?
         pub struct $name {
             $(
                 $(#[doc = $doc])+
+                $(#[serde(rename = $key)])?
                 $(#[serde($($serde)*)])?
                 pub $field: $ty,
             )*
+            $(
+                $(#[doc = $fdoc])+
+                #[serde(flatten)]
+                pub $ffield: $fty,
+            )?
             $(
                 $(#[doc = $ndoc])+
                 pub $nfield: $nty,
@@ -140,15 +231,16 @@ macro_rules! settings {
 
         impl Default for $name {
             fn default() -> Self {
-                $name { $($field: $default,)* $($nfield: <$nty>::default(),)? }
+                $name { $($field: $default,)* $($ffield: <$fty>::default(),)? $($nfield: <$nty>::default(),)? }
             }
         }
 
         impl $name {
-            /// Adds one flag per setting (nested settings included) to `cmd`.
+            /// Adds one flag per setting (flattened and nested settings included) to `cmd`.
             pub fn flags(cmd: clap::Command) -> clap::Command {
                 let d = Self::default();
-                let cmd = cmd $(.arg(flag(stringify!($field), None $(.or(Some($flag)))?, concat!($($doc, "\n"),+), &d.$field)))*;
+                let cmd = cmd $(.arg(flag([$($key,)? stringify!($field)][0], None $(.or(Some($flag)))?, concat!($($doc, "\n"),+), &d.$field)))*;
+                $(let cmd = <$fty>::flags(cmd);)?
                 $(let cmd = <$nty>::flags(cmd);)?
                 cmd
             }
@@ -156,18 +248,35 @@ macro_rules! settings {
             /// Sets every setting whose flag is present in `m` (which [`Self::flags`] defined).
             pub fn apply_flags(&mut self, m: &clap::ArgMatches) {
                 $(
-                    if let Ok(Some(v)) = m.try_get_one::<$ty>(stringify!($field)) {
+                    if let Ok(Some(v)) = m.try_get_one::<$ty>([$($key,)? stringify!($field)][0]) {
                         self.$field = v.clone();
                     }
                 )*
+                $(self.$ffield.apply_flags(m);)?
                 $(self.$nfield.apply_flags(m);)?
             }
 
-            /// `(key, doc)` of every setting, nested ones as `table.key`.
+            /// `(key, doc)` of every setting: flattened ones as their own keys, nested ones as
+            /// `table.key`.
             pub fn keys() -> Vec<(String, &'static str)> {
                 #[allow(unused_mut)]
-                let mut v = vec![$((stringify!($field).to_string(), concat!($($doc, "\n"),+))),*];
+                let mut v = vec![$(([$($key,)? stringify!($field)][0].to_string(), concat!($($doc, "\n"),+))),*];
+                $(v.extend(<$fty>::keys());)?
                 $(v.extend(<$nty>::keys().into_iter().map(|(k, d)| (format!("{}.{k}", stringify!($nfield)), d)));)?
+                v
+            }
+
+            /// The keys of this struct's own settings (not its flattened or nested ones) whose
+            /// values differ from their defaults.
+            pub fn changed_keys(&self) -> Vec<&'static str> {
+                let d = Self::default();
+                #[allow(unused_mut)]
+                let mut v = Vec::new();
+                $(
+                    if self.$field != d.$field {
+                        v.push([$($key,)? stringify!($field)][0]);
+                    }
+                )*
                 v
             }
         }
@@ -175,7 +284,10 @@ macro_rules! settings {
 }
 
 settings! {
-    /// Hyperparameters of SAC. The defaults are stable-baselines3's, which the paper used.
+    /// The networks and the hyperparameters of SAC (the `[sac]` table). The defaults are
+    /// stable-baselines3's, which the paper used. The `dagger` learner reads the networks' widths,
+    /// the observation, the input scaling, the action scale, the batch size and Adam's epsilon.
+    #[serde(deny_unknown_fields)]
     pub struct SacConfig {
         /// Width of the actor's first hidden layer (the deployed network), units.
         pub actor_hidden1: usize = 256,
@@ -215,8 +327,8 @@ settings! {
         /// order `leadK` (the last K lead speeds, K ≤ 8), `filters` (three exponential filters of
         /// the lead speed, memories of 2, 4 and 8 steps) and `prev` (the previous command), such
         /// as `lead4+prev` or `filters+prev` (at most 11 inputs).
-        #[serde(default = "paper", skip_serializing_if = "is_paper")]
-        pub observation: String = paper(),
+        #[serde(with = "layout_name", default, skip_serializing_if = "is_paper")]
+        pub observation: Layout = Layout::PAPER,
         /// Whether the networks see their inputs scaled to about unit range while training
         /// (speeds `(x − 10)/3`, gap `(d − 17.5)/10`, command `a/2`); the export folds the scaling
         /// into the first layer, so the model file takes raw readings either way.
@@ -225,12 +337,8 @@ settings! {
     }
 }
 
-fn paper() -> String {
-    acc_core::observation::Layout::PAPER.to_string()
-}
-
-fn is_paper(name: &str) -> bool {
-    name == paper()
+fn is_paper(layout: &Layout) -> bool {
+    *layout == Layout::PAPER
 }
 
 fn is_false(b: &bool) -> bool {
@@ -241,12 +349,15 @@ fn is_zero(n: &u64) -> bool {
     *n == 0
 }
 
-fn sac_learner() -> String {
-    Learner::Sac.to_string()
+/// The paper's learner, what a configuration without the key runs.
+impl Default for Learner {
+    fn default() -> Self {
+        Learner::Sac
+    }
 }
 
-fn is_sac(s: &str) -> bool {
-    s == sac_learner()
+fn is_sac(l: &Learner) -> bool {
+    *l == Learner::Sac
 }
 
 fn is_zero_f64(x: &f64) -> bool {
@@ -295,12 +406,15 @@ named_setting! {
     }
 }
 
-fn final_select() -> String {
-    Select::Final.to_string()
+/// The last snapshot, what a configuration without the key deploys.
+impl Default for Select {
+    fn default() -> Self {
+        Select::Final
+    }
 }
 
-fn is_final(s: &str) -> bool {
-    s == final_select()
+fn is_final(s: &Select) -> bool {
+    *s == Select::Final
 }
 
 named_setting! {
@@ -318,7 +432,7 @@ settings! {
     pub struct TrainConfig {
         /// The schedule: `curriculum`, `anti`, `baseline`, `mixed`, `adaptive` or a phase list
         /// such as `easy:0.2,medium:0.3,difficult:0.5`.
-        pub schedule: String = "curriculum".into(),
+        pub schedule: Schedule = Schedule::Curriculum,
         /// Seed of the run's generators (weights, exploration, minibatches, chunk draws).
         pub seed: u64 = 0,
         /// Seed of the generated lead profiles (ignored with a profile directory).
@@ -331,7 +445,7 @@ settings! {
         /// preallocated buffers, checked against burn), `portable` (the same with plain-loop
         /// matrix products: the same bits on every machine, slower) or `burn` (burn's autodiff,
         /// the reference). A run's config.toml without this key was trained by burn.
-        pub engine: String = Engine::Fused.to_string(),
+        pub engine: Engine = Engine::Fused,
         /// The adaptive schedule's smoothing `α` of each level's learning progress, in (0, 1].
         pub teacher_alpha: f64 = 0.1,
         /// The adaptive schedule's exploration probability `ε` (a uniformly drawn level), in [0, 1].
@@ -349,47 +463,64 @@ settings! {
         pub validate_every: u64 = 0,
         /// Which snapshot policy.accp holds: `final` (the last) or `best` (the best validated:
         /// no collision, then the highest reward; needs validate_every > 0).
-        #[serde(default = "final_select", skip_serializing_if = "is_final")]
-        pub select: String = final_select(),
+        #[serde(default, skip_serializing_if = "is_final")]
+        pub select: Select = Select::Final,
         /// What trains the actor: `sac` (soft actor-critic on the reward) or `dagger` (imitation:
         /// the actor regressed on the oracle's commands at the states it visits, docs/SEMANTICS.md
         /// §7b; generated profiles only, the fused or portable engine).
-        #[serde(default = "sac_learner", skip_serializing_if = "is_sac")]
-        pub learner: String = sac_learner(),
+        #[serde(default, skip_serializing_if = "is_sac")]
+        pub learner: Learner = Learner::Sac,
+        #[flatten]
+        /// The settings only the `dagger` learner reads (top-level `dagger_*` keys; a `sac` run
+        /// refuses any of them away from its default).
+        pub dagger: DaggerConfig,
+        #[nested]
+        /// The networks and SAC's hyperparameters (the `[sac]` table).
+        pub sac: SacConfig,
+    }
+}
+
+settings! {
+    /// The settings of the `dagger` learner (docs/SEMANTICS.md §7b), the `dagger_*` keys of a
+    /// run's TOML.
+    pub struct DaggerConfig {
         /// DAgger's rounds: each collects `steps / rounds` environment steps (the oracle drives in
         /// the first, the actor after), then refits the actor on everything collected.
+        #[key = "dagger_rounds"]
         #[serde(default = "dagger_rounds", skip_serializing_if = "is_dagger_rounds")]
-        pub dagger_rounds: usize = dagger_rounds(),
+        pub rounds: usize = dagger_rounds(),
         /// DAgger's passes over the collected states after each round, epochs (minibatches of
         /// `sac.batch_size`).
+        #[key = "dagger_epochs"]
         #[serde(default = "dagger_epochs", skip_serializing_if = "is_dagger_epochs")]
-        pub dagger_epochs: usize = dagger_epochs(),
+        pub epochs: usize = dagger_epochs(),
         /// DAgger's Adam learning rate, per minibatch.
+        #[key = "dagger_learning_rate"]
         #[serde(default = "dagger_learning_rate", skip_serializing_if = "is_dagger_learning_rate")]
-        pub dagger_learning_rate: f64 = dagger_learning_rate(),
+        pub learning_rate: f64 = dagger_learning_rate(),
         /// DAgger's weight `μ` of the change of command in the fit: the actor minimises
         /// `(a − a*)² + μ (a − a_prev)²` against the oracle's command `a*` (0: plain imitation;
         /// a larger `μ` trades tracking for a smoother ride, as the reward's jerk term does).
+        #[key = "dagger_jerk_weight"]
         #[serde(default, skip_serializing_if = "is_zero_f64")]
-        pub dagger_jerk_weight: f64 = 0.0,
+        pub jerk_weight: f64 = 0.0,
         /// DAgger's spread of the collection episodes' initial gap, m: each starts at a gap drawn
         /// uniformly from `17.5 ± spread` instead of the reset's 17.5 m (0: every episode at 17.5 m;
         /// less than 17.5). Validation, evaluation and deployment are unchanged.
+        #[key = "dagger_gap_spread"]
         #[serde(default, skip_serializing_if = "is_zero_f64")]
-        pub dagger_gap_spread: f64 = 0.0,
+        pub gap_spread: f64 = 0.0,
         /// DAgger's safe-zone barrier gain, m/s² per m: the fit's target adds `gain·(d − (30 −
         /// margin))` to the oracle's command above `30 − margin` and subtracts `gain·((5 + margin) −
         /// d)` below `5 + margin` (0: the oracle's command alone).
+        #[key = "dagger_barrier_gain"]
         #[serde(default, skip_serializing_if = "is_zero_f64")]
-        pub dagger_barrier_gain: f64 = 0.0,
+        pub barrier_gain: f64 = 0.0,
         /// DAgger's safe-zone barrier margin, m: how far inside the safe zone's edges (5 m, 30 m)
         /// the barrier starts to pull; less than 12.5.
+        #[key = "dagger_barrier_margin"]
         #[serde(default = "dagger_barrier_margin", skip_serializing_if = "is_dagger_barrier_margin")]
-        pub dagger_barrier_margin: f64 = dagger_barrier_margin(),
-        #[nested]
-        /// The SAC hyperparameters (DAgger uses the actor's widths, the observation, the input
-        /// scaling, the action scale, the batch size and Adam's epsilon).
-        pub sac: SacConfig,
+        pub barrier_margin: f64 = dagger_barrier_margin(),
     }
 }
 
@@ -400,8 +531,7 @@ impl SacConfig {
         if [self.actor_hidden1, self.actor_hidden2, self.critic_hidden1, self.critic_hidden2].contains(&0) {
             return bad("hidden layer widths must be at least 1");
         }
-        let layout = acc_core::observation::Layout::from_name(&self.observation)
-            .map_err(|e| Error::BadConfig(format!("observation `{}`: {e}", self.observation)))?;
+        let layout = self.observation;
         if !acc_core::shapes::is_supported(layout.width(), self.actor_hidden1, self.actor_hidden2) {
             return Err(Error::BadConfig(format!(
                 "an actor {}→{}→{}→{} cannot be evaluated or deployed (supported: {})",
@@ -435,15 +565,9 @@ impl SacConfig {
         Ok(())
     }
 
-    /// The observation layout (the paper's if the name does not parse: [`SacConfig::validate`]
-    /// refuses such a configuration first).
-    pub fn layout(&self) -> acc_core::observation::Layout {
-        acc_core::observation::Layout::from_name(&self.observation).unwrap_or_default()
-    }
-
     /// The networks' input width: the observation layout's.
     pub fn obs_dim(&self) -> usize {
-        self.layout().width()
+        self.observation.width()
     }
 
     /// The same settings with every hidden layer of the actor and the critics `width` wide.
@@ -473,7 +597,7 @@ impl TrainConfig {
         let mut cfg = Self::from_toml(text)?;
         let table: toml::Table = toml::from_str(text).map_err(|e| e.to_string())?;
         if !table.contains_key("engine") {
-            cfg.engine = Engine::Burn.to_string();
+            cfg.engine = Engine::Burn;
         }
         Ok(cfg)
     }
@@ -485,25 +609,39 @@ impl TrainConfig {
         Self::from_run_toml(&text).map_err(|message| Error::ConfigFile { path: path.into(), message })
     }
 
-    /// The engine setting, parsed.
-    pub fn engine(&self) -> Result<Engine> {
-        self.engine.parse()
-    }
-
     /// Reads a TOML file; missing keys keep their defaults.
     pub fn from_toml_file(path: &Path) -> Result<Self> {
+        Self::from_toml_file_over(path, &TrainConfig::default())
+    }
+
+    /// Reads a TOML file over `base`: missing keys keep `base`'s values.
+    pub fn from_toml_file_over(path: &Path, base: &TrainConfig) -> Result<Self> {
         let text = std::fs::read_to_string(path)
             .map_err(|e| Error::ConfigFile { path: path.into(), message: e.to_string() })?;
-        Self::from_toml(&text).map_err(|message| Error::ConfigFile { path: path.into(), message })
+        Self::from_toml_over(&text, base).map_err(|message| Error::ConfigFile { path: path.into(), message })
     }
 
     /// Parses TOML text over the defaults.
     pub fn from_toml(text: &str) -> std::result::Result<Self, String> {
-        // Merge the file over the defaults so a partial file is enough.
-        let mut base = toml::Value::try_from(TrainConfig::default()).map_err(|e| e.to_string())?;
-        let over: toml::Value = toml::from_str(text).map_err(|e| e.to_string())?;
-        merge(&mut base, over);
-        base.try_into().map_err(|e: toml::de::Error| e.to_string())
+        Self::from_toml_over(text, &TrainConfig::default())
+    }
+
+    /// Parses TOML text over `base` (the defaults, or a preset): a key the text leaves out keeps
+    /// `base`'s value; a key no setting has is refused by name.
+    pub fn from_toml_over(text: &str, base: &TrainConfig) -> std::result::Result<Self, String> {
+        let over: toml::Table = toml::from_str(text).map_err(|e| e.to_string())?;
+        check_keys(&over)?;
+        let mut merged = toml::Value::try_from(base).map_err(|e| e.to_string())?;
+        merge(&mut merged, toml::Value::Table(over.clone()));
+        merged.try_into().map_err(|e: toml::de::Error| {
+            // Serde's message for a flattened setting does not name its key: find the setting.
+            let alone = |(key, value): (&String, &toml::Value)| {
+                let table = toml::Table::from_iter([(key.clone(), value.clone())]);
+                // toml names the key of a one-key table's bad value.
+                Some(toml::Value::Table(table).try_into::<DaggerConfig>().err()?.to_string())
+            };
+            over.iter().filter(|(k, _)| k.starts_with("dagger_")).find_map(alone).unwrap_or_else(|| e.to_string())
+        })
     }
 
     /// The TOML text of this configuration.
@@ -511,62 +649,38 @@ impl TrainConfig {
         toml::to_string(self).expect("a TrainConfig always serialises")
     }
 
-    /// The parsed schedule.
-    pub fn schedule(&self) -> Result<Schedule> {
-        self.schedule.parse()
-    }
-
-    /// The select setting, parsed.
-    pub fn select(&self) -> Result<Select> {
-        self.select.parse()
-    }
-
-    /// The learner setting, parsed.
-    pub fn learner(&self) -> Result<Learner> {
-        self.learner.parse()
-    }
-
-    /// The DAgger settings (`dagger_*`) that differ from their defaults, by name: the ones the
-    /// run's TOML writes (each is left out at its default).
-    fn dagger_settings_changed(&self) -> Vec<String> {
-        let table: toml::Table = toml::from_str(&self.to_toml()).expect("a TrainConfig's TOML parses");
-        table.into_iter().map(|(key, _)| key).filter(|key| key.starts_with("dagger_")).collect()
-    }
-
     /// Checks every setting.
     pub fn validate(&self) -> Result<()> {
-        self.schedule()?;
-        let engine = self.engine()?;
-        if self.learner()? == Learner::Dagger {
+        if self.learner == Learner::Dagger {
             let bad = |m: &str| Err(Error::BadConfig(format!("learner = dagger: {m}")));
             if self.profiles_dir.is_some() {
                 return bad("needs generated profiles (the oracle it imitates knows their noise-free lead speed)");
             }
-            if engine == Engine::Burn {
+            if self.engine == Engine::Burn {
                 return bad("runs on the fused or portable engine");
             }
-            if self.dagger_rounds == 0 || self.dagger_epochs == 0 || self.steps < self.dagger_rounds as u64 {
+            if self.dagger.rounds == 0 || self.dagger.epochs == 0 || self.steps < self.dagger.rounds as u64 {
                 return bad("dagger_rounds and dagger_epochs must be at least 1, and steps at least dagger_rounds");
             }
-            if !(self.dagger_learning_rate > 0.0 && self.dagger_learning_rate.is_finite()) {
+            if !(self.dagger.learning_rate > 0.0 && self.dagger.learning_rate.is_finite()) {
                 return bad("dagger_learning_rate must be positive");
             }
-            if !(self.dagger_jerk_weight >= 0.0 && self.dagger_jerk_weight.is_finite()) {
+            if !(self.dagger.jerk_weight >= 0.0 && self.dagger.jerk_weight.is_finite()) {
                 return bad("dagger_jerk_weight must be at least 0");
             }
-            if !(self.dagger_barrier_gain >= 0.0 && self.dagger_barrier_gain.is_finite()) {
+            if !(self.dagger.barrier_gain >= 0.0 && self.dagger.barrier_gain.is_finite()) {
                 return bad("dagger_barrier_gain must be at least 0");
             }
-            if !(0.0..12.5).contains(&self.dagger_barrier_margin) {
+            if !(0.0..12.5).contains(&self.dagger.barrier_margin) {
                 return bad(
                     "dagger_barrier_margin must lie in [0, 12.5) m (the band inside the safe zone cannot be empty)",
                 );
             }
-            if !(0.0..17.5).contains(&self.dagger_gap_spread) {
+            if !(0.0..17.5).contains(&self.dagger.gap_spread) {
                 return bad("dagger_gap_spread must lie in [0, 17.5) m (an episode starts at a positive gap)");
             }
         } else {
-            let dagger = self.dagger_settings_changed();
+            let dagger = self.dagger.changed_keys();
             if !dagger.is_empty() {
                 return Err(Error::BadConfig(format!(
                     "{} set, but only learner = dagger reads them, and this run's learner is {}",
@@ -575,7 +689,7 @@ impl TrainConfig {
                 )));
             }
         }
-        if self.select()? == Select::Best && self.validate_every == 0 {
+        if self.select == Select::Best && self.validate_every == 0 {
             return Err(Error::BadConfig(
                 "select = best needs validate_every > 0 (the snapshots to choose from)".into(),
             ));
@@ -593,6 +707,39 @@ impl TrainConfig {
         }
         self.sac.validate()
     }
+}
+
+/// Refuses a key of `table` (a configuration file's) that no setting has, naming it and the keys
+/// of its table. (Serde's own refusal of unknown keys does not work beside the flattened DAgger
+/// settings.)
+fn check_keys(table: &toml::Table) -> std::result::Result<(), String> {
+    let keys = TrainConfig::keys();
+    let known = |key: &str| keys.iter().any(|(k, _)| k == key);
+    let listed = |prefix: &str| {
+        let names: Vec<String> = keys
+            .iter()
+            .filter_map(|(k, _)| match prefix {
+                "" => (!k.contains('.')).then(|| format!("`{k}`")),
+                p => k.strip_prefix(p).map(|k| format!("`{k}`")),
+            })
+            .collect();
+        names.join(", ")
+    };
+    for (key, value) in table {
+        match value.as_table() {
+            Some(sub) if key == "sac" => {
+                if let Some(k) = sub.keys().find(|k| !known(&format!("sac.{k}"))) {
+                    return Err(format!("unknown key `{k}` in [sac]: expected one of {}", listed("sac.")));
+                }
+            }
+            _ if key == "sac" => return Err("`sac` must be a table ([sac])".into()),
+            _ if !known(key) => {
+                return Err(format!("unknown key `{key}`: expected one of {}, or a [sac] table", listed("")));
+            }
+            _ => {}
+        }
+    }
+    Ok(())
 }
 
 fn merge(base: &mut toml::Value, over: toml::Value) {
@@ -622,6 +769,10 @@ mod tests {
         let partial = TrainConfig::from_toml("seed = 3\n[sac]\nbatch_size = 64\n").unwrap();
         assert_eq!((partial.seed, partial.sac.batch_size, partial.sac.learning_rate), (3, 64, 3e-4));
         assert!(TrainConfig::from_toml("sedd = 3").unwrap_err().contains("sedd"));
+        let flattened = TrainConfig::from_toml("dagger_rounds = \"x\"").unwrap_err();
+        assert!(flattened.contains("in `dagger_rounds`"), "{flattened}");
+        let in_sac = TrainConfig::from_toml("[sac]\nbogus = 1").unwrap_err();
+        assert!(in_sac.starts_with("unknown key `bogus` in [sac]: expected one of `actor_hidden1`"), "{in_sac}");
         assert!(TrainConfig::from_toml("seed = \"x\"").is_err());
     }
 
@@ -645,8 +796,8 @@ mod tests {
         for key in ["observation", "normalise_inputs", "validate_every", "select"] {
             assert!(!text.contains(key), "{key} in\n{text}");
         }
-        let mut rich = TrainConfig { validate_every: 5_000, select: "best".into(), ..TrainConfig::default() };
-        rich.sac.observation = "lead4+prev".into();
+        let mut rich = TrainConfig { validate_every: 5_000, select: Select::Best, ..TrainConfig::default() };
+        rich.sac.observation = acc_core::observation::Layout::from_name("lead4+prev").unwrap();
         rich.sac.normalise_inputs = true;
         rich.sac = rich.sac.with_hidden(64);
         rich.validate().unwrap();
@@ -656,13 +807,10 @@ mod tests {
         assert!(
             bad(TrainConfig { validate_every: 0, ..rich.clone() }).contains("select = best needs validate_every > 0")
         );
-        assert!(
-            bad(TrainConfig { select: "last".into(), ..rich.clone() })
-                .contains("select `last`: expected one of `final`, `best`")
-        );
-        let mut c = rich.clone();
-        c.sac.observation = "lead9".into();
-        assert!(bad(c).contains("observation `lead9`: bad observation layout"));
+        let last = TrainConfig::from_toml("select = \"last\"\n").unwrap_err();
+        assert!(last.contains("select `last`: expected one of `final`, `best`"), "{last}");
+        let lead9 = TrainConfig::from_toml("[sac]\nobservation = \"lead9\"\n").unwrap_err();
+        assert!(lead9.contains("observation `lead9`: bad observation layout"), "{lead9}");
         let mut c = rich;
         c.sac = c.sac.with_hidden(128);
         assert!(bad(c).contains("an actor 7→128→128→1 cannot be evaluated or deployed"));
@@ -698,11 +846,11 @@ mod tests {
 
     #[test]
     fn a_run_without_an_engine_key_was_trained_by_burn() -> Result<()> {
-        assert_eq!(TrainConfig::from_run_toml("seed = 1\n").unwrap().engine()?, Engine::Burn);
-        assert_eq!(TrainConfig::from_toml("seed = 1\n").unwrap().engine()?, Engine::Fused);
+        assert_eq!(TrainConfig::from_run_toml("seed = 1\n").unwrap().engine, Engine::Burn);
+        assert_eq!(TrainConfig::from_toml("seed = 1\n").unwrap().engine, Engine::Fused);
         let fused = TrainConfig::default();
         assert_eq!(TrainConfig::from_run_toml(&fused.to_toml()).unwrap(), fused);
-        let bad = TrainConfig::from_toml("engine = \"tch\"\n").unwrap().validate().unwrap_err().to_string();
+        let bad = TrainConfig::from_toml("engine = \"tch\"\n").unwrap_err();
         assert!(bad.contains("engine `tch`"), "{bad}");
         Ok(())
     }

@@ -184,9 +184,9 @@ impl<'a> Collection<'a> {
     ) -> Result<LogRow> {
         let cfg = self.cfg;
         let (level, idx) = self.source.draw(&mut self.env_rng, *step, cfg.steps, obs);
-        let gap = initial_gap(cfg.dagger_gap_spread, &mut self.env_rng);
+        let gap = initial_gap(cfg.dagger.gap_spread, &mut self.env_rng);
         let (mut env, mut window) = self.source.reset(cfg, level, idx, gap)?;
-        let (oracle, mu) = (OracleCth::default(), cfg.dagger_jerk_weight as f32);
+        let (oracle, mu) = (OracleCth::default(), cfg.dagger.jerk_weight as f32);
         let barrier = Barrier::of(cfg);
         let (mut ret, mut n, mut a_prev) = (0.0f64, 0u64, 0.0f32);
         loop {
@@ -249,8 +249,8 @@ struct Barrier {
 impl Barrier {
     /// The barrier of the run `cfg`.
     fn of(cfg: &TrainConfig) -> Self {
-        let margin = cfg.dagger_barrier_margin as f32;
-        Barrier { gain: cfg.dagger_barrier_gain as f32, low: SAFE_MIN + margin, high: SAFE_MAX - margin }
+        let margin = cfg.dagger.barrier_margin as f32;
+        Barrier { gain: cfg.dagger.barrier_gain as f32, low: SAFE_MIN + margin, high: SAFE_MAX - margin }
     }
 
     /// `command` (m/s²) with the pull at gap `d` (m) added: `gain·(d − high)` above the band,
@@ -289,10 +289,10 @@ fn refit(
     rng: &mut ChaCha8Rng,
 ) -> f64 {
     let (mut loss, mut batches) = (0.0f64, 0u64);
-    for _ in 0..cfg.dagger_epochs {
+    for _ in 0..cfg.dagger.epochs {
         let order = shuffled(data.labels.len(), rng);
         for rows in order.chunks(cfg.sac.batch_size) {
-            loss += fit.step(actor, adam, data, rows, cfg.dagger_learning_rate, cfg.sac.adam_epsilon);
+            loss += fit.step(actor, adam, data, rows, cfg.dagger.learning_rate, cfg.sac.adam_epsilon);
             batches += 1;
         }
     }
@@ -306,7 +306,7 @@ pub fn train(dir: &Path, cfg: &TrainConfig, mode: Mode, obs: &mut dyn Observer) 
         obs.message("a DAgger run keeps no checkpoints: training it again from step 0");
     }
     run::record_machine(dir, cfg, 0)?;
-    let kernel = if cfg.engine()? == Engine::Portable { Kernel::Portable } else { Kernel::Gemm };
+    let kernel = if cfg.engine == Engine::Portable { Kernel::Portable } else { Kernel::Gemm };
     let mut actor = SacState::init(&cfg.sac, &mut random::stream(cfg.seed, stream::INIT)).actor;
     let mut adam = Adam::new(actor.len());
     let mut update_rng = random::stream(cfg.seed, stream::UPDATE);
@@ -317,7 +317,7 @@ pub fn train(dir: &Path, cfg: &TrainConfig, mode: Mode, obs: &mut dyn Observer) 
     let mut data = Dataset::default();
     let mut log: Vec<LogRow> = Vec::new();
     let (mut step, mut last_validation) = (0u64, 0u64);
-    let rounds = cfg.dagger_rounds as u64;
+    let rounds = cfg.dagger.rounds as u64;
 
     for round in 0..rounds {
         let round_end = cfg.steps * (round + 1) / rounds;
@@ -352,22 +352,35 @@ pub fn train(dir: &Path, cfg: &TrainConfig, mode: Mode, obs: &mut dyn Observer) 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::{config::Learner, progress::Silent, train};
+    use acc_core::observation::Layout;
+
+    use crate::{
+        config::{DaggerConfig, Learner, Select},
+        progress::Silent,
+        schedule::Schedule,
+        train,
+    };
+
+    /// `c` with its DAgger settings changed by `f`.
+    fn with(c: &TrainConfig, f: impl FnOnce(&mut DaggerConfig)) -> TrainConfig {
+        let mut c = c.clone();
+        f(&mut c.dagger);
+        c
+    }
 
     fn small(steps: u64) -> TrainConfig {
         let mut c = TrainConfig {
-            learner: Learner::Dagger.to_string(),
-            schedule: "mixed".into(),
+            learner: Learner::Dagger,
+            schedule: Schedule::Mixed,
             steps,
-            dagger_rounds: 3,
-            dagger_epochs: 4,
+            dagger: DaggerConfig { rounds: 3, epochs: 4, ..DaggerConfig::default() },
             validate_every: 1,
-            select: "best".into(),
-            engine: Engine::Portable.to_string(),
+            select: Select::Best,
+            engine: Engine::Portable,
             ..TrainConfig::default()
         };
         c.sac = c.sac.with_hidden(16);
-        c.sac.observation = "filters+prev".into();
+        c.sac.observation = Layout::from_name("filters+prev").unwrap();
         c.sac.normalise_inputs = true;
         c.sac.batch_size = 64;
         c
@@ -378,7 +391,7 @@ mod tests {
         let cfg = small(300);
         let mut fit = Regression::new(&cfg, Kernel::Portable);
         let mut actor = SacState::init(&cfg.sac, &mut random::stream(3, 0)).actor;
-        let width = cfg.sac.layout().width();
+        let width = cfg.sac.observation.width();
         let mut rng = random::stream(4, 0);
         let data = Dataset {
             inputs: (0..32 * width).map(|_| random::unit_f32_of_u64(&mut rng) * 2.0 - 1.0).collect(),
@@ -455,7 +468,7 @@ mod tests {
         let fixture = std::fs::read(path).unwrap();
         let header = acc_core::model::read_header(&fixture).unwrap();
         let cfg = TrainConfig::from_toml(header.metadata.config).unwrap();
-        assert_eq!((cfg.learner().unwrap(), cfg.engine().unwrap()), (Learner::Dagger, Engine::Portable));
+        assert_eq!((cfg.learner, cfg.engine), (Learner::Dagger, Engine::Portable));
         let dir = tempfile::tempdir().unwrap();
         let out = train::train(dir.path(), &cfg, Mode::New, &mut Silent).unwrap();
         assert!(out.policy == fixture, "the retrained policy differs from the fixture");
@@ -467,31 +480,30 @@ mod tests {
         let c = small(300);
         assert!(c.validate().is_ok());
         assert!(bad(TrainConfig { profiles_dir: Some("p".into()), ..c.clone() }).contains("generated profiles"));
-        assert!(bad(TrainConfig { engine: "burn".into(), ..c.clone() }).contains("fused or portable"));
-        assert!(bad(TrainConfig { dagger_rounds: 0, ..c.clone() }).contains("at least 1"));
-        assert!(bad(TrainConfig { dagger_barrier_gain: -0.1, ..c.clone() }).contains("dagger_barrier_gain"));
-        assert!(bad(TrainConfig { dagger_barrier_margin: 12.5, ..c.clone() }).contains("dagger_barrier_margin"));
+        assert!(bad(TrainConfig { engine: Engine::Burn, ..c.clone() }).contains("fused or portable"));
+        assert!(bad(with(&c, |d| d.rounds = 0)).contains("at least 1"));
+        assert!(bad(with(&c, |d| d.barrier_gain = -0.1)).contains("dagger_barrier_gain"));
+        assert!(bad(with(&c, |d| d.barrier_margin = 12.5)).contains("dagger_barrier_margin"));
         for spread in [17.5, -1.0, f64::NAN] {
-            assert!(bad(TrainConfig { dagger_gap_spread: spread, ..c.clone() }).contains("dagger_gap_spread"));
+            assert!(bad(with(&c, |d| d.gap_spread = spread)).contains("dagger_gap_spread"));
         }
-        assert!(bad(TrainConfig { learner: "ppo".into(), ..c.clone() }).contains("learner `ppo`"));
+        let ppo = TrainConfig::from_toml("learner = \"ppo\"\n").unwrap_err();
+        assert!(ppo.contains("learner `ppo`: expected one of `sac`, `dagger`"), "{ppo}");
         // A DAgger setting on a SAC run is a mistake, named; at their defaults they are absent.
-        let sac = TrainConfig { learner: Learner::Sac.to_string(), ..c };
+        let sac = TrainConfig { learner: Learner::Sac, ..c };
         assert_eq!(
             bad(sac.clone()),
-            "bad configuration: dagger_epochs, dagger_rounds set, but only learner = dagger reads them, and this \
+            "bad configuration: dagger_rounds, dagger_epochs set, but only learner = dagger reads them, and this \
              run's learner is sac"
         );
-        assert!(
-            bad(TrainConfig { dagger_rounds: 10, dagger_epochs: 20, dagger_barrier_gain: 0.3, ..sac })
-                .contains(": dagger_barrier_gain set, but only learner = dagger")
-        );
+        let only_the_barrier = with(&sac, |d| *d = DaggerConfig { barrier_gain: 0.3, ..DaggerConfig::default() });
+        assert!(bad(only_the_barrier).contains(": dagger_barrier_gain set, but only learner = dagger"));
         assert!(TrainConfig::default().validate().is_ok());
     }
 
     #[test]
     fn the_barrier_pulls_back_inside_the_band_and_leaves_the_command_alone_within_it() {
-        let cfg = TrainConfig { dagger_barrier_gain: 0.5, dagger_barrier_margin: 3.0, ..small(300) };
+        let cfg = with(&small(300), |d| (d.barrier_gain, d.barrier_margin) = (0.5, 3.0));
         let b = Barrier::of(&cfg);
         assert_eq!((b.low, b.high), (8.0, 27.0));
         for d in [8.0, 17.5, 27.0] {

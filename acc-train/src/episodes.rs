@@ -29,7 +29,7 @@ impl EpisodeSource {
     /// The source of the run `cfg` after the episodes of `log` (none for a fresh run; on resume
     /// the adaptive schedule's teacher is rebuilt from them).
     pub(crate) fn new(cfg: &TrainConfig, log: &[LogRow]) -> Result<Self> {
-        let schedule = cfg.schedule()?;
+        let schedule = cfg.schedule.clone();
         let teacher = (schedule == Schedule::Adaptive).then(|| {
             let mut t = Teacher::new(cfg.teacher_alpha, cfg.teacher_epsilon);
             log.iter().for_each(|r| t.observe(r.level, r.mean_reward));
@@ -40,7 +40,7 @@ impl EpisodeSource {
             profiles: profiles_for(cfg)?,
             teacher,
             last_level: log.last().map(|r| r.level),
-            scaling: cfg.sac.normalise_inputs.then(|| InputScaling::of(cfg.sac.layout())),
+            scaling: cfg.sac.normalise_inputs.then(|| InputScaling::of(cfg.sac.observation)),
         })
     }
 
@@ -83,7 +83,7 @@ impl EpisodeSource {
     ) -> Result<(Env<'_>, Window<f32>)> {
         let lead = profile::chunk(self.profiles.level(level), chunk).ok_or(acc_core::Error::EmptyProfile)?;
         let (env, first) = Env::reset_with_gap(lead, gap)?;
-        let mut window = Window::new(cfg.sac.layout());
+        let mut window = Window::new(cfg.sac.observation);
         window.push(first, 0.0);
         Ok((env, window))
     }

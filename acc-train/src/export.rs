@@ -45,7 +45,7 @@ pub fn actor_weights(params: &[f32], layout: &ActorLayout, action_scale: f32) ->
 /// layer (`W' = W / s`, `b' = b − W (m / s)` per input), so that the file takes raw readings.
 pub fn deployed_weights(params: &[f32], c: &SacConfig) -> Weights {
     let mut w = actor_weights(params, &Layouts::of(c).actor, c.action_scale);
-    w.observation = c.layout();
+    w.observation = c.observation;
     if c.normalise_inputs {
         let scaling = InputScaling::of(w.observation);
         let l1 = &mut w.layers[0];
@@ -125,7 +125,7 @@ mod tests {
     #[test]
     fn the_folded_scaling_gives_the_networks_action_on_raw_readings() {
         let mut c = SacConfig::default().with_hidden(16);
-        c.observation = "lead4+prev".into();
+        c.observation = acc_core::observation::Layout::from_name("lead4+prev").unwrap();
         c.normalise_inputs = true;
         let layouts = Layouts::of(&c);
         let mut rng = acc_core::random::stream(7, 0);
@@ -133,8 +133,8 @@ mod tests {
             (0..layouts.actor_net.len()).map(|_| acc_core::random::unit_f32_of_u64(&mut rng) - 0.5).collect();
         let folded = deployed_weights(&params, &c).to_mlp::<7, 16, 16, 1>().unwrap();
         let trained = actor_weights(&params, &layouts.actor, c.action_scale).to_mlp::<7, 16, 16, 1>().unwrap();
-        assert_eq!(folded.observation, c.layout());
-        let scaling = InputScaling::of(c.layout());
+        assert_eq!(folded.observation, c.observation);
+        let scaling = InputScaling::of(c.observation);
         for raw in [[10.0f32, 10.0, 17.5, 10.0, 10.0, 10.0, 0.0], [12.5, 7.25, 8.0, 9.5, 11.0, 6.0, -1.5]] {
             let mut scaled = raw;
             scaling.apply(&mut scaled);
@@ -149,8 +149,8 @@ mod tests {
         let old = json.replace(r#","filters":false"#, "");
         assert_eq!(serde_json::from_str::<Weights>(&old).unwrap(), deployed_weights(&params, &c));
         let mut f = c.clone();
-        f.observation = "filters+prev".into();
-        let w = Weights { observation: f.layout(), ..deployed_weights(&params, &c) };
+        f.observation = acc_core::observation::Layout::from_name("filters+prev").unwrap();
+        let w = Weights { observation: f.observation, ..deployed_weights(&params, &c) };
         assert_eq!(serde_json::from_str::<Weights>(&serde_json::to_string(&w).unwrap()).unwrap(), w);
         // Without the setting the export is the networks' own weights.
         c.normalise_inputs = false;

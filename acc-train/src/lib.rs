@@ -1,15 +1,19 @@
-//! Host SAC trainer for the ACC task on burn: the schedules (docs/SEMANTICS.md §6), the agent
-//! (§7), the training loop with checkpoints and resume, export of the deterministic actor into
-//! acc-core's model file, the throughput bench, and the `train` command line.
+//! Host trainer for the ACC task: two learners (`sac`, the paper's Soft Actor-Critic, on one of
+//! three engines: burn's autodiff, the fused update, or the portable one; and `dagger`,
+//! imitation of an oracle, docs/SEMANTICS.md §7b), the schedules (§6), the typed configuration
+//! and its presets, the run's lifecycle with checkpoints and resume, export of the deterministic
+//! actor into acc-core's model file, the throughput bench, and the `train` command line.
 //!
-//! burn types stay in this crate: [`export::actor_weights`] converts the actor into acc-core's
-//! own weight type (transposing burn's `[in, out]` layout to `[out][in]`).
+//! burn types stay inside [`engines::burn`]: the training state is engine-neutral flat vectors
+//! ([`state::SacState`]), and [`export::actor_weights`] converts the actor into acc-core's own
+//! weight type (transposing burn's `[in, out]` layout to `[out][in]`).
 //!
-//! Without the default `engine` feature only [`config`], [`schedule`] and [`replay`] are built,
-//! with no burn at all: enough to read, validate and write a run's configuration (the config
-//! fuzz target and the tests of the other crates build this way).
+//! Without the default `engine` feature only [`config`], [`preset`], [`schedule`], [`teacher`]
+//! and [`replay`] are built, with no burn at all: enough to read, validate and write a run's
+//! configuration (the config fuzz target and the tests of the other crates build this way).
 
 pub mod config;
+pub mod preset;
 pub mod replay;
 pub mod schedule;
 pub mod teacher;

@@ -133,7 +133,7 @@ pub(crate) fn validate(
 fn snapshot(cfg: &TrainConfig, step: u64, actor: &[f32]) -> Result<Vec<u8>> {
     let weights = export::deployed_weights(actor, &cfg.sac);
     let config_toml = cfg.to_toml();
-    let schedule_name = cfg.schedule()?.to_string();
+    let schedule_name = cfg.schedule.to_string();
     let meta = Metadata {
         schedule: &schedule_name,
         seed: cfg.seed,
@@ -159,7 +159,7 @@ pub(crate) fn write_policy(
     if cfg.validate_every > 0 {
         files::write_atomic(&run.policy_final(), &last)?;
     }
-    let policy = match (cfg.select()?, &validation.best) {
+    let policy = match (cfg.select, &validation.best) {
         (Select::Best, Some((_, best))) => best.clone(),
         _ => last,
     };

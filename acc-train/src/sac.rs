@@ -46,7 +46,7 @@ impl State {
         Ok(State {
             step: 0,
             episode: 0,
-            agent: Agent::new(&cfg.sac, sac, cfg.engine()?),
+            agent: Agent::new(&cfg.sac, sac, cfg.engine),
             env_rng: random::stream(cfg.seed, stream::ENV),
             act_rng: Gaussian::new(random::stream(cfg.seed, stream::ACT)),
             update_rng: Gaussian::new(random::stream(cfg.seed, stream::UPDATE)),
@@ -76,7 +76,7 @@ impl State {
     fn from_checkpoint(cfg: &TrainConfig, ck: Checkpoint, path: &Path) -> Result<Self> {
         let bad = |message: String| Error::BadCheckpoint { path: path.into(), message };
         let written = TrainConfig::from_run_toml(&ck.config_toml).ok();
-        if written.map(|w| TrainConfig { engine: cfg.engine.clone(), ..w }).as_ref() != Some(cfg) {
+        if written.map(|w| TrainConfig { engine: cfg.engine, ..w }).as_ref() != Some(cfg) {
             return Err(bad("its configuration differs from the run's config.toml".into()));
         }
         ck.sac.check_shape(&cfg.sac).map_err(&bad)?;
@@ -86,7 +86,7 @@ impl State {
         Ok(State {
             step: ck.step,
             episode: ck.episode,
-            agent: Agent::new(&cfg.sac, ck.sac, cfg.engine()?),
+            agent: Agent::new(&cfg.sac, ck.sac, cfg.engine),
             env_rng: ck.env_rng,
             act_rng: Gaussian::from_parts(ck.act_rng.0, ck.act_rng.1),
             update_rng: Gaussian::from_parts(ck.update_rng.0, ck.update_rng.1),
@@ -229,12 +229,16 @@ mod tests {
     use acc_host::files;
 
     use super::*;
-    use crate::{config::Engine, progress::Silent, train::train};
+    use crate::{
+        config::{Engine, Select},
+        progress::Silent,
+        train::train,
+    };
 
     #[test]
     fn the_adaptive_schedule_tries_every_level_and_resumes_exactly() {
         let cfg = TrainConfig {
-            schedule: "adaptive".into(),
+            schedule: crate::schedule::Schedule::Adaptive,
             steps: 1_500,
             checkpoint_every: 500,
             teacher_epsilon: 0.3,
@@ -259,14 +263,14 @@ mod tests {
             let cfg = TrainConfig {
                 steps: 1_000,
                 checkpoint_every: 400,
-                engine: first.to_string(),
+                engine: first,
                 sac: crate::config::SacConfig { batch_size: 16, ..crate::config::SacConfig::default().with_hidden(8) },
                 ..TrainConfig::default()
             };
             let dir = tempfile::tempdir().unwrap();
             let whole = train(dir.path(), &cfg, Mode::New, &mut Silent).unwrap();
             // The run's config now names the other engine; the checkpoint is the same file.
-            let other = TrainConfig { engine: then.to_string(), ..cfg.clone() };
+            let other = TrainConfig { engine: then, ..cfg.clone() };
             files::write_atomic(&RunDir::new(dir.path()).config(), other.to_toml().as_bytes()).unwrap();
             let resumed = train(dir.path(), &cfg, Mode::Resume, &mut Silent).unwrap();
             let at = resumed.resumed_from;
@@ -284,12 +288,12 @@ mod tests {
     fn validating(steps: u64) -> TrainConfig {
         let mut sac =
             crate::config::SacConfig { batch_size: 16, ..crate::config::SacConfig::default().with_hidden(16) };
-        sac.observation = "lead4+prev".into();
+        sac.observation = acc_core::observation::Layout::from_name("lead4+prev").unwrap();
         TrainConfig {
             steps,
             checkpoint_every: 400,
             validate_every: 300,
-            select: "best".into(),
+            select: Select::Best,
             sac,
             ..TrainConfig::default()
         }
@@ -327,8 +331,8 @@ mod tests {
 
     #[test]
     fn validation_changes_nothing_the_run_trains_and_select_final_keeps_the_last() {
-        let plain = TrainConfig { validate_every: 0, select: "final".into(), ..validating(700) };
-        let final_ = TrainConfig { select: "final".into(), ..validating(700) };
+        let plain = TrainConfig { validate_every: 0, select: Select::Final, ..validating(700) };
+        let final_ = TrainConfig { select: Select::Final, ..validating(700) };
         let (a, b) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
         let p = train(a.path(), &plain, Mode::New, &mut Silent).unwrap();
         let v = train(b.path(), &final_, Mode::New, &mut Silent).unwrap();
@@ -343,7 +347,7 @@ mod tests {
 
     #[test]
     fn a_version_2_checkpoint_resumes_with_an_empty_validation() {
-        let cfg = TrainConfig { validate_every: 0, select: "final".into(), ..validating(900) };
+        let cfg = TrainConfig { validate_every: 0, select: Select::Final, ..validating(900) };
         let dir = tempfile::tempdir().unwrap();
         let whole = train(dir.path(), &cfg, Mode::New, &mut Silent).unwrap();
         // Rewrite the newest checkpoint as version 2: the body without the validation.

@@ -16,7 +16,7 @@ use crate::{
 /// learner trains it.
 pub fn train(dir: &Path, cfg: &TrainConfig, mode: Mode, obs: &mut dyn Observer) -> Result<Outcome> {
     let cfg = run::prepare(dir, cfg, mode)?;
-    match cfg.learner()? {
+    match cfg.learner {
         Learner::Sac => sac::train(dir, &cfg, mode, obs),
         Learner::Dagger => dagger::train(dir, &cfg, mode, obs),
     }

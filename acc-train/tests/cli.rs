@@ -48,7 +48,7 @@ fn train_writes_every_file_and_is_reproducible() {
 
     let b = dir.path().join("b");
     // A repeated setting takes its last value.
-    assert!(train(&b, "300", &["--schedule", "difficult", "--schedule", "easy:0.5,difficult:0.5"]).status.success());
+    assert!(train(&b, "300", &["--schedule", "baseline", "--schedule", "easy:0.5,difficult:0.5"]).status.success());
     assert_eq!(
         std::fs::read(a.join("policy.accp")).unwrap(),
         std::fs::read(b.join("policy.accp")).unwrap(),
@@ -157,6 +157,14 @@ fn acc_train_rejects_bad_input_cleanly() {
     );
     assert_bad(&run(ACC_TRAIN, &["train", "--out", s, "--select", "best"]), "select = best needs validate_every > 0");
     assert_bad(
+        &run(ACC_TRAIN, &["train", "--out", s, "--preset", "fast"]),
+        "preset `fast`: expected one of `paper`, `deploy`",
+    );
+    assert_bad(
+        &run(ACC_TRAIN, &["train", "--out", s, "--dagger-rounds", "3"]),
+        "dagger_rounds set, but only learner = dagger reads them",
+    );
+    assert_bad(
         &run(ACC_TRAIN, &["train", "--out", s, "--observation", "lead4+prev", "--actor-hidden", "32,32"]),
         "an actor 7→32→32→1 cannot be evaluated or deployed",
     );
@@ -191,6 +199,23 @@ fn acc_train_rejects_bad_input_cleanly() {
         "three layers",
     );
     assert!(!m.exists());
+}
+
+#[test]
+fn a_preset_is_the_base_that_a_config_file_and_the_flags_override() {
+    let resolve = |args: &[&str]| {
+        acc_train::cli::resolve_train_args(&args.iter().map(|a| a.to_string()).collect::<Vec<_>>()).unwrap()
+    };
+    let deploy = acc_train::preset::Preset::Deploy.config();
+    assert_eq!(resolve(&["--preset", "deploy"]), deploy);
+    let big = resolve(&["--preset", "deploy", "--actor-hidden", "256,256", "--dagger-jerk-weight", "0"]);
+    assert_eq!((big.sac.actor_hidden1, big.dagger.jerk_weight, big.learner), (256, 0.0, deploy.learner));
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("c.toml");
+    std::fs::write(&file, "seed = 7\n[sac]\nbatch_size = 128\n").unwrap();
+    let over = resolve(&["--preset", "deploy", "--config", file.to_str().unwrap(), "--seed", "8"]);
+    assert_eq!((over.seed, over.sac.batch_size, over.sac.actor_hidden1), (8, 128, 64));
+    assert_eq!(resolve(&["--preset", "paper"]), resolve(&[]));
 }
 
 /// The newest completed checkpoint's name (`ckpt-<step>.bin`, the step zero-padded).

@@ -58,7 +58,7 @@ pub fn measure(cfg: &BenchConfig) -> Result<Vec<BenchRow>> {
         let run = TrainConfig {
             steps: cfg.steps,
             checkpoint_every: u64::MAX / 2,
-            engine: engine.to_string(),
+            engine,
             sac: SacConfig::default().with_hidden(h),
             ..TrainConfig::default()
         };

@@ -7,20 +7,19 @@ cd "$(dirname "$0")/../../.."
 cargo build --release -p acc-reproduce
 out=docs/results/deploy
 
-# The answer: DAgger on the oracle (docs/SEMANTICS.md §7b) over the `filters+prev` inputs, scaled,
-# the change of command weighted 1 in the fit, collection episodes started at gaps of 17.5 ± 15 m,
-# a safe-zone barrier of 0.5 m/s² per m in the targets within 5 m of either edge, all three levels
-# drawn uniformly, 36,000 steps in 10 rounds, the best validated round deployed; ten seeds at
-# 64x64 and at 256x256.
+# The answer: the `deploy` preset (acc-train/presets/deploy.toml: DAgger on the oracle,
+# docs/SEMANTICS.md §7b, over the `filters+prev` inputs, scaled, the change of command weighted 1
+# in the fit, collection episodes started at gaps of 17.5 ± 15 m, a safe-zone barrier of
+# 0.5 m/s² per m in the targets within 5 m of either edge, all three levels drawn uniformly,
+# 36,000 steps in 10 rounds, the best validated round deployed); ten seeds at 64x64 (the
+# preset's) and at 256x256.
 dagger() { ./target/release/acc-reproduce --profile-seed run --steps 36000 "$@"; }
-chosen=(--learner dagger --observation filters+prev --normalise-inputs true --dagger-jerk-weight 1
-  --dagger-gap-spread 15 --dagger-barrier-gain 0.5 --dagger-barrier-margin 5 --validate-every 3600 --select best)
-mcu=(--actor-hidden 64,64 --critic-hidden 64,64)
-dagger --out $out/dagger-64x64 --seeds 0..10 --schedules mixed -- "${mcu[@]}" "${chosen[@]}"
-dagger --out $out/dagger-256x256 --seeds 0..10 --schedules mixed -- "${chosen[@]}"
-# Its ablations at 64x64, seeds 0-4 (paired with the same seeds above): one change each; a later
-# flag overrides an earlier one.
-ablate() { dagger --out $out/dagger-ablation-$1 --seeds 0..5 --schedules "$2" -- "${mcu[@]}" "${chosen[@]}" "${@:3}"; }
+dagger --out $out/dagger-64x64 --seeds 0..10 --schedules mixed -- --preset deploy
+dagger --out $out/dagger-256x256 --seeds 0..10 --schedules mixed -- --preset deploy \
+  --actor-hidden 256,256 --critic-hidden 256,256
+# Its ablations at 64x64, seeds 0-4 (paired with the same seeds above): one change each, a flag
+# over the preset.
+ablate() { dagger --out $out/dagger-ablation-$1 --seeds 0..5 --schedules "$2" -- --preset deploy "${@:3}"; }
 ablate no-jerk-weight mixed --dagger-jerk-weight 0
 ablate half-jerk-weight mixed --dagger-jerk-weight 0.5
 ablate no-gap-spread mixed --dagger-gap-spread 0
