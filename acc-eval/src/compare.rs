@@ -230,24 +230,24 @@ pub fn write_seed_figures(out: &Path, runs: &[RunResult]) -> Result<()> {
     }
     let scores: Vec<(String, Vec<f64>)> =
         groups.iter().map(|(k, rs)| (k.clone(), rs.iter().map(|r| r.metrics.overall.avg_reward).collect())).collect();
-    let metric = "overall avg. reward";
+    let metric = figures::Metric::OverallAvgReward;
     let profiles: Vec<Chart> = std::iter::once(figures::performance_profile_chart(metric, &scores))
         .chain(figures::performance_profile_bulk_chart(metric, &scores))
         .collect();
-    figures::write_panels(&out.join(figures::names::PERFORMANCE_PROFILE), &profiles)?;
+    figures::write_panels(&out.join(figures::Figure::PerformanceProfile.stem()), &profiles)?;
     let mut seeds: Vec<(String, Vec<(u64, f64)>)> = groups
         .iter()
         .map(|(k, rs)| (k.clone(), rs.iter().map(|r| (r.seed, r.metrics.overall.avg_reward)).collect()))
         .collect();
     seeds.iter_mut().for_each(|(_, v)| v.sort_by_key(|p| p.0));
-    figures::write_chart(&out.join(figures::names::SEEDS_STRIP), &figures::strip_chart("overall avg. reward", &seeds))?;
+    figures::write_chart(&out.join(figures::Figure::SeedsStrip.stem()), &figures::strip_chart(metric, &seeds))?;
     Ok(())
 }
 
 /// Combined figures, one panel per schedule (its first seed), as the paper's combined plots:
-/// [`figures::names::COMBINED`].
+/// [`figures::Figure::Combined`].
 pub fn write_combined_figures(out: &Path, runs: &[RunResult]) -> Result<()> {
-    let mut panels: Vec<[(&'static str, Chart); 4]> = Vec::new();
+    let mut panels: Vec<[(figures::Figure, Chart); 4]> = Vec::new();
     for (schedule, rs) in group(runs) {
         let Some(first) = rs.iter().min_by_key(|r| r.seed) else { continue };
         let dir = Path::new(&first.dir);
@@ -261,9 +261,9 @@ pub fn write_combined_figures(out: &Path, runs: &[RunResult]) -> Result<()> {
     if panels.is_empty() {
         return Ok(());
     }
-    for (k, name) in figures::names::COMBINED.into_iter().enumerate() {
+    for (k, panel) in figures::Panel::ALL.into_iter().enumerate() {
         let charts: Vec<_> = panels.iter().map(|p| p[k].1.clone()).collect();
-        figures::write_panels(&out.join(name), &charts)?;
+        figures::write_panels(&out.join(figures::Figure::Combined(panel).stem()), &charts)?;
     }
     Ok(())
 }

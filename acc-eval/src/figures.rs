@@ -227,24 +227,84 @@ fn series(label: &str, r: &Rollout, f: impl Fn(&acc_core::dynamics::StepRecord) 
     }
 }
 
-/// The file stems of the figures this crate writes, listed once: the writers and the reports
-/// that link them name these constants, so a renamed figure cannot leave a dangling link.
-pub mod names {
+/// A figure this crate writes, by what it shows: the writers and the reports that link them name
+/// it by this type, so a renamed figure cannot leave a dangling link.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Figure {
     /// The three lead profiles.
-    pub const PROFILES: &str = "profiles";
+    Profiles,
     /// The performance profile across seeds (and its zoomed panel).
-    pub const PERFORMANCE_PROFILE: &str = "performance_profile";
+    PerformanceProfile,
     /// One dot per run and seed.
-    pub const SEEDS_STRIP: &str = "seeds_strip";
-    /// The per-rollout figures, in the order of [`super::rollout_charts`].
-    pub const ROLLOUT: [&str; 4] = ["distance", "speed", "speed_difference", "jerk"];
-    /// The combined figures (one panel per schedule) of [`ROLLOUT`], in its order.
-    pub const COMBINED: [&str; 4] =
-        ["combined_distance", "combined_speed", "combined_speed_difference", "combined_jerk"];
+    SeedsStrip,
+    /// One panel of a rollout ([`rollout_charts`]).
+    Rollout(Panel),
+    /// One panel per schedule of a rollout figure, as the paper's combined plots.
+    Combined(Panel),
 }
 
-/// The per-rollout charts: distance, speeds, speed difference, jerk (stems [`names::ROLLOUT`]).
-pub fn rollout_charts(name: &str, r: &Rollout) -> [(&'static str, Chart); 4] {
+/// The per-rollout figures, in the order of [`rollout_charts`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Panel {
+    /// The gap, with the safe zone.
+    Distance,
+    /// Ego and lead speed.
+    Speed,
+    /// Ego speed less lead speed.
+    SpeedDifference,
+    /// The jerk.
+    Jerk,
+}
+
+impl Panel {
+    /// Every panel, in [`rollout_charts`]'s order.
+    pub const ALL: [Panel; 4] = [Panel::Distance, Panel::Speed, Panel::SpeedDifference, Panel::Jerk];
+}
+
+impl Figure {
+    /// The figure's file name without its extension (each is written as PNG and SVG).
+    pub const fn stem(self) -> &'static str {
+        use Panel::*;
+        match self {
+            Figure::Profiles => "profiles",
+            Figure::PerformanceProfile => "performance_profile",
+            Figure::SeedsStrip => "seeds_strip",
+            Figure::Rollout(Distance) => "distance",
+            Figure::Rollout(Speed) => "speed",
+            Figure::Rollout(SpeedDifference) => "speed_difference",
+            Figure::Rollout(Jerk) => "jerk",
+            Figure::Combined(Distance) => "combined_distance",
+            Figure::Combined(Speed) => "combined_speed",
+            Figure::Combined(SpeedDifference) => "combined_speed_difference",
+            Figure::Combined(Jerk) => "combined_jerk",
+        }
+    }
+}
+
+/// A metric a figure plots across runs, by what it is; [`Metric::label`] is its axis text.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Metric {
+    /// The average reward per step over the whole test sequence.
+    OverallAvgReward,
+}
+
+impl std::fmt::Display for Metric {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.label())
+    }
+}
+
+impl Metric {
+    /// The metric's name on an axis.
+    pub const fn label(self) -> &'static str {
+        match self {
+            Metric::OverallAvgReward => "overall avg. reward",
+        }
+    }
+}
+
+/// The per-rollout charts: distance, speeds, speed difference, jerk ([`Panel::ALL`]'s order).
+pub fn rollout_charts(name: &str, r: &Rollout) -> [(Figure, Chart); 4] {
     let v = boundaries(r);
     let mk = |title: &str, y: &str, s: Vec<Series>, h: Vec<(f64, String)>| Chart {
         title: format!("{title} — {name}"),
@@ -255,7 +315,7 @@ pub fn rollout_charts(name: &str, r: &Rollout) -> [(&'static str, Chart); 4] {
         vlines: v.clone(),
         ..Chart::default()
     };
-    let [distance, speed, speed_difference, jerk] = names::ROLLOUT;
+    let [distance, speed, speed_difference, jerk] = Panel::ALL.map(Figure::Rollout);
     [
         (
             distance,
@@ -282,8 +342,8 @@ pub fn rollout_charts(name: &str, r: &Rollout) -> [(&'static str, Chart); 4] {
 
 /// Writes the per-rollout figures into `dir`.
 pub fn write_rollout_figures(dir: &Path, name: &str, r: &Rollout) -> Result<()> {
-    for (stem, chart) in rollout_charts(name, r) {
-        write_chart(&dir.join(stem), &chart)?;
+    for (figure, chart) in rollout_charts(name, r) {
+        write_chart(&dir.join(figure.stem()), &chart)?;
     }
     Ok(())
 }
@@ -345,15 +405,15 @@ pub fn profiles_chart(p: &LevelProfiles) -> Chart {
 /// A performance profile (rliable): for each schedule, the fraction of its runs whose score
 /// exceeds each threshold `τ`, over the range of the scores and a quarter of it more on the right
 /// (where every curve is 0, room for the legend). `groups` are `(schedule, scores)`.
-pub fn performance_profile_chart(metric: &str, groups: &[(String, Vec<f64>)]) -> Chart {
+pub fn performance_profile_chart(metric: Metric, groups: &[(String, Vec<f64>)]) -> Chart {
     let (lo, hi) = range(finite(groups));
-    profile(format!("Performance profile: fraction of runs with {metric} > τ"), metric, groups, lo, hi)
+    profile(format!("Performance profile: fraction of runs with {metric} > τ"), metric.label(), groups, lo, hi)
 }
 
 /// The same profile from Tukey's lower fence of all scores ([`stats::lower_fence`]) up, so that
 /// the curves of the bulk of the runs can be told apart when a few outliers stretch the full
 /// range; `None` when no score lies below the fence.
-pub fn performance_profile_bulk_chart(metric: &str, groups: &[(String, Vec<f64>)]) -> Option<Chart> {
+pub fn performance_profile_bulk_chart(metric: Metric, groups: &[(String, Vec<f64>)]) -> Option<Chart> {
     let all = finite(groups);
     let (lo, hi) = range(all.iter().copied());
     let fence = stats::lower_fence(&all);
@@ -364,7 +424,7 @@ pub fn performance_profile_bulk_chart(metric: &str, groups: &[(String, Vec<f64>)
             "Zoomed to the runs above the lower fence {fence:.3} (Q1 − 1.5 IQR of all {}); {below} lie below, down to {lo:.3}",
             all.len()
         );
-        profile(title, metric, groups, kept, hi)
+        profile(title, metric.label(), groups, kept, hi)
     })
 }
 
@@ -408,11 +468,11 @@ fn profile(title: String, metric: &str, groups: &[(String, Vec<f64>)], lo: f64, 
 /// A strip plot: one dot per run, schedules side by side at x = 1, 2, ..., named on the axis
 /// (spread by seed within ±0.3 so equal scores stay visible; a single run at the centre).
 /// `groups` are `(schedule, [(seed, score)])`.
-pub fn strip_chart(metric: &str, groups: &[(String, Vec<(u64, f64)>)]) -> Chart {
+pub fn strip_chart(metric: Metric, groups: &[(String, Vec<(u64, f64)>)]) -> Chart {
     Chart {
         title: format!("{metric} of each run (one dot per seed)"),
         x_label: "schedule".into(),
-        y_label: metric.into(),
+        y_label: metric.label().into(),
         series: groups
             .iter()
             .enumerate()
@@ -440,7 +500,10 @@ mod seed_figure_tests {
 
     #[test]
     fn performance_profile_and_strip_by_hand() {
-        let c = performance_profile_chart("r", &[("a".into(), vec![1.0, 2.0, 3.0]), ("b".into(), vec![2.0])]);
+        let c = performance_profile_chart(
+            Metric::OverallAvgReward,
+            &[("a".into(), vec![1.0, 2.0, 3.0]), ("b".into(), vec![2.0])],
+        );
         let a = &c.series[0].points;
         assert_eq!(
             (a[0].1, a[a.len() - 1].1),
@@ -451,7 +514,10 @@ mod seed_figure_tests {
         assert_eq!(at(a, 2.5), 1.0 / 3.0);
         assert_eq!(at(a, 1.5), 2.0 / 3.0);
         assert_eq!(at(&c.series[1].points, 1.5), 1.0);
-        let s = strip_chart("r", &[("a".into(), vec![(0, 1.0), (1, 2.0), (2, 3.0)]), ("b".into(), vec![(0, 5.0)])]);
+        let s = strip_chart(
+            Metric::OverallAvgReward,
+            &[("a".into(), vec![(0, 1.0), (1, 2.0), (2, 3.0)]), ("b".into(), vec![(0, 5.0)])],
+        );
         assert!(s.series.iter().all(|x| x.dots));
         let near = |pts: &[(f64, f64)], expected: &[(f64, f64)]| {
             pts.len() == expected.len()
@@ -468,12 +534,15 @@ mod seed_figure_tests {
         // All scores 1 2 3 4 10 and -20: sorted -20 1 2 3 4 10, Q1 = 1.25, Q3 = 3.75, fence
         // 1.25 - 3.75 = -2.5; -20 lies below it.
         let g = [("a".to_string(), vec![1.0, 2.0, 3.0, -20.0]), ("b".to_string(), vec![4.0, 10.0])];
-        let bulk = performance_profile_bulk_chart("r", &g).expect("one score lies below the fence");
+        let bulk =
+            performance_profile_bulk_chart(Metric::OverallAvgReward, &g).expect("one score lies below the fence");
         assert!(bulk.title.contains("-2.500") && bulk.title.contains("1 lie below, down to -20.000"), "{}", bulk.title);
         // The thresholds start just below the lowest kept score, 1.0: there a's fraction is 3/4.
         let (t0, _) = bulk.x_range.unwrap();
         assert!(t0 < 1.0 && t0 > 0.0, "{t0}");
         assert_eq!(bulk.series[0].points[0].1, 0.75);
-        assert!(performance_profile_bulk_chart("r", &[("a".into(), vec![1.0, 2.0, 3.0])]).is_none());
+        assert!(
+            performance_profile_bulk_chart(Metric::OverallAvgReward, &[("a".into(), vec![1.0, 2.0, 3.0])]).is_none()
+        );
     }
 }

@@ -177,7 +177,7 @@ fn run(cli: Cli) -> Result<()> {
             };
             let m = eval_files::write_eval(&out, &format!("{title} on profiles {}", profiles.source), &rollout)?;
             figures::write_eval_figures(&out, &title, &rollout, training_log.as_deref())?;
-            figures::write_chart(&out.join(figures::names::PROFILES), &figures::profiles_chart(&profiles))?;
+            figures::write_chart(&out.join(figures::Figure::Profiles.stem()), &figures::profiles_chart(&profiles))?;
             let o = &m.overall;
             println!(
                 "overall: safe zone {:.2}%  collisions {}  MAE {:.3} m/s  avg reward {:.3}  -> {}",

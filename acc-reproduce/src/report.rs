@@ -8,7 +8,7 @@ use acc_eval::{
     anchors::Anchor,
     answer,
     compare::{self, RunResult},
-    figures::{self, names},
+    figures::{self, Figure, Panel},
     paper, stats,
 };
 use acc_host::{
@@ -70,23 +70,26 @@ pub fn write_report(
 
     compare::write_combined_figures(&plan.out, &all)?;
     compare::write_seed_figures(&plan.out, runs)?;
-    figures::write_chart(&plan.out.join(figures::names::PROFILES), &figures::profiles_chart(profiles))?;
+    figures::write_chart(&plan.out.join(figures::Figure::Profiles.stem()), &figures::profiles_chart(profiles))?;
     let _ = writeln!(s, "## Figures\n");
     for (f, what) in [
-        (names::PROFILES, "the three lead profiles"),
-        (names::COMBINED[0], "following distance, one panel per schedule (first seed), safe zone 5–30 m"),
-        (names::COMBINED[1], "ego and lead speed"),
-        (names::COMBINED[2], "speed difference"),
-        (names::COMBINED[3], "jerk"),
+        (Figure::Profiles, "the three lead profiles"),
         (
-            names::PERFORMANCE_PROFILE,
+            Figure::Combined(Panel::Distance),
+            "following distance, one panel per schedule (first seed), safe zone 5–30 m",
+        ),
+        (Figure::Combined(Panel::Speed), "ego and lead speed"),
+        (Figure::Combined(Panel::SpeedDifference), "speed difference"),
+        (Figure::Combined(Panel::Jerk), "jerk"),
+        (
+            Figure::PerformanceProfile,
             "performance profile: the fraction of each schedule's runs whose overall reward exceeds each threshold \
              (when a few runs lie far below the rest, a second panel zooms to the runs above the lower fence, \
              Q1 − 1.5 IQR)",
         ),
-        (names::SEEDS_STRIP, "overall reward of every run, one dot per seed"),
+        (Figure::SeedsStrip, "overall reward of every run, one dot per seed"),
     ] {
-        let _ = writeln!(s, "![{what}]({f}.png)\n");
+        let _ = writeln!(s, "![{what}]({}.png)\n", f.stem());
     }
     let _ = writeln!(s, "Each run's own figures (and its reward during training) are in `<run>/eval/`.\n");
     let _ = writeln!(s, "## Beside the paper\n\nEach cell: ours / paper. Ours is the mean over seeds.\n");
