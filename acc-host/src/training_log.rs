@@ -1,5 +1,11 @@
 //! `training_log.csv`: one row per training episode. The trainer writes it; figures, the
 //! protocol's progress and comparisons read it, all through [`LogRow`].
+//!
+//! Each learner writes its own statistics: a `sac` run SAC's losses ([`LogRow`], also what its
+//! checkpoints keep), a `dagger` run its fit error ([`FitRow`]: the columns `step, episode, level,
+//! episode_return, mean_reward, fit_error`). [`read`] reads either as [`LogRow`]s, a DAgger log's
+//! with no SAC statistics. (DAgger logs written before `fit_error` had a column of its own carry
+//! the fit error in `actor_loss`.)
 
 use std::path::Path;
 
@@ -29,8 +35,42 @@ pub struct LogRow {
     pub ent_coef: Option<f64>,
 }
 
+/// One row of a `dagger` run's `training_log.csv`: the episode, and the fit error of the round it
+/// ended (none for the other episodes of a round).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FitRow {
+    /// Global step at the episode's end.
+    pub step: u64,
+    /// 0-based episode number.
+    pub episode: u64,
+    /// The episode's level.
+    pub level: Level,
+    /// Sum of the episode's rewards.
+    pub episode_return: f64,
+    /// Mean step reward of the episode.
+    pub mean_reward: f64,
+    /// The mean squared error of the refit after the round this episode ended, (m/s²)².
+    pub fit_error: Option<f64>,
+}
+
+impl From<&FitRow> for LogRow {
+    /// The episode, with no SAC statistics.
+    fn from(r: &FitRow) -> Self {
+        LogRow {
+            step: r.step,
+            episode: r.episode,
+            level: r.level,
+            episode_return: r.episode_return,
+            mean_reward: r.mean_reward,
+            critic_loss: None,
+            actor_loss: None,
+            ent_coef: None,
+        }
+    }
+}
+
 /// The CSV text of `rows`, with its header.
-pub fn to_csv(rows: &[LogRow]) -> Vec<u8> {
+pub fn to_csv<R: Serialize>(rows: &[R]) -> Vec<u8> {
     let mut w = csv::Writer::from_writer(Vec::new());
     for row in rows {
         w.serialize(row).expect("a log row always serialises into memory");
@@ -38,13 +78,25 @@ pub fn to_csv(rows: &[LogRow]) -> Vec<u8> {
     w.into_inner().expect("writing into memory cannot fail")
 }
 
-/// Writes `rows` to `path` atomically.
-pub fn write(path: &Path, rows: &[LogRow]) -> Result<()> {
+/// Writes `rows` (SAC's [`LogRow`]s or DAgger's [`FitRow`]s) to `path` atomically.
+pub fn write<R: Serialize>(path: &Path, rows: &[R]) -> Result<()> {
     files::write_atomic(path, &to_csv(rows))
 }
 
-/// Reads a training log. Errors name the file and the line.
+/// Reads a training log of either learner (a DAgger log's rows with no SAC statistics). Errors
+/// name the file and the line.
 pub fn read(path: &Path) -> Result<Vec<LogRow>> {
+    let bytes = files::read(path)?;
+    let bad = |e: csv::Error| Error::Csv { path: path.into(), message: e.to_string() };
+    let mut reader = csv::Reader::from_reader(bytes.as_slice());
+    if reader.headers().map_err(bad)?.iter().any(|h| h == "fit_error") {
+        return Ok(read_fit(path)?.iter().map(LogRow::from).collect());
+    }
+    reader.deserialize().map(|row| row.map_err(bad)).collect()
+}
+
+/// Reads a `dagger` run's training log with its fit errors. Errors name the file and the line.
+pub fn read_fit(path: &Path) -> Result<Vec<FitRow>> {
     let bytes = files::read(path)?;
     let bad = |e: csv::Error| Error::Csv { path: path.into(), message: e.to_string() };
     csv::Reader::from_reader(bytes.as_slice()).deserialize().map(|row| row.map_err(bad)).collect()
@@ -95,5 +147,30 @@ mod tests {
         let msg = read(&path).unwrap_err().to_string();
         assert!(msg.contains("training_log.csv") && msg.contains("line: 3"), "{msg}");
         assert_eq!(last_step(&dir.path().join("missing.csv")), 0);
+    }
+
+    #[test]
+    fn a_dagger_log_has_its_fit_error_and_reads_as_episodes() {
+        let fit = |step, fit_error| FitRow {
+            step,
+            episode: step / 100 - 1,
+            level: Level::Medium,
+            episode_return: -30.0,
+            mean_reward: -0.3,
+            fit_error,
+        };
+        let rows = vec![fit(100, None), fit(200, Some(0.125))];
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("training_log.csv");
+        write(&path, &rows).unwrap();
+        let text = std::fs::read_to_string(&path).unwrap();
+        assert_eq!(
+            text,
+            "step,episode,level,episode_return,mean_reward,fit_error\n100,0,medium,-30.0,-0.3,\n200,1,medium,-30.0,-0.3,0.125\n"
+        );
+        assert_eq!(read_fit(&path).unwrap(), rows);
+        let episodes = read(&path).unwrap();
+        assert_eq!(episodes, rows.iter().map(LogRow::from).collect::<Vec<_>>());
+        assert_eq!(last_step(&path), 200);
     }
 }

@@ -34,7 +34,7 @@ use acc_core::{
     profile, random,
     reward::{SAFE_MAX, SAFE_MIN},
 };
-use acc_host::training_log::LogRow;
+use acc_host::training_log::{FitRow, LogRow};
 use rand_chacha::ChaCha8Rng;
 
 use crate::{
@@ -173,7 +173,7 @@ impl<'a> Collection<'a> {
 
     /// One episode (a chunk of the schedule's level, until its end or `round_end`), `driver`
     /// driving: every visited state goes into `data` with the target of the
-    /// [module docs](self). Returns the episode's log row.
+    /// [module docs](self). Returns the episode's log row (no fit error yet).
     fn episode(
         &mut self,
         step: &mut u64,
@@ -181,7 +181,7 @@ impl<'a> Collection<'a> {
         mut driver: Driver<'_>,
         data: &mut Dataset,
         obs: &mut dyn Observer,
-    ) -> Result<LogRow> {
+    ) -> Result<FitRow> {
         let cfg = self.cfg;
         let (level, idx) = self.source.draw(&mut self.env_rng, *step, cfg.steps, obs);
         let gap = initial_gap(cfg.dagger.gap_spread, &mut self.env_rng);
@@ -218,16 +218,7 @@ impl<'a> Collection<'a> {
             }
         }
         self.source.observe(level, ret / n as f64);
-        Ok(LogRow {
-            step: *step,
-            episode: 0,
-            level,
-            episode_return: ret,
-            mean_reward: ret / n as f64,
-            critic_loss: None,
-            actor_loss: None,
-            ent_coef: None,
-        })
+        Ok(FitRow { step: *step, episode: 0, level, episode_return: ret, mean_reward: ret / n as f64, fit_error: None })
     }
 }
 
@@ -315,7 +306,7 @@ pub fn train(dir: &Path, cfg: &TrainConfig, mode: Mode, obs: &mut dyn Observer) 
     let mut validation = Validation::default();
     let mut fit = Regression::new(cfg, kernel);
     let mut data = Dataset::default();
-    let mut log: Vec<LogRow> = Vec::new();
+    let mut log: Vec<FitRow> = Vec::new();
     let (mut step, mut last_validation) = (0u64, 0u64);
     let rounds = cfg.dagger.rounds as u64;
 
@@ -324,14 +315,14 @@ pub fn train(dir: &Path, cfg: &TrainConfig, mode: Mode, obs: &mut dyn Observer) 
         while step < round_end {
             let driver = if round == 0 { Driver::Oracle } else { Driver::Actor(&mut fit, &actor) };
             let row = collection.episode(&mut step, round_end, driver, &mut data, obs)?;
-            let row = LogRow { episode: log.len() as u64, ..row };
-            obs.on_episode(&row);
+            let row = FitRow { episode: log.len() as u64, ..row };
+            obs.on_episode(&LogRow::from(&row));
             log.push(row);
         }
         let error = refit(cfg, &mut fit, &mut actor, &mut adam, &data, &mut update_rng);
-        // The round's fit is the actor loss of its last episode's row.
+        // The round's fit error goes in its last episode's row.
         if let Some(last) = log.last_mut() {
-            last.actor_loss = Some(error);
+            last.fit_error = Some(error);
         }
         obs.message(&format!(
             "round {}/{rounds}: {} states, fit error {error:.5} (m/s²)²",
@@ -346,7 +337,7 @@ pub fn train(dir: &Path, cfg: &TrainConfig, mode: Mode, obs: &mut dyn Observer) 
         }
     }
     let policy = run::write_policy(dir, cfg, (step, &actor), &validation, &log)?;
-    Ok(Outcome { dir: dir.into(), policy, log, resumed_from: 0 })
+    Ok(Outcome { dir: dir.into(), policy, log: log.iter().map(LogRow::from).collect(), resumed_from: 0 })
 }
 
 #[cfg(test)]
@@ -443,7 +434,9 @@ mod tests {
         // Three rounds of 100 steps: one chunk each, a validation after each.
         assert_eq!(out.log.len(), 3);
         assert_eq!(out.log.iter().map(|r| r.step).collect::<Vec<_>>(), [100, 200, 300]);
-        assert!(out.log.iter().all(|r| r.actor_loss.is_some_and(f64::is_finite) && r.critic_loss.is_none()));
+        let log = acc_host::training_log::read_fit(&acc_host::run_dir::RunDir::new(dir.path()).training_log()).unwrap();
+        assert!(log.iter().all(|r| r.fit_error.is_some_and(f64::is_finite)), "{log:?}");
+        assert!(out.log.iter().all(|r| r.actor_loss.is_none() && r.critic_loss.is_none()));
         let rows = acc_host::validation_log::read(&acc_host::run_dir::RunDir::new(dir.path()).validation()).unwrap();
         assert_eq!(rows.iter().map(|r| r.step).collect::<Vec<_>>(), [100, 200, 300]);
         let best = acc_host::validation_log::best(&rows).unwrap();

@@ -46,7 +46,7 @@ pub struct Outcome {
     pub dir: PathBuf,
     /// The exported policy's bytes (also in `policy.accp`).
     pub policy: Vec<u8>,
-    /// The training log.
+    /// The training log's episodes (a DAgger run's without the fit errors its training_log.csv holds).
     pub log: Vec<LogRow>,
     /// The step this invocation started from (0, or the checkpoint's step on resume).
     pub resumed_from: u64,
@@ -144,15 +144,16 @@ fn snapshot(cfg: &TrainConfig, step: u64, actor: &[f32]) -> Result<Vec<u8>> {
     Ok(weights.to_model_bytes(&meta)?)
 }
 
-/// Writes the training log and `policy.accp`: the final snapshot (of `actor` at `step`), or with
+/// Writes the training log (the learner's rows: SAC's [`LogRow`]s or DAgger's
+/// [`training_log::FitRow`]s) and `policy.accp`: the final snapshot (of `actor` at `step`), or with
 /// `select = best` the best validated one (and, when the run validates, policy-final.accp beside
 /// it); returns the bytes of policy.accp.
-pub(crate) fn write_policy(
+pub(crate) fn write_policy<R: serde::Serialize>(
     dir: &Path,
     cfg: &TrainConfig,
     (step, actor): (u64, &[f32]),
     validation: &Validation,
-    log: &[LogRow],
+    log: &[R],
 ) -> Result<Vec<u8>> {
     let run = RunDir::new(dir);
     let last = snapshot(cfg, step, actor)?;
