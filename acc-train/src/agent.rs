@@ -12,7 +12,7 @@ use acc_core::random::Gaussian;
 use rand_chacha::ChaCha8Rng;
 
 use crate::{
-    config::{Engine, SacConfig},
+    config::{Engine, NetworkConfig, SacConfig},
     engines::{self, Gradients, Minibatch},
     replay::Batch,
     state::SacState,
@@ -44,9 +44,10 @@ pub struct Agent {
 }
 
 impl Agent {
-    /// The agent holding `state`, stepped by `engine`.
-    pub fn new(config: &SacConfig, state: SacState, engine: Engine) -> Self {
-        let engine = engines::new(engine, config);
+    /// The agent holding `state` (of the networks `net`), stepped by `engine` with SAC's settings
+    /// `config`.
+    pub fn new(net: &NetworkConfig, config: &SacConfig, state: SacState, engine: Engine) -> Self {
+        let engine = engines::new(engine, net, config);
         Agent {
             config: config.clone(),
             actor_grad: vec![0.0; state.actor.len()],

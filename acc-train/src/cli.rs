@@ -169,10 +169,10 @@ impl TrainArgs {
             _ => Err(Error::Usage(format!("{flag} takes two widths, e.g. 256,256"))),
         };
         if let Some(h) = &self.actor_hidden {
-            (c.sac.actor_hidden1, c.sac.actor_hidden2) = pair("--actor-hidden", h)?;
+            (c.network.actor_hidden1, c.network.actor_hidden2) = pair("--actor-hidden", h)?;
         }
         if let Some(h) = &self.critic_hidden {
-            (c.sac.critic_hidden1, c.sac.critic_hidden2) = pair("--critic-hidden", h)?;
+            (c.network.critic_hidden1, c.network.critic_hidden2) = pair("--critic-hidden", h)?;
         }
         if let Some(p) = &c.profiles_dir
             && !Path::new(p).is_dir()

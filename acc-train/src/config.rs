@@ -183,7 +183,7 @@ fn flag<T: SettingValue>(key: &'static str, name: Option<&'static str>, doc: &st
 /// Defines a settings struct: each field with its doc lines, an optional `#[key = "name"]` (its
 /// TOML key and flag when not the field's name), an optional `#[flag = "name"]`, an optional
 /// `#[serde(..)]`, its type and its default; then at most one `#[flatten]` settings struct (its
-/// keys in this struct's table) and at most one `#[nested]` one (a TOML table of its own).
+/// keys in this struct's table) and any `#[nested]` ones (each a table of its own).
 macro_rules! settings {
     (
         $(#[doc = $sdoc:literal])+
@@ -205,7 +205,7 @@ macro_rules! settings {
                 #[nested]
                 $(#[doc = $ndoc:literal])+
                 pub $nfield:ident : $nty:ty,
-            )?
+            )*
         }
     ) => {
         $(#[doc = $sdoc])+
@@ -226,12 +226,12 @@ macro_rules! settings {
             $(
                 $(#[doc = $ndoc])+
                 pub $nfield: $nty,
-            )?
+            )*
         }
 
         impl Default for $name {
             fn default() -> Self {
-                $name { $($field: $default,)* $($ffield: <$fty>::default(),)? $($nfield: <$nty>::default(),)? }
+                $name { $($field: $default,)* $($ffield: <$fty>::default(),)? $($nfield: <$nty>::default(),)* }
             }
         }
 
@@ -241,7 +241,7 @@ macro_rules! settings {
                 let d = Self::default();
                 let cmd = cmd $(.arg(flag([$($key,)? stringify!($field)][0], None $(.or(Some($flag)))?, concat!($($doc, "\n"),+), &d.$field)))*;
                 $(let cmd = <$fty>::flags(cmd);)?
-                $(let cmd = <$nty>::flags(cmd);)?
+                $(let cmd = <$nty>::flags(cmd);)*
                 cmd
             }
 
@@ -253,7 +253,7 @@ macro_rules! settings {
                     }
                 )*
                 $(self.$ffield.apply_flags(m);)?
-                $(self.$nfield.apply_flags(m);)?
+                $(self.$nfield.apply_flags(m);)*
             }
 
             /// `(key, doc)` of every setting: flattened ones as their own keys, nested ones as
@@ -262,7 +262,7 @@ macro_rules! settings {
                 #[allow(unused_mut)]
                 let mut v = vec![$(([$($key,)? stringify!($field)][0].to_string(), concat!($($doc, "\n"),+))),*];
                 $(v.extend(<$fty>::keys());)?
-                $(v.extend(<$nty>::keys().into_iter().map(|(k, d)| (format!("{}.{k}", stringify!($nfield)), d)));)?
+                $(v.extend(<$nty>::keys().into_iter().map(|(k, d)| (format!("{}.{k}", stringify!($nfield)), d)));)*
                 v
             }
 
@@ -284,11 +284,11 @@ macro_rules! settings {
 }
 
 settings! {
-    /// The networks and the hyperparameters of SAC (the `[sac]` table). The defaults are
-    /// stable-baselines3's, which the paper used. The `dagger` learner reads the networks' widths,
-    /// the observation, the input scaling, the action scale, the batch size and Adam's epsilon.
+    /// The networks both learners train: the actor (the deployed network), SAC's critics, what
+    /// they see and the action's scale. In a run's TOML these keys are in the `[sac]` table (its
+    /// text is embedded in every model file): the widths first, the rest after SAC's own keys.
     #[serde(deny_unknown_fields)]
-    pub struct SacConfig {
+    pub struct NetworkConfig {
         /// Width of the actor's first hidden layer (the deployed network), units.
         pub actor_hidden1: usize = 256,
         /// Width of the actor's second hidden layer, units.
@@ -297,6 +297,27 @@ settings! {
         pub critic_hidden1: usize = 256,
         /// Width of each critic's second hidden layer, units.
         pub critic_hidden2: usize = 256,
+        /// Scale of the environment action `action_scale · tanh(u)`, m/s².
+        pub action_scale: f32 = 2.0,
+        /// What the actor and the critics see: `paper` (`[v, v_lead, d]`), or `+`-joined in this
+        /// order `leadK` (the last K lead speeds, K ≤ 8), `filters` (three exponential filters of
+        /// the lead speed, memories of 2, 4 and 8 steps) and `prev` (the previous command), such
+        /// as `lead4+prev` or `filters+prev` (at most 11 inputs).
+        #[serde(with = "layout_name", default, skip_serializing_if = "is_paper")]
+        pub observation: Layout = Layout::PAPER,
+        /// Whether the networks see their inputs scaled to about unit range while training
+        /// (speeds `(x − 10)/3`, gap `(d − 17.5)/10`, command `a/2`); the export folds the scaling
+        /// into the first layer, so the model file takes raw readings either way.
+        #[serde(default, skip_serializing_if = "is_false")]
+        pub normalise_inputs: bool = false,
+    }
+}
+
+settings! {
+    /// The hyperparameters of SAC (the `[sac]` table's other keys; a `dagger` run refuses any of
+    /// them away from its default). The defaults are stable-baselines3's, which the paper used.
+    #[serde(deny_unknown_fields)]
+    pub struct SacConfig {
         /// Adam learning rate of the actor, the critics and the entropy coefficient, per update.
         pub learning_rate: f64 = 3e-4,
         /// Adam's epsilon (PyTorch's default, which stable-baselines3 uses).
@@ -321,19 +342,6 @@ settings! {
         pub log_std_min: f32 = -20.0,
         /// Upper clamp of the actor's log standard deviation.
         pub log_std_max: f32 = 2.0,
-        /// Scale of the environment action `action_scale · tanh(u)`, m/s².
-        pub action_scale: f32 = 2.0,
-        /// What the actor and the critics see: `paper` (`[v, v_lead, d]`), or `+`-joined in this
-        /// order `leadK` (the last K lead speeds, K ≤ 8), `filters` (three exponential filters of
-        /// the lead speed, memories of 2, 4 and 8 steps) and `prev` (the previous command), such
-        /// as `lead4+prev` or `filters+prev` (at most 11 inputs).
-        #[serde(with = "layout_name", default, skip_serializing_if = "is_paper")]
-        pub observation: Layout = Layout::PAPER,
-        /// Whether the networks see their inputs scaled to about unit range while training
-        /// (speeds `(x − 10)/3`, gap `(d − 17.5)/10`, command `a/2`); the export folds the scaling
-        /// into the first layer, so the model file takes raw readings either way.
-        #[serde(default, skip_serializing_if = "is_false")]
-        pub normalise_inputs: bool = false,
     }
 }
 
@@ -386,6 +394,22 @@ fn dagger_learning_rate() -> f64 {
 
 fn is_dagger_learning_rate(x: &f64) -> bool {
     *x == dagger_learning_rate()
+}
+
+fn dagger_batch_size() -> usize {
+    256
+}
+
+fn is_dagger_batch_size(n: &usize) -> bool {
+    *n == dagger_batch_size()
+}
+
+fn dagger_adam_epsilon() -> f32 {
+    1e-8
+}
+
+fn is_dagger_adam_epsilon(x: &f32) -> bool {
+    *x == dagger_adam_epsilon()
 }
 
 fn dagger_barrier_margin() -> f64 {
@@ -475,7 +499,10 @@ settings! {
         /// refuses any of them away from its default).
         pub dagger: DaggerConfig,
         #[nested]
-        /// The networks and SAC's hyperparameters (the `[sac]` table).
+        /// The networks both learners train (in the TOML's `[sac]` table).
+        pub network: NetworkConfig,
+        #[nested]
+        /// SAC's hyperparameters (the `[sac]` table).
         pub sac: SacConfig,
     }
 }
@@ -490,7 +517,7 @@ settings! {
         #[serde(default = "dagger_rounds", skip_serializing_if = "is_dagger_rounds")]
         pub rounds: usize = dagger_rounds(),
         /// DAgger's passes over the collected states after each round, epochs (minibatches of
-        /// `sac.batch_size`).
+        /// `dagger_batch_size`).
         #[key = "dagger_epochs"]
         #[serde(default = "dagger_epochs", skip_serializing_if = "is_dagger_epochs")]
         pub epochs: usize = dagger_epochs(),
@@ -521,11 +548,19 @@ settings! {
         #[key = "dagger_barrier_margin"]
         #[serde(default = "dagger_barrier_margin", skip_serializing_if = "is_dagger_barrier_margin")]
         pub barrier_margin: f64 = dagger_barrier_margin(),
+        /// DAgger's minibatch size of the refit, states.
+        #[key = "dagger_batch_size"]
+        #[serde(default = "dagger_batch_size", skip_serializing_if = "is_dagger_batch_size")]
+        pub batch_size: usize = dagger_batch_size(),
+        /// DAgger's Adam epsilon.
+        #[key = "dagger_adam_epsilon"]
+        #[serde(default = "dagger_adam_epsilon", skip_serializing_if = "is_dagger_adam_epsilon")]
+        pub adam_epsilon: f32 = dagger_adam_epsilon(),
     }
 }
 
-impl SacConfig {
-    /// Checks the settings a run cannot work with.
+impl NetworkConfig {
+    /// Checks that the networks can be trained and the actor deployed.
     pub fn validate(&self) -> Result<()> {
         let bad = |m: &str| Err(Error::BadConfig(m.to_string()));
         if [self.actor_hidden1, self.actor_hidden2, self.critic_hidden1, self.critic_hidden2].contains(&0) {
@@ -542,6 +577,33 @@ impl SacConfig {
                 acc_core::shapes::SupportedList
             )));
         }
+        if self.action_scale.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) || !self.action_scale.is_finite() {
+            return bad("action_scale must be positive");
+        }
+        Ok(())
+    }
+
+    /// The networks' input width: the observation layout's.
+    pub fn obs_dim(&self) -> usize {
+        self.observation.width()
+    }
+
+    /// The same networks with every hidden layer of the actor and the critics `width` wide.
+    pub fn with_hidden(self, width: usize) -> Self {
+        NetworkConfig {
+            actor_hidden1: width,
+            actor_hidden2: width,
+            critic_hidden1: width,
+            critic_hidden2: width,
+            ..self
+        }
+    }
+}
+
+impl SacConfig {
+    /// Checks the settings SAC cannot work with.
+    pub fn validate(&self) -> Result<()> {
+        let bad = |m: &str| Err(Error::BadConfig(m.to_string()));
         if self.batch_size == 0 || self.buffer_size < self.batch_size {
             return bad("batch_size must be at least 1 and at most buffer_size");
         }
@@ -558,21 +620,10 @@ impl SacConfig {
                 "adam_epsilon, init_log_ent_coef, target_entropy and the log-std bounds must be finite (adam_epsilon >= 0)",
             );
         }
-        let ordered = self.log_std_min.partial_cmp(&self.log_std_max) == Some(std::cmp::Ordering::Less);
-        if !ordered || self.action_scale.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
-            return bad("log_std_min must be below log_std_max and action_scale positive");
+        if self.log_std_min.partial_cmp(&self.log_std_max) != Some(std::cmp::Ordering::Less) {
+            return bad("log_std_min must be below log_std_max");
         }
         Ok(())
-    }
-
-    /// The networks' input width: the observation layout's.
-    pub fn obs_dim(&self) -> usize {
-        self.observation.width()
-    }
-
-    /// The same settings with every hidden layer of the actor and the critics `width` wide.
-    pub fn with_hidden(self, width: usize) -> Self {
-        SacConfig { actor_hidden1: width, actor_hidden2: width, critic_hidden1: width, critic_hidden2: width, ..self }
     }
 }
 
@@ -632,7 +683,7 @@ impl TrainConfig {
         let over: toml::Table = toml::from_str(text).map_err(|e| e.to_string())?;
         check_keys(&over)?;
         let mut merged = toml::Value::try_from(base).map_err(|e| e.to_string())?;
-        merge(&mut merged, toml::Value::Table(over.clone()));
+        merge(&mut merged, toml::Value::Table(file::to_types(over.clone())));
         merged.try_into().map_err(|e: toml::de::Error| {
             // Serde's message for a flattened setting does not name its key: find the setting.
             let alone = |(key, value): (&String, &toml::Value)| {
@@ -644,9 +695,13 @@ impl TrainConfig {
         })
     }
 
-    /// The TOML text of this configuration.
+    /// The TOML text of this configuration: what runs have always written ([`file`]).
     pub fn to_toml(&self) -> String {
-        toml::to_string(self).expect("a TrainConfig always serialises")
+        // Through text, not `toml::Value::try_from`: a value holds an `f32` setting as the `f64`
+        // nearest it (0.004999999888241291), its text as the shortest decimal (0.005).
+        let text = toml::to_string(self).expect("a TrainConfig always serialises");
+        let types: toml::Table = toml::from_str(&text).expect("its own TOML parses");
+        toml::to_string(&file::from_types(types)).expect("a TOML table always serialises")
     }
 
     /// Checks every setting.
@@ -679,6 +734,20 @@ impl TrainConfig {
             if !(0.0..17.5).contains(&self.dagger.gap_spread) {
                 return bad("dagger_gap_spread must lie in [0, 17.5) m (an episode starts at a positive gap)");
             }
+            if self.dagger.batch_size == 0 {
+                return bad("dagger_batch_size must be at least 1");
+            }
+            if !(self.dagger.adam_epsilon >= 0.0 && self.dagger.adam_epsilon.is_finite()) {
+                return bad("dagger_adam_epsilon must be finite and at least 0");
+            }
+            let sac = self.sac.changed_keys();
+            if !sac.is_empty() {
+                return Err(Error::BadConfig(format!(
+                    "{} set, but only learner = sac reads them, and this run's learner is dagger (its minibatch \
+                     and Adam epsilon are dagger_batch_size and dagger_adam_epsilon)",
+                    sac.join(", ")
+                )));
+            }
         } else {
             let dagger = self.dagger.changed_keys();
             if !dagger.is_empty() {
@@ -705,7 +774,54 @@ impl TrainConfig {
         if self.checkpoint_every == 0 {
             return Err(Error::BadConfig("checkpoint_every must be at least 1".into()));
         }
+        self.network.validate()?;
         self.sac.validate()
+    }
+}
+
+/// The TOML file's layout beside the types': the network's keys live in the file's `[sac]`
+/// table (the widths first, then SAC's own keys, then the action scale, the observation and the
+/// input scaling), as every run has written them; the types keep them in a `network` table.
+mod file {
+    use super::*;
+
+    /// The network's keys that come before SAC's own in the file's `[sac]` table.
+    const WIDTHS: usize = 4;
+
+    fn network_keys() -> Vec<String> {
+        NetworkConfig::keys().into_iter().map(|(k, _)| k).collect()
+    }
+
+    /// A file's table in the types' layout: the network's keys moved from `[sac]` into `[network]`.
+    pub(super) fn to_types(mut table: toml::Table) -> toml::Table {
+        let Some(toml::Value::Table(sac)) = table.get_mut("sac") else { return table };
+        let network: toml::Table = network_keys().into_iter().filter_map(|k| sac.remove(&k).map(|v| (k, v))).collect();
+        if !network.is_empty() {
+            table.insert("network".into(), toml::Value::Table(network));
+        }
+        table
+    }
+
+    /// The types' table in the file's layout, its `[sac]` table in the file's order.
+    pub(super) fn from_types(mut table: toml::Table) -> toml::Table {
+        let take = |t: &mut toml::Table, k: &str| match t.remove(k) {
+            Some(toml::Value::Table(t)) => t,
+            _ => toml::Table::new(),
+        };
+        let (mut network, sac) = (take(&mut table, "network"), take(&mut table, "sac"));
+        let keys = network_keys();
+        let (widths, rest) = keys.split_at(WIDTHS);
+        let mut out = toml::Table::new();
+        out.extend(widths.iter().filter_map(|k| network.remove(k).map(|v| (k.clone(), v))));
+        out.extend(sac);
+        out.extend(rest.iter().filter_map(|k| network.remove(k).map(|v| (k.clone(), v))));
+        table.insert("sac".into(), toml::Value::Table(out));
+        table
+    }
+
+    /// Every key a file may hold, as `key` or `sac.key`.
+    pub(super) fn keys() -> Vec<String> {
+        TrainConfig::keys().into_iter().map(|(k, _)| k.replace("network.", "sac.")).collect()
     }
 }
 
@@ -713,12 +829,12 @@ impl TrainConfig {
 /// of its table. (Serde's own refusal of unknown keys does not work beside the flattened DAgger
 /// settings.)
 fn check_keys(table: &toml::Table) -> std::result::Result<(), String> {
-    let keys = TrainConfig::keys();
-    let known = |key: &str| keys.iter().any(|(k, _)| k == key);
+    let keys = file::keys();
+    let known = |key: &str| keys.iter().any(|k| k == key);
     let listed = |prefix: &str| {
         let names: Vec<String> = keys
             .iter()
-            .filter_map(|(k, _)| match prefix {
+            .filter_map(|k| match prefix {
                 "" => (!k.contains('.')).then(|| format!("`{k}`")),
                 p => k.strip_prefix(p).map(|k| format!("`{k}`")),
             })
@@ -797,12 +913,12 @@ mod tests {
             assert!(!text.contains(key), "{key} in\n{text}");
         }
         let mut rich = TrainConfig { validate_every: 5_000, select: Select::Best, ..TrainConfig::default() };
-        rich.sac.observation = acc_core::observation::Layout::from_name("lead4+prev").unwrap();
-        rich.sac.normalise_inputs = true;
-        rich.sac = rich.sac.with_hidden(64);
+        rich.network.observation = acc_core::observation::Layout::from_name("lead4+prev").unwrap();
+        rich.network.normalise_inputs = true;
+        rich.network = rich.network.with_hidden(64);
         rich.validate().unwrap();
         assert_eq!(TrainConfig::from_toml(&rich.to_toml()).unwrap(), rich);
-        assert_eq!(rich.sac.obs_dim(), 7);
+        assert_eq!(rich.network.obs_dim(), 7);
         let bad = |c: TrainConfig| c.validate().unwrap_err().to_string();
         assert!(
             bad(TrainConfig { validate_every: 0, ..rich.clone() }).contains("select = best needs validate_every > 0")
@@ -812,7 +928,7 @@ mod tests {
         let lead9 = TrainConfig::from_toml("[sac]\nobservation = \"lead9\"\n").unwrap_err();
         assert!(lead9.contains("observation `lead9`: bad observation layout"), "{lead9}");
         let mut c = rich;
-        c.sac = c.sac.with_hidden(128);
+        c.network = c.network.with_hidden(128);
         assert!(bad(c).contains("an actor 7→128→128→1 cannot be evaluated or deployed"));
     }
 
@@ -820,7 +936,7 @@ mod tests {
     fn every_setting_has_a_flag_with_its_doc_and_default() {
         let cmd = TrainConfig::flags(clap::Command::new("t").allow_negative_numbers(true));
         let keys = TrainConfig::keys();
-        assert_eq!(keys.len(), 19 + 19);
+        assert_eq!(keys.len(), 21 + 7 + 12);
         let m = cmd
             .clone()
             .try_get_matches_from(["t", "--tau", "0.01", "--seed", "7", "--target-entropy", "-2", "--profiles", "p"])
@@ -865,10 +981,10 @@ mod tests {
 
     #[test]
     fn defaults_are_the_papers() {
-        let s = SacConfig::default();
-        assert_eq!((s.actor_hidden1, s.actor_hidden2, s.critic_hidden1, s.critic_hidden2), (256, 256, 256, 256));
+        let (n, s) = (NetworkConfig::default(), SacConfig::default());
+        assert_eq!((n.actor_hidden1, n.actor_hidden2, n.critic_hidden1, n.critic_hidden2), (256, 256, 256, 256));
         assert_eq!((s.learning_rate, s.batch_size, s.buffer_size, s.tau, s.gamma), (3e-4, 256, 200_000, 0.005, 0.99));
         assert_eq!((s.learning_starts, s.init_log_ent_coef, s.target_entropy), (100, 0.0, -1.0));
-        assert_eq!((s.log_std_min, s.log_std_max, s.action_scale), (-20.0, 2.0, 2.0));
+        assert_eq!((s.log_std_min, s.log_std_max, n.action_scale), (-20.0, 2.0, 2.0));
     }
 }

@@ -15,7 +15,7 @@
 //!    With `dagger_barrier_gain > 0` the target near the safe zone's edges adds a pull back
 //!    inside it (docs/SEMANTICS.md §7b);
 //! 2. **fit**: `dagger_epochs` passes over everything collected so far, in minibatches of
-//!    `sac.batch_size` in a fresh random order, each an Adam step on the mean squared error
+//!    `dagger_batch_size` in a fresh random order, each an Adam step on the mean squared error
 //!    between the deployed command `action_scale · tanh(mean)` and the oracle's (m²/s⁴);
 //! 3. **validate** (when `validate_every > 0` and at least that many steps passed since the
 //!    last validation, and after the last round), exactly as a SAC run validates.
@@ -81,11 +81,11 @@ struct Regression {
 
 impl Regression {
     fn new(cfg: &TrainConfig, kernel: Kernel) -> Self {
-        let layouts = Layouts::of(&cfg.sac);
+        let layouts = Layouts::of(&cfg.network);
         Regression {
             kernel,
             layout: layouts.actor,
-            action_scale: cfg.sac.action_scale,
+            action_scale: cfg.network.action_scale,
             x: Vec::new(),
             pass: ActorPass::default(),
             dz: Vec::new(),
@@ -197,7 +197,7 @@ impl<'a> Collection<'a> {
             let reading = window.reading();
             let label = oracle.accel(reading, profile::noise_free(level, t) as f32);
             let label = barrier.pull(label, reading[2]);
-            let label = label.clamp(-cfg.sac.action_scale, cfg.sac.action_scale);
+            let label = label.clamp(-cfg.network.action_scale, cfg.network.action_scale);
             // (a − a*)² + μ (a − a_prev)² is (1 + μ)(a − target)² plus a constant, for the blend
             // below: the fit regresses on it (Adam does not see the constant factor).
             data.inputs.extend_from_slice(&x);
@@ -269,7 +269,7 @@ fn initial_gap(spread: f64, rng: &mut ChaCha8Rng) -> f32 {
     (f64::from(INITIAL_GAP) + spread * (2.0 * random::unit_f64(rng) - 1.0)) as f32
 }
 
-/// `dagger_epochs` passes over `data` in minibatches of `sac.batch_size`, each pass in a fresh
+/// `dagger_epochs` passes over `data` in minibatches of `dagger_batch_size`, each pass in a fresh
 /// order from `rng`; returns the mean minibatch error (m²/s⁴).
 fn refit(
     cfg: &TrainConfig,
@@ -282,8 +282,8 @@ fn refit(
     let (mut loss, mut batches) = (0.0f64, 0u64);
     for _ in 0..cfg.dagger.epochs {
         let order = shuffled(data.labels.len(), rng);
-        for rows in order.chunks(cfg.sac.batch_size) {
-            loss += fit.step(actor, adam, data, rows, cfg.dagger.learning_rate, cfg.sac.adam_epsilon);
+        for rows in order.chunks(cfg.dagger.batch_size) {
+            loss += fit.step(actor, adam, data, rows, cfg.dagger.learning_rate, cfg.dagger.adam_epsilon);
             batches += 1;
         }
     }
@@ -298,7 +298,7 @@ pub fn train(dir: &Path, cfg: &TrainConfig, mode: Mode, obs: &mut dyn Observer) 
     }
     run::record_machine(dir, cfg, 0)?;
     let kernel = if cfg.engine == Engine::Portable { Kernel::Portable } else { Kernel::Gemm };
-    let mut actor = SacState::init(&cfg.sac, &mut random::stream(cfg.seed, stream::INIT)).actor;
+    let mut actor = SacState::init_actor(&cfg.network, &mut random::stream(cfg.seed, stream::INIT));
     let mut adam = Adam::new(actor.len());
     let mut update_rng = random::stream(cfg.seed, stream::UPDATE);
     let mut collection = Collection::new(cfg)?;
@@ -370,10 +370,10 @@ mod tests {
             engine: Engine::Portable,
             ..TrainConfig::default()
         };
-        c.sac = c.sac.with_hidden(16);
-        c.sac.observation = Layout::from_name("filters+prev").unwrap();
-        c.sac.normalise_inputs = true;
-        c.sac.batch_size = 64;
+        c.network = c.network.with_hidden(16);
+        c.network.observation = Layout::from_name("filters+prev").unwrap();
+        c.network.normalise_inputs = true;
+        c.dagger.batch_size = 64;
         c
     }
 
@@ -381,8 +381,8 @@ mod tests {
     fn the_fit_follows_the_gradient_of_the_squared_error() {
         let cfg = small(300);
         let mut fit = Regression::new(&cfg, Kernel::Portable);
-        let mut actor = SacState::init(&cfg.sac, &mut random::stream(3, 0)).actor;
-        let width = cfg.sac.observation.width();
+        let mut actor = SacState::init_actor(&cfg.network, &mut random::stream(3, 0));
+        let width = cfg.network.observation.width();
         let mut rng = random::stream(4, 0);
         let data = Dataset {
             inputs: (0..32 * width).map(|_| random::unit_f32_of_u64(&mut rng) * 2.0 - 1.0).collect(),
@@ -486,9 +486,16 @@ mod tests {
         let sac = TrainConfig { learner: Learner::Sac, ..c };
         assert_eq!(
             bad(sac.clone()),
-            "bad configuration: dagger_rounds, dagger_epochs set, but only learner = dagger reads them, and this \
-             run's learner is sac"
+            "bad configuration: dagger_rounds, dagger_epochs, dagger_batch_size set, but only learner = dagger reads \
+             them, and this run's learner is sac"
         );
+        // And a SAC setting on a DAgger run: its own minibatch is dagger_batch_size.
+        let mut fast = small(300);
+        fast.sac.learning_rate = 1e-3;
+        fast.sac.batch_size = 64;
+        assert!(bad(fast).contains(
+            "learning_rate, batch_size set, but only learner = sac reads them, and this run's learner is dagger"
+        ));
         let only_the_barrier = with(&sac, |d| *d = DaggerConfig { barrier_gain: 0.3, ..DaggerConfig::default() });
         assert!(bad(only_the_barrier).contains(": dagger_barrier_gain set, but only learner = dagger"));
         assert!(TrainConfig::default().validate().is_ok());

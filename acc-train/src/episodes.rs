@@ -40,7 +40,7 @@ impl EpisodeSource {
             profiles: profiles_for(cfg)?,
             teacher,
             last_level: log.last().map(|r| r.level),
-            scaling: cfg.sac.normalise_inputs.then(|| InputScaling::of(cfg.sac.observation)),
+            scaling: cfg.network.normalise_inputs.then(|| InputScaling::of(cfg.network.observation)),
         })
     }
 
@@ -83,7 +83,7 @@ impl EpisodeSource {
     ) -> Result<(Env<'_>, Window<f32>)> {
         let lead = profile::chunk(self.profiles.level(level), chunk).ok_or(acc_core::Error::EmptyProfile)?;
         let (env, first) = Env::reset_with_gap(lead, gap)?;
-        let mut window = Window::new(cfg.sac.observation);
+        let mut window = Window::new(cfg.network.observation);
         window.push(first, 0.0);
         Ok((env, window))
     }

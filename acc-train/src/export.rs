@@ -12,7 +12,7 @@ use acc_core::{
 
 use crate::{
     Error, Result,
-    config::SacConfig,
+    config::NetworkConfig,
     layout::{ActorLayout, Dense},
     state::Layouts,
 };
@@ -43,7 +43,7 @@ pub fn actor_weights(params: &[f32], layout: &ActorLayout, action_scale: f32) ->
 /// The deployed actor of a run configured by `c`: [`actor_weights`] with the run's observation
 /// layout, and, when the networks trained on scaled inputs, the scaling folded into the first
 /// layer (`W' = W / s`, `b' = b − W (m / s)` per input), so that the file takes raw readings.
-pub fn deployed_weights(params: &[f32], c: &SacConfig) -> Weights {
+pub fn deployed_weights(params: &[f32], c: &NetworkConfig) -> Weights {
     let mut w = actor_weights(params, &Layouts::of(c).actor, c.action_scale);
     w.observation = c.observation;
     if c.normalise_inputs {
@@ -124,7 +124,7 @@ mod tests {
 
     #[test]
     fn the_folded_scaling_gives_the_networks_action_on_raw_readings() {
-        let mut c = SacConfig::default().with_hidden(16);
+        let mut c = NetworkConfig::default().with_hidden(16);
         c.observation = acc_core::observation::Layout::from_name("lead4+prev").unwrap();
         c.normalise_inputs = true;
         let layouts = Layouts::of(&c);

@@ -131,7 +131,7 @@ pub(crate) fn validate(
 
 /// The deterministic actor `actor` after `step` steps, as a model file with the run's metadata.
 fn snapshot(cfg: &TrainConfig, step: u64, actor: &[f32]) -> Result<Vec<u8>> {
-    let weights = export::deployed_weights(actor, &cfg.sac);
+    let weights = export::deployed_weights(actor, &cfg.network);
     let config_toml = cfg.to_toml();
     let schedule_name = cfg.schedule.to_string();
     let meta = Metadata {

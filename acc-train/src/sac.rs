@@ -42,15 +42,15 @@ struct State {
 
 impl State {
     fn fresh(cfg: &TrainConfig) -> Result<Self> {
-        let sac = SacState::init(&cfg.sac, &mut random::stream(cfg.seed, stream::INIT));
+        let sac = SacState::init(&cfg.network, &cfg.sac, &mut random::stream(cfg.seed, stream::INIT));
         Ok(State {
             step: 0,
             episode: 0,
-            agent: Agent::new(&cfg.sac, sac, cfg.engine),
+            agent: Agent::new(&cfg.network, &cfg.sac, sac, cfg.engine),
             env_rng: random::stream(cfg.seed, stream::ENV),
             act_rng: Gaussian::new(random::stream(cfg.seed, stream::ACT)),
             update_rng: Gaussian::new(random::stream(cfg.seed, stream::UPDATE)),
-            buffer: ReplayBuffer::new(cfg.sac.buffer_size, cfg.sac.obs_dim()),
+            buffer: ReplayBuffer::new(cfg.sac.buffer_size, cfg.network.obs_dim()),
             log: Vec::new(),
             validation: Validation::default(),
         })
@@ -79,14 +79,14 @@ impl State {
         if written.map(|w| TrainConfig { engine: cfg.engine, ..w }).as_ref() != Some(cfg) {
             return Err(bad("its configuration differs from the run's config.toml".into()));
         }
-        ck.sac.check_shape(&cfg.sac).map_err(&bad)?;
+        ck.sac.check_shape(&cfg.network).map_err(&bad)?;
         if ck.buffer.capacity() != cfg.sac.buffer_size {
             return Err(bad("replay buffer capacity differs from the configuration".into()));
         }
         Ok(State {
             step: ck.step,
             episode: ck.episode,
-            agent: Agent::new(&cfg.sac, ck.sac, cfg.engine),
+            agent: Agent::new(&cfg.network, &cfg.sac, ck.sac, cfg.engine),
             env_rng: ck.env_rng,
             act_rng: Gaussian::from_parts(ck.act_rng.0, ck.act_rng.1),
             update_rng: Gaussian::from_parts(ck.update_rng.0, ck.update_rng.1),
@@ -185,7 +185,7 @@ impl Episodes {
             } else {
                 s.agent.act(&x, s.act_rng.sample_f32())
             };
-            let st = env.step(cfg.sac.action_scale * a_unit)?;
+            let st = env.step(cfg.network.action_scale * a_unit)?;
             window.push(st.observation, st.record.a);
             let next = self.source.inputs(&window);
             s.buffer.push(&x, a_unit, st.reward, &next, false, st.truncated);
@@ -242,7 +242,8 @@ mod tests {
             steps: 1_500,
             checkpoint_every: 500,
             teacher_epsilon: 0.3,
-            sac: crate::config::SacConfig { batch_size: 16, ..crate::config::SacConfig::default().with_hidden(8) },
+            network: crate::config::NetworkConfig::default().with_hidden(8),
+            sac: crate::config::SacConfig { batch_size: 16, ..crate::config::SacConfig::default() },
             ..TrainConfig::default()
         };
         let dir = tempfile::tempdir().unwrap();
@@ -264,7 +265,8 @@ mod tests {
                 steps: 1_000,
                 checkpoint_every: 400,
                 engine: first,
-                sac: crate::config::SacConfig { batch_size: 16, ..crate::config::SacConfig::default().with_hidden(8) },
+                network: crate::config::NetworkConfig::default().with_hidden(8),
+                sac: crate::config::SacConfig { batch_size: 16, ..crate::config::SacConfig::default() },
                 ..TrainConfig::default()
             };
             let dir = tempfile::tempdir().unwrap();
@@ -286,15 +288,15 @@ mod tests {
 
     /// A small run of a richer layout that validates every 300 steps and deploys the best.
     fn validating(steps: u64) -> TrainConfig {
-        let mut sac =
-            crate::config::SacConfig { batch_size: 16, ..crate::config::SacConfig::default().with_hidden(16) };
-        sac.observation = acc_core::observation::Layout::from_name("lead4+prev").unwrap();
+        let mut network = crate::config::NetworkConfig::default().with_hidden(16);
+        network.observation = acc_core::observation::Layout::from_name("lead4+prev").unwrap();
         TrainConfig {
             steps,
             checkpoint_every: 400,
             validate_every: 300,
             select: Select::Best,
-            sac,
+            network,
+            sac: crate::config::SacConfig { batch_size: 16, ..crate::config::SacConfig::default() },
             ..TrainConfig::default()
         }
     }

@@ -11,7 +11,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::{
     adam::Adam,
-    config::SacConfig,
+    config::{NetworkConfig, SacConfig},
     layout::{ActorLayout, CriticLayout, NetLayout},
 };
 
@@ -30,7 +30,7 @@ pub struct Layouts {
 
 impl Layouts {
     /// The layouts of the networks `c` describes.
-    pub fn of(c: &SacConfig) -> Self {
+    pub fn of(c: &NetworkConfig) -> Self {
         let (actor, actor_net) = ActorLayout::new(c.obs_dim(), c.actor_hidden1, c.actor_hidden2);
         let (critic, critic_net) = CriticLayout::twin(c.obs_dim(), c.critic_hidden1, c.critic_hidden2);
         Layouts { actor, actor_net, critic, critic_net }
@@ -70,12 +70,11 @@ fn draw_net(net: &NetLayout, rng: &mut ChaCha8Rng) -> Vec<f32> {
 }
 
 impl SacState {
-    /// A fresh agent for `c`: weights drawn from `rng` (the actor's layers, then `q1`'s, then
-    /// `q2`'s), the targets copies of the critics, `log α` from the configuration, no Adam state.
-    pub fn init(c: &SacConfig, rng: &mut ChaCha8Rng) -> Self {
-        let l = Layouts::of(c);
-        let actor = draw_net(&l.actor_net, rng);
-        let critic = draw_net(&l.critic_net, rng);
+    /// A fresh agent for the networks `net`: weights drawn from `rng` (the actor's layers, then
+    /// `q1`'s, then `q2`'s), the targets copies of the critics, `log α` from `sac`, no Adam state.
+    pub fn init(net: &NetworkConfig, sac: &SacConfig, rng: &mut ChaCha8Rng) -> Self {
+        let actor = Self::init_actor(net, rng);
+        let critic = draw_net(&Layouts::of(net).critic_net, rng);
         SacState {
             actor_adam: Adam::new(actor.len()),
             critic_adam: Adam::new(critic.len()),
@@ -83,13 +82,19 @@ impl SacState {
             critic_target: critic.clone(),
             actor,
             critic,
-            log_ent_coef: c.init_log_ent_coef,
+            log_ent_coef: sac.init_log_ent_coef,
         }
+    }
+
+    /// The actor of [`SacState::init`] alone: the first draws of `rng`, so the same actor (what
+    /// DAgger trains; it has no critics).
+    pub fn init_actor(net: &NetworkConfig, rng: &mut ChaCha8Rng) -> Vec<f32> {
+        draw_net(&Layouts::of(net).actor_net, rng)
     }
 
     /// Whether every vector has the length `c`'s layouts give (a checkpoint of another shape
     /// does not): what differs, if anything.
-    pub fn check_shape(&self, c: &SacConfig) -> Result<(), String> {
+    pub fn check_shape(&self, c: &NetworkConfig) -> Result<(), String> {
         let l = Layouts::of(c);
         let (a, k) = (l.actor_net.len(), l.critic_net.len());
         let lengths = [
@@ -125,14 +130,20 @@ mod tests {
 
     #[test]
     fn a_fresh_state_draws_pytorchs_bounds_and_copies_the_critics() {
-        let c = SacConfig {
+        let c = NetworkConfig {
             actor_hidden1: 5,
             actor_hidden2: 7,
             critic_hidden1: 6,
             critic_hidden2: 4,
             ..Default::default()
         };
-        let s = SacState::init(&c, &mut ChaCha8Rng::seed_from_u64(3));
+        let sac = SacConfig { init_log_ent_coef: -0.5, ..SacConfig::default() };
+        let s = SacState::init(&c, &sac, &mut ChaCha8Rng::seed_from_u64(3));
+        assert_eq!(
+            s.actor,
+            SacState::init_actor(&c, &mut ChaCha8Rng::seed_from_u64(3)),
+            "the actor's draws come first"
+        );
         s.check_shape(&c).unwrap();
         let l = Layouts::of(&c);
         // The first layer has 3 inputs: |w| ≤ 1/√3; the second 5: |w| ≤ 1/√5.
@@ -141,15 +152,15 @@ mod tests {
         assert!(s.actor[l.actor.l2.weight()].iter().all(|w| w.abs() <= 1.0 / 5f32.sqrt()));
         assert_eq!(s.critic, s.critic_target);
         assert_eq!((s.actor_adam.time, s.critic_adam.time, s.ent_adam.time), (0, 0, 0));
-        assert_eq!(s.log_ent_coef, c.init_log_ent_coef);
-        let other = SacConfig { actor_hidden1: 6, ..c.clone() };
+        assert_eq!(s.log_ent_coef, -0.5);
+        let other = NetworkConfig { actor_hidden1: 6, ..c.clone() };
         assert!(s.check_shape(&other).unwrap_err().starts_with("actor has"));
     }
 
     #[test]
     fn polyak_by_hand() {
-        let c = SacConfig::default().with_hidden(2);
-        let mut s = SacState::init(&c, &mut ChaCha8Rng::seed_from_u64(1));
+        let c = NetworkConfig::default().with_hidden(2);
+        let mut s = SacState::init(&c, &SacConfig::default(), &mut ChaCha8Rng::seed_from_u64(1));
         s.critic.iter_mut().for_each(|x| *x = 1.0);
         s.critic_target.iter_mut().for_each(|x| *x = 0.0);
         s.polyak(0.25);

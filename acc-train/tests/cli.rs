@@ -209,12 +209,13 @@ fn a_preset_is_the_base_that_a_config_file_and_the_flags_override() {
     let deploy = acc_train::preset::Preset::Deploy.config();
     assert_eq!(resolve(&["--preset", "deploy"]), deploy);
     let big = resolve(&["--preset", "deploy", "--actor-hidden", "256,256", "--dagger-jerk-weight", "0"]);
-    assert_eq!((big.sac.actor_hidden1, big.dagger.jerk_weight, big.learner), (256, 0.0, deploy.learner));
+    assert_eq!((big.network.actor_hidden1, big.dagger.jerk_weight, big.learner), (256, 0.0, deploy.learner));
     let dir = tempfile::tempdir().unwrap();
     let file = dir.path().join("c.toml");
-    std::fs::write(&file, "seed = 7\n[sac]\nbatch_size = 128\n").unwrap();
+    std::fs::write(&file, "seed = 7\ndagger_batch_size = 128\n[sac]\nnormalise_inputs = false\n").unwrap();
     let over = resolve(&["--preset", "deploy", "--config", file.to_str().unwrap(), "--seed", "8"]);
-    assert_eq!((over.seed, over.sac.batch_size, over.sac.actor_hidden1), (8, 128, 64));
+    let kept = (over.seed, over.dagger.batch_size, over.network.normalise_inputs, over.network.actor_hidden1);
+    assert_eq!(kept, (8, 128, false, 64));
     assert_eq!(resolve(&["--preset", "paper"]), resolve(&[]));
 }
 

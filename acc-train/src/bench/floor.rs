@@ -6,7 +6,7 @@
 
 use std::time::Instant;
 
-use crate::config::SacConfig;
+use crate::config::{NetworkConfig, SacConfig};
 
 /// One matrix product `[m, k] × [k, n]`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -33,8 +33,8 @@ impl Gemm {
 /// rows in all). The fused engine does exactly these; burn's update does one more critic
 /// backward (both critics on every row). No update can do less matrix work, so their time
 /// alone is the floor of an update's cost: the bench times them as the reference for its steps/s.
-pub fn update_gemms(c: &SacConfig) -> Vec<Gemm> {
-    let b = c.batch_size;
+pub fn update_gemms(c: &NetworkConfig, sac: &SacConfig) -> Vec<Gemm> {
+    let b = sac.batch_size;
     let (obs, act) = (acc_core::OBS_DIM, acc_core::ACT_DIM);
     let g = |m, k, n| Gemm { m, k, n };
     let (a1, a2, c1, c2) = (c.actor_hidden1, c.actor_hidden2, c.critic_hidden1, c.critic_hidden2);
@@ -175,7 +175,7 @@ mod tests {
         // the actor's: one critic's input gradients (fc) and its own 2·256² + 7·256.
         let (h, fa, fc) = (256u64, 3 * 256 + 256 * 256 + 2 * 256, 4 * 256 + 256 * 256 + 256);
         let per_sample = (fa + 2 * fc) + (2 * fc + 2 * (fc + h * h + h)) + (fa + 2 * fc + fc + 2 * h * h + 7 * h);
-        let gemms = update_gemms(&SacConfig::default());
+        let gemms = update_gemms(&NetworkConfig::default(), &SacConfig::default());
         assert_eq!(gemms.len(), 46);
         assert_eq!(gemms.iter().map(Gemm::macs).sum::<u64>(), 256 * per_sample);
         assert_eq!(256 * per_sample, 255_852_544);

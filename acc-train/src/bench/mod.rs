@@ -13,7 +13,7 @@ pub mod floor;
 use self::floor::{FMA_CHAINS, Gemm, fma_peak, kernel_rate, time_gemms, update_gemms};
 use crate::{
     Result,
-    config::{Engine, SacConfig, TrainConfig},
+    config::{Engine, NetworkConfig, TrainConfig},
     progress::Observer,
     run::Mode,
     train,
@@ -59,7 +59,7 @@ pub fn measure(cfg: &BenchConfig) -> Result<Vec<BenchRow>> {
             steps: cfg.steps,
             checkpoint_every: u64::MAX / 2,
             engine,
-            sac: SacConfig::default().with_hidden(h),
+            network: NetworkConfig::default().with_hidden(h),
             ..TrainConfig::default()
         };
         struct Windows {
@@ -80,7 +80,7 @@ pub fn measure(cfg: &BenchConfig) -> Result<Vec<BenchRow>> {
         train::train(&dir, &run, Mode::Force, &mut w)?;
         let _ = std::fs::remove_dir_all(&dir);
         let late: Vec<f64> = w.rates.iter().skip(w.rates.len() / 2).map(|r| r.1).collect();
-        let gemms = update_gemms(&run.sac);
+        let gemms = update_gemms(&run.network, &run.sac);
         rows.push(BenchRow {
             engine,
             width: h,

@@ -22,7 +22,7 @@ use rand_chacha::ChaCha8Rng;
 
 use super::{ActorLoss, Gradients, HALF_LN_2PI, Minibatch, SQUASH_EPS};
 use crate::{
-    config::SacConfig,
+    config::{NetworkConfig, SacConfig},
     layout::Dense,
     state::{Layouts, SacState},
 };
@@ -195,8 +195,8 @@ fn noise(rng: &mut Gaussian<ChaCha8Rng>, n: usize, device: &Device) -> Tensor<2>
 
 impl BurnSac {
     /// The engine for networks of `config`, on burn's pure-Rust CPU backend with autodiff.
-    pub fn new(config: &SacConfig) -> Self {
-        BurnSac { config: config.clone(), layouts: Layouts::of(config), device: Device::flex().autodiff() }
+    pub fn new(net: &NetworkConfig, config: &SacConfig) -> Self {
+        BurnSac { config: config.clone(), layouts: Layouts::of(net), device: Device::flex().autodiff() }
     }
 }
 
@@ -378,12 +378,12 @@ mod tests {
     fn burn_visits_the_parameters_in_the_layouts_order() {
         // Distinct values at every place of the flat vectors: burn's visit order must give them
         // back in order, parameter by parameter (weight, bias, weight, ...), each `[in, out]`.
-        let cfg = SacConfig {
+        let cfg = NetworkConfig {
             actor_hidden1: 5,
             actor_hidden2: 7,
             critic_hidden1: 6,
             critic_hidden2: 4,
-            ..SacConfig::default()
+            ..NetworkConfig::default()
         };
         let l = Layouts::of(&cfg);
         let d = device();
@@ -421,9 +421,9 @@ mod tests {
     #[test]
     fn actor_loss_leaves_critic_weights_without_gradient() {
         let d = device();
-        let cfg = SacConfig::default().with_hidden(4);
+        let cfg = NetworkConfig::default().with_hidden(4);
         let l = Layouts::of(&cfg);
-        let s = SacState::init(&cfg, &mut ChaCha8Rng::seed_from_u64(3));
+        let s = SacState::init(&cfg, &SacConfig::default(), &mut ChaCha8Rng::seed_from_u64(3));
         let (actor, critic) =
             (Actor::from_flat(&s.actor, &l, &d, true), TwinCritic::from_flat(&s.critic, &l, &d, false));
         let obs = host_tensor(&[10.0, 10.0, 17.5, 9.0, 11.0, 20.0], 2, 3, &d);

@@ -15,7 +15,7 @@ use acc_core::random::Gaussian;
 use rand_chacha::ChaCha8Rng;
 
 use crate::{
-    config::{Engine, SacConfig},
+    config::{Engine, NetworkConfig, SacConfig},
     replay::Batch,
     state::SacState,
 };
@@ -25,12 +25,12 @@ pub(crate) const HALF_LN_2PI: f32 = 0.918_938_5;
 /// Added inside `log(1 - tanh(u)²)` as stable-baselines3 does.
 pub(crate) const SQUASH_EPS: f32 = 1e-6;
 
-/// The engine `engine` for networks of `config`.
-pub fn new(engine: Engine, config: &SacConfig) -> Box<dyn Gradients> {
+/// The engine `engine` for the networks `net` and SAC's settings `sac`.
+pub fn new(engine: Engine, net: &NetworkConfig, sac: &SacConfig) -> Box<dyn Gradients> {
     match engine {
-        Engine::Burn => Box::new(self::burn::BurnSac::new(config)),
-        Engine::Fused => Box::new(fused::FusedSac::new(config, fused::dense::Kernel::Gemm)),
-        Engine::Portable => Box::new(fused::FusedSac::new(config, fused::dense::Kernel::Portable)),
+        Engine::Burn => Box::new(self::burn::BurnSac::new(net, sac)),
+        Engine::Fused => Box::new(fused::FusedSac::new(net, sac, fused::dense::Kernel::Gemm)),
+        Engine::Portable => Box::new(fused::FusedSac::new(net, sac, fused::dense::Kernel::Portable)),
     }
 }
 

@@ -22,7 +22,7 @@ use rand_chacha::ChaCha8Rng;
 
 use super::{ActorLoss, Gradients, HALF_LN_2PI, Minibatch, SQUASH_EPS};
 use crate::{
-    config::SacConfig,
+    config::{NetworkConfig, SacConfig},
     layout::{ActorLayout, CriticLayout},
     state::{Layouts, SacState},
 };
@@ -66,14 +66,14 @@ struct Scratch {
 
 impl Scratch {
     /// The buffers, sized for a batch of `n` (allocating only when `n` changed).
-    fn sized(&mut self, n: usize, c: &SacConfig) -> &mut Self {
+    fn sized(&mut self, n: usize, c: &NetworkConfig) -> &mut Self {
         if self.n != n {
             self.resize(n, c);
         }
         self
     }
 
-    fn resize(&mut self, n: usize, c: &SacConfig) {
+    fn resize(&mut self, n: usize, c: &NetworkConfig) {
         let (a1, a2, c1, c2) = (c.actor_hidden1, c.actor_hidden2, c.critic_hidden1, c.critic_hidden2);
         self.n = n;
         self.x = vec![0.0; n * (c.obs_dim() + 1)];
@@ -107,8 +107,10 @@ impl Scratch {
 /// The fused engine: the networks' layouts, the kernel, and the buffers of its update.
 #[derive(Debug)]
 pub struct FusedSac {
-    /// The settings.
+    /// SAC's settings.
     pub config: SacConfig,
+    /// The networks.
+    pub network: NetworkConfig,
     layouts: Layouts,
     /// How the matrix products are computed.
     pub kernel: Kernel,
@@ -127,11 +129,12 @@ fn observations_into(obs: &[f32], n: usize, w: usize, x: &mut [f32]) {
 }
 
 impl FusedSac {
-    /// The engine for networks of `config`, multiplying with `kernel`.
-    pub fn new(config: &SacConfig, kernel: Kernel) -> Self {
+    /// The engine for the networks `net` and SAC's settings `config`, multiplying with `kernel`.
+    pub fn new(net: &NetworkConfig, config: &SacConfig, kernel: Kernel) -> Self {
         FusedSac {
             config: config.clone(),
-            layouts: Layouts::of(config),
+            network: net.clone(),
+            layouts: Layouts::of(net),
             kernel,
             batch: Scratch::default(),
             single: Scratch::default(),
@@ -195,7 +198,7 @@ impl Gradients for FusedSac {
     }
 
     fn act(&mut self, state: &SacState, obs: &[f32], eps: f32) -> f32 {
-        let s = self.single.sized(1, &self.config);
+        let s = self.single.sized(1, &self.network);
         s.x[..obs.len()].copy_from_slice(obs);
         Self::actor_forward(self.kernel, &state.actor, &self.layouts.actor, s);
         s.eps[0] = eps;
@@ -207,7 +210,7 @@ impl Gradients for FusedSac {
         let Minibatch { state, batch, ent_coef } = on;
         let (c, kern, al, cl) = (&self.config, self.kernel, self.layouts.actor, self.layouts.critic);
         let (n, inv_n) = (batch.len(), 1.0 / batch.len() as f32);
-        let s = self.batch.sized(n, c);
+        let s = self.batch.sized(n, &self.network);
 
         // The soft TD target, y = r + γ (1 - terminated) (min Q'(s', a') - α log π(a'|s')).
         Self::sample_critic_input(c, kern, &state.actor, &al, s, &batch.next_obs, rng);
@@ -250,7 +253,7 @@ impl Gradients for FusedSac {
         let Minibatch { state, batch, ent_coef } = on;
         let (c, kern, al, cl) = (&self.config, self.kernel, self.layouts.actor, self.layouts.critic);
         let (n, inv_n) = (batch.len(), 1.0 / batch.len() as f32);
-        let s = self.batch.sized(n, c);
+        let s = self.batch.sized(n, &self.network);
 
         // The critics' input: the observations and their reparameterised actions.
         Self::sample_critic_input(c, kern, &state.actor, &al, s, &batch.obs, rng);

@@ -5,7 +5,7 @@ use rand_core::SeedableRng;
 use super::*;
 use crate::{
     agent::{Agent, UpdateStats},
-    config::Engine,
+    config::{Engine, NetworkConfig},
     replay::Batch,
 };
 
@@ -37,21 +37,23 @@ struct Pair {
     noise: (Gaussian<ChaCha8Rng>, Gaussian<ChaCha8Rng>),
     data: ChaCha8Rng,
     n: usize,
+    net: NetworkConfig,
+    sac: SacConfig,
 }
 
 impl Pair {
     fn new(hidden: usize, n: usize) -> Self {
-        Self::with_kernel(SacConfig { batch_size: n, ..SacConfig::default().with_hidden(hidden) }, Engine::Fused)
+        Self::with_kernel(NetworkConfig::default().with_hidden(hidden), n, Engine::Fused)
     }
 
-    /// A burn agent and one of `engine` from the same fresh state.
-    fn with_kernel(cfg: SacConfig, engine: Engine) -> Self {
-        let n = cfg.batch_size;
-        let state = SacState::init(&cfg, &mut ChaCha8Rng::seed_from_u64(11));
-        let burn = Agent::new(&cfg, state.clone(), Engine::Burn);
-        let fused = Agent::new(&cfg, state, engine);
+    /// A burn agent and one of `engine` from the same fresh state, on minibatches of `n`.
+    fn with_kernel(net: NetworkConfig, n: usize, engine: Engine) -> Self {
+        let sac = SacConfig { batch_size: n, ..SacConfig::default() };
+        let state = SacState::init(&net, &sac, &mut ChaCha8Rng::seed_from_u64(11));
+        let burn = Agent::new(&net, &sac, state.clone(), Engine::Burn);
+        let fused = Agent::new(&net, &sac, state, engine);
         let g = || Gaussian::new(ChaCha8Rng::seed_from_u64(12));
-        Pair { burn, fused, noise: (g(), g()), data: ChaCha8Rng::seed_from_u64(13), n }
+        Pair { burn, fused, noise: (g(), g()), data: ChaCha8Rng::seed_from_u64(13), n, net, sac }
     }
 
     fn step(&mut self) -> (UpdateStats, UpdateStats) {
@@ -94,15 +96,14 @@ fn assert_agree(p: &Pair, stats: (UpdateStats, UpdateStats), after: usize) {
 fn the_fused_update_agrees_with_burns_after_1_and_50_updates() {
     for engine in [Engine::Fused, Engine::Portable] {
         // Uneven widths, so a transposed layout would not pass by symmetry.
-        let cfg = SacConfig {
+        let net = NetworkConfig {
             actor_hidden1: 24,
             actor_hidden2: 40,
             critic_hidden1: 32,
             critic_hidden2: 48,
-            batch_size: 64,
-            ..SacConfig::default()
+            ..NetworkConfig::default()
         };
-        let mut p = Pair::with_kernel(cfg, engine);
+        let mut p = Pair::with_kernel(net, 64, engine);
         let first = p.step();
         assert_agree(&p, first, 1);
         let mut last = first;
@@ -128,8 +129,7 @@ fn fnv1a(values: impl IntoIterator<Item = f32>) -> u64 {
 #[test]
 fn the_portable_engine_gives_the_golden_parameters_after_200_updates() {
     const GOLDEN: u64 = 0x1479_62fc_9693_e138;
-    let cfg = SacConfig { batch_size: 32, ..SacConfig::default().with_hidden(16) };
-    let mut p = Pair::with_kernel(cfg, Engine::Portable);
+    let mut p = Pair::with_kernel(NetworkConfig::default().with_hidden(16), 32, Engine::Portable);
     for _ in 0..200 {
         let b = batch(&mut p.data, p.n);
         p.fused.update(&b, &mut p.noise.1);
@@ -148,20 +148,20 @@ fn the_state_is_the_whole_agent_in_either_engine() {
     let batches: Vec<Batch> = (0..40).map(|_| batch(&mut data, 32)).collect();
     for engine in [Engine::Burn, Engine::Fused, Engine::Portable] {
         let p = Pair::new(16, 32);
-        let cfg = p.fused.config.clone();
-        let mut whole = Agent::new(&cfg, p.fused.state.clone(), engine);
+        let (net, sac) = (&p.net, &p.sac);
+        let mut whole = Agent::new(net, sac, p.fused.state.clone(), engine);
         let mut noise = Gaussian::new(ChaCha8Rng::seed_from_u64(6));
         for b in &batches[..20] {
             whole.update(b, &mut noise);
         }
-        let mut resumed = Agent::new(&cfg, whole.state.clone(), engine);
+        let mut resumed = Agent::new(net, sac, whole.state.clone(), engine);
         let mut noise_resumed = noise.clone();
         for b in &batches[20..] {
             assert_eq!(whole.update(b, &mut noise), resumed.update(b, &mut noise_resumed), "{engine}");
         }
         assert_eq!(whole.state, resumed.state, "{engine}: the resumed agent differs");
         let other = if engine == Engine::Burn { Engine::Fused } else { Engine::Burn };
-        let mut moved = Agent::new(&cfg, whole.state.clone(), other);
+        let mut moved = Agent::new(net, sac, whole.state.clone(), other);
         let stats = moved.update(&batches[0], &mut noise);
         assert!(stats.critic_loss.is_finite() && moved.state.critic_adam.time == 41, "{engine} → {other}");
     }
