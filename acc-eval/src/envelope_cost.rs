@@ -127,7 +127,7 @@ pub struct CostRow {
 pub fn cost_rows(contenders: &[Contender]) -> Result<Vec<CostRow>> {
     let profiles: Vec<LevelProfiles> = HELD_OUT_SEEDS.iter().map(|&s| LevelProfiles::generate(s)).collect();
     let jobs: Vec<(usize, Setting)> = (0..contenders.len()).flat_map(|c| settings().map(|s| (c, s))).collect();
-    parallel::map(&jobs, 2, |&(c, setting)| -> Result<CostRow> {
+    parallel::map(&jobs, parallel::workers(), |&(c, setting)| -> Result<CostRow> {
         let contender = &contenders[c];
         let mut overall: Vec<Metrics> = Vec::new();
         let mut interventions = 0;
@@ -159,7 +159,7 @@ pub fn cost_rows(contenders: &[Contender]) -> Result<Vec<CostRow>> {
 
 /// The family of a label: `dagger-64x64 (int8)` for `dagger-64x64/mixed-s3 (int8)`; an anchor's
 /// label is its own family.
-fn family(label: &str) -> String {
+pub(crate) fn family(label: &str) -> String {
     match (label.split_once('/'), label.rsplit_once(' ')) {
         (Some((family, _)), Some((_, kind))) => format!("{family} {kind}"),
         _ => label.to_string(),

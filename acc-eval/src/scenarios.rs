@@ -278,7 +278,7 @@ fn in_figure(c: &Contender, all: &[Contender]) -> bool {
 ///
 /// A rollout error (a policy that commands a non-finite acceleration).
 pub fn evaluate(scenarios: Vec<Scenario>, contenders: &[Contender], followers: usize) -> Result<SuiteResult> {
-    let per_scenario = parallel::map(&scenarios, 2, |s| -> Result<(Vec<Row>, Vec<Trace>)> {
+    let per_scenario = parallel::map(&scenarios, parallel::workers(), |s| -> Result<(Vec<Row>, Vec<Trace>)> {
         let (mut rows, mut traces) = (Vec::new(), Vec::new());
         for c in contenders {
             for envelope in [None, Some(Envelope::DEFAULT)] {
@@ -304,7 +304,7 @@ pub fn evaluate(scenarios: Vec<Scenario>, contenders: &[Contender], followers: u
     };
     let jobs: Vec<(usize, usize, bool)> =
         (0..heads.len()).flat_map(|h| (0..contenders.len()).flat_map(move |c| [(h, c, false), (h, c, true)])).collect();
-    let platoons = parallel::map(&jobs, 2, |&(h, c, on)| -> Result<PlatoonRow> {
+    let platoons = parallel::map(&jobs, parallel::workers(), |&(h, c, on)| -> Result<PlatoonRow> {
         let envelope = on.then_some(Envelope::DEFAULT);
         let p = platoon(&heads[h], followers, &contenders[c], envelope)?;
         Ok(PlatoonRow::of(&heads[h].name, &contenders[c], on, &p))

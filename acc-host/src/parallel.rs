@@ -5,6 +5,11 @@ use std::sync::{
     atomic::{AtomicUsize, Ordering},
 };
 
+/// The threads a job list should run on: the cores this process may use (1 if unknown).
+pub fn workers() -> usize {
+    std::thread::available_parallelism().map_or(1, usize::from)
+}
+
 /// `f` of every item, `workers` threads at a time (at least one, at most one per item), each
 /// thread taking the next item not yet taken, in order; the results in the order of `items`.
 pub fn map<T: Sync, R: Send>(items: &[T], workers: usize, f: impl Fn(&T) -> R + Sync) -> Vec<R> {

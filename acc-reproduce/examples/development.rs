@@ -88,7 +88,7 @@ fn main() -> anyhow::Result<()> {
         bail!("usage: development DIR... (each a directory of run directories, or one run directory)");
     }
     let profiles: Vec<LevelProfiles> = DEVELOPMENT_SEEDS.map(LevelProfiles::generate).collect();
-    let workers = std::thread::available_parallelism().map_or(1, usize::from);
+    let workers = acc_host::parallel::workers();
     println!(
         "Development seeds {}–{}, overall segment, float policy without the envelope.\n",
         DEVELOPMENT_SEEDS.start(),

@@ -68,7 +68,7 @@ fn run(cli: Cli) -> Result<()> {
     }
     check_train_args(&train_args)?;
     let seeds = plan::parse_seeds(&seeds).map_err(anyhow::Error::msg)?;
-    let jobs = jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    let jobs = jobs.unwrap_or_else(acc_host::parallel::workers);
     let exe = std::env::current_exe().context("locating acc-reproduce")?;
     let plan = Plan { out, schedules, seeds, shard, steps, jobs, profile_seed, train_args, exe };
     let t0 = Instant::now();

@@ -71,7 +71,7 @@ fn main() -> Result<()> {
     let jobs: Vec<(usize, Option<Envelope>)> =
         (0..POLICIES.len()).flat_map(|i| [(i, Some(Envelope::DEFAULT)), (i, None)]).collect();
     // Taken last first, so that the slow 256×256 policies start first.
-    let workers = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let workers = acc_host::parallel::workers();
     let slow_first: Vec<&(usize, Option<Envelope>)> = jobs.iter().rev().collect();
     let mut results: Vec<CampaignReport> = acc_host::parallel::map(&slow_first, workers, |&&(i, envelope)| {
         let r = faults::campaign(&policies[i], &profiles, envelope, a.episodes, a.seed);
