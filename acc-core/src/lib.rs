@@ -68,6 +68,7 @@ pub mod dynamics;
 pub mod envelope;
 mod error;
 pub mod guard;
+pub mod lead_family;
 pub mod lead_filters;
 pub mod metrics;
 pub mod model;

@@ -20,6 +20,7 @@ pub mod anchors;
 pub mod answer;
 pub mod compare;
 pub mod envelope_cost;
+pub mod families;
 pub mod figures;
 pub mod paper;
 pub mod scenarios;

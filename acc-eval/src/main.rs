@@ -5,7 +5,7 @@ use std::{path::PathBuf, process::ExitCode};
 use acc_core::envelope::Envelope;
 use acc_eval::{
     anchors::Anchor,
-    answer, compare, envelope_cost, figures,
+    answer, compare, envelope_cost, families, figures,
     scenarios::{self, Contender},
 };
 use acc_host::{cli::Switch, eval_files, files, policy::HostPolicy, profiles::LevelProfiles, run_dir, scenario};
@@ -113,6 +113,20 @@ enum Command {
         /// Model files to run beside the anchors, f32 or quantised; repeat the flag.
         #[arg(long = "model")]
         models: Vec<PathBuf>,
+        /// Output directory.
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// Every controller (the anchors and the model files given) on episodes of the lead
+    /// families beyond the paper's profiles (docs/SEMANTICS.md §14): the held-out families, then
+    /// the broad training families at held-out seeds (FAMILIES.md, families.json).
+    Families {
+        /// Model files to run beside the anchors, f32 or quantised; repeat the flag.
+        #[arg(long = "model")]
+        models: Vec<PathBuf>,
+        /// Whether every controller runs behind the safety envelope.
+        #[arg(long, value_enum, default_value_t = Switch::On)]
+        envelope: Switch,
         /// Output directory.
         #[arg(long)]
         out: PathBuf,
@@ -248,6 +262,28 @@ fn run(cli: Cli) -> Result<()> {
             files::create_dir(&out)?;
             envelope_cost::write(&out, &contract, &cost, &command)?;
             println!("{} controllers x 3 settings -> {}", contenders.len(), out.join("ENVELOPE.md").display());
+        }
+        Command::Families { models, envelope, out } => {
+            let mut contenders: Vec<Contender> = scenarios::ANCHORS.into_iter().map(Contender::Anchor).collect();
+            for m in &models {
+                contenders.push(Contender::load(m)?);
+            }
+            let on = envelope == Switch::On;
+            let command = format!(
+                "acc-eval families --model … ({} model files) --envelope {} --out {}",
+                models.len(),
+                if on { "on" } else { "off" },
+                out.display()
+            );
+            let rows = families::rows(&contenders, on.then_some(Envelope::DEFAULT))?;
+            files::create_dir(&out)?;
+            families::write(&out, &rows, on, &command)?;
+            println!(
+                "{} controllers x {} families -> {}",
+                contenders.len(),
+                families::all().len(),
+                out.join("FAMILIES.md").display()
+            );
         }
         Command::ScenarioLead { scenario, out } => {
             let s = scenario::Scenario::from_name(&scenario)?;

@@ -292,3 +292,41 @@ fn the_envelope_cost_report_names_every_setting_and_a_rerun_rewrites_it_byte_for
     );
     assert!(!bad.exists(), "no output directory left behind");
 }
+
+#[test]
+fn the_families_report_runs_every_controller_on_every_family_and_a_rerun_rewrites_it_byte_for_byte() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("families");
+    let s = out.to_str().unwrap();
+    let model = concat!(env!("CARGO_MANIFEST_DIR"), "/../tests/fixtures/golden-16x16-filters-prev.accp");
+    let o = run(ACC_EVAL, &["families", "--model", model, "--out", s]);
+    assert!(o.status.success(), "{}", text(&o));
+    let md = std::fs::read_to_string(out.join("FAMILIES.md")).unwrap();
+    for heading in [
+        "## fast-sines (held out)",
+        "## highway (held out)",
+        "## long-stops (held out)",
+        "## stop-and-go (a training family)",
+    ] {
+        assert!(md.contains(heading), "{heading} missing from\n{md}");
+    }
+    assert!(
+        md.contains("behind the deployed envelope") && md.contains("| golden-16x16-filters-prev (float) | 1 |"),
+        "{md}"
+    );
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("families.json")).unwrap()).unwrap();
+    assert_eq!(json.as_array().unwrap().len(), 4 * 6, "three anchors and the model, six families");
+    let first = std::fs::read(out.join("FAMILIES.md")).unwrap();
+    assert!(run(ACC_EVAL, &["families", "--model", model, "--out", s]).status.success());
+    assert_eq!(std::fs::read(out.join("FAMILIES.md")).unwrap(), first);
+    let off = dir.path().join("off");
+    assert!(run(ACC_EVAL, &["families", "--envelope", "off", "--out", off.to_str().unwrap()]).status.success());
+    assert!(std::fs::read_to_string(off.join("FAMILIES.md")).unwrap().contains("without the envelope"));
+    let bad = dir.path().join("bad");
+    assert_bad(
+        &run(ACC_EVAL, &["families", "--model", "/no/such.accp", "--out", bad.to_str().unwrap()]),
+        "/no/such.accp",
+    );
+    assert!(!bad.exists(), "no output directory left behind");
+}

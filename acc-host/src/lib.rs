@@ -21,6 +21,7 @@
 
 pub mod cli;
 pub mod eval_files;
+pub mod families;
 pub mod files;
 pub mod machine;
 pub mod parallel;

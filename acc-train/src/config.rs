@@ -442,6 +442,28 @@ fn is_final(s: &Select) -> bool {
 }
 
 named_setting! {
+    /// Where a run's lead speeds come from (the `leads` setting).
+    pub enum Leads = "leads" {
+        /// The paper's three profile levels (generated from the profile seed, or a profile directory).
+        Paper => "paper",
+        /// The broad distribution of lead families (`acc_host::families::BROAD`, the levels
+        /// sines, drives and stop-and-go), each episode generated from the run's stream.
+        Broad => "broad",
+    }
+}
+
+/// The paper's profiles, what a configuration without the key trains on.
+impl Default for Leads {
+    fn default() -> Self {
+        Leads::Paper
+    }
+}
+
+fn is_paper_leads(l: &Leads) -> bool {
+    *l == Leads::Paper
+}
+
+named_setting! {
     /// Which snapshot a run deploys as policy.accp (the `select` setting).
     pub enum Select = "select" {
         /// The last snapshot.
@@ -479,6 +501,11 @@ settings! {
         #[flag = "profiles"]
         #[serde(default, skip_serializing_if = "Option::is_none")]
         pub profiles_dir: Option<String> = None,
+        /// Where the lead speeds come from: `paper` (the three profile levels) or `broad` (the
+        /// lead families of docs/SEMANTICS.md §14 as the levels: sines, drives, stop-and-go; the
+        /// schedule orders them, and validation runs on the same families' validation seeds).
+        #[serde(default, skip_serializing_if = "is_paper_leads")]
+        pub leads: Leads = Leads::Paper,
         /// Environment steps between validations of the deterministic policy on the validation
         /// profiles (seeds 2001–2003; taken at the next episode boundary, and at the end); 0:
         /// never. A run that validates writes policy-final.accp, policy-best.accp and
@@ -758,6 +785,11 @@ impl TrainConfig {
                 )));
             }
         }
+        if self.leads == Leads::Broad && self.profiles_dir.is_some() {
+            return Err(Error::BadConfig(
+                "leads = broad generates its episodes: a profile directory is for leads = paper".into(),
+            ));
+        }
         if self.select == Select::Best && self.validate_every == 0 {
             return Err(Error::BadConfig(
                 "select = best needs validate_every > 0 (the snapshots to choose from)".into(),
@@ -936,7 +968,7 @@ mod tests {
     fn every_setting_has_a_flag_with_its_doc_and_default() {
         let cmd = TrainConfig::flags(clap::Command::new("t").allow_negative_numbers(true));
         let keys = TrainConfig::keys();
-        assert_eq!(keys.len(), 21 + 7 + 12);
+        assert_eq!(keys.len(), 22 + 7 + 12);
         let m = cmd
             .clone()
             .try_get_matches_from(["t", "--tau", "0.01", "--seed", "7", "--target-entropy", "-2", "--profiles", "p"])

@@ -31,7 +31,7 @@ use std::path::Path;
 use acc_core::{
     classical::OracleCth,
     dynamics::INITIAL_GAP,
-    profile, random,
+    random,
     reward::{SAFE_MAX, SAFE_MIN},
 };
 use acc_host::training_log::{FitRow, LogRow};
@@ -183,19 +183,18 @@ impl<'a> Collection<'a> {
         obs: &mut dyn Observer,
     ) -> Result<FitRow> {
         let cfg = self.cfg;
-        let (level, idx) = self.source.draw(&mut self.env_rng, *step, cfg.steps, obs);
+        let level = self.source.draw(&mut self.env_rng, *step, cfg.steps, obs);
         let gap = initial_gap(cfg.dagger.gap_spread, &mut self.env_rng);
-        let (mut env, mut window) = self.source.reset(cfg, level, idx, gap)?;
+        let (mut env, mut window) = self.source.reset(cfg, gap)?;
         let (oracle, mu) = (OracleCth::default(), cfg.dagger.jerk_weight as f32);
         let barrier = Barrier::of(cfg);
         let (mut ret, mut n, mut a_prev) = (0.0f64, 0u64, 0.0f32);
         loop {
             let x = self.source.inputs(&window);
-            // The oracle's command for the step about to be taken, against lead speed
-            // `idx·CHUNK + k` of the level (acc_core::dynamics::Env).
-            let t = idx * profile::CHUNK + env.steps();
+            // The oracle's command for the step about to be taken, against the episode's
+            // noise-free lead speed at that step (acc_core::dynamics::Env).
             let reading = window.reading();
-            let label = oracle.accel(reading, profile::noise_free(level, t) as f32);
+            let label = oracle.accel(reading, self.source.noise_free(env.steps()));
             let label = barrier.pull(label, reading[2]);
             let label = label.clamp(-cfg.network.action_scale, cfg.network.action_scale);
             // (a − a*)² + μ (a − a_prev)² is (1 + μ)(a − target)² plus a constant, for the blend
@@ -302,7 +301,7 @@ pub fn train(dir: &Path, cfg: &TrainConfig, mode: Mode, obs: &mut dyn Observer) 
     let mut adam = Adam::new(actor.len());
     let mut update_rng = random::stream(cfg.seed, stream::UPDATE);
     let mut collection = Collection::new(cfg)?;
-    let validation_profiles = (cfg.validate_every > 0).then(ValidationProfiles::default);
+    let validation_profiles = (cfg.validate_every > 0).then(|| ValidationProfiles::of(cfg.leads));
     let mut validation = Validation::default();
     let mut fit = Regression::new(cfg, kernel);
     let mut data = Dataset::default();
@@ -449,6 +448,32 @@ mod tests {
         // the one it is handed (the defaults: SAC).
         let resumed = train::train(dir.path(), &TrainConfig::default(), Mode::Resume, &mut Silent).unwrap();
         assert_eq!(resumed.policy, out.policy);
+    }
+
+    #[test]
+    fn a_run_on_the_broad_families_imitates_and_validates_on_them() {
+        let dir = tempfile::tempdir().unwrap();
+        let cfg = TrainConfig { leads: crate::config::Leads::Broad, ..small(300) };
+        cfg.validate().unwrap();
+        assert!(cfg.to_toml().contains("leads = \"broad\""));
+        let out = train::train(dir.path(), &cfg, Mode::New, &mut Silent).unwrap();
+        // Mixed: each episode's level is drawn; the three rounds' episodes are the families'.
+        assert_eq!(out.log.iter().map(|r| r.step).collect::<Vec<_>>(), [100, 200, 300]);
+        let rows = acc_host::validation_log::read(&acc_host::run_dir::RunDir::new(dir.path()).validation()).unwrap();
+        assert_eq!(rows.len(), 3);
+        // The validation is of the families', not the paper's profiles.
+        let best = acc_host::validation_log::best(&rows).unwrap();
+        let families = ValidationProfiles::of(crate::config::Leads::Broad).validate(best.step, &out.policy).unwrap();
+        assert_eq!(&families, best);
+        assert_ne!(ValidationProfiles::default().validate(best.step, &out.policy).unwrap(), families);
+        let again = train::train(dir.path(), &cfg, Mode::Force, &mut Silent).unwrap();
+        assert_eq!(again.policy, out.policy, "the portable engine on the same families: the same bits");
+        let sac_on_files = TrainConfig {
+            leads: crate::config::Leads::Broad,
+            profiles_dir: Some("p".into()),
+            ..TrainConfig::default()
+        };
+        assert!(sac_on_files.validate().unwrap_err().to_string().contains("leads = broad generates its episodes"));
     }
 
     #[test]

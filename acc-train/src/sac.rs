@@ -108,7 +108,7 @@ pub fn train(dir: &Path, cfg: &TrainConfig, mode: Mode, obs: &mut dyn Observer) 
     run::record_machine(dir, &cfg, resumed_from)?;
     let mut run = Episodes::new(&cfg, &s)?;
     let mut next_checkpoint = (s.step / cfg.checkpoint_every + 1) * cfg.checkpoint_every;
-    let validation = (cfg.validate_every > 0).then(ValidationProfiles::default);
+    let validation = (cfg.validate_every > 0).then(|| ValidationProfiles::of(cfg.leads));
     let next_after = |step: u64| (step / cfg.validate_every.max(1) + 1) * cfg.validate_every.max(1);
     let mut next_validation = next_after(s.step);
     while s.step < cfg.steps {
@@ -173,8 +173,8 @@ impl Episodes {
     /// One episode: a chunk of the level drawn uniformly, an action and (after the warm-up)
     /// the gradient steps per environment step, until the chunk's time limit or the budget.
     fn episode(&mut self, cfg: &TrainConfig, s: &mut State, obs: &mut dyn Observer) -> Result<LogRow> {
-        let (level, chunk) = self.source.draw(&mut s.env_rng, s.step, cfg.steps, obs);
-        let (mut env, mut window) = self.source.reset(cfg, level, chunk, INITIAL_GAP)?;
+        let level = self.source.draw(&mut s.env_rng, s.step, cfg.steps, obs);
+        let (mut env, mut window) = self.source.reset(cfg, INITIAL_GAP)?;
         let mut x = self.source.inputs(&window);
 
         let (mut ret, mut n, mut updates) = (0.0f64, 0u64, 0u64);

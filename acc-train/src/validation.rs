@@ -3,7 +3,9 @@
 //! would be, drives the test sequence of each validation profile seed
 //! ([`acc_host::profiles::VALIDATION_SEEDS`]: 2001–2003, disjoint from every
 //! training profile seed a run is given by the protocols, the test seed 0 and the held-out seeds
-//! 1001–1005). The best snapshot is kept beside the final one.
+//! 1001–1005); a run on the broad lead families (`leads = broad`) drives a 1,200-step episode of
+//! each of those families per validation seed instead. The best snapshot is kept beside the final
+//! one.
 //!
 //! "Best" ranks a snapshot that never collides above one that does, then by the mean overall
 //! reward per step over the validation seeds. So a run whose last updates collapsed it still has
@@ -14,12 +16,13 @@ use std::path::Path;
 pub use acc_host::validation_log::ValidationRow;
 use acc_host::{
     eval_files::EvalMetrics,
+    families,
     policy::HostPolicy,
     profiles::{LevelProfiles, VALIDATION_SEEDS},
 };
 use serde::{Deserialize, Serialize};
 
-use crate::Result;
+use crate::{Result, config::Leads};
 
 /// The validation history of a run and its best snapshot, as a checkpoint stores them.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
@@ -56,14 +59,39 @@ pub struct ValidationProfiles {
 }
 
 impl Default for ValidationProfiles {
+    /// The paper's: the test sequence of each validation seed.
     fn default() -> Self {
-        let sequences = VALIDATION_SEEDS
-            .iter()
-            .map(|&seed| {
-                let p = LevelProfiles::generate(seed);
-                (p.test_sequence(), p.lengths())
-            })
-            .collect();
+        Self::of(Leads::Paper)
+    }
+}
+
+/// The steps of a broad run's validation episode of one family (its three thirds the report's
+/// segments).
+pub const FAMILY_EPISODE: usize = 1_200;
+
+impl ValidationProfiles {
+    /// The validation leads of a run trained on `leads`: the paper's test sequence of each
+    /// validation seed, or (broad leads) a [`FAMILY_EPISODE`]-step episode of each broad family
+    /// per validation seed, each driven from a fresh reset.
+    pub fn of(leads: Leads) -> Self {
+        let sequences = match leads {
+            Leads::Paper => VALIDATION_SEEDS
+                .iter()
+                .map(|&seed| {
+                    let p = LevelProfiles::generate(seed);
+                    (p.test_sequence(), p.lengths())
+                })
+                .collect(),
+            Leads::Broad => VALIDATION_SEEDS
+                .iter()
+                .flat_map(|&seed| {
+                    families::BROAD.iter().enumerate().map(move |(i, f)| {
+                        let (_, noisy) = families::episode(&f.family, seed, i as u64, FAMILY_EPISODE);
+                        (noisy, [FAMILY_EPISODE / 3; 3])
+                    })
+                })
+                .collect(),
+        };
         ValidationProfiles { sequences }
     }
 }
