@@ -449,6 +449,8 @@ named_setting! {
         /// The broad distribution of lead families (`acc_host::families::BROAD`, the levels
         /// sines, drives and stop-and-go), each episode generated from the run's stream.
         Broad => "broad",
+        /// Both: each episode's source a fair coin between the level's profile and its family.
+        PaperAndBroad => "paper+broad",
     }
 }
 
@@ -501,9 +503,10 @@ settings! {
         #[flag = "profiles"]
         #[serde(default, skip_serializing_if = "Option::is_none")]
         pub profiles_dir: Option<String> = None,
-        /// Where the lead speeds come from: `paper` (the three profile levels) or `broad` (the
+        /// Where the lead speeds come from: `paper` (the three profile levels), `broad` (the
         /// lead families of docs/SEMANTICS.md §14 as the levels: sines, drives, stop-and-go; the
-        /// schedule orders them, and validation runs on the same families' validation seeds).
+        /// schedule orders them, and validation runs on the same families' validation seeds) or
+        /// `paper+broad` (each episode's source a fair coin between the two; validation on both).
         #[serde(default, skip_serializing_if = "is_paper_leads")]
         pub leads: Leads = Leads::Paper,
         /// Environment steps between validations of the deterministic policy on the validation

@@ -32,11 +32,25 @@ pub(crate) struct EpisodeSource {
 }
 
 /// Where the lead speeds come from, and the episode drawn last.
-enum Leads {
-    /// The paper's profiles: the level and chunk drawn last.
-    Paper { profiles: LevelProfiles, level: Level, chunk: usize },
-    /// The broad families: the episode drawn last, its noise-free speeds and the plant's.
-    Broad { clean: Vec<f32>, noisy: Vec<f32> },
+struct Leads {
+    /// The paper's profiles (`paper` and `paper+broad` leads).
+    profiles: Option<LevelProfiles>,
+    /// Whether episodes are drawn from the broad families (`broad` and `paper+broad` leads).
+    families: bool,
+    /// The episode drawn last.
+    current: Current,
+    /// A family episode's noise-free speeds and the plant's.
+    clean: Vec<f32>,
+    noisy: Vec<f32>,
+}
+
+/// The episode drawn last.
+#[derive(Debug, Clone, Copy)]
+enum Current {
+    /// A chunk of a level's profile.
+    Chunk { level: Level, chunk: usize },
+    /// The family episode in [`Leads::clean`] and [`Leads::noisy`].
+    Family,
 }
 
 impl EpisodeSource {
@@ -49,9 +63,17 @@ impl EpisodeSource {
             log.iter().for_each(|r| t.observe(r.level, r.mean_reward));
             t
         });
-        let leads = match cfg.leads {
-            config::Leads::Paper => Leads::Paper { profiles: profiles_for(cfg)?, level: Level::Easy, chunk: 0 },
-            config::Leads::Broad => Leads::Broad { clean: vec![0.0; profile::CHUNK], noisy: vec![0.0; profile::CHUNK] },
+        let (paper, families) = match cfg.leads {
+            config::Leads::Paper => (true, false),
+            config::Leads::Broad => (false, true),
+            config::Leads::PaperAndBroad => (true, true),
+        };
+        let leads = Leads {
+            profiles: if paper { Some(profiles_for(cfg)?) } else { None },
+            families,
+            current: Current::Chunk { level: Level::Easy, chunk: 0 },
+            clean: vec![0.0; profile::CHUNK],
+            noisy: vec![0.0; profile::CHUNK],
         };
         Ok(EpisodeSource {
             schedule,
@@ -63,10 +85,11 @@ impl EpisodeSource {
     }
 
     /// Draws the next episode at `step` of `total` from `rng`: the teacher's level or the
-    /// schedule's (a random schedule's uniform draw first), then a uniformly drawn chunk of the
-    /// level's profile (paper leads) or a fresh episode of the level's family, `CHUNK` steps from
-    /// a seed drawn from `rng` (broad leads). Tells `obs` when a fixed schedule moves to another
-    /// level. Returns the level.
+    /// schedule's (a random schedule's uniform draw first); with `paper+broad` leads a fair coin
+    /// between the two sources; then a uniformly drawn chunk of the level's profile (paper
+    /// leads) or a fresh episode of the level's family, `CHUNK` steps from a seed drawn from
+    /// `rng` (broad leads). Tells `obs` when a fixed schedule moves to another level. Returns the
+    /// level.
     pub(crate) fn draw(&mut self, rng: &mut ChaCha8Rng, step: u64, total: u64, obs: &mut dyn Observer) -> Level {
         let level = match &self.teacher {
             Some(t) => {
@@ -82,14 +105,21 @@ impl EpisodeSource {
             obs.on_phase(step, level);
         }
         self.last_level = Some(level);
-        match &mut self.leads {
-            Leads::Paper { profiles, level: l, chunk } => {
-                (*l, *chunk) = (level, random::index(rng, profile::chunk_count(profiles.level(level).len())));
+        let l = &mut self.leads;
+        let family = match (&l.profiles, l.families) {
+            (Some(_), true) => random::unit_f64(rng) < 0.5,
+            (_, families) => families,
+        };
+        match &l.profiles {
+            Some(profiles) if !family => {
+                let chunk = random::index(rng, profile::chunk_count(profiles.level(level).len()));
+                l.current = Current::Chunk { level, chunk };
             }
-            Leads::Broad { clean, noisy } => {
+            _ => {
                 let seed = rand_core::Rng::next_u64(rng);
-                let family = &acc_host::families::broad(level).family;
-                family.episode(&mut random::stream(seed, level.index() as u64), clean, noisy);
+                let f = &acc_host::families::broad(level).family;
+                f.episode(&mut random::stream(seed, level.index() as u64), &mut l.clean, &mut l.noisy);
+                l.current = Current::Family;
             }
         }
         level
@@ -99,11 +129,12 @@ impl EpisodeSource {
     /// [`INITIAL_GAP`](acc_core::dynamics::INITIAL_GAP)), and the run's input window after that
     /// first reading.
     pub(crate) fn reset(&self, cfg: &TrainConfig, gap: f32) -> Result<(Env<'_>, Window<f32>)> {
-        let lead = match &self.leads {
-            Leads::Paper { profiles, level, chunk } => {
-                profile::chunk(profiles.level(*level), *chunk).ok_or(acc_core::Error::EmptyProfile)?
+        let l = &self.leads;
+        let lead = match (l.current, &l.profiles) {
+            (Current::Chunk { level, chunk }, Some(profiles)) => {
+                profile::chunk(profiles.level(level), chunk).ok_or(acc_core::Error::EmptyProfile)?
             }
-            Leads::Broad { noisy, .. } => noisy,
+            _ => &l.noisy,
         };
         let (env, first) = Env::reset_with_gap(lead, gap)?;
         let mut window = Window::new(cfg.network.observation);
@@ -115,9 +146,10 @@ impl EpisodeSource {
     /// the paper's generated profiles (their level and the chunk's offset), the family's for
     /// broad leads (the last one past the end).
     pub(crate) fn noise_free(&self, k: usize) -> f32 {
-        match &self.leads {
-            Leads::Paper { level, chunk, .. } => profile::noise_free(*level, chunk * profile::CHUNK + k) as f32,
-            Leads::Broad { clean, .. } => clean.get(k).or(clean.last()).copied().unwrap_or(0.0),
+        let clean = &self.leads.clean;
+        match self.leads.current {
+            Current::Chunk { level, chunk } => profile::noise_free(level, chunk * profile::CHUNK + k) as f32,
+            Current::Family => clean.get(k).or(clean.last()).copied().unwrap_or(0.0),
         }
     }
 
@@ -135,6 +167,37 @@ impl EpisodeSource {
     pub(crate) fn observe(&mut self, level: Level, mean_reward: f64) {
         if let Some(t) = &mut self.teacher {
             t.observe(level, mean_reward);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{config::Leads as Setting, progress::Silent};
+
+    #[test]
+    fn paper_and_broad_leads_draw_from_both_sources_and_the_others_from_one() {
+        for (leads, families) in
+            [(Setting::Paper, 0..=0), (Setting::Broad, 200..=200), (Setting::PaperAndBroad, 70..=130)]
+        {
+            let cfg = TrainConfig { leads, schedule: Schedule::Mixed, ..TrainConfig::default() };
+            let mut source = EpisodeSource::new(&cfg, &[]).unwrap();
+            let mut rng = random::stream(1, 1);
+            let n = (0..200)
+                .filter(|_| {
+                    source.draw(&mut rng, 0, 100, &mut Silent);
+                    let family = matches!(source.leads.current, Current::Family);
+                    // The plant's lead and the oracle's speed come from the same episode.
+                    let (env, _) = source.reset(&cfg, 17.5).unwrap();
+                    assert_eq!(env.steps(), 0);
+                    if family {
+                        assert_eq!(source.noise_free(3), source.leads.clean[3]);
+                    }
+                    family
+                })
+                .count();
+            assert!(families.contains(&n), "{leads}: {n} family episodes of 200");
         }
     }
 }

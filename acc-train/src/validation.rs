@@ -70,7 +70,20 @@ impl Default for ValidationProfiles {
 pub const FAMILY_EPISODE: usize = 1_200;
 
 impl ValidationProfiles {
-    /// The validation leads of a run trained on `leads`: the paper's test sequence of each
+    /// A [`FAMILY_EPISODE`]-step episode of each broad family per validation seed.
+    fn families() -> Vec<(Vec<f32>, [usize; 3])> {
+        VALIDATION_SEEDS
+            .iter()
+            .flat_map(|&seed| {
+                families::BROAD.iter().enumerate().map(move |(i, f)| {
+                    let (_, noisy) = families::episode(&f.family, seed, i as u64, FAMILY_EPISODE);
+                    (noisy, [FAMILY_EPISODE / 3; 3])
+                })
+            })
+            .collect()
+    }
+
+    /// The validation leads of a run trained on `leads` (both sets for `paper+broad`): the paper's test sequence of each
     /// validation seed, or (broad leads) a [`FAMILY_EPISODE`]-step episode of each broad family
     /// per validation seed, each driven from a fresh reset.
     pub fn of(leads: Leads) -> Self {
@@ -82,15 +95,8 @@ impl ValidationProfiles {
                     (p.test_sequence(), p.lengths())
                 })
                 .collect(),
-            Leads::Broad => VALIDATION_SEEDS
-                .iter()
-                .flat_map(|&seed| {
-                    families::BROAD.iter().enumerate().map(move |(i, f)| {
-                        let (_, noisy) = families::episode(&f.family, seed, i as u64, FAMILY_EPISODE);
-                        (noisy, [FAMILY_EPISODE / 3; 3])
-                    })
-                })
-                .collect(),
+            Leads::Broad => Self::families(),
+            Leads::PaperAndBroad => [Self::of(Leads::Paper).sequences, Self::families()].concat(),
         };
         ValidationProfiles { sequences }
     }
