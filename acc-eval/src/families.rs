@@ -57,7 +57,15 @@ pub struct FamilyRow {
     pub min_distance: f64,
     /// The largest gap (m) of any episode: a controller that stops following shows here.
     pub max_distance: f64,
+    /// Of the steps above 5 m/s, the share (%) with a time gap (gap ÷ speed) of 3 s or more, over
+    /// all episodes: how much of the time a controller trails far behind.
+    pub long_time_gap_pct: f64,
 }
+
+/// The speed (m/s) above which [`FamilyRow::long_time_gap_pct`] counts a step.
+pub const MOVING: f32 = 5.0;
+/// The time gap (s) at and above which a moving step counts as trailing far behind.
+pub const LONG_TIME_GAP: f32 = 3.0;
 
 /// Every contender behind `envelope` (or none) on every family of [`all`].
 ///
@@ -77,10 +85,15 @@ pub fn rows(contenders: &[Contender], envelope: Option<Envelope>) -> Result<Vec<
         let contender = &contenders[c];
         let mut overall: Vec<Metrics> = Vec::new();
         let mut max_distance = 0.0f64;
+        let (mut moving, mut long) = (0u64, 0u64);
         for lead in &episodes[f] {
             let mut driver = contender.driver(envelope);
             let run = rollout::run_with_previous(lead, [EPISODE / 3; 3], |o, a_prev| driver(o, a_prev).0)?;
             max_distance = run.records.iter().map(|r| f64::from(r.d)).fold(max_distance, f64::max);
+            for r in run.records.iter().filter(|r| r.v > MOVING) {
+                moving += 1;
+                long += u64::from(r.d >= LONG_TIME_GAP * r.v);
+            }
             overall.push(run.metrics.overall().finish());
         }
         let n = overall.len() as f64;
@@ -97,6 +110,7 @@ pub fn rows(contenders: &[Contender], envelope: Option<Envelope>) -> Result<Vec<
             colliding_episodes: overall.iter().filter(|m| m.collisions > 0).count() as u64,
             min_distance: overall.iter().map(|m| m.min_distance).fold(f64::INFINITY, f64::min),
             max_distance,
+            long_time_gap_pct: if moving == 0 { 0.0 } else { 100.0 * long as f64 / moving as f64 },
         })
     })
     .into_iter()
@@ -115,8 +129,9 @@ pub fn report_md(rows: &[FamilyRow], envelope: bool, command: &str) -> String {
          parameter ranges no training draws, then the broad training families at seeds no training uses. Per \
          group (the seeds of a run family together): the mean reward per step, how many beat tuned CTH on that \
          family (by their mean over its episodes), the smallest margin, the lowest safe-zone share of any \
-         episode, the largest jerk variance as a multiple of CTH's, collision steps (episodes) and the largest \
-         gap of any episode.\n",
+         episode, the largest jerk variance as a multiple of CTH's, collision steps (episodes), the largest \
+         gap of any episode and the largest share of moving steps (above 5 m/s) at a time gap of 3 s or more \
+         (trailing far behind).\n",
         if envelope { "behind the deployed envelope" } else { "without the envelope" },
         HELD_OUT_SEEDS.map(|s| s.to_string()).join(", ")
     );
@@ -129,8 +144,8 @@ pub fn report_md(rows: &[FamilyRow], envelope: bool, command: &str) -> String {
     for (name, held_out) in &names {
         let _ = writeln!(md, "## {name} ({})\n", if *held_out { "held out" } else { "a training family" });
         md.push_str(
-            "| controllers | runs | mean reward | beat CTH | smallest margin | min safe zone | jerk var ÷ CTH | collisions | largest gap |\n\
-             |---|---|---|---|---|---|---|---|---|\n",
+            "| controllers | runs | mean reward | beat CTH | smallest margin | min safe zone | jerk var ÷ CTH | collisions | largest gap | time gap ≥ 3 s |\n\
+             |---|---|---|---|---|---|---|---|---|---|\n",
         );
         let here: Vec<&FamilyRow> = rows.iter().filter(|r| r.family == *name).collect();
         let cth = here.iter().find(|r| r.controller == "cth");
@@ -155,12 +170,13 @@ pub fn report_md(rows: &[FamilyRow], envelope: bool, command: &str) -> String {
             };
             let _ = writeln!(
                 md,
-                "| {g} | {} | {mean:.4} | {beat} | {margin} | {:.2} % | {jerk} | {} ({}) | {:.1} m |",
+                "| {g} | {} | {mean:.4} | {beat} | {margin} | {:.2} % | {jerk} | {} ({}) | {:.1} m | {:.1} % |",
                 rs.len(),
                 rs.iter().map(|r| r.min_safe_zone_pct).fold(f64::INFINITY, f64::min),
                 rs.iter().map(|r| r.collisions).sum::<u64>(),
                 rs.iter().map(|r| r.colliding_episodes).sum::<u64>(),
                 rs.iter().map(|r| r.max_distance).fold(0.0, f64::max),
+                rs.iter().map(|r| r.long_time_gap_pct).fold(0.0, f64::max),
             );
         }
         md.push('\n');
