@@ -61,11 +61,6 @@ impl Span {
         Span::new(x, x)
     }
 
-    /// Whether `x` lies in the span.
-    pub fn contains(self, x: f64) -> bool {
-        self.lo <= x && x <= self.hi
-    }
-
     /// A uniform draw from `rng` (one number drawn even when the span is a point, so the draws
     /// after it do not depend on the spans' widths).
     pub fn draw(self, rng: &mut ChaCha8Rng) -> f64 {
@@ -130,29 +125,24 @@ impl Family {
                 while t < clean.len() {
                     let target = if random::unit_f64(rng) < stop { 0.0 } else { libm::fmax(0.0, speed.draw(rng)) };
                     let rate = if target > v { accel.draw(rng) } else { brake.draw(rng) };
-                    let held = hold.0 + random::index(rng, (hold.1.saturating_sub(hold.0) + 1) as usize) as u32;
+                    let held = hold.0 as usize + random::index(rng, (hold.1.saturating_sub(hold.0) + 1) as usize);
                     // Ramp to the target at `rate` per step, then hold it.
                     while t < clean.len() && v != target {
                         v = if target > v { libm::fmin(target, v + rate) } else { libm::fmax(target, v - rate) };
                         clean[t] = v as f32;
                         t += 1;
                     }
-                    for _ in 0..held {
-                        if t == clean.len() {
-                            break;
-                        }
-                        clean[t] = v as f32;
-                        t += 1;
-                    }
+                    let end = clean.len().min(t + held);
+                    clean[t..end].fill(v as f32);
+                    t = end;
                 }
                 noise.draw(rng)
             }
         };
-        let mut gauss = Gaussian::new(rng.clone());
+        let mut gauss = Gaussian::new(rng);
         for (n, &c) in noisy.iter_mut().zip(clean.iter()) {
             *n = libm::fmax(0.0, f64::from(c) + sigma * gauss.sample()) as f32;
         }
-        *rng = gauss.into_parts().0;
     }
 }
 

@@ -90,16 +90,20 @@ pub fn read(path: &Path) -> Result<Vec<LogRow>> {
     let bad = |e: csv::Error| Error::Csv { path: path.into(), message: e.to_string() };
     let mut reader = csv::Reader::from_reader(bytes.as_slice());
     if reader.headers().map_err(bad)?.iter().any(|h| h == "fit_error") {
-        return Ok(read_fit(path)?.iter().map(LogRow::from).collect());
+        return Ok(rows::<FitRow>(path, &bytes)?.iter().map(LogRow::from).collect());
     }
-    reader.deserialize().map(|row| row.map_err(bad)).collect()
+    rows(path, &bytes)
 }
 
 /// Reads a `dagger` run's training log with its fit errors. Errors name the file and the line.
 pub fn read_fit(path: &Path) -> Result<Vec<FitRow>> {
-    let bytes = files::read(path)?;
+    rows(path, &files::read(path)?)
+}
+
+/// The rows of the CSV text `bytes` (the file `path`, for errors).
+fn rows<R: serde::de::DeserializeOwned>(path: &Path, bytes: &[u8]) -> Result<Vec<R>> {
     let bad = |e: csv::Error| Error::Csv { path: path.into(), message: e.to_string() };
-    csv::Reader::from_reader(bytes.as_slice()).deserialize().map(|row| row.map_err(bad)).collect()
+    csv::Reader::from_reader(bytes).deserialize().map(|row| row.map_err(bad)).collect()
 }
 
 /// The step of the last complete row of a log that may be being written (0 when the log is
