@@ -18,7 +18,10 @@ use acc_host::{
     rollout,
 };
 
-use crate::{Result, scenarios::Contender};
+use crate::{
+    Result,
+    scenarios::{Contender, run_family, versus_cth},
+};
 
 /// The allowances (mm/s) the contract table reports.
 pub const ALLOWANCES_MM_S: [i32; 5] = [0, 500, 1_000, 2_000, 3_000];
@@ -157,15 +160,6 @@ pub fn cost_rows(contenders: &[Contender]) -> Result<Vec<CostRow>> {
     .collect()
 }
 
-/// The family of a label: `dagger-64x64 (int8)` for `dagger-64x64/mixed-s3 (int8)`; an anchor's
-/// label is its own family.
-pub(crate) fn family(label: &str) -> String {
-    match (label.split_once('/'), label.rsplit_once(' ')) {
-        (Some((family, _)), Some((_, kind))) => format!("{family} {kind}"),
-        _ => label.to_string(),
-    }
-}
-
 /// `ENVELOPE.md`: the contract table, then the cost per family and setting; `command` is what
 /// wrote it.
 pub fn report_md(contract: &[ContractRow], cost: &[CostRow], command: &str) -> String {
@@ -221,7 +215,7 @@ pub fn report_md(contract: &[ContractRow], cost: &[CostRow], command: &str) -> S
     );
     let mut families: Vec<String> = Vec::new();
     for r in cost {
-        let f = family(&r.controller);
+        let f = run_family(&r.controller);
         if !families.contains(&f) {
             families.push(f);
         }
@@ -229,21 +223,16 @@ pub fn report_md(contract: &[ContractRow], cost: &[CostRow], command: &str) -> S
     for f in &families {
         for s in settings() {
             let rows: Vec<&CostRow> =
-                cost.iter().filter(|r| family(&r.controller) == *f && r.setting == s.name).collect();
+                cost.iter().filter(|r| run_family(&r.controller) == *f && r.setting == s.name).collect();
             let cth = cost.iter().find(|r| r.controller == "cth" && r.setting == s.name);
             if rows.is_empty() {
                 continue;
             }
             let n = rows.len() as f64;
             let mean = rows.iter().map(|r| r.avg_reward).sum::<f64>() / n;
-            let (beat, margin, jerk) = match cth {
-                Some(c) if *f != "cth" => (
-                    format!("{} of {}", rows.iter().filter(|r| r.avg_reward > c.avg_reward).count(), rows.len()),
-                    format!("{:+.4}", rows.iter().map(|r| r.avg_reward - c.avg_reward).fold(f64::INFINITY, f64::min)),
-                    format!("{:.2}", rows.iter().map(|r| r.jerk_var / c.jerk_var).fold(0.0, f64::max)),
-                ),
-                _ => ("–".into(), "–".into(), "1.00".into()),
-            };
+            let scores: Vec<(f64, f64)> = rows.iter().map(|r| (r.avg_reward, r.jerk_var)).collect();
+            let (beat, margin, jerk) =
+                versus_cth(&scores, cth.filter(|_| *f != "cth").map(|c| (c.avg_reward, c.jerk_var)));
             let _ = writeln!(
                 md,
                 "| {f} | {} | {} | {mean:.4} | {beat} | {margin} | {:.2} % | {jerk} | {} | {} |",
@@ -278,13 +267,6 @@ pub fn write(dir: &Path, contract: &[ContractRow], cost: &[CostRow], command: &s
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn families_group_the_seeds_of_a_run_family() {
-        assert_eq!(family("dagger-64x64/mixed-s3 (int8)"), "dagger-64x64 (int8)");
-        assert_eq!(family("cth"), "cth");
-        assert_eq!(family("cth-predicted"), "cth-predicted");
-    }
 
     #[test]
     fn the_contract_counts_by_hand() {

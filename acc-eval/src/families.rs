@@ -17,7 +17,10 @@ use acc_host::{
     rollout,
 };
 
-use crate::{Result, envelope_cost::family, scenarios::Contender};
+use crate::{
+    Result,
+    scenarios::{Contender, run_family, versus_cth},
+};
 
 /// The steps of an evaluation episode (three equal segments in the metrics).
 pub const EPISODE: usize = 1_200;
@@ -151,23 +154,18 @@ pub fn report_md(rows: &[FamilyRow], envelope: bool, command: &str) -> String {
         let cth = here.iter().find(|r| r.controller == "cth");
         let mut groups: Vec<String> = Vec::new();
         for r in &here {
-            let g = family(&r.controller);
+            let g = run_family(&r.controller);
             if !groups.contains(&g) {
                 groups.push(g);
             }
         }
         for g in &groups {
-            let rs: Vec<&&FamilyRow> = here.iter().filter(|r| family(&r.controller) == *g).collect();
+            let rs: Vec<&&FamilyRow> = here.iter().filter(|r| run_family(&r.controller) == *g).collect();
             let n = rs.len() as f64;
             let mean = rs.iter().map(|r| r.avg_reward).sum::<f64>() / n;
-            let (beat, margin, jerk) = match cth {
-                Some(c) if g != "cth" => (
-                    format!("{} of {}", rs.iter().filter(|r| r.avg_reward > c.avg_reward).count(), rs.len()),
-                    format!("{:+.4}", rs.iter().map(|r| r.avg_reward - c.avg_reward).fold(f64::INFINITY, f64::min)),
-                    format!("{:.2}", rs.iter().map(|r| r.jerk_var / c.jerk_var).fold(0.0, f64::max)),
-                ),
-                _ => ("–".into(), "–".into(), "1.00".into()),
-            };
+            let scores: Vec<(f64, f64)> = rs.iter().map(|r| (r.avg_reward, r.jerk_var)).collect();
+            let (beat, margin, jerk) =
+                versus_cth(&scores, cth.filter(|_| g != "cth").map(|c| (c.avg_reward, c.jerk_var)));
             let _ = writeln!(
                 md,
                 "| {g} | {} | {mean:.4} | {beat} | {margin} | {:.2} % | {jerk} | {} ({}) | {:.1} m | {:.1} % |",

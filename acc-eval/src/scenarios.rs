@@ -118,6 +118,29 @@ impl Contender {
     }
 }
 
+/// The run family of a contender's label, the seeds of one run directory's family together:
+/// `dagger-64x64 (int8)` for `dagger-64x64/mixed-s3 (int8)`; an anchor's label is its own.
+pub(crate) fn run_family(label: &str) -> String {
+    match (label.split_once('/'), label.rsplit_once(' ')) {
+        (Some((family, _)), Some((_, kind))) => format!("{family} {kind}"),
+        _ => label.to_string(),
+    }
+}
+
+/// A group's `(reward, jerk variance)` pairs against tuned CTH's, as the reports print them:
+/// how many of them beat CTH's reward, the smallest margin, the largest jerk variance as a
+/// multiple of CTH's; dashes (and 1.00) without CTH to compare with.
+pub(crate) fn versus_cth(scores: &[(f64, f64)], cth: Option<(f64, f64)>) -> (String, String, String) {
+    match cth {
+        Some((reward, jerk)) => (
+            format!("{} of {}", scores.iter().filter(|s| s.0 > reward).count(), scores.len()),
+            format!("{:+.4}", scores.iter().map(|s| s.0 - reward).fold(f64::INFINITY, f64::min)),
+            format!("{:.2}", scores.iter().map(|s| s.1 / jerk).fold(0.0, f64::max)),
+        ),
+        None => ("–".into(), "–".into(), "1.00".into()),
+    }
+}
+
 /// One contender's run through one scenario: a row of the report and of `scenarios.json`.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Row {
@@ -780,4 +803,24 @@ pub fn platoon_table(p: &PlatoonRun) -> String {
         );
     }
     md
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn run_families_group_the_seeds_of_a_run_family() {
+        assert_eq!(run_family("dagger-64x64/mixed-s3 (int8)"), "dagger-64x64 (int8)");
+        assert_eq!(run_family("cth"), "cth");
+        assert_eq!(run_family("cth-predicted"), "cth-predicted");
+    }
+
+    #[test]
+    fn a_group_against_cth_by_hand() {
+        let scores = [(-0.50, 2.0), (-0.60, 1.0), (-0.45, 3.0)];
+        let got = versus_cth(&scores, Some((-0.52, 2.0)));
+        assert_eq!(got, ("2 of 3".into(), "-0.0800".into(), "1.50".into()));
+        assert_eq!(versus_cth(&scores, None), ("–".into(), "–".into(), "1.00".into()));
+    }
 }
