@@ -9,9 +9,10 @@
 //! Every enumerated setting is an enum ([`Engine`], [`Select`], [`Learner`], the [`Schedule`],
 //! the observation [`Layout`]), parsed once where the text is read, the error naming the key and
 //! the allowed values. The settings group by who reads them: [`TrainConfig`] (the run),
-//! [`DaggerConfig`] (only the `dagger` learner) and [`SacConfig`] (the networks and SAC's
-//! hyperparameters, the `[sac]` table). The TOML text is what runs have always written (it is
-//! embedded in every model file): the DAgger settings stay top-level `dagger_*` keys.
+//! [`NetworkConfig`] (the networks both learners train), [`SacConfig`] (only SAC) and
+//! [`DaggerConfig`] (only the `dagger` learner). The TOML text is what runs have always written (it
+//! is embedded in every model file): the network's keys and SAC's share the `[sac]` table, the
+//! DAgger settings are top-level `dagger_*` keys (`file`, below, maps one layout to the other).
 //!
 //! This module has no burn dependency: a config reads, validates and round-trips without the
 //! training engine (the `config_toml` fuzz target and `reproduce`'s up-front check use it so).

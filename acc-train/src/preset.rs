@@ -2,10 +2,7 @@
 //! (a `--config` file and the flags still override it, setting by setting). Each is a TOML file
 //! in `acc-train/presets/`, compiled in, and readable as a `--config` file too.
 
-use crate::{
-    Error, Result,
-    config::{SettingValue, TrainConfig},
-};
+use crate::{Error, Result, config::TrainConfig};
 
 /// A named configuration.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -56,15 +53,6 @@ impl std::str::FromStr for Preset {
             let names: Vec<String> = Preset::ALL.iter().map(|p| format!("`{p}`")).collect();
             Error::Usage(format!("preset `{s}`: expected one of {}", names.join(", ")))
         })
-    }
-}
-
-impl SettingValue for Preset {
-    fn parse_setting(text: &str) -> std::result::Result<Self, String> {
-        text.parse().map_err(|e: Error| e.to_string())
-    }
-    fn show_setting(&self) -> String {
-        self.name().to_string()
     }
 }
 
