@@ -11,6 +11,8 @@
 //! | `min_ttc` | the smallest time to collision `d / (v − v_lead)` over steps that close (`v > v_lead`) with `d > 0` (s); `None` without one |
 //! | `moving_steps` | steps with `v > 0.5 m/s`, where a time gap is defined |
 //! | `below_iso_time_gap` | moving steps with a time gap below 0.8 s (ISO 15622's smallest selectable steady-state time gap) |
+//! | `fast_steps` | steps with `v > 5 m/s` |
+//! | `trailing_steps` | fast steps with a time gap of 3 s or more: trailing far behind, which no safety rule asks for |
 //!
 //! After contact the plant goes on integrating (the gap may go negative; docs/SEMANTICS.md §13),
 //! and a later event needs the gap to reopen first.
@@ -21,6 +23,10 @@ use crate::dynamics::StepRecord;
 pub const TIME_GAP_MIN_SPEED: f64 = 0.5;
 /// ISO 15622's smallest selectable steady-state time gap of an ACC (s).
 pub const ISO_MIN_TIME_GAP: f64 = 0.8;
+/// Speeds above this (m/s) count towards the trailing share.
+pub const TRAILING_MIN_SPEED: f64 = 5.0;
+/// A time gap (s) at or above which a fast step counts as trailing far behind.
+pub const TRAILING_TIME_GAP: f64 = 3.0;
 
 /// The safety metrics of one run (see the module's table).
 #[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
@@ -43,12 +49,23 @@ pub struct SafetyMetrics {
     pub moving_steps: u64,
     /// Moving steps with a time gap below [`ISO_MIN_TIME_GAP`].
     pub below_iso_time_gap: u64,
+    /// Steps with `v >` [`TRAILING_MIN_SPEED`] (0 when read from a report written before it).
+    #[serde(default)]
+    pub fast_steps: u64,
+    /// Fast steps with a time gap of [`TRAILING_TIME_GAP`] or more.
+    #[serde(default)]
+    pub trailing_steps: u64,
 }
 
 impl SafetyMetrics {
     /// The share of moving steps below the ISO time gap (%); 0 without a moving step.
     pub fn below_iso_pct(&self) -> f64 {
         if self.moving_steps == 0 { 0.0 } else { 100.0 * self.below_iso_time_gap as f64 / self.moving_steps as f64 }
+    }
+
+    /// The share of fast steps trailing far behind (%); 0 without a fast step.
+    pub fn trailing_pct(&self) -> f64 {
+        if self.fast_steps == 0 { 0.0 } else { 100.0 * self.trailing_steps as f64 / self.fast_steps as f64 }
     }
 }
 
@@ -73,6 +90,8 @@ impl SafetyAccumulator {
                 min_ttc: None,
                 moving_steps: 0,
                 below_iso_time_gap: 0,
+                fast_steps: 0,
+                trailing_steps: 0,
             },
             last_gap: initial_gap as f64,
         }
@@ -96,6 +115,10 @@ impl SafetyAccumulator {
             m.moving_steps += 1;
             m.below_iso_time_gap += u64::from(gap < ISO_MIN_TIME_GAP);
             m.min_time_gap = Some(m.min_time_gap.map_or(gap, |g| libm::fmin(g, gap)));
+        }
+        if v > TRAILING_MIN_SPEED {
+            m.fast_steps += 1;
+            m.trailing_steps += u64::from(d >= TRAILING_TIME_GAP * v);
         }
         if v > v_lead && d > 0.0 {
             let ttc = d / (v - v_lead);
@@ -152,6 +175,20 @@ mod tests {
         // moving steps: all but the last; below 0.8 s: 0.8 is not below, the rest are
         assert_eq!((m.moving_steps, m.below_iso_time_gap), (5, 4));
         assert_eq!(m.below_iso_pct(), 80.0);
+        // fast steps (above 5 m/s): the first two; none at a time gap of 3 s or more
+        assert_eq!((m.fast_steps, m.trailing_steps, m.trailing_pct()), (2, 0, 0.0));
+    }
+
+    #[test]
+    fn trailing_counts_fast_steps_three_seconds_or_more_behind() {
+        let mut acc = SafetyAccumulator::new(17.5);
+        // 3 s exactly at 10 m/s trails; 2.9 s does not; 5 m/s is not fast, whatever the gap.
+        for (v, d) in [(10.0, 30.0), (10.0, 29.0), (5.0, 100.0), (20.0, 61.0)] {
+            acc.push(&rec(v, v, d));
+        }
+        let m = acc.finish();
+        assert_eq!((m.fast_steps, m.trailing_steps), (3, 2));
+        assert!((m.trailing_pct() - 200.0 / 3.0).abs() < 1e-12);
     }
 
     #[test]
