@@ -30,7 +30,7 @@ use crate::{
 #[command(
     name = "acc-train",
     version,
-    about = "Train ACC policies by Soft Actor-Critic (on the burn, fused or portable engine) or DAgger imitation, under curriculum, anti-curriculum, baseline and other schedules"
+    about = "Train ACC policies by Soft Actor-Critic (on the burn, fused or portable engine), DAgger imitation or a search for the best linear law, under curriculum, anti-curriculum, baseline and other schedules"
 )]
 pub struct Cli {
     /// What to do.

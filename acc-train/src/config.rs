@@ -183,7 +183,7 @@ fn flag<T: SettingValue>(key: &'static str, name: Option<&'static str>, doc: &st
 
 /// Defines a settings struct: each field with its doc lines, an optional `#[key = "name"]` (its
 /// TOML key and flag when not the field's name), an optional `#[flag = "name"]`, an optional
-/// `#[serde(..)]`, its type and its default; then at most one `#[flatten]` settings struct (its
+/// `#[serde(..)]`, its type and its default; then any `#[flatten]` settings structs (their
 /// keys in this struct's table) and any `#[nested]` ones (each a table of its own).
 macro_rules! settings {
     (
@@ -201,7 +201,7 @@ macro_rules! settings {
                 #[flatten]
                 $(#[doc = $fdoc:literal])+
                 pub $ffield:ident : $fty:ty,
-            )?
+            )*
             $(
                 #[nested]
                 $(#[doc = $ndoc:literal])+
@@ -223,7 +223,7 @@ macro_rules! settings {
                 $(#[doc = $fdoc])+
                 #[serde(flatten)]
                 pub $ffield: $fty,
-            )?
+            )*
             $(
                 $(#[doc = $ndoc])+
                 pub $nfield: $nty,
@@ -232,7 +232,7 @@ macro_rules! settings {
 
         impl Default for $name {
             fn default() -> Self {
-                $name { $($field: $default,)* $($ffield: <$fty>::default(),)? $($nfield: <$nty>::default(),)* }
+                $name { $($field: $default,)* $($ffield: <$fty>::default(),)* $($nfield: <$nty>::default(),)* }
             }
         }
 
@@ -241,7 +241,7 @@ macro_rules! settings {
             pub fn flags(cmd: clap::Command) -> clap::Command {
                 let d = Self::default();
                 let cmd = cmd $(.arg(flag([$($key,)? stringify!($field)][0], None $(.or(Some($flag)))?, concat!($($doc, "\n"),+), &d.$field)))*;
-                $(let cmd = <$fty>::flags(cmd);)?
+                $(let cmd = <$fty>::flags(cmd);)*
                 $(let cmd = <$nty>::flags(cmd);)*
                 cmd
             }
@@ -253,7 +253,7 @@ macro_rules! settings {
                         self.$field = v.clone();
                     }
                 )*
-                $(self.$ffield.apply_flags(m);)?
+                $(self.$ffield.apply_flags(m);)*
                 $(self.$nfield.apply_flags(m);)*
             }
 
@@ -262,7 +262,7 @@ macro_rules! settings {
             pub fn keys() -> Vec<(String, &'static str)> {
                 #[allow(unused_mut)]
                 let mut v = vec![$(([$($key,)? stringify!($field)][0].to_string(), concat!($($doc, "\n"),+))),*];
-                $(v.extend(<$fty>::keys());)?
+                $(v.extend(<$fty>::keys());)*
                 $(v.extend(<$nty>::keys().into_iter().map(|(k, d)| (format!("{}.{k}", stringify!($nfield)), d)));)*
                 v
             }
@@ -311,6 +311,12 @@ settings! {
         /// into the first layer, so the model file takes raw readings either way.
         #[serde(default, skip_serializing_if = "is_false")]
         pub normalise_inputs: bool = false,
+        /// Whether the networks see the lead's speeds and filters as differences from the ego
+        /// speed (m/s) and the gap as its error from the oracle's spacing `7.5 m + 1 s · v` (m),
+        /// in place of the absolute readings; the export folds the change of coordinates into
+        /// the first layer, as it does the scaling.
+        #[serde(default, skip_serializing_if = "is_false")]
+        pub relative_inputs: bool = false,
     }
 }
 
@@ -428,6 +434,8 @@ named_setting! {
         Sac => "sac",
         /// DAgger: regression of the actor on the oracle's commands at the states it visits.
         Dagger => "dagger",
+        /// The best linear law over the inputs, by search on the reward (the linear anchor).
+        Linear => "linear",
     }
 }
 
@@ -516,19 +524,30 @@ settings! {
         /// validation.csv.
         #[serde(default, skip_serializing_if = "is_zero")]
         pub validate_every: u64 = 0,
+        /// Whether validation drives each snapshot behind the deployed safety envelope
+        /// (docs/SEMANTICS.md §8), as the deployed controller runs, so that its collisions and
+        /// reward are the deployed system's; without it, the bare policy (a snapshot that falls
+        /// far behind then never collides, and `select = best` ranks that first).
+        #[serde(default, skip_serializing_if = "is_false")]
+        pub validate_envelope: bool = false,
         /// Which snapshot policy.accp holds: `final` (the last) or `best` (the best validated:
         /// no collision, then the highest reward; needs validate_every > 0).
         #[serde(default, skip_serializing_if = "is_final")]
         pub select: Select = Select::Final,
-        /// What trains the actor: `sac` (soft actor-critic on the reward) or `dagger` (imitation:
+        /// What trains the actor: `sac` (soft actor-critic on the reward), `dagger` (imitation:
         /// the actor regressed on the oracle's commands at the states it visits, docs/SEMANTICS.md
-        /// §7b; generated profiles only, the fused or portable engine).
+        /// §7b; generated profiles only, the fused or portable engine) or `linear` (a linear law
+        /// over the inputs, searched on the reward by the cross-entropy method, §7c).
         #[serde(default, skip_serializing_if = "is_sac")]
         pub learner: Learner = Learner::Sac,
         #[flatten]
-        /// The settings only the `dagger` learner reads (top-level `dagger_*` keys; a `sac` run
-        /// refuses any of them away from its default).
+        /// The settings only the `dagger` learner reads (top-level `dagger_*` keys; another
+        /// learner's run refuses any of them away from its default).
         pub dagger: DaggerConfig,
+        #[flatten]
+        /// The settings only the `linear` learner reads (top-level `linear_*` keys; another
+        /// learner's run refuses any of them away from its default).
+        pub linear: LinearConfig,
         #[nested]
         /// The networks both learners train (in the TOML's `[sac]` table).
         pub network: NetworkConfig,
@@ -587,7 +606,133 @@ settings! {
         #[key = "dagger_adam_epsilon"]
         #[serde(default = "dagger_adam_epsilon", skip_serializing_if = "is_dagger_adam_epsilon")]
         pub adam_epsilon: f32 = dagger_adam_epsilon(),
+        /// The oracle's gap gain `k1` (1/s²) in `a = k1 (d − s0 − h v) + k2 (v̄_lead − v)`, `v̄_lead`
+        /// the noise-free lead speed (default: the law tuned on profile seed 1, docs/SEMANTICS.md
+        /// §11a).
+        #[key = "dagger_oracle_gap_gain"]
+        #[serde(default = "oracle_gap_gain", skip_serializing_if = "is_oracle_gap_gain")]
+        pub oracle_gap_gain: f32 = oracle_gap_gain(),
+        /// The oracle's speed gain `k2`, 1/s.
+        #[key = "dagger_oracle_speed_gain"]
+        #[serde(default = "oracle_speed_gain", skip_serializing_if = "is_oracle_speed_gain")]
+        pub oracle_speed_gain: f32 = oracle_speed_gain(),
+        /// The oracle's standstill gap `s0`, m.
+        #[key = "dagger_oracle_standstill_gap"]
+        #[serde(default = "oracle_standstill_gap", skip_serializing_if = "is_oracle_standstill_gap")]
+        pub oracle_standstill_gap: f32 = oracle_standstill_gap(),
+        /// The oracle's time headway `h`, s.
+        #[key = "dagger_oracle_time_headway"]
+        #[serde(default = "oracle_time_headway", skip_serializing_if = "is_oracle_time_headway")]
+        pub oracle_time_headway: f32 = oracle_time_headway(),
     }
+}
+
+settings! {
+    /// The settings of the `linear` learner (docs/SEMANTICS.md §7c), the `linear_*` keys of a
+    /// run's TOML.
+    pub struct LinearConfig {
+        /// The laws drawn in each generation of the search.
+        #[key = "linear_population"]
+        #[serde(default = "linear_population", skip_serializing_if = "is_linear_population")]
+        pub population: usize = linear_population(),
+        /// The best laws of a generation that the next one is drawn around (at least 2, fewer
+        /// than the population).
+        #[key = "linear_elite"]
+        #[serde(default = "linear_elite", skip_serializing_if = "is_linear_elite")]
+        pub elite: usize = linear_elite(),
+        /// The episodes every law of a generation drives (the same ones for all; drawn as the
+        /// other learners draw theirs).
+        #[key = "linear_episodes"]
+        #[serde(default = "linear_episodes", skip_serializing_if = "is_linear_episodes")]
+        pub episodes: usize = linear_episodes(),
+        /// The first generation's spread of every coefficient, in the networks' input units
+        /// (the search starts at the zero law).
+        #[key = "linear_spread"]
+        #[serde(default = "linear_spread", skip_serializing_if = "is_linear_spread")]
+        pub spread: f64 = linear_spread(),
+    }
+}
+
+fn oracle_law() -> acc_core::classical::Cth {
+    acc_core::classical::OracleCth::default().cth
+}
+
+fn oracle_gap_gain() -> f32 {
+    oracle_law().k_gap
+}
+
+fn is_oracle_gap_gain(x: &f32) -> bool {
+    *x == oracle_gap_gain()
+}
+
+fn oracle_speed_gain() -> f32 {
+    oracle_law().k_speed
+}
+
+fn is_oracle_speed_gain(x: &f32) -> bool {
+    *x == oracle_speed_gain()
+}
+
+fn oracle_standstill_gap() -> f32 {
+    oracle_law().standstill_gap
+}
+
+fn is_oracle_standstill_gap(x: &f32) -> bool {
+    *x == oracle_standstill_gap()
+}
+
+fn oracle_time_headway() -> f32 {
+    oracle_law().time_headway
+}
+
+fn is_oracle_time_headway(x: &f32) -> bool {
+    *x == oracle_time_headway()
+}
+
+impl DaggerConfig {
+    /// The oracle these settings give.
+    pub fn oracle(&self) -> acc_core::classical::OracleCth {
+        acc_core::classical::OracleCth {
+            cth: acc_core::classical::Cth {
+                k_gap: self.oracle_gap_gain,
+                k_speed: self.oracle_speed_gain,
+                standstill_gap: self.oracle_standstill_gap,
+                time_headway: self.oracle_time_headway,
+            },
+        }
+    }
+}
+
+fn linear_population() -> usize {
+    64
+}
+
+fn is_linear_population(n: &usize) -> bool {
+    *n == linear_population()
+}
+
+fn linear_elite() -> usize {
+    8
+}
+
+fn is_linear_elite(n: &usize) -> bool {
+    *n == linear_elite()
+}
+
+fn linear_episodes() -> usize {
+    8
+}
+
+fn is_linear_episodes(n: &usize) -> bool {
+    *n == linear_episodes()
+}
+
+fn linear_spread() -> f64 {
+    0.5
+}
+
+fn is_linear_spread(x: &f64) -> bool {
+    *x == linear_spread()
 }
 
 impl NetworkConfig {
@@ -722,7 +867,15 @@ impl TrainConfig {
                 // toml names the key of a one-key table's bad value.
                 Some(toml::Value::Table(table).try_into::<DaggerConfig>().err()?.to_string())
             };
-            over.iter().filter(|(k, _)| k.starts_with("dagger_")).find_map(alone).unwrap_or_else(|| e.to_string())
+            let alone_linear = |(key, value): (&String, &toml::Value)| {
+                let table = toml::Table::from_iter([(key.clone(), value.clone())]);
+                Some(toml::Value::Table(table).try_into::<LinearConfig>().err()?.to_string())
+            };
+            over.iter()
+                .filter(|(k, _)| k.starts_with("dagger_"))
+                .find_map(alone)
+                .or_else(|| over.iter().filter(|(k, _)| k.starts_with("linear_")).find_map(alone_linear))
+                .unwrap_or_else(|| e.to_string())
         })
     }
 
@@ -771,20 +924,49 @@ impl TrainConfig {
             if !(self.dagger.adam_epsilon >= 0.0 && self.dagger.adam_epsilon.is_finite()) {
                 return bad("dagger_adam_epsilon must be finite and at least 0");
             }
-            let sac = self.sac.changed_keys();
-            if !sac.is_empty() {
-                return Err(Error::BadConfig(format!(
-                    "{} set, but only learner = sac reads them, and this run's learner is dagger (its minibatch \
-                     and Adam epsilon are dagger_batch_size and dagger_adam_epsilon)",
-                    sac.join(", ")
-                )));
+            let law = self.dagger.oracle().cth;
+            if ![law.k_gap, law.k_speed, law.standstill_gap, law.time_headway]
+                .iter()
+                .all(|x| x.is_finite() && *x >= 0.0)
+            {
+                return bad(
+                    "dagger_oracle_gap_gain, _speed_gain, _standstill_gap and _time_headway must be finite and at least 0",
+                );
             }
-        } else {
-            let dagger = self.dagger.changed_keys();
-            if !dagger.is_empty() {
+        }
+        if self.learner == Learner::Linear {
+            let l = &self.linear;
+            if l.elite < 2 || l.elite >= l.population || l.episodes == 0 {
+                return Err(Error::BadConfig(
+                    "learner = linear: linear_elite must lie in [2, linear_population) and linear_episodes be at least 1"
+                        .into(),
+                ));
+            }
+            if !(l.spread > 0.0 && l.spread.is_finite()) {
+                return Err(Error::BadConfig("learner = linear: linear_spread must be positive".into()));
+            }
+            if self.network.actor_hidden1 < 2 || self.network.actor_hidden2 < 2 {
+                return Err(Error::BadConfig(
+                    "learner = linear: the actor that carries the law needs two units in each hidden layer".into(),
+                ));
+            }
+        }
+        // Each learner's own settings: a run of another learner refuses them changed, by name.
+        let own = [
+            (Learner::Sac, self.sac.changed_keys()),
+            (Learner::Dagger, self.dagger.changed_keys()),
+            (Learner::Linear, self.linear.changed_keys()),
+        ];
+        for (owner, keys) in own {
+            if owner != self.learner && !keys.is_empty() {
+                let hint = if (owner, self.learner) == (Learner::Sac, Learner::Dagger) {
+                    " (its minibatch and Adam epsilon are dagger_batch_size and dagger_adam_epsilon)"
+                } else {
+                    ""
+                };
                 return Err(Error::BadConfig(format!(
-                    "{} set, but only learner = dagger reads them, and this run's learner is {}",
-                    dagger.join(", "),
+                    "{} set, but only learner = {owner} reads them, and this run's learner is {}{hint}",
+                    keys.join(", "),
                     self.learner
                 )));
             }
@@ -945,7 +1127,15 @@ mod tests {
         // A paper-preset config.toml (embedded in every policy file) has none of the later keys,
         // so its policy bytes are those of the builds before them.
         let text = TrainConfig::default().to_toml();
-        for key in ["observation", "normalise_inputs", "validate_every", "select"] {
+        for key in [
+            "observation",
+            "normalise_inputs",
+            "relative_inputs",
+            "validate_every",
+            "validate_envelope",
+            "select",
+            "linear_",
+        ] {
             assert!(!text.contains(key), "{key} in\n{text}");
         }
         let mut rich = TrainConfig { validate_every: 5_000, select: Select::Best, ..TrainConfig::default() };
@@ -972,7 +1162,7 @@ mod tests {
     fn every_setting_has_a_flag_with_its_doc_and_default() {
         let cmd = TrainConfig::flags(clap::Command::new("t").allow_negative_numbers(true));
         let keys = TrainConfig::keys();
-        assert_eq!(keys.len(), 22 + 7 + 12);
+        assert_eq!(keys.len(), 31 + 8 + 12);
         let m = cmd
             .clone()
             .try_get_matches_from(["t", "--tau", "0.01", "--seed", "7", "--target-entropy", "-2", "--profiles", "p"])
@@ -986,6 +1176,28 @@ mod tests {
         assert!(help.contains("Polyak coefficient"), "{help}");
         let bad = cmd.try_get_matches_from(["t", "--batch-size", "many"]).unwrap_err().to_string();
         assert!(bad.contains("many"), "{bad}");
+    }
+
+    #[test]
+    fn the_linear_settings_are_top_level_keys_that_only_the_linear_learner_takes() {
+        let c = TrainConfig::from_toml("learner = \"linear\"\nlinear_population = 16\nlinear_elite = 4\n").unwrap();
+        assert_eq!((c.learner, c.linear.population, c.linear.elite), (Learner::Linear, 16, 4));
+        c.validate().unwrap();
+        assert!(
+            c.to_toml().contains("learner = \"linear\"\nlinear_population = 16\nlinear_elite = 4\n"),
+            "{}",
+            c.to_toml()
+        );
+        assert_eq!(TrainConfig::from_toml(&c.to_toml()).unwrap(), c);
+        let bad = TrainConfig::from_toml("linear_elite = \"many\"\n").unwrap_err();
+        assert!(bad.contains("linear_elite"), "{bad}");
+        let dagger = TrainConfig { learner: Learner::Dagger, ..c.clone() };
+        let e = dagger.validate().unwrap_err().to_string();
+        assert!(e.contains("linear_population, linear_elite set, but only learner = linear reads them"), "{e}");
+        let mut sac_keys = c;
+        sac_keys.sac.tau = 0.01;
+        let e = sac_keys.validate().unwrap_err().to_string();
+        assert!(e.contains("tau set, but only learner = sac reads them, and this run's learner is linear"), "{e}");
     }
 
     proptest::proptest! {

@@ -2,8 +2,9 @@
 //! Gordon & Bagnell, "A Reduction of Imitation Learning and Structured Prediction to No-Regret
 //! Online Learning", AISTATS 2011).
 //!
-//! The oracle ([`OracleCth`]) knows the noise-free lead speed of the coming step, which no
-//! deployed controller does; the actor sees only its observation layout's inputs. The run goes in
+//! The oracle ([`acc_core::classical::OracleCth`], the law of the `dagger_oracle_*` settings)
+//! knows the noise-free lead speed of the coming step, which no deployed controller does; the
+//! actor sees only its observation layout's inputs. The run goes in
 //! `dagger_rounds` rounds of `steps / rounds` environment steps each, drawn as SAC's episodes are
 //! (the schedule's level, a uniformly drawn chunk of it):
 //!
@@ -29,7 +30,6 @@
 use std::path::Path;
 
 use acc_core::{
-    classical::OracleCth,
     dynamics::INITIAL_GAP,
     random,
     reward::{SAFE_MAX, SAFE_MIN},
@@ -186,7 +186,7 @@ impl<'a> Collection<'a> {
         let level = self.source.draw(&mut self.env_rng, *step, cfg.steps, obs);
         let gap = initial_gap(cfg.dagger.gap_spread, &mut self.env_rng);
         let (mut env, mut window) = self.source.reset(cfg, gap)?;
-        let (oracle, mu) = (OracleCth::default(), cfg.dagger.jerk_weight as f32);
+        let (oracle, mu) = (cfg.dagger.oracle(), cfg.dagger.jerk_weight as f32);
         let barrier = Barrier::of(cfg);
         let (mut ret, mut n, mut a_prev) = (0.0f64, 0u64, 0.0f32);
         loop {
@@ -301,7 +301,7 @@ pub fn train(dir: &Path, cfg: &TrainConfig, mode: Mode, obs: &mut dyn Observer) 
     let mut adam = Adam::new(actor.len());
     let mut update_rng = random::stream(cfg.seed, stream::UPDATE);
     let mut collection = Collection::new(cfg)?;
-    let validation_profiles = (cfg.validate_every > 0).then(|| ValidationProfiles::of(cfg.leads));
+    let validation_profiles = (cfg.validate_every > 0).then(|| ValidationProfiles::of_run(cfg));
     let mut validation = Validation::default();
     let mut fit = Regression::new(cfg, kernel);
     let mut data = Dataset::default();

@@ -12,7 +12,7 @@ use rand_chacha::ChaCha8Rng;
 use crate::{
     Result,
     config::{self, TrainConfig},
-    export::InputScaling,
+    export::InputTransform,
     progress::Observer,
     run::profiles_for,
     schedule::Schedule,
@@ -21,14 +21,14 @@ use crate::{
 
 /// Where a run's episodes come from, for SAC's loop and DAgger's collection alike: the schedule
 /// (and the adaptive schedule's teacher), the leads (the paper's profiles, or the broad families'
-/// episode drawn last), the input scaling (when the networks train on scaled inputs) and the last
+/// episode drawn last), the input transform (when the networks train on relative or scaled inputs) and the last
 /// level (for phase messages).
 pub(crate) struct EpisodeSource {
     schedule: Schedule,
     leads: Leads,
     teacher: Option<Teacher>,
     last_level: Option<Level>,
-    scaling: Option<InputScaling>,
+    transform: Option<InputTransform>,
 }
 
 /// Where the lead speeds come from, and the episode drawn last.
@@ -80,7 +80,7 @@ impl EpisodeSource {
             leads,
             teacher,
             last_level: log.last().map(|r| r.level),
-            scaling: cfg.network.normalise_inputs.then(|| InputScaling::of(cfg.network.observation)),
+            transform: Some(InputTransform::of(&cfg.network)).filter(|t| !t.is_identity()),
         })
     }
 
@@ -153,12 +153,12 @@ impl EpisodeSource {
         }
     }
 
-    /// The networks' input for the window's newest step: the layout's inputs, scaled when the run
-    /// trains on scaled inputs.
+    /// The networks' input for the window's newest step: the layout's inputs, transformed when the run
+    /// trains on relative or scaled inputs.
     pub(crate) fn inputs(&self, window: &Window<f32>) -> Input<f32> {
         let mut x = window.input();
-        if let Some(s) = &self.scaling {
-            s.apply(&mut x);
+        if let Some(t) = &self.transform {
+            t.apply(&mut x);
         }
         x
     }

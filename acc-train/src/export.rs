@@ -41,14 +41,15 @@ pub fn actor_weights(params: &[f32], layout: &ActorLayout, action_scale: f32) ->
 }
 
 /// The deployed actor of a run configured by `c`: [`actor_weights`] with the run's observation
-/// layout, and, when the networks trained on scaled inputs, the scaling folded into the first
-/// layer (`W' = W / s`, `b' = b − W (m / s)` per input), so that the file takes raw readings.
+/// layout, and the networks' input transform folded into the first layer, so that the file takes
+/// raw readings: the scaling `(z − m)/s` first (`W' = W / s`, `b' = b − W (m / s)` per input),
+/// then the relative coordinates `z = R x + r` (`W'' = W' R`, `b'' = b' + W' r`).
 pub fn deployed_weights(params: &[f32], c: &NetworkConfig) -> Weights {
     let mut w = actor_weights(params, &Layouts::of(c).actor, c.action_scale);
     w.observation = c.observation;
-    if c.normalise_inputs {
-        let scaling = InputScaling::of(w.observation);
-        let l1 = &mut w.layers[0];
+    let transform = InputTransform::of(c);
+    let l1 = &mut w.layers[0];
+    if let Some(scaling) = &transform.scaling {
         for (row, b) in l1.weight.iter_mut().zip(&mut l1.bias) {
             for (wi, &(m, s)) in row.iter_mut().zip(&scaling.0) {
                 *b -= *wi * (m / s);
@@ -56,23 +57,95 @@ pub fn deployed_weights(params: &[f32], c: &NetworkConfig) -> Weights {
             }
         }
     }
+    if transform.relative {
+        let (s0, h) = spacing();
+        let speeds = speed_differences(c.observation);
+        for (row, b) in l1.weight.iter_mut().zip(&mut l1.bias) {
+            let of_ego: f32 = speeds.clone().map(|i| row[i]).sum::<f32>() + h * row[GAP];
+            *b -= row[GAP] * s0;
+            row[0] -= of_ego;
+        }
+    }
     w
 }
 
+/// Where the gap is in every layout's inputs (`[v, v_lead, d, …]`).
+const GAP: usize = 2;
+
+/// The spacing `s0 + h·v` the relative gap is measured from: the oracle's (`s0` m, `h` s;
+/// docs/SEMANTICS.md §7b).
+fn spacing() -> (f32, f32) {
+    let cth = acc_core::classical::OracleCth::default().cth;
+    (cth.standstill_gap, cth.time_headway)
+}
+
+/// The inputs of `layout` that are lead speeds (readings or filters): the newest reading, the
+/// older ones and the filters.
+fn speed_differences(layout: Layout) -> impl Iterator<Item = usize> + Clone {
+    let older = GAP + 1..GAP + layout.lead_history();
+    let filters = if layout.filters() { acc_core::lead_filters::FILTERS } else { 0 };
+    std::iter::once(1).chain(older.clone()).chain(older.end..older.end + filters)
+}
+
+/// What the networks see in place of a layout's raw inputs while training: with
+/// `relative_inputs`, the lead speeds and filters as differences from the ego speed and the gap
+/// as its error from the oracle's spacing (the ego speed and the previous command as read); with
+/// `normalise_inputs`, then each input scaled by [`InputScaling`]. The export folds both into the
+/// first layer ([`deployed_weights`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct InputTransform {
+    relative: bool,
+    scaling: Option<InputScaling>,
+    layout: Layout,
+}
+
+impl InputTransform {
+    /// The transform of the networks configured by `c`.
+    pub fn of(c: &NetworkConfig) -> Self {
+        let scaling = c.normalise_inputs.then(|| InputScaling::of(c.observation, c.relative_inputs));
+        InputTransform { relative: c.relative_inputs, scaling, layout: c.observation }
+    }
+
+    /// Whether the networks see the raw inputs.
+    pub fn is_identity(&self) -> bool {
+        !self.relative && self.scaling.is_none()
+    }
+
+    /// Transforms the raw inputs `x` in place.
+    pub fn apply(&self, x: &mut [f32]) {
+        if self.relative {
+            let (s0, h) = spacing();
+            let v = x[0];
+            for i in speed_differences(self.layout) {
+                x[i] -= v;
+            }
+            x[GAP] -= s0 + h * v;
+        }
+        if let Some(s) = &self.scaling {
+            s.apply(x);
+        }
+    }
+}
+
 /// The affine scaling `(x − m) / s` of each input of a layout that `normalise_inputs` trains on:
-/// speeds and their filters `(x − 10) / 3` (the profiles' mean and difficult amplitude), the gap `(d − 17.5) / 10`
-/// (the reset gap; the safe zone is 25 m wide), the command `a / 2` (the action bound).
+/// speeds and their filters `(x − 10) / 3` (the profiles' mean and difficult amplitude), the gap
+/// `(d − 17.5) / 10` (the reset gap; the safe zone is 25 m wide), the command `a / 2` (the action
+/// bound). In relative coordinates the lead's speed differences `x / 3` and the gap error `x / 10`
+/// (the ego speed and the command as before).
 #[derive(Debug, Clone, PartialEq)]
 pub struct InputScaling(pub Vec<(f32, f32)>);
 
 impl InputScaling {
-    /// The scaling of every input of `layout`, in its order.
-    pub fn of(layout: Layout) -> Self {
+    /// The scaling of every input of `layout`, in its order, in relative coordinates when
+    /// `relative`.
+    pub fn of(layout: Layout, relative: bool) -> Self {
         let speed = (10.0, 3.0);
-        let mut v = vec![speed, speed, (acc_core::dynamics::INITIAL_GAP, 10.0)];
-        v.extend(std::iter::repeat_n(speed, layout.lead_history() - 1));
+        let lead = if relative { (0.0, 3.0) } else { speed };
+        let gap = if relative { (0.0, 10.0) } else { (acc_core::dynamics::INITIAL_GAP, 10.0) };
+        let mut v = vec![speed, lead, gap];
+        v.extend(std::iter::repeat_n(lead, layout.lead_history() - 1));
         if layout.filters() {
-            v.extend([speed; acc_core::lead_filters::FILTERS]);
+            v.extend([lead; acc_core::lead_filters::FILTERS]);
         }
         if layout.previous_command() {
             v.push((0.0, acc_core::dynamics::A_MAX));
@@ -134,7 +207,7 @@ mod tests {
         let folded = deployed_weights(&params, &c).to_mlp::<7, 16, 16, 1>().unwrap();
         let trained = actor_weights(&params, &layouts.actor, c.action_scale).to_mlp::<7, 16, 16, 1>().unwrap();
         assert_eq!(folded.observation, c.observation);
-        let scaling = InputScaling::of(c.observation);
+        let scaling = InputScaling::of(c.observation, false);
         for raw in [[10.0f32, 10.0, 17.5, 10.0, 10.0, 10.0, 0.0], [12.5, 7.25, 8.0, 9.5, 11.0, 6.0, -1.5]] {
             let mut scaled = raw;
             scaling.apply(&mut scaled);
@@ -155,5 +228,40 @@ mod tests {
         // Without the setting the export is the networks' own weights.
         c.normalise_inputs = false;
         assert_eq!(deployed_weights(&params, &c).layers, actor_weights(&params, &layouts.actor, c.action_scale).layers);
+    }
+
+    /// The relative coordinates of `raw` under `layout` are `by_hand`, and the exported actor
+    /// gives on `raw` the trained networks' action on them.
+    fn check_relative<const IN: usize>(layout: &str, normalise: bool, raw: [f32; IN], by_hand: [f32; IN]) {
+        let mut c = NetworkConfig::default().with_hidden(16);
+        c.observation = Layout::from_name(layout).unwrap();
+        (c.normalise_inputs, c.relative_inputs) = (normalise, true);
+        let layouts = Layouts::of(&c);
+        let mut rng = acc_core::random::stream(11, 0);
+        let params: Vec<f32> =
+            (0..layouts.actor_net.len()).map(|_| acc_core::random::unit_f32_of_u64(&mut rng) - 0.5).collect();
+        let folded = deployed_weights(&params, &c).to_mlp::<IN, 16, 16, 1>().unwrap();
+        let trained = actor_weights(&params, &layouts.actor, c.action_scale).to_mlp::<IN, 16, 16, 1>().unwrap();
+        let transform = InputTransform::of(&c);
+        let (mut seen, mut want) = (raw, by_hand);
+        transform.apply(&mut seen);
+        if let Some(s) = &transform.scaling {
+            s.apply(&mut want);
+        }
+        assert_eq!(seen, want, "{layout}");
+        let (got, want) = (folded.mean(&raw)[0], trained.mean(&seen)[0]);
+        // The folded first layer sums the same terms in another order: f32 rounding only.
+        assert!((got - want).abs() < 1e-4 * want.abs().max(1.0), "{layout}: {got} vs {want}");
+    }
+
+    #[test]
+    fn the_folded_relative_coordinates_give_the_networks_action_on_raw_readings() {
+        // The lead's speeds less the ego speed, the gap less 7.5 m + 1 s · v, the ego speed and
+        // the previous command as read.
+        let raw = [23.0, 19.5, 31.0, 20.5, 21.0, 18.0, -0.75];
+        check_relative("filters+prev", true, raw, [23.0, -3.5, 0.5, -2.5, -2.0, -5.0, -0.75]);
+        check_relative("filters+prev", false, raw, [23.0, -3.5, 0.5, -2.5, -2.0, -5.0, -0.75]);
+        check_relative("lead3+prev", false, [23.0, 19.5, 31.0, 20.5, 21.0, 1.5], [23.0, -3.5, 0.5, -2.5, -2.0, 1.5]);
+        check_relative("paper", true, [5.0, 6.0, 12.5], [5.0, 1.0, 0.0]);
     }
 }

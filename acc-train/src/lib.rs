@@ -1,6 +1,7 @@
-//! Host trainer for the ACC task: two learners (`sac`, the paper's Soft Actor-Critic, on one of
-//! three engines: burn's autodiff, the fused update, or the portable one; and `dagger`,
-//! imitation of an oracle, docs/SEMANTICS.md §7b), the schedules (§6), the typed configuration
+//! Host trainer for the ACC task: three learners (`sac`, the paper's Soft Actor-Critic, on one of
+//! three engines: burn's autodiff, the fused update, or the portable one; `dagger`, imitation of
+//! an oracle, docs/SEMANTICS.md §7b; and `linear`, the best linear law by search on the reward,
+//! the anchor, §7c), the schedules (§6), the typed configuration
 //! and its presets, the run's lifecycle with checkpoints and resume, export of the deterministic
 //! actor into acc-core's model file, the throughput bench, and the `train` command line.
 //!
@@ -38,6 +39,8 @@ pub mod episodes;
 pub mod export;
 #[cfg(feature = "engine")]
 pub mod layout;
+#[cfg(feature = "engine")]
+pub mod linear;
 #[cfg(feature = "engine")]
 pub mod progress;
 #[cfg(feature = "engine")]

@@ -108,7 +108,7 @@ pub fn train(dir: &Path, cfg: &TrainConfig, mode: Mode, obs: &mut dyn Observer) 
     run::record_machine(dir, &cfg, resumed_from)?;
     let mut run = Episodes::new(&cfg, &s)?;
     let mut next_checkpoint = (s.step / cfg.checkpoint_every + 1) * cfg.checkpoint_every;
-    let validation = (cfg.validate_every > 0).then(|| ValidationProfiles::of(cfg.leads));
+    let validation = (cfg.validate_every > 0).then(|| ValidationProfiles::of_run(&cfg));
     let next_after = |step: u64| (step / cfg.validate_every.max(1) + 1) * cfg.validate_every.max(1);
     let mut next_validation = next_after(s.step);
     while s.step < cfg.steps {

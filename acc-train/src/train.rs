@@ -1,12 +1,12 @@
 //! Training a run: its directory prepared ([`run::prepare`]), then the learner its configuration
-//! names trains it ([`crate::sac`] or [`crate::dagger`]).
+//! names trains it ([`crate::sac`], [`crate::dagger`] or [`crate::linear`]).
 
 use std::path::Path;
 
 use crate::{
     Result,
     config::{Learner, TrainConfig},
-    dagger,
+    dagger, linear,
     progress::Observer,
     run::{self, Mode, Outcome},
     sac,
@@ -19,5 +19,6 @@ pub fn train(dir: &Path, cfg: &TrainConfig, mode: Mode, obs: &mut dyn Observer) 
     match cfg.learner {
         Learner::Sac => sac::train(dir, &cfg, mode, obs),
         Learner::Dagger => dagger::train(dir, &cfg, mode, obs),
+        Learner::Linear => linear::train(dir, &cfg, mode, obs),
     }
 }

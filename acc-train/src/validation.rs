@@ -7,12 +7,16 @@
 //! each of those families per validation seed instead. The best snapshot is kept beside the final
 //! one.
 //!
+//! With `validate_envelope` the snapshot drives behind the deployed envelope (docs/SEMANTICS.md
+//! §8), as the deployed controller runs; without it, bare.
+//!
 //! "Best" ranks a snapshot that never collides above one that does, then by the mean overall
 //! reward per step over the validation seeds. So a run whose last updates collapsed it still has
 //! the snapshot from before the collapse, and `--select best` deploys that one.
 
 use std::path::Path;
 
+use acc_core::envelope::Envelope;
 pub use acc_host::validation_log::ValidationRow;
 use acc_host::{
     eval_files::EvalMetrics,
@@ -22,7 +26,10 @@ use acc_host::{
 };
 use serde::{Deserialize, Serialize};
 
-use crate::{Result, config::Leads};
+use crate::{
+    Result,
+    config::{Leads, TrainConfig},
+};
 
 /// The validation history of a run and its best snapshot, as a checkpoint stores them.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
@@ -56,6 +63,7 @@ impl Validation {
 #[derive(Debug, Clone)]
 pub struct ValidationProfiles {
     sequences: Vec<(Vec<f32>, [usize; 3])>,
+    envelope: Option<Envelope>,
 }
 
 impl Default for ValidationProfiles {
@@ -98,7 +106,13 @@ impl ValidationProfiles {
             Leads::Broad => Self::families(),
             Leads::PaperAndBroad => [Self::of(Leads::Paper).sequences, Self::families()].concat(),
         };
-        ValidationProfiles { sequences }
+        ValidationProfiles { sequences, envelope: None }
+    }
+
+    /// The validation of the run `cfg`: its leads' ([`Self::of`]), behind the deployed envelope
+    /// when `validate_envelope`.
+    pub fn of_run(cfg: &TrainConfig) -> Self {
+        ValidationProfiles { envelope: cfg.validate_envelope.then_some(Envelope::DEFAULT), ..Self::of(cfg.leads) }
     }
 }
 
@@ -109,7 +123,7 @@ impl ValidationProfiles {
         let mut row =
             ValidationRow { step, reward: 0.0, worst_reward: f64::INFINITY, collisions: 0, min_safe_zone_pct: 100.0 };
         for (lead, lengths) in &self.sequences {
-            let m = EvalMetrics::from_rollout(&policy.rollout(lead, *lengths, None)?).overall;
+            let m = EvalMetrics::from_rollout(&policy.rollout(lead, *lengths, self.envelope)?).overall;
             row.reward += m.avg_reward / self.sequences.len() as f64;
             row.worst_reward = row.worst_reward.min(m.avg_reward);
             row.collisions += m.collisions;
@@ -121,7 +135,46 @@ impl ValidationProfiles {
 
 #[cfg(test)]
 mod tests {
+    use acc_core::{
+        model::Metadata,
+        policy::{Activation, LayerWeights, Weights},
+    };
     use acc_host::validation_log::ValidationRow;
+
+    use super::ValidationProfiles;
+    use crate::config::{Leads, TrainConfig};
+
+    /// A 3 → 16 → 16 → 1 policy that always commands full throttle.
+    fn full_throttle() -> Vec<u8> {
+        let layer = |d_in: usize, d_out: usize, bias: f32, activation| LayerWeights {
+            weight: vec![vec![0.0; d_in]; d_out],
+            bias: vec![bias; d_out],
+            activation,
+        };
+        let w = Weights {
+            layers: vec![
+                layer(3, 16, 0.0, Activation::Relu),
+                layer(16, 16, 0.0, Activation::Relu),
+                layer(16, 1, 5.0, Activation::Tanh),
+            ],
+            action_scale: 2.0,
+            observation: acc_core::observation::Layout::PAPER,
+        };
+        let meta = Metadata { schedule: "test", seed: 0, profile_seed: 0, steps: 0, config: "" };
+        w.to_model_bytes(&meta).unwrap()
+    }
+
+    #[test]
+    fn behind_the_envelope_a_reckless_snapshot_stops_colliding() {
+        let policy = full_throttle();
+        let bare = TrainConfig { leads: Leads::Paper, ..TrainConfig::default() };
+        let guarded = TrainConfig { validate_envelope: true, ..bare.clone() };
+        let bare = ValidationProfiles::of_run(&bare).validate(1, &policy).unwrap();
+        let guarded = ValidationProfiles::of_run(&guarded).validate(1, &policy).unwrap();
+        assert!(bare.collisions > 1000, "{bare:?}");
+        assert_eq!(guarded.collisions, 0, "{guarded:?}");
+        assert!(guarded.reward > bare.reward);
+    }
 
     #[test]
     fn the_best_snapshot_is_kept_and_the_rows_in_order() {
