@@ -116,6 +116,18 @@ impl Anchor {
             Anchor::Oracle => return None,
         })
     }
+
+    /// The oracle as a scenario driver behind `envelope` (or none) on an episode whose
+    /// noise-free lead speed is `mean`: the `k`-th command is for the step against `mean[k]`
+    /// (the last one past the end).
+    pub fn oracle_driver(envelope: Option<Envelope>, mean: &[f32]) -> Driver<'_> {
+        let (c, mut k) = (OracleCth::default(), 0);
+        Box::new(move |o, _| {
+            let m = mean.get(k).or(mean.last()).copied().unwrap_or(o[1]);
+            k += 1;
+            behind(envelope, c.accel(o, m), &o)
+        })
+    }
 }
 
 /// The least-squares [`Predictor`] of the noise-free lead speed of each step of `profiles`' test

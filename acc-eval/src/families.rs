@@ -9,7 +9,7 @@
 
 use std::{fmt::Write as _, path::Path};
 
-use acc_core::{envelope::Envelope, metrics::Metrics};
+use acc_core::{envelope::Envelope, metrics::Metrics, safety::SafetyAccumulator};
 use acc_host::{
     families::{self, BROAD, HELD_OUT, NamedFamily},
     files, parallel,
@@ -19,6 +19,7 @@ use acc_host::{
 
 use crate::{
     Result,
+    anchors::Anchor,
     scenarios::{Contender, run_family, versus_cth},
 };
 
@@ -61,14 +62,10 @@ pub struct FamilyRow {
     /// The largest gap (m) of any episode: a controller that stops following shows here.
     pub max_distance: f64,
     /// Of the steps above 5 m/s, the share (%) with a time gap (gap ÷ speed) of 3 s or more, over
-    /// all episodes: how much of the time a controller trails far behind.
+    /// all episodes: how much of the time a controller trails far behind
+    /// ([`acc_core::safety::SafetyMetrics::trailing_steps`]).
     pub long_time_gap_pct: f64,
 }
-
-/// The speed (m/s) above which [`FamilyRow::long_time_gap_pct`] counts a step.
-pub const MOVING: f32 = 5.0;
-/// The time gap (s) at and above which a moving step counts as trailing far behind.
-pub const LONG_TIME_GAP: f32 = 3.0;
 
 /// Every contender behind `envelope` (or none) on every family of [`all`].
 ///
@@ -77,10 +74,11 @@ pub const LONG_TIME_GAP: f32 = 3.0;
 /// A rollout that fails (a non-finite command).
 pub fn rows(contenders: &[Contender], envelope: Option<Envelope>) -> Result<Vec<FamilyRow>> {
     let fams = all();
-    let episodes: Vec<Vec<Vec<f32>>> = fams
+    // Per family, per seed: the noise-free lead speed (the oracle's) and the lead's.
+    let episodes: Vec<Vec<(Vec<f32>, Vec<f32>)>> = fams
         .iter()
         .map(|(f, _, stream)| {
-            HELD_OUT_SEEDS.iter().map(|&seed| families::episode(&f.family, seed, *stream, EPISODE).1).collect()
+            HELD_OUT_SEEDS.iter().map(|&seed| families::episode(&f.family, seed, *stream, EPISODE)).collect()
         })
         .collect();
     let jobs: Vec<(usize, usize)> = (0..contenders.len()).flat_map(|c| (0..fams.len()).map(move |f| (c, f))).collect();
@@ -89,14 +87,19 @@ pub fn rows(contenders: &[Contender], envelope: Option<Envelope>) -> Result<Vec<
         let mut overall: Vec<Metrics> = Vec::new();
         let mut max_distance = 0.0f64;
         let (mut moving, mut long) = (0u64, 0u64);
-        for lead in &episodes[f] {
-            let mut driver = contender.driver(envelope);
+        for (clean, lead) in &episodes[f] {
+            let mut driver = match contender {
+                Contender::Anchor(Anchor::Oracle) => Anchor::oracle_driver(envelope, clean),
+                _ => contender.driver(envelope),
+            };
             let run = rollout::run_with_previous(lead, [EPISODE / 3; 3], |o, a_prev| driver(o, a_prev).0)?;
             max_distance = run.records.iter().map(|r| f64::from(r.d)).fold(max_distance, f64::max);
-            for r in run.records.iter().filter(|r| r.v > MOVING) {
-                moving += 1;
-                long += u64::from(r.d >= LONG_TIME_GAP * r.v);
-            }
+            let mut safety = SafetyAccumulator::new(acc_core::dynamics::INITIAL_GAP);
+            run.records.iter().for_each(|r| {
+                safety.push(r);
+            });
+            let s = safety.finish();
+            (moving, long) = (moving + s.fast_steps, long + s.trailing_steps);
             overall.push(run.metrics.overall().finish());
         }
         let n = overall.len() as f64;
@@ -134,7 +137,8 @@ pub fn report_md(rows: &[FamilyRow], envelope: bool, command: &str) -> String {
          family (by their mean over its episodes), the smallest margin, the lowest safe-zone share of any \
          episode, the largest jerk variance as a multiple of CTH's, collision steps (episodes), the largest \
          gap of any episode and the largest share of moving steps (above 5 m/s) at a time gap of 3 s or more \
-         (trailing far behind).\n",
+         (trailing far behind). The `oracle` row is tuned CTH on the episode's noise-free lead speed, which no \
+         causal controller has (the DAgger learners' teacher).\n",
         if envelope { "behind the deployed envelope" } else { "without the envelope" },
         HELD_OUT_SEEDS.map(|s| s.to_string()).join(", ")
     );

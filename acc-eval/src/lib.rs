@@ -12,6 +12,8 @@
 //!   probability of improvement of every pair;
 //! * [`stats`]: mean, median, rliable's IQM, BCa intervals, the probability of improvement,
 //!   rank tests and shifts, the minimum detectable effect, Holm's correction;
+//! * [`paired`]: two run families compared seed by seed over the suites of the generated
+//!   reports (the lead families, the paper's held-out profiles, the scenarios);
 //! * [`paper`]: the paper's Tables I–IV;
 //! * [`scenarios`]: every controller through the scenario suite and in platoons, behind the
 //!   envelope and without it: the report, its JSON and figures.
@@ -22,6 +24,7 @@ pub mod compare;
 pub mod envelope_cost;
 pub mod families;
 pub mod figures;
+pub mod paired;
 pub mod paper;
 pub mod scenarios;
 pub mod stats;

@@ -1,11 +1,11 @@
 //! `acc-eval`: evaluate a policy or a classical controller on the test sequence, and compare runs.
 
-use std::{path::PathBuf, process::ExitCode};
+use std::{fmt::Write as _, path::PathBuf, process::ExitCode};
 
 use acc_core::envelope::Envelope;
 use acc_eval::{
     anchors::Anchor,
-    answer, compare, envelope_cost, families, figures,
+    answer, compare, envelope_cost, families, figures, paired,
     scenarios::{self, Contender},
 };
 use acc_host::{cli::Switch, eval_files, files, policy::HostPolicy, profiles::LevelProfiles, run_dir, scenario};
@@ -101,6 +101,10 @@ enum Command {
         /// Followers of each platoon behind paper-seed-0, udds and hwfet (0: no platoons).
         #[arg(long, default_value_t = 8)]
         platoon: usize,
+        /// Whether to draw the figures (off: the report and its JSON only, without links to
+        /// figures; for a list of controllers too long to plot on one chart).
+        #[arg(long, value_enum, default_value_t = Switch::On)]
+        figures: Switch,
         /// Output directory.
         #[arg(long)]
         out: PathBuf,
@@ -127,6 +131,22 @@ enum Command {
         /// Whether every controller runs behind the safety envelope.
         #[arg(long, value_enum, default_value_t = Switch::On)]
         envelope: Switch,
+        /// Output directory.
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// Two run families compared seed by seed (the runs with the same run directory's name,
+    /// `mixed-s3`, paired) on every suite of the reports given: each family of a families.json,
+    /// the paper's held-out profiles behind the deployed envelope of an envelope.json, each
+    /// scenario behind the envelope of a scenarios.json (PAIRED.md, paired.json).
+    Paired {
+        /// A report's JSON (families.json, envelope.json, scenarios.json); repeat the flag.
+        #[arg(long = "report", required = true)]
+        reports: Vec<PathBuf>,
+        /// `BASELINE=VARIANT`: two run families (the directory above the run directories, such
+        /// as `dagger-broad-64x64`); repeat the flag.
+        #[arg(long = "pair", required = true, value_parser = parse_pair)]
+        pairs: Vec<(String, String)>,
         /// Output directory.
         #[arg(long)]
         out: PathBuf,
@@ -166,6 +186,14 @@ enum Command {
         #[arg(long)]
         out: PathBuf,
     },
+}
+
+/// `BASELINE=VARIANT` of `--pair`.
+fn parse_pair(text: &str) -> std::result::Result<(String, String), String> {
+    match text.split_once('=') {
+        Some((b, v)) if !b.is_empty() && !v.is_empty() => Ok((b.to_string(), v.to_string())),
+        _ => Err(format!("`{text}`: expected BASELINE=VARIANT, two run families such as dagger-broad-64x64")),
+    }
 }
 
 fn run(cli: Cli) -> Result<()> {
@@ -216,7 +244,7 @@ fn run(cli: Cli) -> Result<()> {
             compare::write_seed_figures(&out, &results)?;
             println!("{}", out.join("comparison.md").display());
         }
-        Command::Scenarios { models, only, platoon, out } => {
+        Command::Scenarios { models, only, platoon, figures, out } => {
             let mut contenders: Vec<Contender> = scenarios::ANCHORS.into_iter().map(Contender::Anchor).collect();
             for m in &models {
                 contenders.push(Contender::load(m)?);
@@ -236,10 +264,14 @@ fn run(cli: Cli) -> Result<()> {
             if platoon != 8 {
                 command.push_str(&format!(" --platoon {platoon}"));
             }
+            let figures = figures == Switch::On;
+            if !figures {
+                command.push_str(" --figures off");
+            }
             command.push_str(&format!(" --out {}", out.display()));
             let result = scenarios::evaluate(suite, &contenders, platoon)?;
             files::create_dir(&out)?;
-            result.write(&out, &command)?;
+            result.write(&out, &command, figures)?;
             let avoidable: u64 = result.rows.iter().filter(|r| r.envelope).map(|r| r.avoidable).sum();
             println!(
                 "{} scenarios x {} controllers: {avoidable} avoidable collision events behind the envelope -> {}",
@@ -264,7 +296,9 @@ fn run(cli: Cli) -> Result<()> {
             println!("{} controllers x 3 settings -> {}", contenders.len(), out.join("ENVELOPE.md").display());
         }
         Command::Families { models, envelope, out } => {
-            let mut contenders: Vec<Contender> = scenarios::ANCHORS.into_iter().map(Contender::Anchor).collect();
+            // The families know their noise-free lead speed: the oracle runs beside the anchors.
+            let anchors = scenarios::ANCHORS.into_iter().chain([Anchor::Oracle]);
+            let mut contenders: Vec<Contender> = anchors.map(Contender::Anchor).collect();
             for m in &models {
                 contenders.push(Contender::load(m)?);
             }
@@ -284,6 +318,33 @@ fn run(cli: Cli) -> Result<()> {
                 families::all().len(),
                 out.join("FAMILIES.md").display()
             );
+        }
+        Command::Paired { reports, pairs, out } => {
+            let mut scores = Vec::new();
+            for r in &reports {
+                scores.extend(paired::scores(r)?);
+            }
+            let mut comparisons = Vec::new();
+            for (baseline, variant) in &pairs {
+                let c = paired::compare(&scores, baseline, variant);
+                if c.is_empty() {
+                    bail!(
+                        "--pair {baseline}={variant}: no run of the two families shares a run directory in the reports given"
+                    );
+                }
+                comparisons.extend(c);
+            }
+            let mut command = String::from("acc-eval paired");
+            for r in &reports {
+                let _ = write!(command, " --report {}", r.display());
+            }
+            for (b, v) in &pairs {
+                let _ = write!(command, " --pair {b}={v}");
+            }
+            let _ = write!(command, " --out {}", out.display());
+            files::create_dir(&out)?;
+            paired::write(&out, &comparisons, &command)?;
+            println!("{} comparisons -> {}", comparisons.len(), out.join("PAIRED.md").display());
         }
         Command::ScenarioLead { scenario, out } => {
             let s = scenario::Scenario::from_name(&scenario)?;

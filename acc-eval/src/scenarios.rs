@@ -170,6 +170,8 @@ pub struct Row {
     pub min_time_gap: Option<f64>,
     /// Share of steps above 0.5 m/s at a time gap below 0.8 s (%).
     pub below_iso_pct: f64,
+    /// Share of steps above 5 m/s at a time gap of 3 s or more: trailing far behind (%).
+    pub trailing_pct: f64,
     /// Steps whose command the envelope lowered.
     pub interventions: u64,
     /// Mean step reward (the paper's reward).
@@ -196,6 +198,7 @@ impl Row {
             min_ttc: s.min_ttc,
             min_time_gap: s.min_time_gap,
             below_iso_pct: s.below_iso_pct(),
+            trailing_pct: s.trailing_pct(),
             interventions: r.interventions,
             avg_reward: r.metrics.avg_reward,
             jerk_var: r.metrics.jerk_var,
@@ -422,8 +425,9 @@ impl SuiteResult {
         md
     }
 
-    /// `REPORT.md`: what the suite says, then a table per scenario.
-    pub fn report_md(&self, command: &str) -> String {
+    /// `REPORT.md`: what the suite says, then a table per scenario; with `figures`, the links
+    /// to the overview and to each scenario's figure.
+    pub fn report_md(&self, command: &str, figures: bool) -> String {
         let mut md = String::new();
         let _ = writeln!(md, "# Scenario suite: every controller behind leads beyond the paper's sines\n");
         let _ = writeln!(
@@ -449,7 +453,9 @@ impl SuiteResult {
              envelope costs there); `int8` policies run through the firmware controller (sensor \
              guard, input window, integer policy, envelope) exactly as deployed.\n"
         );
-        let _ = writeln!(md, "![overview](overview.png)\n");
+        if figures {
+            let _ = writeln!(md, "![overview](overview.png)\n");
+        }
         md.push_str(&self.in_short_md());
         let _ = writeln!(md, "## Safe where?\n");
         let _ = writeln!(
@@ -508,12 +514,14 @@ impl SuiteResult {
             // One figure per lead, drawn without the reading noise where both variants ran.
             let has_clean = self.scenarios.iter().any(|c| c.name == s.name.trim_end_matches("+noise"));
             let clean = if has_clean { s.name.trim_end_matches("+noise") } else { s.name.as_str() };
-            let _ = writeln!(md, "![{clean}](figures/{clean}.png)\n");
+            if figures {
+                let _ = writeln!(md, "![{clean}](figures/{clean}.png)\n");
+            }
             let _ = writeln!(
                 md,
-                "| controller | envelope | collisions (avoidable) | impact / least (m/s) | closest gap (m) | min TTC (s) | min time gap (s) | % below 0.8 s | interventions | reward | jerk var |"
+                "| controller | envelope | collisions (avoidable) | impact / least (m/s) | closest gap (m) | min TTC (s) | min time gap (s) | % below 0.8 s | % at ≥ 3 s above 5 m/s | interventions | reward | jerk var |"
             );
-            let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|---|");
+            let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|---|---|");
             for envelope in [false, true] {
                 for r in self.rows_of(&s.name, envelope) {
                     let collisions = match (r.collision_events, r.avoidable) {
@@ -528,13 +536,14 @@ impl SuiteResult {
                     };
                     let _ = writeln!(
                         md,
-                        "| {} | {} | {collisions} | {impact} | {:.2} | {} | {} | {:.1} | {} | {:.3} | {:.3} |",
+                        "| {} | {} | {collisions} | {impact} | {:.2} | {} | {} | {:.1} | {:.1} | {} | {:.3} | {:.3} |",
                         r.controller,
                         if envelope { "on" } else { "off" },
                         r.closest_gap,
                         opt(r.min_ttc, 1),
                         opt(r.min_time_gap, 2),
                         r.below_iso_pct,
+                        r.trailing_pct,
                         r.interventions,
                         r.avg_reward,
                         r.jerk_var,
@@ -622,17 +631,21 @@ impl SuiteResult {
         serde_json::to_string_pretty(&file).expect("plain data serialises") + "\n"
     }
 
-    /// Writes `REPORT.md`, `scenarios.json`, `overview.png` and `figures/NAME.png` into `dir`
-    /// (one figure per lead: a noisy variant shares its clean twin's).
+    /// Writes `REPORT.md`, `scenarios.json` and, with `figures`, `overview.png` and
+    /// `figures/NAME.png` into `dir` (one figure per lead: a noisy variant shares its clean
+    /// twin's).
     ///
     /// # Errors
     ///
     /// A file or figure that cannot be written.
-    pub fn write(&self, dir: &Path, command: &str) -> Result<()> {
+    pub fn write(&self, dir: &Path, command: &str, figures: bool) -> Result<()> {
+        files::write_atomic(&dir.join("REPORT.md"), self.report_md(command, figures).as_bytes())?;
+        files::write_atomic(&dir.join("scenarios.json"), self.json().as_bytes())?;
+        if !figures {
+            return Ok(());
+        }
         let figures_dir = dir.join("figures");
         files::create_dir(&figures_dir)?;
-        files::write_atomic(&dir.join("REPORT.md"), self.report_md(command).as_bytes())?;
-        files::write_atomic(&dir.join("scenarios.json"), self.json().as_bytes())?;
         // A noisy variant shares its clean twin's figure, drawn only when the twin is not here.
         let has = |name: &str| self.scenarios.iter().any(|s| s.name == name);
         let drawn = |s: &Scenario| s.noise.is_none() || !has(s.name.trim_end_matches("+noise"));

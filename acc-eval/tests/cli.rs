@@ -316,7 +316,15 @@ fn the_families_report_runs_every_controller_on_every_family_and_a_rerun_rewrite
     );
     let json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("families.json")).unwrap()).unwrap();
-    assert_eq!(json.as_array().unwrap().len(), 4 * 6, "three anchors and the model, six families");
+    let rows = json.as_array().unwrap();
+    assert_eq!(rows.len(), 5 * 6, "three anchors, the oracle and the model, six families");
+    // The oracle knows the noise-free lead speed: on the long standstills it beats tuned CTH.
+    let reward = |c: &str| {
+        rows.iter().find(|r| r["family"] == "long-stops" && r["controller"] == c).unwrap()["avg_reward"]
+            .as_f64()
+            .unwrap()
+    };
+    assert!(reward("oracle") > reward("cth"), "{} vs {}", reward("oracle"), reward("cth"));
     let first = std::fs::read(out.join("FAMILIES.md")).unwrap();
     assert!(run(ACC_EVAL, &["families", "--model", model, "--out", s]).status.success());
     assert_eq!(std::fs::read(out.join("FAMILIES.md")).unwrap(), first);
@@ -329,4 +337,38 @@ fn the_families_report_runs_every_controller_on_every_family_and_a_rerun_rewrite
         "/no/such.accp",
     );
     assert!(!bad.exists(), "no output directory left behind");
+}
+
+#[test]
+fn paired_compares_two_run_families_seed_by_seed_and_refuses_a_pair_it_cannot_find() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut rows = Vec::new();
+    for s in 0..5 {
+        rows.push(format!(
+            r#"{{"family":"highway","controller":"a/mixed-s{s} (float)","avg_reward":{}}}"#,
+            -2.0 - f64::from(s)
+        ));
+        rows.push(format!(
+            r#"{{"family":"highway","controller":"b/mixed-s{s} (float)","avg_reward":{}}}"#,
+            -1.5 - f64::from(s)
+        ));
+    }
+    let report = dir.path().join("families.json");
+    std::fs::write(&report, format!("[{}]", rows.join(","))).unwrap();
+    let out = dir.path().join("paired");
+    let (r, o) = (report.to_str().unwrap(), out.to_str().unwrap());
+    let ok = run(ACC_EVAL, &["paired", "--report", r, "--pair", "a=b", "--out", o]);
+    assert!(ok.status.success(), "{}", text(&ok));
+    let md = std::fs::read_to_string(out.join("PAIRED.md")).unwrap();
+    assert!(
+        md.contains("## b against a") && md.contains("| highway | float | 5 | -4.0000 | -3.5000 | +0.5000 |"),
+        "{md}"
+    );
+    assert!(md.contains("| 5 of 5 | 0.0625 |"), "{md}");
+    let none = dir.path().join("none");
+    let o = run(ACC_EVAL, &["paired", "--report", r, "--pair", "a=c", "--out", none.to_str().unwrap()]);
+    assert_bad(&o, "--pair a=c: no run of the two families shares a run directory");
+    assert!(!none.exists(), "no output directory left behind");
+    let o = run(ACC_EVAL, &["paired", "--report", r, "--pair", "a", "--out", none.to_str().unwrap()]);
+    assert_bad(&o, "expected BASELINE=VARIANT");
 }
