@@ -13,7 +13,7 @@ use clap::{Args, Parser, Subcommand};
 use firmware_sim::{
     QPolicy,
     check::{self, Tolerances},
-    quantize_policy, run_firmware,
+    policy, quantize_policy, run_firmware,
 };
 
 #[derive(Parser)]
@@ -60,7 +60,8 @@ impl EnvelopeArgs {
 #[derive(Subcommand)]
 enum Command {
     /// Post-training quantisation of an f32 model file (calibrated on closed-loop rollouts of the
-    /// float policy over the test sequence and every training chunk of the profiles).
+    /// float policy over the test sequence and every training chunk of the profiles, and, for a
+    /// run trained on the broad lead families, over ten episodes of each).
     Quantize {
         /// The f32 model file.
         #[arg(long)]
@@ -153,8 +154,9 @@ fn run(cli: Cli) -> Result<u8> {
             let meta = Metadata { ..header.metadata };
             let (q, n) = quantize_policy(&float, &profiles, &meta)?;
             files::write_atomic(&out, &q)?;
+            let families = if policy::trained_on_families(meta.config) { " and the broad lead families" } else { "" };
             eprintln!(
-                "calibrated on {n} observations (profiles {}); wrote {} ({} bytes)",
+                "calibrated on {n} observations (profiles {}{families}); wrote {} ({} bytes)",
                 profiles.source,
                 out.display(),
                 q.len()

@@ -14,7 +14,7 @@ use acc_core::{
     quant::{self, Calibration, Means, QActor},
 };
 pub use acc_host::qpolicy::QPolicy;
-use acc_host::{files, policy::HostPolicy, profiles::LevelProfiles, rollout};
+use acc_host::{families, files, policy::HostPolicy, profiles::LevelProfiles, rollout};
 
 use crate::{Error, Result};
 
@@ -73,13 +73,16 @@ pub fn quantise_file(path: &Path, profiles: &LevelProfiles) -> Result<QPolicy> {
 }
 
 /// Calibration data: closed-loop rollouts of the float policy (a) over the test sequence of
-/// `profiles` and (b) over every training chunk of every level from the episode reset state.
+/// `profiles`, (b) over every training chunk of every level from the episode reset state and,
+/// with `families` (a run trained on the broad lead families, whose speeds reach 36 m/s), (c)
+/// over [`FAMILY_CALIBRATION_SEEDS`] episodes of each broad family.
 /// The previous command's input, in a layout that has one, is calibrated to at least the plant's
 /// ±2 m/s² (docs/SEMANTICS.md §8). Returns the calibration and the number of inputs seen (each the
 /// policy's layout of one step).
 pub fn calibrate<const H1: usize, const H2: usize, const IN: usize>(
     m: &Actor<H1, H2, IN>,
     profiles: &LevelProfiles,
+    families: bool,
 ) -> Result<(Calibration<IN>, Box<Means<IN, H1, H2>>)> {
     let (mut cal, mut means) = (Calibration::default(), Box::<Means<IN, H1, H2>>::default());
     let test = profiles.test_sequence();
@@ -88,6 +91,15 @@ pub fn calibrate<const H1: usize, const H2: usize, const IN: usize>(
         let p = profiles.level(level);
         episodes.extend((0..profile::chunk_count(p.len())).filter_map(|i| profile::chunk(p, i)));
     }
+    let mut family_episodes: Vec<Vec<f32>> = Vec::new();
+    if families {
+        for (i, f) in families::BROAD.iter().enumerate() {
+            for seed in FAMILY_CALIBRATION_SEEDS {
+                family_episodes.push(families::episode(&f.family, seed, i as u64, FAMILY_CALIBRATION_STEPS).1);
+            }
+        }
+    }
+    episodes.extend(family_episodes.iter().map(Vec::as_slice));
     for lead in episodes {
         let lengths = [lead.len(), 0, 0];
         let mut window = Window::new(m.observation);
@@ -108,13 +120,42 @@ pub fn calibrate<const H1: usize, const H2: usize, const IN: usize>(
     Ok((cal, means))
 }
 
+/// The seeds of the broad families' calibration episodes (none a validation or held-out seed).
+pub const FAMILY_CALIBRATION_SEEDS: core::ops::Range<u64> = 0..10;
+/// The steps of each broad family's calibration episode.
+pub const FAMILY_CALIBRATION_STEPS: usize = 1_200;
+
+/// Whether the run whose configuration (TOML text, a model file's metadata) is `config` trained on
+/// the broad lead families (`leads = "broad"` or `"paper+broad"`; docs/SEMANTICS.md §14).
+pub fn trained_on_families(config: &str) -> bool {
+    let leads = config.parse::<toml::Table>().ok().and_then(|t| t.get("leads")?.as_str().map(str::to_string));
+    leads.is_some_and(|l| l != "paper")
+}
+
 fn quantize_mlp<const H1: usize, const H2: usize, const IN: usize>(
     m: &Actor<H1, H2, IN>,
     profiles: &LevelProfiles,
     meta: &Metadata<'_>,
 ) -> Result<(Vec<u8>, u64)> {
-    let (cal, means) = calibrate(m, profiles)?;
+    let (cal, means) = calibrate(m, profiles, trained_on_families(meta.config))?;
     let mut q = Box::new(QActor::<H1, H2, IN>::zeroed());
     quant::quantize(m, &cal, &means, &mut q).map_err(Error::Quantise)?;
     Ok((q.to_model_bytes(meta).map_err(Error::Quantise)?, cal.count))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_run_on_the_broad_families_is_told_by_its_configuration() {
+        assert!(!trained_on_families("schedule = \"mixed\"\nseed = 0\n\n[sac]\nactor_hidden1 = 64\n"));
+        assert!(!trained_on_families("leads = \"paper\"\n"));
+        assert!(trained_on_families("schedule = \"mixed\"\nleads = \"broad\"\n"));
+        assert!(trained_on_families("leads = \"paper+broad\"\n[sac]\nobservation = \"filters+prev\"\n"));
+        // An imported model has no configuration; a `leads` key inside a table is not the run's.
+        assert!(!trained_on_families(""));
+        assert!(!trained_on_families("[sac]\nleads = \"broad\"\n"));
+        assert!(!trained_on_families("not toml ["));
+    }
 }
