@@ -36,6 +36,20 @@ pub fn all() -> Vec<(NamedFamily, bool, u64)> {
     held.chain(BROAD.iter().enumerate().map(|(i, f)| (*f, false, i as u64))).collect()
 }
 
+/// The lead speeds (m/s, what the plant is given) of an episode of `steps` steps of the family
+/// named `name` (any of [`all`]) at profile seed `seed`, on the stream the report uses: with
+/// [`EPISODE`] steps and a seed of [`HELD_OUT_SEEDS`], the episode the report runs. `None` for a
+/// name that is not a family.
+pub fn lead(name: &str, seed: u64, steps: usize) -> Option<Vec<f32>> {
+    let (f, _, stream) = all().into_iter().find(|(f, _, _)| f.name == name)?;
+    Some(families::episode(&f.family, seed, stream, steps).1)
+}
+
+/// The names of [`all`], for messages.
+pub fn names() -> Vec<&'static str> {
+    all().iter().map(|(f, _, _)| f.name).collect()
+}
+
 /// One contender on one family's episodes.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct FamilyRow {

@@ -163,6 +163,24 @@ enum Command {
         #[arg(long)]
         out: PathBuf,
     },
+    /// Writes one lead-family episode's lead speeds (m/s, the profile CSV format) as `families`
+    /// runs it: for `firmware-sim check --profiles` on a family, or the Cortex-M harness image's
+    /// `ACC_LEAD=FILE`.
+    FamilyLead {
+        /// The family (fast-sines, highway, long-stops, sines, drive, stop-and-go).
+        #[arg(long)]
+        family: String,
+        /// The profile seed of the episode (the report runs 1001 to 1005).
+        #[arg(long, default_value_t = 1001)]
+        seed: u64,
+        /// Its length in steps (the report runs 1,200; 3,600 cut in three is a test sequence
+        /// for `--profiles` without the jumps of speed between segments of unrelated episodes).
+        #[arg(long, default_value_t = families::EPISODE)]
+        steps: usize,
+        /// The file to write.
+        #[arg(long)]
+        out: PathBuf,
+    },
     /// A platoon: FOLLOWERS copies of one controller, follower 1 behind a scenario's lead and
     /// follower i behind follower i − 1: per follower the closest gap, collisions and the
     /// amplification of speed deviations (platoon.md, platoon.png).
@@ -360,6 +378,18 @@ fn run(cli: Cli) -> Result<()> {
             acc_core::profile::write_csv(&mut text, &s.lead).expect("writing to a String cannot fail");
             files::write_atomic(&out, text.as_bytes())?;
             println!("{}: {} lead speeds -> {}", s.name, s.lead.len(), out.display());
+        }
+        Command::FamilyLead { family, seed, steps, out } => {
+            if steps == 0 {
+                bail!("--steps must be at least 1");
+            }
+            let Some(lead) = families::lead(&family, seed, steps) else {
+                bail!("unknown family {family:?}; the families are {}", families::names().join(", "));
+            };
+            let mut text = String::new();
+            acc_core::profile::write_csv(&mut text, &lead).expect("writing to a String cannot fail");
+            files::write_atomic(&out, text.as_bytes())?;
+            println!("{family} at profile seed {seed}: {} lead speeds -> {}", lead.len(), out.display());
         }
         Command::Platoon { followers, head, model, controller, envelope, out } => {
             if followers == 0 {

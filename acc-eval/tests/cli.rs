@@ -269,6 +269,26 @@ fn a_scenario_lead_file_reads_back_as_its_lead_and_scenarios_it_cannot_hold_are_
 }
 
 #[test]
+fn a_family_lead_file_reads_back_as_the_episode_the_report_runs_and_unknown_families_are_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("fast-sines.csv");
+    let o =
+        run(ACC_EVAL, &["family-lead", "--family", "fast-sines", "--seed", "1002", "--out", file.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", text(&o));
+    let text_in = std::fs::read_to_string(&file).unwrap();
+    let mut lead = vec![0.0f32; text_in.lines().count()];
+    let n = acc_core::profile::parse_csv(&text_in, &mut lead).unwrap();
+    assert_eq!(lead[..n], acc_eval::families::lead("fast-sines", 1002, 1_200).unwrap()[..]);
+    assert_ne!(lead[..n], acc_eval::families::lead("fast-sines", 1001, 1_200).unwrap()[..], "the seed draws the episode");
+    let bad = dir.path().join("bad.csv");
+    assert_bad(
+        &run(ACC_EVAL, &["family-lead", "--family", "moon", "--out", bad.to_str().unwrap()]),
+        "unknown family \"moon\"; the families are fast-sines, highway, long-stops, sines, drive, stop-and-go",
+    );
+    assert!(!bad.exists(), "no file left behind by an unknown family");
+}
+
+#[test]
 fn the_envelope_cost_report_names_every_setting_and_a_rerun_rewrites_it_byte_for_byte() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("envelope");
