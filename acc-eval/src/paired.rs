@@ -78,12 +78,16 @@ impl Report {
         }
     }
 
-    /// The suite a row scores, or `None` for a row of another setting (no envelope).
+    /// The suite a row scores, or `None` for a row of another setting (no envelope). A scenario's
+    /// suite is named `udds (scenario)`, apart from the family of the same name (`stop-and-go` is
+    /// both).
     fn suite(self, row: &Value) -> Option<String> {
         match self {
             Self::Families => row["family"].as_str().map(str::to_string),
             Self::Envelope => (row["setting"] == "deployed").then(|| "paper held-out".to_string()),
-            Self::Scenarios => (row["envelope"] == true).then(|| row["scenario"].as_str().map(str::to_string))?,
+            Self::Scenarios => {
+                (row["envelope"] == true).then(|| row["scenario"].as_str().map(|s| format!("{s} (scenario)")))?
+            }
         }
     }
 }
@@ -296,7 +300,7 @@ mod tests {
         let got = |p: &Path| scores(p).unwrap();
         assert_eq!(got(&families), [score("highway", "x/mixed-s0 (float)", -2.5)]);
         assert_eq!(got(&envelope), [score("paper held-out", "x", -0.5)]);
-        assert_eq!(got(&scenarios), [score("udds", "x", -9.5)]);
+        assert_eq!(got(&scenarios), [score("udds (scenario)", "x", -9.5)]);
         let other = dir.join("other.json");
         std::fs::write(&other, r#"{"rows":[]}"#).unwrap();
         let err = scores(&other).unwrap_err().to_string();
