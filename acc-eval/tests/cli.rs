@@ -279,7 +279,11 @@ fn a_family_lead_file_reads_back_as_the_episode_the_report_runs_and_unknown_fami
     let mut lead = vec![0.0f32; text_in.lines().count()];
     let n = acc_core::profile::parse_csv(&text_in, &mut lead).unwrap();
     assert_eq!(lead[..n], acc_eval::families::lead("fast-sines", 1002, 1_200).unwrap()[..]);
-    assert_ne!(lead[..n], acc_eval::families::lead("fast-sines", 1001, 1_200).unwrap()[..], "the seed draws the episode");
+    assert_ne!(
+        lead[..n],
+        acc_eval::families::lead("fast-sines", 1001, 1_200).unwrap()[..],
+        "the seed draws the episode"
+    );
     let bad = dir.path().join("bad.csv");
     assert_bad(
         &run(ACC_EVAL, &["family-lead", "--family", "moon", "--out", bad.to_str().unwrap()]),
