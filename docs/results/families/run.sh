@@ -62,9 +62,9 @@ train ablations/dagger-broad-no-filters-64x64 10 --preset deploy --leads broad -
 # spacing, 15 m + 0.1 s · v, behind the envelope.
 train ablations/dagger-broad-tuned-oracle-64x64 10 --preset deploy --leads broad --dagger-oracle-gap-gain 0.1 \
   --dagger-oracle-standstill-gap 15 --dagger-oracle-time-headway 0.1
-# SAC given the same distribution and inputs, five seeds: 300,000 steps on the fused engine (4
-# minutes a run here; the portable one would take hours), whose bytes depend on the CPU's vector
-# width, so these runs are not verified.
+# SAC given the same distribution and inputs, five seeds: 300,000 steps on the fused engine (7.5
+# minutes a run here, two at once), whose bytes depend on the CPU's vector width, so these runs
+# are not verified.
 VERIFY=0 train ablations/sac-paper-and-broad-64x64 5 --learner sac --leads paper+broad --schedule mixed \
   --observation filters+prev --normalise-inputs true --actor-hidden 64,64 --critic-hidden 64,64 --steps 300000 \
   --validate-every 25000 --select best --engine fused
