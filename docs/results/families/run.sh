@@ -100,17 +100,20 @@ quantised=()
   echo "0.5 points, MAE 0.05 m/s and new collisions per segment, 0.1 m/s² per step on the float trajectory) of each"
   echo "\`firmware-sim quantize\`d policy on: \`paper\`, the paper's test sequence of the run's profile seed;"
   echo "\`fast-sines\`, \`highway\`, \`long-stops\`, each held-out family's 3,600-step episode at profile seed 1001"
-  echo "cut in three segments; \`cycles\`, EPA UDDS ‖ HWFET ‖ stop-and-go."
+  echo "cut in three segments; \`cycles\`, EPA UDDS ‖ HWFET ‖ stop-and-go. Beside them, for the calibration's"
+  echo "range: the paper-trained \`deploy/dagger-64x64\` policies, quantised by docs/results/deploy/run.sh on the"
+  echo "paper's profiles alone."
   echo
   echo "| run | suite | passes | largest action difference (m/s²) | failing seeds (what exceeds its tolerance) |"
   echo "|---|---|---|---|---|"
 } > "$tmp/QUANTISED.md"
-for run in dagger-paper-and-broad-no-jerk-weight-64x64 dagger-paper-and-broad-no-jerk-weight-256x256 linear-paper-and-broad; do
+for run in dagger-paper-and-broad-no-jerk-weight-64x64 dagger-paper-and-broad-no-jerk-weight-256x256 linear-paper-and-broad \
+  ../deploy/dagger-64x64; do
   for suite in "${suites[@]}"; do
     passes=0 largest=0 failures=()
     for s in $(seq 0 9); do
       dir=$out/$run/mixed-s$s
-      [ "$suite" != paper ] ||
+      [ "$suite" != paper ] || [[ $run == ../* ]] ||
         ./target/release/firmware-sim quantize --model "$dir/policy.accp" --out "$dir/policy.q8.accp" > /dev/null
       profiles=()
       [ "$suite" = paper ] || profiles=(--profiles "$tmp/$suite")
@@ -123,9 +126,9 @@ for run in dagger-paper-and-broad-no-jerk-weight-64x64 dagger-paper-and-broad-no
       diff=$(sed -n 's/^largest per-step action difference on the float trajectory: \([0-9.]*\) .*/\1/p' "$tmp/check.txt")
       largest=$(echo "$diff $largest" | awk '{print ($1 > $2) ? $1 : $2}')
     done
-    echo "| $run | $suite | $passes of 10 | $largest | ${failures[*]:-–} |" >> "$tmp/QUANTISED.md"
+    echo "| ${run#../} | $suite | $passes of 10 | $largest | ${failures[*]:-–} |" >> "$tmp/QUANTISED.md"
   done
-  for s in $(seq 0 9); do quantised+=(--model "$out/$run/mixed-s$s/policy.q8.accp"); done
+  [[ $run == ../* ]] || for s in $(seq 0 9); do quantised+=(--model "$out/$run/mixed-s$s/policy.q8.accp"); done
 done
 mv "$tmp/QUANTISED.md" $out/QUANTISED.md
 models=("${main[@]}" "${quantised[@]}" "${ablations[@]}")
