@@ -166,7 +166,7 @@ pub fn report_md(contract: &[ContractRow], cost: &[CostRow], command: &str) -> S
     let mut md = String::from("# The safety envelope on the paper's lead family\n\n");
     let _ = writeln!(
         md,
-        "Written by `{command}` (docs/results/scenarios/run.sh); the contract and the proof are in \
+        "Written by `{command}`; the contract and the proof are in \
          docs/SEMANTICS.md §8. The deployed envelope: standstill gap {:.1} m, the lead's braking {:.1} m/s², \
          the ego's {:.1} m/s², allowance J = {:.1} m/s.\n",
         f64::from(Envelope::DEFAULT.standstill_gap_mm) / 1000.0,

@@ -432,7 +432,7 @@ impl SuiteResult {
         let _ = writeln!(md, "# Scenario suite: every controller behind leads beyond the paper's sines\n");
         let _ = writeln!(
             md,
-            "Written by `{command}` (docs/results/scenarios/run.sh); every figure here is a \
+            "Written by `{command}`; every figure here is a \
              deterministic function of the committed policies and the suite, so the command rewrites \
              this directory byte for byte. Definitions: docs/SEMANTICS.md §13. The plant, reward \
              and metrics are the paper's (§4, §5, §9); after contact the plant goes on integrating \
