@@ -9,6 +9,7 @@ use acc_core::{
     classical::{Cth, OracleCth},
     envelope::Envelope,
 };
+use acc_eval::anchors::Anchor;
 use acc_host::{families, rollout};
 
 fn main() {
@@ -26,12 +27,8 @@ fn main() {
         let mut sum = 0.0;
         let mut n = 0;
         for (_, clean, noisy) in episodes.iter().filter(|(i, _, _)| family.is_none_or(|f| f == *i)) {
-            let mut k = 0;
-            let r = rollout::run(noisy, [400; 3], |o| {
-                k += 1;
-                Envelope::DEFAULT.apply_si(c.accel(o, clean[(k - 1).min(clean.len() - 1)]), &o)
-            })
-            .expect("rollout");
+            let mut driver = Anchor::oracle_driver(c, Some(Envelope::DEFAULT), clean);
+            let r = rollout::run_with_previous(noisy, [400; 3], |o, a_prev| driver(o, a_prev).0).expect("rollout");
             sum += r.metrics.overall().finish().avg_reward;
             n += 1;
         }

@@ -117,11 +117,11 @@ impl Anchor {
         })
     }
 
-    /// The oracle as a scenario driver behind `envelope` (or none) on an episode whose
+    /// The oracle's law `c` as a scenario driver behind `envelope` (or none) on an episode whose
     /// noise-free lead speed is `mean`: the `k`-th command is for the step against `mean[k]`
     /// (the last one past the end).
-    pub fn oracle_driver(envelope: Option<Envelope>, mean: &[f32]) -> Driver<'_> {
-        let (c, mut k) = (OracleCth::default(), 0);
+    pub fn oracle_driver(c: OracleCth, envelope: Option<Envelope>, mean: &[f32]) -> Driver<'_> {
+        let mut k = 0;
         Box::new(move |o, _| {
             let m = mean.get(k).or(mean.last()).copied().unwrap_or(o[1]);
             k += 1;

@@ -9,7 +9,7 @@
 
 use std::{fmt::Write as _, path::Path};
 
-use acc_core::{envelope::Envelope, metrics::Metrics, safety::SafetyAccumulator};
+use acc_core::{classical::OracleCth, envelope::Envelope, metrics::Metrics, safety::SafetyAccumulator};
 use acc_host::{
     families::{self, BROAD, HELD_OUT, NamedFamily},
     files, parallel,
@@ -103,15 +103,15 @@ pub fn rows(contenders: &[Contender], envelope: Option<Envelope>) -> Result<Vec<
         let (mut moving, mut long) = (0u64, 0u64);
         for (clean, lead) in &episodes[f] {
             let mut driver = match contender {
-                Contender::Anchor(Anchor::Oracle) => Anchor::oracle_driver(envelope, clean),
+                Contender::Anchor(Anchor::Oracle) => Anchor::oracle_driver(OracleCth::default(), envelope, clean),
                 _ => contender.driver(envelope),
             };
             let run = rollout::run_with_previous(lead, [EPISODE / 3; 3], |o, a_prev| driver(o, a_prev).0)?;
             max_distance = run.records.iter().map(|r| f64::from(r.d)).fold(max_distance, f64::max);
             let mut safety = SafetyAccumulator::new(acc_core::dynamics::INITIAL_GAP);
-            run.records.iter().for_each(|r| {
+            for r in &run.records {
                 safety.push(r);
-            });
+            }
             let s = safety.finish();
             (moving, long) = (moving + s.fast_steps, long + s.trailing_steps);
             overall.push(run.metrics.overall().finish());

@@ -206,6 +206,13 @@ enum Command {
     },
 }
 
+/// Writes lead speeds as a profile CSV (a header, one speed per line), atomically.
+fn write_lead(out: &std::path::Path, lead: &[f32]) -> Result<()> {
+    let mut text = String::new();
+    acc_core::profile::write_csv(&mut text, lead).expect("writing to a String cannot fail");
+    Ok(files::write_atomic(out, text.as_bytes())?)
+}
+
 /// `BASELINE=VARIANT` of `--pair`.
 fn parse_pair(text: &str) -> std::result::Result<(String, String), String> {
     match text.split_once('=') {
@@ -374,9 +381,7 @@ fn run(cli: Cli) -> Result<()> {
                     if s.cuts.is_empty() { "reading noise" } else { "cuts" }
                 );
             }
-            let mut text = String::new();
-            acc_core::profile::write_csv(&mut text, &s.lead).expect("writing to a String cannot fail");
-            files::write_atomic(&out, text.as_bytes())?;
+            write_lead(&out, &s.lead)?;
             println!("{}: {} lead speeds -> {}", s.name, s.lead.len(), out.display());
         }
         Command::FamilyLead { family, seed, steps, out } => {
@@ -386,9 +391,7 @@ fn run(cli: Cli) -> Result<()> {
             let Some(lead) = families::lead(&family, seed, steps) else {
                 bail!("unknown family {family:?}; the families are {}", families::names().join(", "));
             };
-            let mut text = String::new();
-            acc_core::profile::write_csv(&mut text, &lead).expect("writing to a String cannot fail");
-            files::write_atomic(&out, text.as_bytes())?;
+            write_lead(&out, &lead)?;
             println!("{family} at profile seed {seed}: {} lead speeds -> {}", lead.len(), out.display());
         }
         Command::Platoon { followers, head, model, controller, envelope, out } => {

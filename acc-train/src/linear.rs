@@ -78,9 +78,8 @@ fn actor_of(law: &[f64], cfg: &TrainConfig) -> Vec<f32> {
     p
 }
 
-/// The lead episodes of one generation, drawn in turn from the run's source: each law drives each
-/// of them from the reset; returns per law its rewards' sum and steps, and per episode the
-/// population's mean return (for the log and the adaptive teacher).
+/// Every law of `laws` drives the episode `source` drew last, from the reset: per law, the sum of
+/// its rewards and its steps.
 fn drive(cfg: &TrainConfig, source: &EpisodeSource, laws: &[Law]) -> Result<Vec<(f64, u64)>> {
     let scale = cfg.network.action_scale;
     parallel::map(laws, parallel::workers(), |law| -> Result<(f64, u64)> {
