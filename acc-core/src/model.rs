@@ -54,8 +54,20 @@ const CRC: crc::Crc<u32> = crc::Crc::<u32>::new(&crc::CRC_32_ISO_HDLC);
 pub enum NumberFormat {
     /// IEEE-754 single precision throughout.
     F32,
-    /// Integer-only: int8 weights, int32 biases, int16 activations (see [`crate::quant`]).
+    /// Integer-only: int8 weights, int32 biases, int16 activations (see [`crate::quant`]). Files
+    /// of this format still decode (each first-layer weight widened, the same integers); the
+    /// quantiser writes [`NumberFormat::Q8Wide`].
     Q8,
+    /// Integer-only as [`NumberFormat::Q8`], the first layer's weights `i16` (each row's
+    /// magnitudes summing to at most [`crate::quant::infer::ROW_L1_MAX`]).
+    Q8Wide,
+}
+
+impl NumberFormat {
+    /// Whether the weights are integers (a quantised policy's file).
+    pub fn is_quantised(self) -> bool {
+        matches!(self, NumberFormat::Q8 | NumberFormat::Q8Wide)
+    }
 }
 
 impl fmt::Display for NumberFormat {
@@ -63,6 +75,7 @@ impl fmt::Display for NumberFormat {
         f.write_str(match self {
             NumberFormat::F32 => "f32",
             NumberFormat::Q8 => "int8 (quantised)",
+            NumberFormat::Q8Wide => "int8, first layer int16 (quantised)",
         })
     }
 }
@@ -135,6 +148,18 @@ impl Header<'_> {
         if self.number_format != format {
             return Err(Error::WrongNumberFormat { found: self.number_format, expected: format });
         }
+        self.expect_shape(shape)
+    }
+
+    /// Checks that the file holds a quantised policy (either integer format) of shape `shape`.
+    pub fn expect_quantised(&self, shape: Shape) -> Result<(), Error> {
+        if !self.number_format.is_quantised() {
+            return Err(Error::WrongNumberFormat { found: self.number_format, expected: NumberFormat::Q8Wide });
+        }
+        self.expect_shape(shape)
+    }
+
+    fn expect_shape(&self, shape: Shape) -> Result<(), Error> {
         if self.shape != shape {
             return Err(Error::ShapeMismatch { found: self.shape, expected: shape });
         }
@@ -245,6 +270,24 @@ impl<'a> Blobs<'a> {
         Ok(())
     }
 
+    /// Fills `out` from the next tensor of little-endian `i16`s.
+    pub fn read_i16(&mut self, out: &mut [i16]) -> Result<(), Error> {
+        let blob = self.next(out.len() * 2)?;
+        for (o, c) in out.iter_mut().zip(blob.chunks_exact(2)) {
+            *o = i16::from_le_bytes([c[0], c[1]]);
+        }
+        Ok(())
+    }
+
+    /// Fills `out` from the next tensor of `i8`s, each widened to `i16`.
+    pub fn read_i8_as_i16(&mut self, out: &mut [i16]) -> Result<(), Error> {
+        let blob = self.next(out.len())?;
+        for (o, &b) in out.iter_mut().zip(blob) {
+            *o = i8::from_le_bytes([b]) as i16;
+        }
+        Ok(())
+    }
+
     /// Fills `out` from the next tensor of `i8`s.
     pub fn read_i8(&mut self, out: &mut [i8]) -> Result<(), Error> {
         let blob = self.next(out.len())?;
@@ -331,6 +374,14 @@ impl<'b> Writer<'b> {
     /// Appends a tensor of `i32`s, little-endian.
     pub fn blob_i32(&mut self, values: &[i32]) {
         self.put_len(values.len() * 4);
+        for v in values {
+            self.put(&v.to_le_bytes());
+        }
+    }
+
+    /// Appends a tensor of `i16`s, little-endian.
+    pub fn blob_i16(&mut self, values: &[i16]) {
+        self.put_len(values.len() * 2);
         for v in values {
             self.put(&v.to_le_bytes());
         }

@@ -10,7 +10,7 @@ use acc_core::{
     dynamics::{Observation, StepRecord},
     envelope::Envelope,
     guard::{GuardReport, SensorFrame},
-    model::{self, NumberFormat},
+    model,
     observation::Layout,
     quant::QActor,
 };
@@ -43,7 +43,7 @@ macro_rules! shapes {
             pub fn decode(path: &Path, bytes: &[u8]) -> Result<Self> {
                 let err = |error| Error::Model { path: path.to_path_buf(), error };
                 let header = model::read_header(bytes).map_err(err)?;
-                header.expect(NumberFormat::Q8, header.shape).map_err(err)?;
+                header.expect_quantised(header.shape).map_err(err)?;
                 $(
                     if header.shape == QActor::<$h1, $h2, $in>::SHAPE {
                         let mut q = Box::new(QActor::<$h1, $h2, $in>::zeroed());

@@ -11,7 +11,7 @@
 set -euo pipefail
 cd "$(dirname "$0")"
 root=$(cd ../.. && pwd)
-model=${ACC_MODEL:-$root/tests/fixtures/golden-16x16.q8.accp}
+model=${ACC_MODEL:-$root/tests/fixtures/golden-16x16-wide.q8.accp}
 hidden=${ACC_HIDDEN:-16}
 inputs=${ACC_INPUTS:-3}
 for tool in arm-none-eabi-gcc qemu-system-arm python3; do

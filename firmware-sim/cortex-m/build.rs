@@ -36,7 +36,7 @@ fn main() {
     let manifest = PathBuf::from(env::var("CARGO_MANIFEST_DIR").unwrap());
     let model_path = env::var("ACC_MODEL")
         .map(PathBuf::from)
-        .unwrap_or_else(|_| manifest.join("../../tests/fixtures/golden-16x16.q8.accp"));
+        .unwrap_or_else(|_| manifest.join("../../tests/fixtures/golden-16x16-wide.q8.accp"));
     println!("cargo:rerun-if-env-changed=ACC_MODEL");
     println!("cargo:rerun-if-env-changed=ACC_BENCH_STEPS");
     println!("cargo:rerun-if-env-changed=ACC_ENVELOPE");

@@ -23,7 +23,7 @@ quantize() { # float model -> q8 path
 quantize "$root/docs/results/policy-64x64/policy.accp" "$work/curriculum-s0-64x64.q8.accp"
 quantize "$root/docs/results/deploy/dagger-64x64/mixed-s0/policy.accp" "$work/deploy-s0-i7-64x64.q8.accp"
 quantize "$root/docs/results/sweep/baseline-s0/policy.accp" "$work/baseline-s0-256x256.q8.accp"
-models="$root/tests/fixtures/golden-16x16.q8.accp $work/curriculum-s0-64x64.q8.accp $work/deploy-s0-i7-64x64.q8.accp $work/baseline-s0-256x256.q8.accp"
+models="$root/tests/fixtures/golden-16x16-wide.q8.accp $work/curriculum-s0-64x64.q8.accp $work/deploy-s0-i7-64x64.q8.accp $work/baseline-s0-256x256.q8.accp"
 
 build() { # bin target features model steps
   ACC_MODEL=$4 ACC_BENCH_STEPS=$5 cargo build --quiet --release --target "$2" --features "$3" --bin "$1"

@@ -15,7 +15,7 @@ run() { # target feature machine cpu
   local target=$1 feature=$2 machine=$3 cpu=$4
   cargo build --quiet --release --features "$feature" --target "$target" --bin acc-firmware
   local elf="target/$target/release/acc-firmware"
-  echo "-- $cpu ($machine), $(basename "${ACC_MODEL:-golden-16x16.q8.accp}"), lead: $(basename "${ACC_LEAD:-the test sequence}")"
+  echo "-- $cpu ($machine), $(basename "${ACC_MODEL:-golden-16x16-wide.q8.accp}"), lead: $(basename "${ACC_LEAD:-the test sequence}")"
   "$SIZE" -A "$elf" | awk '/^\.(text|rodata|vector_table)/ {flash += $2} /^\.(data)/ {flash += $2; ram += $2} /^\.(bss|uninit)/ {ram += $2} END {printf "   flash %d bytes, static RAM %d bytes (stack not included)\n", flash, ram}'
   if timeout 600 qemu-system-arm -machine "$machine" -cpu "$cpu" -nographic -monitor none \
       -semihosting-config enable=on,target=native -kernel "$elf"; then

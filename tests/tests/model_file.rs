@@ -34,10 +34,27 @@ fn float_fixture_round_trips_exactly_and_rejects_every_corruption() {
 
 #[test]
 fn quantised_fixture_round_trips_exactly_and_rejects_every_corruption() {
-    let bytes = std::fs::read(acc_tests::fixture("golden-16x16.q8.accp")).unwrap();
+    let bytes = std::fs::read(acc_tests::fixture("golden-16x16-wide.q8.accp")).unwrap();
     let mut q = Box::new(QActor::<16, 16>::zeroed());
     let meta = q.decode_into(&bytes).unwrap().metadata;
     assert_eq!(q.to_model_bytes(&meta).unwrap(), bytes);
+    let mut scratch = Box::new(QActor::<16, 16>::zeroed());
+    check_all_corruptions(&bytes, |b| scratch.decode_into(b).map(|_| ()));
+}
+
+#[test]
+fn a_file_of_the_earlier_q8_format_decodes_to_the_same_integers_and_rejects_every_corruption() {
+    // Its first layer's `i8` weights, widened, are the same integers: the policy is unchanged
+    // (the golden tests run it to its trace hash); written again it takes the current format.
+    let bytes = std::fs::read(acc_tests::fixture("golden-16x16.q8.accp")).unwrap();
+    assert_eq!(model::read_header(&bytes).unwrap().number_format, model::NumberFormat::Q8);
+    let mut q = Box::new(QActor::<16, 16>::zeroed());
+    let meta = q.decode_into(&bytes).unwrap().metadata;
+    assert!(q.l1.weight.iter().flatten().all(|w| (-127..=127).contains(w)));
+    let rewritten = q.to_model_bytes(&meta).unwrap();
+    let mut back = Box::new(QActor::<16, 16>::zeroed());
+    back.decode_into(&rewritten).unwrap();
+    assert_eq!(back, q);
     let mut scratch = Box::new(QActor::<16, 16>::zeroed());
     check_all_corruptions(&bytes, |b| scratch.decode_into(b).map(|_| ()));
 }

@@ -1,5 +1,6 @@
-//! The quantised model file (number format [`NumberFormat::Q8`]): encoding and the
-//! allocation-free, fully checked decoder.
+//! The quantised model file (number format [`NumberFormat::Q8Wide`]; [`NumberFormat::Q8`] files,
+//! whose first layer is `i8`, still decode): encoding and the allocation-free, fully checked
+//! decoder.
 
 use super::infer::{self, QDense, QMlp, Requant};
 use crate::{
@@ -15,8 +16,8 @@ impl<const IN: usize, const H1: usize, const H2: usize, const OUT: usize> QMlp<I
     /// float scale (m/s²) for reference; inference uses `action_scale_mm`.
     ///
     /// Tensors: input multipliers (`i32[IN]`), input shifts (`i8[IN]`), then per layer the
-    /// weights (`i8[O][I]`), biases (`i32[O]`), multipliers (`i32[O]`), shifts (`i8[O]`), and
-    /// last the output scale (`i32[1]`, mm/s²).
+    /// weights (`i16[O][I]` in the first layer, `i8[O][I]` in the others), biases (`i32[O]`),
+    /// multipliers (`i32[O]`), shifts (`i8[O]`), and last the output scale (`i32[1]`, mm/s²).
     ///
     /// # Errors
     ///
@@ -26,7 +27,7 @@ impl<const IN: usize, const H1: usize, const H2: usize, const OUT: usize> QMlp<I
             return Err(Error::BadLayout);
         }
         let header = Header {
-            number_format: NumberFormat::Q8,
+            number_format: NumberFormat::Q8Wide,
             shape: Self::SHAPE,
             action_scale: self.action_scale_mm as f32 / 1000.0,
             metadata: *meta,
@@ -35,9 +36,12 @@ impl<const IN: usize, const H1: usize, const H2: usize, const OUT: usize> QMlp<I
         let mut w = model::Writer::begin(buf, &header)?;
         w.blob_i32(&self.input.map(|r| r.multiplier));
         w.blob_i8(&self.input.map(|r| r.shift as i8));
-        encode_dense(&mut w, &self.l1);
-        encode_dense(&mut w, &self.l2);
-        encode_dense(&mut w, &self.l3);
+        w.blob_i16(self.l1.weight.as_flattened());
+        encode_requant(&mut w, &self.l1);
+        w.blob_i8(self.l2.weight.as_flattened());
+        encode_requant(&mut w, &self.l2);
+        w.blob_i8(self.l3.weight.as_flattened());
+        encode_requant(&mut w, &self.l3);
         w.blob_i32(&[self.action_scale_mm]);
         w.finish()
     }
@@ -51,7 +55,7 @@ impl<const IN: usize, const H1: usize, const H2: usize, const OUT: usize> QMlp<I
     /// Decodes a quantised model file into `self` without allocating.
     pub fn decode_into<'a>(&mut self, bytes: &'a [u8]) -> Result<Header<'a>, Error> {
         let (header, mut blobs) = model::parse(bytes)?;
-        header.expect(NumberFormat::Q8, Self::SHAPE)?;
+        header.expect_quantised(Self::SHAPE)?;
         let mut mult = [0i32; IN];
         let mut shift = [0i8; IN];
         blobs.read_i32(&mut mult)?;
@@ -59,9 +63,23 @@ impl<const IN: usize, const H1: usize, const H2: usize, const OUT: usize> QMlp<I
         for ((r, m), s) in self.input.iter_mut().zip(mult).zip(shift) {
             *r = checked_requant(m, s)?;
         }
-        decode_dense(&mut blobs, &mut self.l1)?;
-        decode_dense(&mut blobs, &mut self.l2)?;
-        decode_dense(&mut blobs, &mut self.l3)?;
+        let l1 = self.l1.weight.as_flattened_mut();
+        match header.number_format {
+            NumberFormat::Q8 => blobs.read_i8_as_i16(l1)?,
+            _ => blobs.read_i16(l1)?,
+        }
+        // The accumulator bound behind `ROW_L1_MAX`; the quantiser never writes −32768.
+        for row in &self.l1.weight {
+            let l1: i32 = row.iter().map(|&w| (w as i32).abs()).sum();
+            if row.contains(&i16::MIN) || l1 > infer::ROW_L1_MAX {
+                return Err(Error::BadWeights);
+            }
+        }
+        decode_requant(&mut blobs, &mut self.l1)?;
+        decode_i8_weights(&mut blobs, &mut self.l2)?;
+        decode_requant(&mut blobs, &mut self.l2)?;
+        decode_i8_weights(&mut blobs, &mut self.l3)?;
+        decode_requant(&mut blobs, &mut self.l3)?;
         let mut scale = [0i32; 1];
         blobs.read_i32(&mut scale)?;
         blobs.finish()?;
@@ -81,19 +99,28 @@ fn checked_requant(m: i32, s: i8) -> Result<Requant, Error> {
     Ok(Requant { multiplier: m, shift: s as u8 })
 }
 
-fn encode_dense<const I: usize, const O: usize>(w: &mut model::Writer<'_>, d: &QDense<I, O>) {
-    w.blob_i8(d.weight.as_flattened());
+fn encode_requant<const I: usize, const O: usize, W: infer::Weight>(w: &mut model::Writer<'_>, d: &QDense<I, O, W>) {
     w.blob_i32(&d.bias);
     w.blob_i32(&d.multiplier);
     w.blob_i8(&d.shift.map(|s| s as i8));
 }
 
-fn decode_dense<const I: usize, const O: usize>(b: &mut model::Blobs<'_>, d: &mut QDense<I, O>) -> Result<(), Error> {
+fn decode_i8_weights<const I: usize, const O: usize>(
+    b: &mut model::Blobs<'_>,
+    d: &mut QDense<I, O>,
+) -> Result<(), Error> {
     b.read_i8(d.weight.as_flattened_mut())?;
     // The accumulator bound behind `MAX_WIDTH` assumes |w| ≤ 127; the quantiser never writes −128.
     if d.weight.as_flattened().contains(&i8::MIN) {
         return Err(Error::BadWeights);
     }
+    Ok(())
+}
+
+fn decode_requant<const I: usize, const O: usize, W: infer::Weight>(
+    b: &mut model::Blobs<'_>,
+    d: &mut QDense<I, O, W>,
+) -> Result<(), Error> {
     b.read_i32(&mut d.bias)?;
     if d.bias.iter().any(|v| !(-infer::BIAS_MAX..=infer::BIAS_MAX).contains(v)) {
         return Err(Error::BadWeights);

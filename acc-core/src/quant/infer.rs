@@ -5,8 +5,10 @@
 //!
 //! * sensor inputs: `i32` in mm/s and mm;
 //! * activations: `i16`, symmetric, one scale per tensor (per input feature for the input);
-//! * weights: `i8`, symmetric, one scale per output channel; biases: `i32` at the accumulator's
-//!   scale; accumulators: `i32`;
+//! * weights: symmetric, one scale per output channel: `i16` in the first layer, each row's sum
+//!   of magnitudes at most [`ROW_L1_MAX`] (its inputs are absolute speeds and gaps whose
+//!   difference is what matters: an `i8` row cannot resolve it at highway speed), `i8` in the
+//!   others; biases: `i32` at the accumulator's scale; accumulators: `i32`;
 //! * requantisation: `y = (x · M + 2^(s-1)) >> s` with a 31-bit multiplier `M` and shift `s`
 //!   (the rounding rule: **round half toward +∞**, the arithmetic shift floors), then saturation
 //!   to the target range. The inputs compute it in `i64` ([`Requant::apply`]); the layers with
@@ -110,6 +112,44 @@ pub const BIAS_MAX: i32 = 1 << 30;
 /// `MAX_WIDTH · 127 · 32767 + 2^30 ≤ i32::MAX`.
 pub const MAX_WIDTH: usize = 258;
 
+/// Largest sum of weight magnitudes of one first-layer (`i16`) row: with `i16` inputs its
+/// products sum to at most `2^15 · 32767 < 2^30`, so with the bias (`≤ BIAS_MAX`) the `i32`
+/// accumulator cannot overflow, whatever the input width.
+pub const ROW_L1_MAX: i32 = 1 << 15;
+
+/// A quantised layer's weight type: `i8` (the hidden and output layers, whose products a
+/// target's kernel may compute) or `i16` (the first layer, always the portable loop).
+pub trait Weight: Copy + Into<i32> + PartialEq + core::fmt::Debug + sealed::Sealed {
+    /// Zero.
+    const ZERO: Self;
+    /// The largest magnitude a quantiser writes (the most negative value is never written).
+    const MAX: i32;
+    /// `v`, which the caller has checked lies within `±MAX`.
+    fn from_checked(v: i32) -> Self;
+}
+
+mod sealed {
+    pub trait Sealed {}
+    impl Sealed for i8 {}
+    impl Sealed for i16 {}
+}
+
+impl Weight for i8 {
+    const ZERO: i8 = 0;
+    const MAX: i32 = i8::MAX as i32;
+    fn from_checked(v: i32) -> i8 {
+        v as i8
+    }
+}
+
+impl Weight for i16 {
+    const ZERO: i16 = 0;
+    const MAX: i32 = i16::MAX as i32;
+    fn from_checked(v: i32) -> i16 {
+        v as i16
+    }
+}
+
 /// `tanh` input format: Q3.12.
 pub const TANH_IN_FRAC_BITS: u32 = 12;
 /// `tanh` output format: Q15 (32767 ≈ 1).
@@ -153,16 +193,16 @@ pub fn tanh_q15(x_q12: i32) -> i32 {
     if neg { -y } else { y }
 }
 
-/// An `i8` dense layer with per-output-channel requantisation.
+/// A dense layer of `W` weights (`i8` unless said) with per-output-channel requantisation.
 ///
 /// `repr(C, align(4))`: the weights come first and start on a word, wherever the layer lives (a
 /// `static`, a decoded copy in a C caller's storage), so word-wide kernels can load four at a
 /// time (firmware-sim's acc-kernels check the alignment and fall back to the reference without it).
 #[derive(Debug, Clone, PartialEq)]
 #[repr(C, align(4))]
-pub struct QDense<const I: usize, const O: usize> {
+pub struct QDense<const I: usize, const O: usize, W = i8> {
     /// `weight[o][i]`.
-    pub weight: [[i8; I]; O],
+    pub weight: [[W; I]; O],
     /// Biases at the accumulator's scale.
     pub bias: [i32; O],
     /// Accumulator → output requantisation multipliers `M`, per output channel.
@@ -172,10 +212,10 @@ pub struct QDense<const I: usize, const O: usize> {
     pub shift: [u8; O],
 }
 
-impl<const I: usize, const O: usize> QDense<I, O> {
+impl<const I: usize, const O: usize, W: Weight> QDense<I, O, W> {
     /// All zeros.
     pub const fn zeroed() -> Self {
-        QDense { weight: [[0; I]; O], bias: [0; O], multiplier: [0; O], shift: [31; O] }
+        QDense { weight: [[W::ZERO; I]; O], bias: [0; O], multiplier: [0; O], shift: [31; O] }
     }
 
     /// Output channel `o`'s requantisation (`None` past the last channel).
@@ -191,6 +231,19 @@ impl<const I: usize, const O: usize> QDense<I, O> {
         }
     }
 
+    /// Writes `y_o = clamp(requant_o(bias_o + s), lo, hi)` for the row sum `s` of output `o`:
+    /// how every layer turns an accumulator into its output, whatever computed the sum. The sum
+    /// saturates in `i32`, which for a decoded layer never happens (`|bias| ≤ 2^30`, and each
+    /// weight type's bound keeps `|s| < 2^30`).
+    #[inline]
+    pub(crate) fn output<T: LayerOutput>(&self, o: usize, s: i32, y: &mut [T; O], lo: i32, hi: i32) {
+        if let (Some(yo), Some(&b), Some(rq)) = (y.get_mut(o), self.bias.get(o), self.requant(o)) {
+            *yo = T::from_saturated(rq.apply_layer(s.saturating_add(b)).max(lo).min(hi));
+        }
+    }
+}
+
+impl<const I: usize, const O: usize> QDense<I, O> {
     /// `acc_o = bias_o + Σ_i w_oi x_i` in `i32`, then requantised into `[lo, hi]` (the
     /// [`Reference`] kernel's products); `y` is `i16` (hidden activations) or `i32`.
     #[inline]
@@ -199,13 +252,29 @@ impl<const I: usize, const O: usize> QDense<I, O> {
     }
 }
 
+impl<const I: usize, const O: usize> QDense<I, O, i16> {
+    /// The first layer: `acc_o = bias_o + Σ_i w_oi x_i` in `i32` (one multiply-accumulate at a
+    /// time, the inputs' few columns held in registers), requantised into `[lo, hi]`. No kernel
+    /// choice: its `I·O` products are a small share of a step's.
+    #[inline]
+    pub fn forward<T: LayerOutput>(&self, x: &[i16; I], y: &mut [T; O], lo: i32, hi: i32) {
+        for (o, row) in self.weight.iter().enumerate() {
+            let mut s: i32 = 0;
+            for (&w, &xi) in row.iter().zip(x) {
+                s += w as i32 * xi as i32;
+            }
+            self.output(o, s, y, lo, hi);
+        }
+    }
+}
+
 /// The quantised actor `IN → H1 → H2 → OUT`, integer only.
 #[derive(Debug, Clone, PartialEq)]
 pub struct QMlp<const IN: usize, const H1: usize, const H2: usize, const OUT: usize> {
     /// Sensor (mm, mm/s) → `i16` input activation, per feature.
     pub input: [Requant; IN],
-    /// First layer; output `i16` after ReLU.
-    pub l1: QDense<IN, H1>,
+    /// First layer (`i16` weights); output `i16` after ReLU.
+    pub l1: QDense<IN, H1, i16>,
     /// Second layer; output `i16` after ReLU.
     pub l2: QDense<H1, H2>,
     /// Output layer; output the pre-tanh mean in Q3.12.
@@ -246,7 +315,7 @@ impl<const IN: usize, const H1: usize, const H2: usize, const OUT: usize> QMlp<I
             *xi = rq.apply_clamped(r, -ACT_MAX, ACT_MAX) as i16;
         }
         let mut h1 = [0i16; H1];
-        self.l1.forward_with(kernel, &x, &mut h1, 0, ACT_MAX);
+        self.l1.forward(&x, &mut h1, 0, ACT_MAX);
         let mut h2 = [0i16; H2];
         self.l2.forward_with(kernel, &h1, &mut h2, 0, ACT_MAX);
         let mut mean = [0i32; OUT];

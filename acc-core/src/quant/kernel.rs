@@ -2,8 +2,9 @@
 //! (safe, float-free) that defines the results; a target may bring a faster one (the Cortex-M4
 //! firmware's DSP kernel) that must give the very same accumulators.
 //!
-//! Only the products are pluggable: the bias, the saturation and the requantisation stay in
-//! [`QDense::forward_with`], so a kernel cannot change how an accumulator becomes an output.
+//! Only the products of the `i8` layers (the hidden and output ones) are pluggable: the bias, the
+//! saturation and the requantisation stay in [`QDense::forward_with`], so a kernel cannot change
+//! how an accumulator becomes an output. The `i16` first layer always runs its own portable loop.
 //! A kernel hands each row's sum to a sink as soon as it has it, so no `[i32; O]` buffer of
 //! accumulators exists: the layer writes its requantised outputs straight into the next
 //! layer's `i16` input.
@@ -87,10 +88,6 @@ impl<const I: usize, const O: usize> QDense<I, O> {
         hi: i32,
     ) {
         const { assert!(I <= infer::MAX_WIDTH, "layer too wide for i32 accumulators") };
-        kernel.sums(&self.weight, x, |o, s| {
-            if let (Some(yo), Some(&b), Some(rq)) = (y.get_mut(o), self.bias.get(o), self.requant(o)) {
-                *yo = T::from_saturated(rq.apply_layer(s.saturating_add(b)).max(lo).min(hi));
-            }
-        });
+        kernel.sums(&self.weight, x, |o, s| self.output(o, s, y, lo, hi));
     }
 }

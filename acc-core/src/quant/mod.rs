@@ -18,7 +18,7 @@ pub mod kernel;
 pub mod quantise;
 
 pub use calibrate::{Calibration, HEADROOM, Means};
-pub use infer::{QActor, QDense, QMlp, Requant, tanh_q15};
+pub use infer::{QActor, QDense, QMlp, Requant, Weight, tanh_q15};
 pub use kernel::{DenseKernel, LayerOutput, Reference};
 pub use quantise::{quantize, requant_of};
 

@@ -1,10 +1,20 @@
-//! The post-training quantiser: weights to `i8` per output channel, biases to `i32`, scales to
-//! integer multipliers and shifts. This part uses floats; it runs on the host once.
+//! The post-training quantiser: weights to `i16` (first layer) or `i8` (the others) per output
+//! channel, biases to `i32`, scales to integer multipliers and shifts. This part uses floats; it
+//! runs on the host once.
 //!
 //! Scales: an input feature `i` maps `[-m_i, m_i]` (the calibrated maximum times
 //! [`HEADROOM`]) onto `±32767`; likewise each hidden layer's post-ReLU output. Input scales are
 //! folded into the first layer's weights before they are quantised, so one accumulator scale
-//! per output channel remains. Values beyond the calibrated range saturate.
+//! per output channel remains. Values beyond the calibrated range saturate. A row's weight scale
+//! maps its largest magnitude onto the type's largest (`±127`, `±32767`), or, in the first layer,
+//! its sum of magnitudes onto [`ROW_L1_MAX`](infer::ROW_L1_MAX) less one per input (what rounding
+//! may add) where that is the coarser, so that no accumulator can overflow.
+//!
+//! Why the first layer is wider: its inputs are absolute speeds (to 36 m/s on the lead families)
+//! and gaps, and the policy reacts to their differences, so its pre-activations are sums of large
+//! terms that nearly cancel. Rounding each weight to one of ±127 steps errs by up to 0.4 % of the
+//! row's largest term, times speeds of 30 m/s: measured on the 7-input policies trained on the
+//! lead families, that alone moved the action by up to 0.19 m/s² (layers 2 and 3 by ≤ 0.05).
 //!
 //! Bias correction: rounding a row's weights errs by `Σ_i (w_q,i − w_i/s_w) · x_i` accumulator
 //! steps, whose expectation over the calibration data is the same sum at the mean input; each
@@ -14,7 +24,7 @@
 
 use super::{
     Calibration, HEADROOM, Means,
-    infer::{self, QDense, QMlp, Requant},
+    infer::{self, QDense, QMlp, Requant, Weight},
 };
 use crate::{
     Error,
@@ -57,25 +67,31 @@ fn round_i32(x: f64, limit: i32) -> Result<i32, Error> {
 }
 
 /// Quantises one layer whose input has per-feature scales `s_in` (SI units per LSB) and mean
-/// `mean_in` (SI units), and whose output goes to scale `s_out` (per LSB).
-fn quantize_dense<const I: usize, const O: usize>(
+/// `mean_in` (SI units), and whose output goes to scale `s_out` (per LSB); with `row_l1`, each
+/// row's rounded magnitudes sum to at most that.
+fn quantize_dense<const I: usize, const O: usize, W: Weight>(
     d: &Dense<I, O>,
     s_in: &[f64; I],
     mean_in: &[f64; I],
     s_out: f64,
-    q: &mut QDense<I, O>,
+    row_l1: Option<i32>,
+    q: &mut QDense<I, O, W>,
 ) -> Result<(), Error> {
     for o in 0..O {
         // Fold the input scales into the row, then pick the row's weight scale.
         let row: [f64; I] = core::array::from_fn(|i| d.weight[o][i] as f64 * s_in[i]);
         let max = row.iter().fold(0.0f64, |m, w| libm::fmax(m, libm::fabs(*w)));
-        let s_w = if max > 0.0 { max / 127.0 } else { 1.0 };
+        // Rounding adds at most ½ a step per weight, so a sum of `l1 − I` steps stays within `l1`.
+        let sum: f64 = row.iter().map(|w| libm::fabs(*w)).sum();
+        let by_sum = row_l1.map_or(0.0, |l1| sum / (l1 as f64 - I as f64));
+        let s_w = if max > 0.0 { libm::fmax(max / W::MAX as f64, by_sum) } else { 1.0 };
         for (qw, w) in q.weight[o].iter_mut().zip(&row) {
-            *qw = round_i32(w / s_w, 127)? as i8;
+            *qw = W::from_checked(round_i32(w / s_w, W::MAX)?);
         }
         // Accumulator scale = s_w (the input scales are folded in); the bias absorbs the
         // rounded weights' expected error at the mean input.
-        let err: f64 = (0..I).map(|i| (q.weight[o][i] as f64 - row[i] / s_w) * mean_in[i] / s_in[i]).sum();
+        let err: f64 =
+            (0..I).map(|i| (Into::<i32>::into(q.weight[o][i]) as f64 - row[i] / s_w) * mean_in[i] / s_in[i]).sum();
         q.bias[o] = round_i32(d.bias[o] as f64 / s_w - err, infer::BIAS_MAX)?;
         q.set_requant(o, requant_of(s_w / s_out)?);
     }
@@ -103,9 +119,10 @@ pub fn quantize<const IN: usize, const H1: usize, const H2: usize, const OUT: us
     let s_h1 = scale(cal.hidden1);
     let s_h2 = scale(cal.hidden2);
     let (m_x, m_h1, m_h2) = means.means();
-    quantize_dense(&mlp.l1, &s_x, &m_x, s_h1, &mut q.l1)?;
-    quantize_dense(&mlp.l2, &[s_h1; H1], &m_h1, s_h2, &mut q.l2)?;
-    quantize_dense(&mlp.l3, &[s_h2; H2], &m_h2, 1.0 / (1u32 << infer::TANH_IN_FRAC_BITS) as f64, &mut q.l3)?;
+    quantize_dense(&mlp.l1, &s_x, &m_x, s_h1, Some(infer::ROW_L1_MAX), &mut q.l1)?;
+    quantize_dense(&mlp.l2, &[s_h1; H1], &m_h1, s_h2, None, &mut q.l2)?;
+    let s_mean = 1.0 / (1u32 << infer::TANH_IN_FRAC_BITS) as f64;
+    quantize_dense(&mlp.l3, &[s_h2; H2], &m_h2, s_mean, None, &mut q.l3)?;
     q.action_scale_mm = round_i32(mlp.action_scale as f64 * 1000.0, 1 << 16)?;
     q.observation = mlp.observation;
     Ok(())

@@ -122,7 +122,7 @@ fn q8_model_file_round_trip_and_kind_checks() {
     let mut f = Actor::<16, 16>::zeroed(0.0);
     assert_eq!(
         f.decode_into(&bytes),
-        Err(Error::WrongNumberFormat { found: NumberFormat::Q8, expected: NumberFormat::F32 })
+        Err(Error::WrongNumberFormat { found: NumberFormat::Q8Wide, expected: NumberFormat::F32 })
     );
     let fbytes = m.to_model_bytes(&meta).unwrap();
     assert!(matches!(back.decode_into(&fbytes), Err(Error::WrongNumberFormat { .. })));
@@ -149,6 +149,52 @@ fn a_weight_of_minus_128_is_refused_at_decode() {
     q.l2.weight[3][7] = -127;
     let bytes = q.to_model_bytes(&Metadata::default()).unwrap();
     assert!(QActor::<16, 16>::zeroed().decode_into(&bytes).is_ok());
+}
+
+#[test]
+fn a_first_layer_row_beyond_its_magnitude_bound_is_refused_at_decode() {
+    // The accumulator bound behind ROW_L1_MAX: a row's magnitudes sum to at most 2^15.
+    let mut q = quantized(&toy_policy());
+    q.l1.weight[5] = [16_384, -16_384, 1];
+    let bytes = q.to_model_bytes(&Metadata::default()).unwrap();
+    assert_eq!(QActor::<16, 16>::zeroed().decode_into(&bytes), Err(Error::BadWeights));
+    q.l1.weight[5] = [16_384, -16_384, 0];
+    let bytes = q.to_model_bytes(&Metadata::default()).unwrap();
+    assert!(QActor::<16, 16>::zeroed().decode_into(&bytes).is_ok());
+    q.l1.weight[5] = [i16::MIN, 0, 0];
+    let bytes = q.to_model_bytes(&Metadata::default()).unwrap();
+    assert_eq!(QActor::<16, 16>::zeroed().decode_into(&bytes), Err(Error::BadWeights));
+    // The quantiser keeps every row within the bound.
+    for row in &quantized(&toy_policy()).l1.weight {
+        assert!(row.iter().map(|&w| (w as i32).abs()).sum::<i32>() <= infer::ROW_L1_MAX);
+    }
+}
+
+#[test]
+fn a_first_layer_of_cancelling_speeds_keeps_its_precision_at_highway_speed() {
+    // A policy reacting to the speed difference through large, nearly cancelling weights on the
+    // absolute speeds (as policies trained to 36 m/s do): at 30 m/s an `i8` row's rounding
+    // (≤ ½ of 1/127 of the largest weight, times 30 m/s) would move the pre-activations by
+    // up to 0.1 per unit weight; the `i16` row keeps the action within 0.01 m/s².
+    let mut m = toy_policy();
+    for (o, row) in m.l1.weight.iter_mut().enumerate() {
+        let k = 0.8 + 0.03 * o as f32;
+        *row = [-k, k * (1.0 + 0.002 * o as f32), 0.05];
+    }
+    let (mut cal, mut means) = (Calibration::default(), Means::default());
+    let inputs = || (0..=36).flat_map(|v| (-4..=4).map(move |dv| [v as f32, (v + dv).max(0) as f32, 5.0 + v as f32]));
+    for x in inputs() {
+        cal.observe(&m, &x);
+        means.observe(&m, &x);
+    }
+    let mut q = QMlp::zeroed();
+    quantize(&m, &cal, &means, &mut q).unwrap();
+    let mut worst: f32 = 0.0;
+    for x in inputs() {
+        let raw = x.map(|v| (v * 1000.0) as i32);
+        worst = worst.max((m.forward(&x)[0] - q.forward(&raw)[0] as f32 / 1000.0).abs());
+    }
+    assert!(worst < 0.01, "largest action difference {worst} m/s²");
 }
 
 #[test]

@@ -6,7 +6,7 @@
 
 use std::fmt::Write as _;
 
-use acc_core::quant::{QActor, QDense, Requant};
+use acc_core::quant::{QActor, QDense, Requant, Weight};
 
 fn list<T: ToString>(items: impl IntoIterator<Item = T>) -> String {
     items.into_iter().map(|v| v.to_string()).collect::<Vec<_>>().join(",")
@@ -18,7 +18,7 @@ fn requants(r: &[Requant]) -> String {
     format!("[{}]", items.join(", "))
 }
 
-fn dense<const I: usize, const O: usize>(d: &QDense<I, O>) -> String {
+fn dense<const I: usize, const O: usize, W: Weight + std::fmt::Display>(d: &QDense<I, O, W>) -> String {
     let rows: Vec<String> = d.weight.iter().map(|r| format!("[{}]", list(r))).collect();
     format!(
         "QDense {{ weight: [{}], bias: [{}], multiplier: [{}], shift: [{}] }}",

@@ -136,7 +136,7 @@ mod selftest {
     }
 
     /// One random layer through both kernels: the number of differing outputs, and whether the
-    /// deployed kernel ran it with its word kernel (else its 3-input sensor layer).
+    /// deployed kernel ran it with its word kernel.
     fn layer<const I: usize, const O: usize>(rng: &mut Rng) -> (usize, bool) {
         let mut w = Aligned([[0i8; I]; O]);
         w.0.iter_mut().flatten().for_each(|v| *v = rng.weight());
@@ -150,18 +150,18 @@ mod selftest {
 
     /// Rounds of the shape list.
     const ROUNDS: usize = 500;
-    /// Shapes in the list that the word kernel serves (every one but the 3-input layer).
+    /// Shapes in the list (the word kernel serves every one).
     const WORD_SHAPES: usize = 6;
 
     /// Runs the comparison; prints and returns whether every output agreed, every shape took the
-    /// path it is there to test (a shape the word kernel refused would compare the reference
-    /// with itself), and the policy's hidden layers are served by the word kernel.
+    /// word kernel (a shape it refused would compare the reference with itself), and the
+    /// policy's hidden and output layers are served by it (its first layer, of `i16` weights,
+    /// runs acc-core's own loop).
     pub fn run() -> bool {
         let mut rng = Rng(0x2545_f491);
-        let (mut word, mut sensor, mut outputs, mut differ) = (0usize, 0usize, 0usize, 0usize);
+        let (mut word, mut outputs, mut differ) = (0usize, 0usize, 0usize);
         for _ in 0..ROUNDS {
             for ((d, served), o) in [
-                (layer::<3, 16>(&mut rng), 16),
                 (layer::<4, 1>(&mut rng), 1),
                 (layer::<8, 3>(&mut rng), 3),
                 (layer::<16, 16>(&mut rng), 16),
@@ -169,26 +169,21 @@ mod selftest {
                 (layer::<252, 2>(&mut rng), 2),
                 (layer::<256, 2>(&mut rng), 2),
             ] {
-                if served {
-                    word += 1
-                } else {
-                    sensor += 1
-                }
+                word += usize::from(served);
                 outputs += o;
                 differ += d;
             }
         }
         let (l2, l3) = (serves(&POLICY.l2.weight), serves(&POLICY.l3.weight));
         hprintln!(
-            "{} kernel vs reference: {} random layers through its word kernel, {} through its sensor layer, {} outputs, {} differ; policy layers 2/3 on it: {}/{}",
+            "{} kernel vs reference: {} random layers through its word kernel, {} outputs, {} differ; policy layers 2/3 on it: {}/{}",
             core::any::type_name::<Kernel>().rsplit("::").next().unwrap_or("deployed"),
             word,
-            sensor,
             outputs,
             differ,
             l2,
             l3
         );
-        differ == 0 && word == WORD_SHAPES * ROUNDS && sensor == ROUNDS && l2 && l3
+        differ == 0 && word == WORD_SHAPES * ROUNDS && l2 && l3
     }
 }

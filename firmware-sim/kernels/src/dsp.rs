@@ -11,9 +11,8 @@
 //! It computes exactly [`Reference`](acc_core::quant::Reference)'s sums: every product and partial sum is the same integer
 //! (no partial sum can overflow: weights in `[-127, 127]`, at most `MAX_WIDTH` inputs; `SMLAD`
 //! wraps like `i32` addition and would only set the Q flag). The image checks it against the
-//! reference on thousands of random layers and on the whole test sequence (`main.rs`). The
-//! 3-input sensor layer runs [`super::sensor_layer`]; other layers it cannot serve
-//! ([`super::serves`]) go to the reference.
+//! reference on thousands of random layers and on the whole test sequence (`main.rs`). Layers
+//! it cannot serve ([`super::serves`]) go to the reference.
 //!
 //! Each row's sum goes straight to the layer's sink (its bias and requantisation), so nothing
 //! but the repacked activations (`2·I` bytes) is kept on the stack.

@@ -27,9 +27,11 @@ pub type Deployed = thumb1::Thumb1;
 #[cfg(not(any(feature = "dsp", feature = "thumb1")))]
 pub type Deployed = acc_core::quant::Reference;
 
-/// Whether the word kernels run a layer of these weights (else: [`sensor_layer`] for the
-/// 3-input layer, or the reference): whole words per row (`I` a multiple of 4, at least one),
-/// word-aligned weights (a `static` policy's and a decoded one's are), at most `MAX_WIDTH` inputs.
+/// Whether the word kernels run a layer of these weights (else the reference): whole words per
+/// row (`I` a multiple of 4, at least one), word-aligned weights (a `static` policy's and a
+/// decoded one's are), at most `MAX_WIDTH` inputs. The `i8` layers are a policy's hidden and
+/// output ones (`I` its hidden widths); its first layer has `i16` weights and runs acc-core's own
+/// loop.
 pub fn serves<const I: usize, const O: usize>(weight: &[[i8; I]; O]) -> bool {
     I >= 4
         && I.is_multiple_of(4)
@@ -37,9 +39,8 @@ pub fn serves<const I: usize, const O: usize>(weight: &[[i8; I]; O]) -> bool {
         && (weight.as_ptr() as usize).is_multiple_of(4)
 }
 
-/// The layers a word kernel leaves to others: the 3-input layer goes to [`sensor_layer`], one
-/// [`serves`] refuses to acc-core's reference. Returns the sink back when the word kernel is to
-/// run the layer itself, `None` when the layer is done.
+/// The layers a word kernel leaves to the reference: those [`serves`] refuses. Returns the sink
+/// back when the word kernel is to run the layer itself, `None` when the layer is done.
 #[inline]
 pub fn route<const I: usize, const O: usize, S: FnMut(usize, i32)>(
     weight: &[[i8; I]; O],
@@ -47,34 +48,10 @@ pub fn route<const I: usize, const O: usize, S: FnMut(usize, i32)>(
     sink: S,
 ) -> Option<S> {
     use acc_core::quant::DenseKernel;
-    if I == 3 {
-        sensor_layer(weight, x, sink);
-        None
-    } else if !serves(weight) {
+    if serves(weight) {
+        Some(sink)
+    } else {
         acc_core::quant::Reference.sums(weight, x, sink);
         None
-    } else {
-        Some(sink)
-    }
-}
-
-/// The 3-input sensor layer: three multiply-accumulates per row, the inputs held in registers
-/// (the reference's loop reloads them for every row).
-///
-/// # Panics
-/// Never: it is only called with `I == 3` (the indices are constants the compiler checks).
-#[inline]
-pub fn sensor_layer<const I: usize, const O: usize>(
-    weight: &[[i8; I]; O],
-    x: &[i16; I],
-    mut sink: impl FnMut(usize, i32),
-) {
-    if let [x0, x1, x2] = x.as_slice() {
-        let (x0, x1, x2) = (*x0 as i32, *x1 as i32, *x2 as i32);
-        for (o, r) in weight.iter().enumerate() {
-            if let [w0, w1, w2] = r.as_slice() {
-                sink(o, *w0 as i32 * x0 + *w1 as i32 * x1 + *w2 as i32 * x2);
-            }
-        }
     }
 }

@@ -8,8 +8,7 @@
 //! It computes exactly [`Reference`](acc_core::quant::Reference)'s sums (every product and partial sum is the same `i32`;
 //! none overflows, as for any order: weights in `[-127, 127]`, at most `MAX_WIDTH` inputs). The
 //! M0 image checks it against the reference on thousands of random layers and on the whole test
-//! sequence (`main.rs`). Layers it cannot serve ([`super::serves`]) go to the reference, the
-//! 3-input layer to [`super::sensor_layer`].
+//! sequence (`main.rs`). Layers it cannot serve ([`super::serves`]) go to the reference.
 
 use core::mem::MaybeUninit;
 
