@@ -8,7 +8,9 @@
 //! per output channel remains. Values beyond the calibrated range saturate. A row's weight scale
 //! maps its largest magnitude onto the type's largest (`±127`, `±32767`), or, in the first layer,
 //! its sum of magnitudes onto [`ROW_L1_MAX`](infer::ROW_L1_MAX) less one per input (what rounding
-//! may add) where that is the coarser, so that no accumulator can overflow.
+//! may add) where that is the coarser, so that no accumulator can overflow; and never so fine
+//! that the row's bias leaves [`BIAS_MAX`](infer::BIAS_MAX) (a unit whose bias dwarfs its
+//! weights, at the `i16` first layer's fine step).
 //!
 //! Why the first layer is wider: its inputs are absolute speeds (to 36 m/s on the lead families)
 //! and gaps, and the policy reacts to their differences, so its pre-activations are sums of large
@@ -84,7 +86,10 @@ fn quantize_dense<const I: usize, const O: usize, W: Weight>(
         // Rounding adds at most ½ a step per weight, so a sum of `l1 − I` steps stays within `l1`.
         let sum: f64 = row.iter().map(|w| libm::fabs(*w)).sum();
         let by_sum = row_l1.map_or(0.0, |l1| sum / (l1 as f64 - I as f64));
-        let s_w = if max > 0.0 { libm::fmax(max / W::MAX as f64, by_sum) } else { 1.0 };
+        // A bias large against the row's weights (a unit nearly constant over its inputs) must
+        // still fit its integer, with room for the correction below (`≤ I/2 · 32767 < 2^20`).
+        let by_bias = libm::fabs(d.bias[o] as f64) / (infer::BIAS_MAX - (1 << 20)) as f64;
+        let s_w = if max > 0.0 { libm::fmax(libm::fmax(max / W::MAX as f64, by_sum), by_bias) } else { 1.0 };
         for (qw, w) in q.weight[o].iter_mut().zip(&row) {
             *qw = W::from_checked(round_i32(w / s_w, W::MAX)?);
         }

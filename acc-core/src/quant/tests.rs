@@ -171,6 +171,26 @@ fn a_first_layer_row_beyond_its_magnitude_bound_is_refused_at_decode() {
 }
 
 #[test]
+fn a_unit_whose_bias_dwarfs_its_weights_still_quantises() {
+    // At the `i16` first layer's fine weight step, a bias of 1 over weights of 1e-4 would be
+    // ~2^32 steps; the row's step is coarsened to hold it, and the unit still computes its value.
+    let mut m = toy_policy();
+    m.l1.weight[2] = [1e-4, -1e-4, 1e-4];
+    m.l1.bias[2] = 1.0;
+    let (cal, means) = calibrated(&m);
+    let mut q = QMlp::zeroed();
+    quantize(&m, &cal, &means, &mut q).unwrap();
+    assert!(q.l1.bias.iter().all(|b| b.abs() <= infer::BIAS_MAX));
+    let mut worst: f32 = 0.0;
+    for v in 0..25 {
+        let x = [v as f32, 10.0, 20.0];
+        let raw = x.map(|v| (v * 1000.0) as i32);
+        worst = worst.max((m.forward(&x)[0] - q.forward(&raw)[0] as f32 / 1000.0).abs());
+    }
+    assert!(worst < 0.05, "largest action difference {worst} m/s²");
+}
+
+#[test]
 fn a_first_layer_of_cancelling_speeds_keeps_its_precision_at_highway_speed() {
     // A policy reacting to the speed difference through large, nearly cancelling weights on the
     // absolute speeds (as policies trained to 36 m/s do): at 30 m/s an `i8` row's rounding
