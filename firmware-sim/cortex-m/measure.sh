@@ -105,7 +105,7 @@ render() { # rows -> the whole of MEASUREMENTS.md on stdout
 
 rows=""
 for m in $models; do
-  name=$(basename "$m" .q8.accp)
+  name=$(basename "$m" .q8.accp); name=${name%-wide}
   h=$(echo "$name" | grep -o '[0-9]*x[0-9]*$' | cut -dx -f1)
   inputs=$(echo "$name" | sed -n 's/.*-i\([0-9]*\)-[0-9]*x[0-9]*$/\1/p'); inputs=${inputs:-3}
   label="${h}×${h}"; [ "$inputs" -ne 3 ] && label="${h}×${h}, ${inputs} inputs"
