@@ -86,11 +86,8 @@ impl Anchor {
             }
             Anchor::Oracle => {
                 let mean = profiles.noise_free_test_sequence().ok_or(Error::NoNoiseFreeProfile)?;
-                let (c, mut k) = (OracleCth::default(), 0);
-                rollout::run(&lead, lengths, |o| {
-                    k += 1;
-                    limit(o, c.accel(o, mean[k - 1]))
-                })
+                let mut drive = Anchor::oracle_driver(OracleCth::default(), envelope, &mean);
+                rollout::run_with_previous(&lead, lengths, |o, a_prev| drive(o, a_prev).0)
             }
         };
         Ok(r?)
