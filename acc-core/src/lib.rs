@@ -14,8 +14,8 @@
 //! * [`observation`]: what the policy sees (the paper's `[v, v_lead, d]` or a richer layout) and
 //!   the fixed-size window of past readings it needs;
 //! * [`policy`]: a fixed-size f32 MLP, the deterministic actor;
-//! * [`quant`]: its integer-only twin (int8 weights, int32 accumulators, integer tanh), the
-//!   calibration and quantiser that make it, and its file codec;
+//! * [`quant`]: its integer-only twin (int16 first-layer and int8 weights, int32 accumulators,
+//!   integer tanh), the calibration and quantiser that make it, and its file codec;
 //! * [`guard`]: the sensor guard, which validates and rebuilds the readings;
 //! * [`controller`]: the deployed control step (guard → quantised policy → saturation →
 //!   [`envelope`], the safety envelope that bounds the command from the gap and the speeds);

@@ -1,4 +1,4 @@
-/* The ACC controller as a C library: sensor guard -> int8 policy -> safety envelope.
+/* The ACC controller as a C library: sensor guard -> integer policy -> safety envelope.
  *
  * Built from firmware-sim/c-lib (Rust, no_std) as libacc_controller.a for thumbv7em-none-eabihf
  * (Cortex-M4F, hard float) or thumbv6m-none-eabi (Cortex-M0). No heap, no global state: the
@@ -27,7 +27,7 @@ extern "C" {
 #define ACC_OK 0
 #define ACC_ERR_NULL (-1)    /* a pointer argument is null */
 #define ACC_ERR_STORAGE (-2) /* storage too small or not 8-byte aligned */
-#define ACC_ERR_MODEL (-3)   /* corrupt model file, not a quantised (int8) one, or one given to a built-in build */
+#define ACC_ERR_MODEL (-3)   /* corrupt model file, not a quantised (integer) one, or one given to a built-in build */
 #define ACC_ERR_SHAPE (-4)   /* the model's shape is not the one this library was built for */
 #define ACC_ERR_UNINIT (-5)  /* the storage holds no initialised controller */
 

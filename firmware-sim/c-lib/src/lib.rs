@@ -1,4 +1,4 @@
-//! The deployable ACC controller as a C-callable static library: the sensor guard, the int8
+//! The deployable ACC controller as a C-callable static library: the sensor guard, the integer
 //! policy and the safety envelope of `acc-core`, behind four functions (see
 //! `include/acc_controller.h`). No heap and no global state: the controller lives in storage the
 //! caller provides. The policy shape is fixed at build time (`ACC_HIDDEN`, default 16); the
@@ -40,7 +40,7 @@ pub const ACC_OK: i32 = 0;
 pub const ACC_ERR_NULL: i32 = -1;
 /// The storage is too small or not 8-byte aligned (see `acc_controller_size`).
 pub const ACC_ERR_STORAGE: i32 = -2;
-/// The model file is corrupt or not a quantised (int8) model.
+/// The model file is corrupt or not a quantised (integer) model.
 pub const ACC_ERR_MODEL: i32 = -3;
 /// The model's shape is not the one this library was built for.
 pub const ACC_ERR_SHAPE: i32 = -4;
