@@ -13,11 +13,15 @@ use acc_core::{
 };
 use proptest::prelude::*;
 
-fn golden_q() -> Box<QActor<16, 16>> {
-    let bytes = std::fs::read(acc_tests::fixture("golden-16x16.q8.accp")).unwrap();
-    let mut q = Box::new(QActor::zeroed());
-    q.decode_into(&bytes).unwrap();
-    q
+/// The golden fixture's quantised twins: what the quantiser writes (`Q8Wide`, an `i16` first
+/// layer) and the earlier `Q8` file (an `i8` one, widened at decode).
+fn golden_qs() -> [Box<QActor<16, 16>>; 2] {
+    ["golden-16x16-wide.q8.accp", "golden-16x16.q8.accp"].map(|name| {
+        let bytes = std::fs::read(acc_tests::fixture(name)).unwrap();
+        let mut q = Box::new(QActor::zeroed());
+        q.decode_into(&bytes).unwrap();
+        q
+    })
 }
 
 proptest! {
@@ -62,14 +66,15 @@ proptest! {
 
     #[test]
     fn quantised_output_stays_in_range_for_every_input(v in any::<i32>(), l in any::<i32>(), d in any::<i32>(), valid in any::<[bool; 3]>()) {
-        let q = golden_q();
-        let a = q.forward(&[v, l, d])[0];
-        prop_assert!(a.abs() <= 2000);
-        for envelope in [None, Some(acc_core::envelope::Envelope::DEFAULT)] {
-            let mut c = Controller::new(&q, envelope);
-            for _ in 0..3 {
-                let (a, _) = c.step(&SensorFrame { v, v_lead: l, d, valid });
-                prop_assert!(a.abs() <= 2000);
+        for q in golden_qs() {
+            let a = q.forward(&[v, l, d])[0];
+            prop_assert!(a.abs() <= 2000);
+            for envelope in [None, Some(acc_core::envelope::Envelope::DEFAULT)] {
+                let mut c = Controller::new(&q, envelope);
+                for _ in 0..3 {
+                    let (a, _) = c.step(&SensorFrame { v, v_lead: l, d, valid });
+                    prop_assert!(a.abs() <= 2000);
+                }
             }
         }
     }
@@ -86,17 +91,39 @@ proptest! {
     }
 }
 
-#[test]
-fn quantised_output_at_integer_extremes() {
-    let q = golden_q();
-    let ext = [i32::MIN, i32::MIN + 1, -1, 0, 1, i32::MAX - 1, i32::MAX];
-    for &v in &ext {
-        for &l in &ext {
-            for &d in &ext {
+const EXTREMES: [i32; 7] = [i32::MIN, i32::MIN + 1, -1, 0, 1, i32::MAX - 1, i32::MAX];
+
+/// `q`'s action for every combination of extreme readings is within the plant's bound (and, the
+/// tests running with overflow checks, no sum overflowed on the way).
+fn in_range_at_extremes(q: &QActor<16, 16>) {
+    for &v in &EXTREMES {
+        for &l in &EXTREMES {
+            for &d in &EXTREMES {
                 assert!(q.forward(&[v, l, d])[0].abs() <= 2000);
             }
         }
     }
+}
+
+#[test]
+fn a_first_layer_at_its_bounds_cannot_overflow() {
+    // Every row at the decoder's limits: magnitudes summing to ROW_L1_MAX, the extreme weight,
+    // the largest bias, each sign; the inputs saturate at ±32767.
+    let [mut q, _] = golden_qs();
+    for (o, row) in q.l1.weight.iter_mut().enumerate() {
+        let sign: i16 = if o % 2 == 0 { 1 } else { -1 };
+        *row = [32767 * sign, sign, 0];
+        q.l1.bias[o] = i32::from(sign) * quant::infer::BIAS_MAX;
+    }
+    let bytes = q.to_model_bytes(&acc_core::model::Metadata::default()).unwrap();
+    let mut back = Box::new(QActor::<16, 16>::zeroed());
+    back.decode_into(&bytes).unwrap();
+    in_range_at_extremes(&back);
+}
+
+#[test]
+fn quantised_output_at_integer_extremes() {
+    golden_qs().iter().for_each(|q| in_range_at_extremes(q));
     // and the quantiser refuses non-finite weights instead of producing garbage
     let mut m = Actor::<16, 16>::zeroed(2.0);
     m.l1.weight[0][0] = f32::NAN;
