@@ -8,7 +8,7 @@ use crate::{
     envelope::Envelope,
     guard::{FaultCounts, frame_of},
     metrics::SegmentedAccumulator,
-    quant::{DenseKernel, QActor, Reference},
+    quant::{DenseKernel, QActor, Reference, Weight},
     trace::TraceHash,
 };
 
@@ -33,8 +33,8 @@ pub struct LoopSummary {
 ///
 /// What [`Env::reset`] refuses: an empty lead profile. The steps themselves cannot fail (the
 /// command is a finite integer, and the loop ends at the episode's end).
-pub fn closed_loop<const H1: usize, const H2: usize, const IN: usize>(
-    policy: &QActor<H1, H2, IN>,
+pub fn closed_loop<const H1: usize, const H2: usize, const IN: usize, W1: Weight>(
+    policy: &QActor<H1, H2, IN, W1>,
     envelope: Option<Envelope>,
     lead: &[f32],
     lengths: [usize; 3],
@@ -50,9 +50,9 @@ pub fn closed_loop<const H1: usize, const H2: usize, const IN: usize>(
 /// # Errors
 ///
 /// As [`closed_loop`].
-pub fn closed_loop_with<const H1: usize, const H2: usize, const IN: usize, K: DenseKernel>(
+pub fn closed_loop_with<const H1: usize, const H2: usize, const IN: usize, K: DenseKernel, W1: Weight>(
     kernel: K,
-    policy: &QActor<H1, H2, IN>,
+    policy: &QActor<H1, H2, IN, W1>,
     envelope: Option<Envelope>,
     lead: &[f32],
     lengths: [usize; 3],

@@ -6,17 +6,17 @@ use crate::{
     envelope::Envelope,
     guard::{Guard, GuardReport, SensorFrame, Verdict},
     observation::Window,
-    quant::{DenseKernel, QMlp, Reference},
+    quant::{DenseKernel, QMlp, Reference, Weight},
 };
 
-/// The quantised actor of any input width: `QActor<H1, H2, IN>`.
-type Policy<const IN: usize, const H1: usize, const H2: usize> = QMlp<IN, H1, H2, { crate::ACT_DIM }>;
+/// The quantised actor of any input width and first-layer weight type: `QActor<H1, H2, IN, W1>`.
+type Policy<const IN: usize, const H1: usize, const H2: usize, W1> = QMlp<IN, H1, H2, { crate::ACT_DIM }, W1>;
 
 /// The firmware controller: sensor guard, the policy's input window, quantised policy (its
-/// products by the kernel `K`), output saturation, envelope.
+/// products by the kernel `K`, its first layer's weights `W1`), output saturation, envelope.
 #[derive(Debug, Clone)]
-pub struct Controller<'p, const H1: usize, const H2: usize, K: DenseKernel = Reference, const IN: usize = 3> {
-    policy: &'p Policy<IN, H1, H2>,
+pub struct Controller<'p, const H1: usize, const H2: usize, K: DenseKernel = Reference, const IN: usize = 3, W1 = i16> {
+    policy: &'p Policy<IN, H1, H2, W1>,
     envelope: Option<Envelope>,
     kernel: K,
     /// The sensor guard and its fault counts.
@@ -25,16 +25,18 @@ pub struct Controller<'p, const H1: usize, const H2: usize, K: DenseKernel = Ref
     pub window: Window<i32>,
 }
 
-impl<'p, const H1: usize, const H2: usize, const IN: usize> Controller<'p, H1, H2, Reference, IN> {
+impl<'p, const H1: usize, const H2: usize, const IN: usize, W1: Weight> Controller<'p, H1, H2, Reference, IN, W1> {
     /// A controller over a decoded policy, with the safety envelope `envelope` (or none).
-    pub fn new(policy: &'p Policy<IN, H1, H2>, envelope: Option<Envelope>) -> Self {
+    pub fn new(policy: &'p Policy<IN, H1, H2, W1>, envelope: Option<Envelope>) -> Self {
         Controller::with_kernel(policy, envelope, Reference)
     }
 }
 
-impl<'p, const H1: usize, const H2: usize, K: DenseKernel, const IN: usize> Controller<'p, H1, H2, K, IN> {
+impl<'p, const H1: usize, const H2: usize, K: DenseKernel, const IN: usize, W1: Weight>
+    Controller<'p, H1, H2, K, IN, W1>
+{
     /// [`Controller::new`] with the layers' products computed by `kernel`.
-    pub fn with_kernel(policy: &'p Policy<IN, H1, H2>, envelope: Option<Envelope>, kernel: K) -> Self {
+    pub fn with_kernel(policy: &'p Policy<IN, H1, H2, W1>, envelope: Option<Envelope>, kernel: K) -> Self {
         Controller { policy, envelope, kernel, guard: Guard::new(), window: Window::new(policy.observation) }
     }
 
@@ -52,8 +54,8 @@ impl<'p, const H1: usize, const H2: usize, K: DenseKernel, const IN: usize> Cont
 /// [`Controller::step`] over parts the caller owns (the C API keeps them in caller-provided
 /// storage): the policy, the envelope (or none), the guard's state and the input window (made
 /// with `Window::new(policy.observation)`).
-pub fn step<const IN: usize, const H1: usize, const H2: usize>(
-    policy: &Policy<IN, H1, H2>,
+pub fn step<const IN: usize, const H1: usize, const H2: usize, W1: Weight>(
+    policy: &Policy<IN, H1, H2, W1>,
     envelope: Option<&Envelope>,
     guard: &mut Guard,
     window: &mut Window<i32>,
@@ -67,9 +69,9 @@ pub fn step<const IN: usize, const H1: usize, const H2: usize>(
 /// The window records every step's values, the guard's fallback steps included (their rebuilt
 /// readings), and the command applied in the step before, so the history a policy sees after a
 /// fault is the one the guard believes.
-pub fn step_with<const IN: usize, const H1: usize, const H2: usize, K: DenseKernel>(
+pub fn step_with<const IN: usize, const H1: usize, const H2: usize, K: DenseKernel, W1: Weight>(
     kernel: &K,
-    policy: &Policy<IN, H1, H2>,
+    policy: &Policy<IN, H1, H2, W1>,
     envelope: Option<&Envelope>,
     guard: &mut Guard,
     window: &mut Window<i32>,

@@ -10,16 +10,31 @@ use acc_core::{
     envelope::Envelope,
     model,
     profile::{self, TestSequence},
-    quant::QActor,
+    quant::{FirstLayer, QActor},
 };
 
+/// The policy of `bytes`, its first layer's weights as its file holds them (`i8` for the `Q8`
+/// format: the smaller image), with the host's trace hash, into `out`.
 fn emit<const H1: usize, const H2: usize, const IN: usize>(
     bytes: &[u8],
-    (lead, lengths): (&[f32], [usize; 3]),
+    lead: (&[f32], [usize; 3]),
     envelope: bool,
     out: &mut String,
 ) {
-    let mut q = Box::new(QActor::<H1, H2, IN>::zeroed());
+    match model::read_header(bytes).expect("model header").number_format {
+        model::NumberFormat::Q8 => emit_as::<H1, H2, IN, i8>(bytes, lead, envelope, "i8", out),
+        _ => emit_as::<H1, H2, IN, i16>(bytes, lead, envelope, "i16", out),
+    }
+}
+
+fn emit_as<const H1: usize, const H2: usize, const IN: usize, W1: FirstLayer + std::fmt::Display>(
+    bytes: &[u8],
+    (lead, lengths): (&[f32], [usize; 3]),
+    envelope: bool,
+    w1: &str,
+    out: &mut String,
+) {
+    let mut q = Box::new(QActor::<H1, H2, IN, W1>::zeroed());
     q.decode_into(bytes).expect("a quantised model file");
     let env = envelope.then_some(Envelope::DEFAULT);
     let expected = acc_core::closed_loop::closed_loop(&q, env, lead, lengths, |_, o| o, |_, _| {}).expect("host loop");
@@ -29,7 +44,7 @@ fn emit<const H1: usize, const H2: usize, const IN: usize>(
         if envelope { "Some(acc_core::envelope::Envelope::DEFAULT)" } else { "None" }
     );
     let _ = writeln!(out, "pub const EXPECTED_HASH: u64 = 0x{:016x};", expected.hash.0);
-    out.push_str(&acc_bake::policy_static(&q));
+    out.push_str(&acc_bake::policy_static(&q, w1));
 }
 
 fn main() {

@@ -17,7 +17,9 @@ pub mod firmware;
 pub mod policy;
 
 pub use firmware::{FirmwareRun, run_firmware};
-pub use policy::{QPolicy, calibrate, export_c, quantise_file, quantize_policy};
+pub use policy::{
+    FirstLayerWeights, QPolicy, calibrate, export_c, quantise_file, quantize_policy, quantize_policy_with,
+};
 
 /// Errors of the firmware side.
 #[non_exhaustive]

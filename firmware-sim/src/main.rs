@@ -11,9 +11,9 @@ use acc_host::{cli::Switch, eval_files, files, policy::HostPolicy, profiles::Lev
 use anyhow::{Context, Result};
 use clap::{Args, Parser, Subcommand};
 use firmware_sim::{
-    QPolicy,
+    FirstLayerWeights, QPolicy,
     check::{self, Tolerances},
-    policy, quantize_policy, run_firmware,
+    policy, run_firmware,
 };
 
 #[derive(Parser)]
@@ -71,6 +71,10 @@ enum Command {
         out: PathBuf,
         #[command(flatten)]
         profiles: ProfileArgs,
+        /// The first layer's weights: int16 (the `Q8Wide` format), or int8 (the `Q8` format:
+        /// IN·H1 bytes less flash in the images, coarser; check it with `check`).
+        #[arg(long, value_enum, default_value = "int16")]
+        first_layer: FirstLayerWeights,
     },
     /// Run the quantised controller in closed loop on the test sequence: trajectory.csv, metrics.json, metrics.md, trace hash.
     Run {
@@ -146,13 +150,13 @@ fn read_header_seed(path: &std::path::Path) -> Result<(Vec<u8>, u64)> {
 
 fn run(cli: Cli) -> Result<u8> {
     match cli.command {
-        Command::Quantize { model, out, profiles } => {
+        Command::Quantize { model, out, profiles, first_layer } => {
             let (bytes, seed) = read_header_seed(&model)?;
             let header = model::read_header(&bytes).with_context(|| model.display().to_string())?;
             let float = HostPolicy::decode(&model, &bytes)?;
             let profiles = profiles.load(seed)?;
             let meta = Metadata { ..header.metadata };
-            let (q, n) = quantize_policy(&float, &profiles, &meta)?;
+            let (q, n) = policy::quantize_policy_with(&float, &profiles, &meta, first_layer)?;
             files::write_atomic(&out, &q)?;
             let families = if policy::trained_on_families(meta.config) { " and the broad lead families" } else { "" };
             eprintln!(

@@ -11,7 +11,7 @@ use acc_core::{
     observation::{Layout, Window},
     policy::Actor,
     profile,
-    quant::{self, Calibration, Means, QActor},
+    quant::{self, Calibration, FirstLayer, Means, QActor},
 };
 pub use acc_host::qpolicy::QPolicy;
 use acc_host::{families, files, policy::HostPolicy, profiles::LevelProfiles, rollout};
@@ -20,10 +20,21 @@ use crate::{Error, Result};
 
 macro_rules! shapes {
     ($($variant:ident => ($in:literal, $h1:literal, $h2:literal)),* $(,)?) => {
-        /// Quantises a float policy of a supported shape (calibrated on `profiles`).
+        /// Quantises a float policy of a supported shape (calibrated on `profiles`), its first
+        /// layer's weights int16 (the `Q8Wide` format).
         pub fn quantize_policy(float: &HostPolicy, profiles: &LevelProfiles, meta: &Metadata<'_>) -> Result<(Vec<u8>, u64)> {
+            quantize_policy_with(float, profiles, meta, FirstLayerWeights::Int16)
+        }
+
+        /// [`quantize_policy`] with the first layer's weights `first`.
+        pub fn quantize_policy_with(
+            float: &HostPolicy,
+            profiles: &LevelProfiles,
+            meta: &Metadata<'_>,
+            first: FirstLayerWeights,
+        ) -> Result<(Vec<u8>, u64)> {
             match float {
-                $(HostPolicy::$variant(m) => quantize_mlp(m, profiles, meta),)*
+                $(HostPolicy::$variant(m) => quantize_mlp(m, profiles, meta, first),)*
             }
         }
 
@@ -132,15 +143,40 @@ pub fn trained_on_families(config: &str) -> bool {
     leads.is_some_and(|l| l != "paper")
 }
 
+/// The first layer's weight type of a quantisation (docs/SEMANTICS.md, "Quantised policy").
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
+pub enum FirstLayerWeights {
+    /// int16 (the `Q8Wide` format): the precision policies trained to 36 m/s need.
+    #[default]
+    Int16,
+    /// int8 (the `Q8` format): `IN · H1` bytes less flash in the images, where the check still
+    /// passes (the paper-trained policies).
+    Int8,
+}
+
 fn quantize_mlp<const H1: usize, const H2: usize, const IN: usize>(
     m: &Actor<H1, H2, IN>,
     profiles: &LevelProfiles,
     meta: &Metadata<'_>,
+    first: FirstLayerWeights,
 ) -> Result<(Vec<u8>, u64)> {
     let (cal, means) = calibrate(m, profiles, trained_on_families(meta.config))?;
-    let mut q = Box::new(QActor::<H1, H2, IN>::zeroed());
-    quant::quantize(m, &cal, &means, &mut q).map_err(Error::Quantise)?;
-    Ok((q.to_model_bytes(meta).map_err(Error::Quantise)?, cal.count))
+    let bytes = match first {
+        FirstLayerWeights::Int16 => encode::<H1, H2, IN, i16>(m, &cal, &means, meta)?,
+        FirstLayerWeights::Int8 => encode::<H1, H2, IN, i8>(m, &cal, &means, meta)?,
+    };
+    Ok((bytes, cal.count))
+}
+
+fn encode<const H1: usize, const H2: usize, const IN: usize, W1: FirstLayer>(
+    m: &Actor<H1, H2, IN>,
+    cal: &Calibration<IN>,
+    means: &Means<IN, H1, H2>,
+    meta: &Metadata<'_>,
+) -> Result<Vec<u8>> {
+    let mut q = Box::new(QActor::<H1, H2, IN, W1>::zeroed());
+    quant::quantize(m, cal, means, &mut q).map_err(Error::Quantise)?;
+    q.to_model_bytes(meta).map_err(Error::Quantise)
 }
 
 #[cfg(test)]

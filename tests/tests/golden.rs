@@ -2,13 +2,13 @@
 //! quantised twin, and golden values. Any change in a bit fails here.
 //!
 //! Each float fixture has two quantised twins: `*-wide.q8.accp`, what `firmware-sim quantize`
-//! writes (the `Q8Wide` format: `i16` first-layer weights), and `*.q8.accp`, the same model as the
-//! earlier quantiser wrote it (the `Q8` format, `i8` throughout), which must keep decoding to the
-//! same integers: its trace hashes are the ones it has always had.
+//! writes (the `Q8Wide` format: `i16` first-layer weights), and `*.q8.accp`, what it writes with
+//! `--first-layer int8` (the `Q8` format, `i8` throughout: the earlier quantiser's bytes), which
+//! must keep decoding to the same integers: its trace hashes are the ones it has always had.
 
 use acc_core::{model::NumberFormat, quant::QActor};
 use acc_host::{policy::HostPolicy, profiles::LevelProfiles};
-use firmware_sim::{QPolicy, run_firmware};
+use firmware_sim::{FirstLayerWeights, QPolicy, run_firmware};
 
 /// FNV-1a over (action i32, v f32, d f32) of all 3600 steps of the seed-0 test sequence, the
 /// `Q8` twin.
@@ -29,6 +29,11 @@ fn quantising_the_float_fixture_gives_the_committed_bytes() {
     let (q, _) = firmware_sim::quantize_policy(&float, &LevelProfiles::generate(0), &meta).unwrap();
     assert_eq!(q, std::fs::read(acc_tests::fixture("golden-16x16-wide.q8.accp")).unwrap());
     assert_eq!(acc_core::model::read_header(&q).unwrap().number_format, NumberFormat::Q8Wide);
+    // With an int8 first layer the quantiser writes the earlier quantiser's file, byte for byte.
+    let (q8, _) =
+        firmware_sim::quantize_policy_with(&float, &LevelProfiles::generate(0), &meta, FirstLayerWeights::Int8)
+            .unwrap();
+    assert_eq!(q8, std::fs::read(acc_tests::fixture("golden-16x16.q8.accp")).unwrap());
 }
 
 #[test]
@@ -108,6 +113,10 @@ fn check_seven_input_fixture(
     let float = HostPolicy::decode(&fpath, &bytes).unwrap();
     let (q8, _) = firmware_sim::quantize_policy(&float, &LevelProfiles::generate(0), &header.metadata).unwrap();
     assert_eq!(q8, std::fs::read(acc_tests::fixture(&format!("golden-16x16-{stem}-wide.q8.accp"))).unwrap());
+    let int8 = FirstLayerWeights::Int8;
+    let (old, _) =
+        firmware_sim::quantize_policy_with(&float, &LevelProfiles::generate(0), &header.metadata, int8).unwrap();
+    assert_eq!(old, std::fs::read(acc_tests::fixture(&format!("golden-16x16-{stem}.q8.accp"))).unwrap());
     for (twin, hash) in [format!("{stem}-wide"), stem.to_string()].iter().zip(trace_hashes) {
         let q = QPolicy::load(&acc_tests::fixture(&format!("golden-16x16-{twin}.q8.accp"))).unwrap();
         let run = run_firmware(&q, &LevelProfiles::generate(0), Some(Envelope::DEFAULT)).unwrap();

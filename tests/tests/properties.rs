@@ -127,6 +127,6 @@ fn quantised_output_at_integer_extremes() {
     // and the quantiser refuses non-finite weights instead of producing garbage
     let mut m = Actor::<16, 16>::zeroed(2.0);
     m.l1.weight[0][0] = f32::NAN;
-    let mut out = QActor::zeroed();
+    let mut out = QActor::<16, 16>::zeroed();
     assert!(quant::quantize(&m, &Calibration::default(), &quant::Means::default(), &mut out).is_err());
 }

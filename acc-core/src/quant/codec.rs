@@ -2,13 +2,53 @@
 //! whose first layer is `i8`, still decode): encoding and the allocation-free, fully checked
 //! decoder.
 
-use super::infer::{self, QDense, QMlp, Requant};
+use super::infer::{self, QDense, QMlp, Requant, Weight};
 use crate::{
     Error,
     model::{self, Header, Metadata, NumberFormat},
 };
 
-impl<const IN: usize, const H1: usize, const H2: usize, const OUT: usize> QMlp<IN, H1, H2, OUT> {
+/// How a first layer of `Self` weights is stored: the file's number format and its tensor.
+pub trait FirstLayer: Weight {
+    /// The number format of a file whose first layer has these weights.
+    const FORMAT: NumberFormat;
+    /// Appends the first layer's weights.
+    fn write(w: &mut model::Writer<'_>, weights: &[Self]);
+    /// Fills `out` with the first layer's weights of a file of number format `format`.
+    ///
+    /// # Errors
+    ///
+    /// [`Error::WrongNumberFormat`] for a format these weights cannot hold; the tensor's errors.
+    fn read(b: &mut model::Blobs<'_>, format: NumberFormat, out: &mut [Self]) -> Result<(), Error>;
+}
+
+impl FirstLayer for i8 {
+    const FORMAT: NumberFormat = NumberFormat::Q8;
+    fn write(w: &mut model::Writer<'_>, weights: &[i8]) {
+        w.blob_i8(weights);
+    }
+    fn read(b: &mut model::Blobs<'_>, format: NumberFormat, out: &mut [i8]) -> Result<(), Error> {
+        match format {
+            NumberFormat::Q8 => b.read_i8(out),
+            found => Err(Error::WrongNumberFormat { found, expected: NumberFormat::Q8 }),
+        }
+    }
+}
+
+impl FirstLayer for i16 {
+    const FORMAT: NumberFormat = NumberFormat::Q8Wide;
+    fn write(w: &mut model::Writer<'_>, weights: &[i16]) {
+        w.blob_i16(weights);
+    }
+    fn read(b: &mut model::Blobs<'_>, format: NumberFormat, out: &mut [i16]) -> Result<(), Error> {
+        match format {
+            NumberFormat::Q8 => b.read_i8_as_i16(out),
+            _ => b.read_i16(out),
+        }
+    }
+}
+
+impl<const IN: usize, const H1: usize, const H2: usize, const OUT: usize, W1: FirstLayer> QMlp<IN, H1, H2, OUT, W1> {
     /// The shapes of this policy type.
     pub const SHAPE: model::Shape = model::Shape::new(IN, H1, H2, OUT);
 
@@ -27,7 +67,7 @@ impl<const IN: usize, const H1: usize, const H2: usize, const OUT: usize> QMlp<I
             return Err(Error::BadLayout);
         }
         let header = Header {
-            number_format: NumberFormat::Q8Wide,
+            number_format: W1::FORMAT,
             shape: Self::SHAPE,
             action_scale: self.action_scale_mm as f32 / 1000.0,
             metadata: *meta,
@@ -36,7 +76,7 @@ impl<const IN: usize, const H1: usize, const H2: usize, const OUT: usize> QMlp<I
         let mut w = model::Writer::begin(buf, &header)?;
         w.blob_i32(&self.input.map(|r| r.multiplier));
         w.blob_i8(&self.input.map(|r| r.shift as i8));
-        w.blob_i16(self.l1.weight.as_flattened());
+        W1::write(&mut w, self.l1.weight.as_flattened());
         encode_requant(&mut w, &self.l1);
         w.blob_i8(self.l2.weight.as_flattened());
         encode_requant(&mut w, &self.l2);
@@ -63,15 +103,12 @@ impl<const IN: usize, const H1: usize, const H2: usize, const OUT: usize> QMlp<I
         for ((r, m), s) in self.input.iter_mut().zip(mult).zip(shift) {
             *r = checked_requant(m, s)?;
         }
-        let l1 = self.l1.weight.as_flattened_mut();
-        match header.number_format {
-            NumberFormat::Q8 => blobs.read_i8_as_i16(l1)?,
-            _ => blobs.read_i16(l1)?,
-        }
-        // The accumulator bound behind `ROW_L1_MAX`; the quantiser never writes −32768.
+        W1::read(&mut blobs, header.number_format, self.l1.weight.as_flattened_mut())?;
+        // The accumulator bound behind `ROW_L1_MAX`; the quantiser never writes the type's most
+        // negative value.
         for row in &self.l1.weight {
-            let l1: i32 = row.iter().map(|&w| (w as i32).abs()).sum();
-            if row.contains(&i16::MIN) || l1 > infer::ROW_L1_MAX {
+            let l1: i32 = row.iter().map(|&w| w.into().abs()).sum();
+            if row.iter().any(|&w| w.into() < -W1::MAX) || l1 > infer::ROW_L1_MAX {
                 return Err(Error::BadWeights);
             }
         }

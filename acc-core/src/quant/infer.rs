@@ -252,29 +252,31 @@ impl<const I: usize, const O: usize> QDense<I, O> {
     }
 }
 
-impl<const I: usize, const O: usize> QDense<I, O, i16> {
+impl<const I: usize, const O: usize, W: Weight> QDense<I, O, W> {
     /// The first layer: `acc_o = bias_o + Σ_i w_oi x_i` in `i32` (one multiply-accumulate at a
-    /// time, the inputs' few columns held in registers), requantised into `[lo, hi]`. No kernel
-    /// choice: its `I·O` products are a small share of a step's.
+    /// time, in index order), requantised into `[lo, hi]`. No kernel choice: its `I·O` products
+    /// are a small share of a step's, and its `i16` rows are bounded by [`ROW_L1_MAX`], not by
+    /// their width.
     #[inline]
-    pub fn forward<T: LayerOutput>(&self, x: &[i16; I], y: &mut [T; O], lo: i32, hi: i32) {
+    pub fn forward_first<T: LayerOutput>(&self, x: &[i16; I], y: &mut [T; O], lo: i32, hi: i32) {
         for (o, row) in self.weight.iter().enumerate() {
             let mut s: i32 = 0;
             for (&w, &xi) in row.iter().zip(x) {
-                s += w as i32 * xi as i32;
+                s += w.into() * xi as i32;
             }
             self.output(o, s, y, lo, hi);
         }
     }
 }
 
-/// The quantised actor `IN → H1 → H2 → OUT`, integer only.
+/// The quantised actor `IN → H1 → H2 → OUT`, integer only; its first layer's weights are `W1`
+/// (`i16` as the quantiser writes them unless asked, `i8` for a smaller image where they suffice).
 #[derive(Debug, Clone, PartialEq)]
-pub struct QMlp<const IN: usize, const H1: usize, const H2: usize, const OUT: usize> {
+pub struct QMlp<const IN: usize, const H1: usize, const H2: usize, const OUT: usize, W1 = i16> {
     /// Sensor (mm, mm/s) → `i16` input activation, per feature.
     pub input: [Requant; IN],
-    /// First layer (`i16` weights); output `i16` after ReLU.
-    pub l1: QDense<IN, H1, i16>,
+    /// First layer; output `i16` after ReLU.
+    pub l1: QDense<IN, H1, W1>,
     /// Second layer; output `i16` after ReLU.
     pub l2: QDense<H1, H2>,
     /// Output layer; output the pre-tanh mean in Q3.12.
@@ -288,9 +290,9 @@ pub struct QMlp<const IN: usize, const H1: usize, const H2: usize, const OUT: us
 /// The quantised actor of this crate's environment: `OBS_DIM` readings → `H1` → `H2` → one
 /// acceleration (`ACT_DIM`); what the controller, the images and the C library run.
 /// `IN` is the input width of the policy's [`Layout`] (the paper's `OBS_DIM` unless said).
-pub type QActor<const H1: usize, const H2: usize, const IN: usize = OBS_DIM> = QMlp<IN, H1, H2, ACT_DIM>;
+pub type QActor<const H1: usize, const H2: usize, const IN: usize = OBS_DIM, W1 = i16> = QMlp<IN, H1, H2, ACT_DIM, W1>;
 
-impl<const IN: usize, const H1: usize, const H2: usize, const OUT: usize> QMlp<IN, H1, H2, OUT> {
+impl<const IN: usize, const H1: usize, const H2: usize, const OUT: usize, W1: Weight> QMlp<IN, H1, H2, OUT, W1> {
     /// All zeros.
     pub const fn zeroed() -> Self {
         QMlp {
@@ -315,7 +317,7 @@ impl<const IN: usize, const H1: usize, const H2: usize, const OUT: usize> QMlp<I
             *xi = rq.apply_clamped(r, -ACT_MAX, ACT_MAX) as i16;
         }
         let mut h1 = [0i16; H1];
-        self.l1.forward(&x, &mut h1, 0, ACT_MAX);
+        self.l1.forward_first(&x, &mut h1, 0, ACT_MAX);
         let mut h2 = [0i16; H2];
         self.l2.forward_with(kernel, &h1, &mut h2, 0, ACT_MAX);
         let mut mean = [0i32; OUT];

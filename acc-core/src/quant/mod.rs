@@ -18,6 +18,7 @@ pub mod kernel;
 pub mod quantise;
 
 pub use calibrate::{Calibration, HEADROOM, Means};
+pub use codec::FirstLayer;
 pub use infer::{QActor, QDense, QMlp, Requant, Weight, tanh_q15};
 pub use kernel::{DenseKernel, LayerOutput, Reference};
 pub use quantise::{quantize, requant_of};

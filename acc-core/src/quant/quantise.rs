@@ -104,12 +104,13 @@ fn quantize_dense<const I: usize, const O: usize, W: Weight>(
 }
 
 /// Post-training quantisation of `mlp` with the ranges in `cal` and the bias correction of the
-/// mean layer inputs in `means`.
-pub fn quantize<const IN: usize, const H1: usize, const H2: usize, const OUT: usize>(
+/// mean layer inputs in `means`, its first layer's weights `W1` (`i16` unless a smaller image is
+/// worth the precision: `i8`, the [`Q8`](crate::model::NumberFormat::Q8) format).
+pub fn quantize<const IN: usize, const H1: usize, const H2: usize, const OUT: usize, W1: Weight>(
     mlp: &Mlp<IN, H1, H2, OUT>,
     cal: &Calibration<IN>,
     means: &Means<IN, H1, H2>,
-    q: &mut QMlp<IN, H1, H2, OUT>,
+    q: &mut QMlp<IN, H1, H2, OUT, W1>,
 ) -> Result<(), Error> {
     if !mlp.is_finite() {
         return Err(Error::BadWeights);

@@ -178,7 +178,7 @@ fn a_unit_whose_bias_dwarfs_its_weights_still_quantises() {
     m.l1.weight[2] = [1e-4, -1e-4, 1e-4];
     m.l1.bias[2] = 1.0;
     let (cal, means) = calibrated(&m);
-    let mut q = QMlp::zeroed();
+    let mut q = QActor::<16, 16>::zeroed();
     quantize(&m, &cal, &means, &mut q).unwrap();
     assert!(q.l1.bias.iter().all(|b| b.abs() <= infer::BIAS_MAX));
     let mut worst: f32 = 0.0;
@@ -207,7 +207,7 @@ fn a_first_layer_of_cancelling_speeds_keeps_its_precision_at_highway_speed() {
         cal.observe(&m, &x);
         means.observe(&m, &x);
     }
-    let mut q = QMlp::zeroed();
+    let mut q = QActor::<16, 16>::zeroed();
     quantize(&m, &cal, &means, &mut q).unwrap();
     let mut worst: f32 = 0.0;
     for x in inputs() {

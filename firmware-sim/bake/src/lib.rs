@@ -29,9 +29,13 @@ fn dense<const I: usize, const O: usize, W: Weight + std::fmt::Display>(d: &QDen
     )
 }
 
-/// The source of `H1`, `H2`, `IN` and `POLICY` for `q` (the including module must have
+/// The source of `H1`, `H2`, `IN`, `W1` and `POLICY` for `q`, whose first layer's weights are
+/// `w1` (`"i8"` or `"i16"`, the type `W1`; the including module must have
 /// `acc_core::quant::{QActor, QDense, QMlp, Requant}` in scope).
-pub fn policy_static<const H1: usize, const H2: usize, const IN: usize>(q: &QActor<H1, H2, IN>) -> String {
+pub fn policy_static<const H1: usize, const H2: usize, const IN: usize, W1: Weight + std::fmt::Display>(
+    q: &QActor<H1, H2, IN, W1>,
+    w1: &str,
+) -> String {
     let mut out = String::new();
     let _ = writeln!(out, "/// First hidden width of the baked policy.\npub const H1: usize = {H1};");
     let _ = writeln!(out, "/// Second hidden width of the baked policy.\npub const H2: usize = {H2};");
@@ -43,7 +47,8 @@ pub fn policy_static<const H1: usize, const H2: usize, const IN: usize>(q: &QAct
     let l = q.observation;
     let _ = writeln!(
         out,
-        "/// The baked policy (flash).\npub static POLICY: QActor<H1, H2, IN> = QMlp {{ input: {}, l1: {}, l2: {}, l3: {}, action_scale_mm: {}, \
+        "/// The first layer's weight type of the baked policy (its file's number format's).\npub type W1 = {w1};\n\
+         /// The baked policy (flash).\npub static POLICY: QActor<H1, H2, IN, W1> = QMlp {{ input: {}, l1: {}, l2: {}, l3: {}, action_scale_mm: {}, \
          observation: acc_core::observation::Layout::expect_valid({}, {}, {}) }};",
         requants(&q.input),
         dense(&q.l1),

@@ -79,8 +79,14 @@ mod measure {
     use super::{generated, publish};
 
     /// Runs the steps, writes `stack N` and exits.
-    pub fn run<const H1: usize, const H2: usize, K: acc_core::quant::DenseKernel, const IN: usize>(
-        ctl: &mut acc_core::controller::Controller<'_, H1, H2, K, IN>,
+    pub fn run<
+        const H1: usize,
+        const H2: usize,
+        K: acc_core::quant::DenseKernel,
+        const IN: usize,
+        W1: acc_core::quant::Weight,
+    >(
+        ctl: &mut acc_core::controller::Controller<'_, H1, H2, K, IN, W1>,
     ) -> ! {
         #[allow(clippy::unnecessary_min_or_max, reason = "BENCH_STEPS is a build-time constant")]
         for k in 0..generated::BENCH_STEPS.max(1) {
