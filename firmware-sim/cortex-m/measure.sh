@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Regenerates MEASUREMENTS.md: for the 16x16 golden fixture, the trained 64x64 policy
 # (docs/results/policy-64x64), the deployable 64x64 policy of the filters+prev layout
-# (docs/results/deploy/dagger-64x64/mixed-s0) and a trained 256x256 policy
+# (docs/results/deploy/dagger-64x64/mixed-s0; also quantised with --first-layer int8) and a trained 256x256 policy
 # (docs/results/sweep/baseline-s0), on
 # Cortex-M4 and Cortex-M0, with the deployed kernel and with acc-core's reference kernel:
 #  - the minimal image (src/bin/minimal.rs: controller and model only): flash, static RAM, the
@@ -17,13 +17,14 @@ root=$(cd ../.. && pwd)
 SIZE=$(command -v llvm-size || command -v size)
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
-quantize() { # float model -> q8 path
-  (cd "$root" && cargo run --quiet --release -p firmware-sim -- quantize --model "$1" --out "$2" >/dev/null)
+quantize() { # float model -> q8 path [quantize flags]
+  (cd "$root" && cargo run --quiet --release -p firmware-sim -- quantize --model "$1" --out "$2" "${@:3}" >/dev/null)
 }
 quantize "$root/docs/results/policy-64x64/policy.accp" "$work/curriculum-s0-64x64.q8.accp"
 quantize "$root/docs/results/deploy/dagger-64x64/mixed-s0/policy.accp" "$work/deploy-s0-i7-64x64.q8.accp"
+quantize "$root/docs/results/deploy/dagger-64x64/mixed-s0/policy.accp" "$work/deploy-s0-i7-64x64-int8.q8.accp" --first-layer int8
 quantize "$root/docs/results/sweep/baseline-s0/policy.accp" "$work/baseline-s0-256x256.q8.accp"
-models="$root/tests/fixtures/golden-16x16-wide.q8.accp $work/curriculum-s0-64x64.q8.accp $work/deploy-s0-i7-64x64.q8.accp $work/baseline-s0-256x256.q8.accp"
+models="$root/tests/fixtures/golden-16x16-wide.q8.accp $work/curriculum-s0-64x64.q8.accp $work/deploy-s0-i7-64x64.q8.accp $work/deploy-s0-i7-64x64-int8.q8.accp $work/baseline-s0-256x256.q8.accp"
 
 build() { # bin target features model steps
   ACC_MODEL=$4 ACC_BENCH_STEPS=$5 cargo build --quiet --release --target "$2" --features "$3" --bin "$1"
@@ -59,7 +60,8 @@ render() { # rows -> the whole of MEASUREMENTS.md on stdout
   echo "64,64 --critic-hidden 64,64\` (docs/results/policy-64x64, curriculum seed 0), the deployable 64×64"
   echo "policy of the \`filters+prev\` layout (7 inputs: the reading, three lead-speed filters and the previous"
   echo "command; docs/results/deploy/dagger-64x64/mixed-s0) and the 256×256"
-  echo "baseline seed-0 policy of the sweep (docs/results/sweep/baseline-s0), each quantised by \`firmware-sim quantize\`."
+  echo "baseline seed-0 policy of the sweep (docs/results/sweep/baseline-s0), each quantised by \`firmware-sim quantize\`"
+  echo "(the first layer's weights int16; the deployable policy also with \`--first-layer int8\`, which the images bake as int8)."
   echo
   echo "- **Minimal image** (\`src/bin/minimal.rs\`): the controller (sensor guard, quantised policy on the"
   echo "  kernel named, saturation, safety envelope) and the model in flash, reading a sensor frame from RAM"
@@ -73,7 +75,7 @@ render() { # rows -> the whole of MEASUREMENTS.md on stdout
   echo "  self-test and semihosting output. Its stack figure is the high-water of the whole closed-loop run;"
   echo "  its instructions per step include the f32 → mm sensor decode (\`guard::frame_of\`, soft float on M0)."
   echo
-  echo "MACs per step: IN·H1 + H1·H2 + H2 (IN = 3 but for the 7-input row)."
+  echo "MACs per step: IN·H1 + H1·H2 + H2 (IN = 3 but for the 7-input rows)."
   echo
   echo "| policy | MACs | core, kernel | minimal: flash (B) | static RAM (B) | stack (B) | instructions / step | per MAC | harness: flash (B) | stack (B) | instructions / step with f32 decode |"
   echo "|---|---|---|---|---|---|---|---|---|---|---|"
@@ -106,9 +108,10 @@ render() { # rows -> the whole of MEASUREMENTS.md on stdout
 rows=""
 for m in $models; do
   name=$(basename "$m" .q8.accp); name=${name%-wide}
+  first=""; [ "${name%-int8}" != "$name" ] && first=", int8 first layer"; name=${name%-int8}
   h=$(echo "$name" | grep -o '[0-9]*x[0-9]*$' | cut -dx -f1)
   inputs=$(echo "$name" | sed -n 's/.*-i\([0-9]*\)-[0-9]*x[0-9]*$/\1/p'); inputs=${inputs:-3}
-  label="${h}×${h}"; [ "$inputs" -ne 3 ] && label="${h}×${h}, ${inputs} inputs"
+  label="${h}×${h}"; [ "$inputs" -ne 3 ] && label="${h}×${h}, ${inputs} inputs"; label+=$first
   macs=$((inputs * h + h * h + h))
   n=10; [ "$h" -ge 64 ] && n=4; [ "$h" -ge 256 ] && n=1
   for t in "thumbv7em-none-eabihf m4 mps2-an386 cortex-m4 DSP" "thumbv7em-none-eabihf m4,reference-kernel mps2-an386 cortex-m4 reference" \
