@@ -19,7 +19,7 @@ fn baked<const H1: usize, const H2: usize, const IN: usize>(bytes: &[u8]) -> Str
     let mut q = Box::new(QActor::<H1, H2, IN>::zeroed());
     q.decode_into(bytes).unwrap_or_else(|e| panic!("ACC_MODEL: not a quantised model file: {e}"));
     refuse_if_colliding(&q);
-    format!("use acc_core::quant::{{QActor, QDense, QMlp, Requant}};\n{}", acc_bake::policy_static(&q, "i16"))
+    format!("use acc_core::quant::{{QActor, QDense, QMlp, Requant}};\n{}", acc_bake::policy_static(&q))
 }
 
 /// The deploy gate of a baked model: the integer controller alone (no envelope) on the test

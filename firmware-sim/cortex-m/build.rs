@@ -13,17 +13,18 @@ use acc_core::{
     quant::{FirstLayer, QActor},
 };
 
-/// The policy of `bytes`, its first layer's weights as its file holds them (`i8` for the `Q8`
-/// format: the smaller image), with the host's trace hash, into `out`.
+/// The policy of `bytes`, whose number format is `format`, its first layer's weights as the file
+/// holds them (`i8` for the `Q8` format: the smaller image), with the host's trace hash, into `out`.
 fn emit<const H1: usize, const H2: usize, const IN: usize>(
     bytes: &[u8],
+    format: model::NumberFormat,
     lead: (&[f32], [usize; 3]),
     envelope: bool,
     out: &mut String,
 ) {
-    match model::read_header(bytes).expect("model header").number_format {
-        model::NumberFormat::Q8 => emit_as::<H1, H2, IN, i8>(bytes, lead, envelope, "i8", out),
-        _ => emit_as::<H1, H2, IN, i16>(bytes, lead, envelope, "i16", out),
+    match format {
+        model::NumberFormat::Q8 => emit_as::<H1, H2, IN, i8>(bytes, lead, envelope, out),
+        _ => emit_as::<H1, H2, IN, i16>(bytes, lead, envelope, out),
     }
 }
 
@@ -31,7 +32,6 @@ fn emit_as<const H1: usize, const H2: usize, const IN: usize, W1: FirstLayer + s
     bytes: &[u8],
     (lead, lengths): (&[f32], [usize; 3]),
     envelope: bool,
-    w1: &str,
     out: &mut String,
 ) {
     let mut q = Box::new(QActor::<H1, H2, IN, W1>::zeroed());
@@ -44,7 +44,7 @@ fn emit_as<const H1: usize, const H2: usize, const IN: usize, W1: FirstLayer + s
         if envelope { "Some(acc_core::envelope::Envelope::DEFAULT)" } else { "None" }
     );
     let _ = writeln!(out, "pub const EXPECTED_HASH: u64 = 0x{:016x};", expected.hash.0);
-    out.push_str(&acc_bake::policy_static(&q, w1));
+    out.push_str(&acc_bake::policy_static(&q));
 }
 
 fn main() {
@@ -63,7 +63,8 @@ fn main() {
     };
     println!("cargo:rerun-if-changed={}", model_path.display());
     let bytes = fs::read(&model_path).unwrap_or_else(|e| panic!("{}: {e}", model_path.display()));
-    let shape = model::read_header(&bytes).expect("model header").shape;
+    let header = model::read_header(&bytes).expect("model header");
+    let (shape, format) = (header.shape, header.number_format);
     let test = TestSequence::generate(0);
     // A scenario's lead is one segment; the test sequence is the paper's three levels.
     let (owned, lengths) = match env::var("ACC_LEAD") {
@@ -85,7 +86,7 @@ fn main() {
     macro_rules! dispatch {
         ($($variant:ident => ($in:literal, $h1:literal, $h2:literal)),* $(,)?) => {
             match (shape.input, shape.hidden1, shape.hidden2) {
-                $(($in, $h1, $h2) => emit::<$h1, $h2, $in>(&bytes, (lead, lengths), envelope, &mut out),)*
+                $(($in, $h1, $h2) => emit::<$h1, $h2, $in>(&bytes, format, (lead, lengths), envelope, &mut out),)*
                 _ => panic!("no firmware build for the shape {shape} (supported: {})", acc_core::shapes::SupportedList),
             }
         };

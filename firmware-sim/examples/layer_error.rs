@@ -6,9 +6,8 @@
 //!
 //! The quantisation is `firmware-sim quantize`'s (calibrated on the run's own profiles and, for a
 //! run trained on the lead families, on those); the trajectory is over PROFILES_DIR's test
-//! sequence, or the run's own. Beside the first layer's `i16` weights, the `i8` ones of the
-//! earlier `Q8` format (one of ±127 steps of the row's largest, the bias corrected at the mean
-//! input), for what they would cost.
+//! sequence, or the run's own. Beside the first layer's `i16` weights, its `i8` ones (the `Q8`
+//! format, `firmware-sim quantize --first-layer int8`), for what they would cost.
 //! Each row prints the largest and the 99th-percentile |Δa| (m/s², before the envelope) and the
 //! steps over `firmware-sim check`'s 0.1 m/s².
 
@@ -63,22 +62,6 @@ fn dequantised<const I: usize, const O: usize, W: Weight>(
     d
 }
 
-/// `d`'s weights rounded per row to one of ±127 steps of its largest (after folding in the input
-/// scales `s_in`), each bias corrected for the rounding's error at the mean input `mean`, the rest
-/// float: the first layer as the `Q8` format held it.
-fn rounded_to_i8<const I: usize, const O: usize>(d: &Dense<I, O>, s_in: &[f64; I], mean: &[f64; I]) -> Dense<I, O> {
-    let mut r = d.clone();
-    for ((row, out), b) in d.weight.iter().zip(&mut r.weight).zip(&mut r.bias) {
-        let folded: [f64; I] = core::array::from_fn(|i| row[i] as f64 * s_in[i]);
-        let s_w = folded.iter().fold(0.0f64, |m, w| m.max(w.abs())) / 127.0;
-        if s_w > 0.0 {
-            *out = core::array::from_fn(|i| ((folded[i] / s_w).round() * s_w / s_in[i]) as f32);
-            *b -= (0..I).map(|i| (out[i] - row[i]) as f64 * mean[i]).sum::<f64>() as f32;
-        }
-    }
-    r
-}
-
 /// The activations `h` on the integer grid of scale `s` (saturated as the firmware's).
 fn on_grid<const N: usize>(h: [f32; N], s: f64) -> [f32; N] {
     h.map(|v| ((v.max(0.0) as f64 / s).round().min(ACT_MAX as f64) * s) as f32)
@@ -94,15 +77,15 @@ fn report<const H1: usize, const H2: usize, const IN: usize>(
     let (cal, means) = calibrate(m, own, families).expect("calibration");
     let mut q = Box::new(QActor::<H1, H2, IN>::zeroed());
     quant::quantize(m, &cal, &means, &mut q).expect("quantisation");
-    let scale =
-        |v: f32| if v > 0.0 { quant::HEADROOM as f64 * v as f64 / ACT_MAX as f64 } else { 1.0 / ACT_MAX as f64 };
-    let s_x: [f64; IN] = core::array::from_fn(|i| scale(cal.input[i]));
-    let (s_h1, s_h2) = (scale(cal.hidden1), scale(cal.hidden2));
+    let mut q8 = Box::new(QActor::<H1, H2, IN, i8>::zeroed());
+    quant::quantize(m, &cal, &means, &mut q8).expect("quantisation");
+    let s_x: [f64; IN] = core::array::from_fn(|i| quant::activation_scale(cal.input[i]));
+    let (s_h1, s_h2) = (quant::activation_scale(cal.hidden1), quant::activation_scale(cal.hidden2));
     let s_mean = 1.0 / (1u32 << quant::infer::TANH_IN_FRAC_BITS) as f64;
     let with = |layer: usize| {
         let mut v = m.clone();
         match layer {
-            0 => v.l1 = rounded_to_i8(&m.l1, &s_x, &means.means().0),
+            0 => v.l1 = dequantised(&q8.l1, &s_x, s_h1),
             1 => v.l1 = dequantised(&q.l1, &s_x, s_h1),
             2 => v.l2 = dequantised(&q.l2, &[s_h1; H1], s_h2),
             _ => v.l3 = dequantised(&q.l3, &[s_h2; H2], s_mean),
@@ -111,7 +94,7 @@ fn report<const H1: usize, const H2: usize, const IN: usize>(
     };
     let swapped = [with(0), with(1), with(2), with(3)];
     let names = [
-        "layer 1 weights as i8 (the Q8 format's)",
+        "layer 1 weights as i8 (--first-layer int8)",
         "layer 1 weights (i16)",
         "layer 2 weights (i8)",
         "layer 3 weights (i8)",
@@ -159,11 +142,11 @@ fn report<const H1: usize, const H2: usize, const IN: usize>(
             e.push((b - a).abs() as f64);
         }
     }
-    println!("{:<40} {:>10} {:>10} {:>7}", "quantised alone", "max |Δa|", "p99 |Δa|", "> 0.1");
+    println!("{:<44} {:>10} {:>10} {:>7}", "quantised alone", "max |Δa|", "p99 |Δa|", "> 0.1");
     for (name, mut e) in names.iter().zip(errors) {
         e.sort_by(f64::total_cmp);
         let p99 = e[(e.len() * 99 / 100).min(e.len() - 1)];
         let over = e.iter().filter(|&&v| v > 0.1).count();
-        println!("{name:<40} {:>10.4} {p99:>10.4} {over:>7}", e[e.len() - 1]);
+        println!("{name:<44} {:>10.4} {p99:>10.4} {over:>7}", e[e.len() - 1]);
     }
 }

@@ -19,10 +19,10 @@ fn c_array<T: std::fmt::Display>(out: &mut String, ty: &str, name: &str, dims: &
 fn c_dense<const I: usize, const O: usize, W: Weight + std::fmt::Display>(
     out: &mut String,
     name: &str,
-    ty: &str,
     d: &QDense<I, O, W>,
 ) {
-    c_array(out, ty, &format!("{name}_weight"), &format!("[{O}][{I}]"), d.weight.iter().flatten());
+    let ty = format!("int{}_t", 8 * std::mem::size_of::<W>());
+    c_array(out, &ty, &format!("{name}_weight"), &format!("[{O}][{I}]"), d.weight.iter().flatten());
     c_array(out, "int32_t", &format!("{name}_bias"), &format!("[{O}]"), d.bias.iter());
     c_array(out, "int32_t", &format!("{name}_multiplier"), &format!("[{O}]"), d.multiplier.iter().copied());
     c_array(out, "uint8_t", &format!("{name}_shift"), &format!("[{O}]"), d.shift.iter().copied());
@@ -88,9 +88,9 @@ pub fn c_header<const H1: usize, const H2: usize, const IN: usize>(q: &QActor<H1
     let _ = writeln!(s, "#define ACC_ACTION_SCALE_MM {}\n", q.action_scale_mm);
     c_array(&mut s, "int32_t", "ACC_INPUT_MULTIPLIER", &format!("[{IN}]"), q.input.iter().map(|r| r.multiplier));
     c_array(&mut s, "uint8_t", "ACC_INPUT_SHIFT", &format!("[{IN}]"), q.input.iter().map(|r| r.shift));
-    c_dense(&mut s, "ACC_L1", "int16_t", &q.l1);
-    c_dense(&mut s, "ACC_L2", "int8_t", &q.l2);
-    c_dense(&mut s, "ACC_L3", "int8_t", &q.l3);
+    c_dense(&mut s, "ACC_L1", &q.l1);
+    c_dense(&mut s, "ACC_L2", &q.l2);
+    c_dense(&mut s, "ACC_L3", &q.l3);
     c_array(&mut s, "int16_t", "ACC_TANH_Q15", "[257]", (0..=256).map(|k| tanh_q15(k << 7)));
     let _ = writeln!(s, "#endif /* {guard} */");
     s

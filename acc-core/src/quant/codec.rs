@@ -103,15 +103,7 @@ impl<const IN: usize, const H1: usize, const H2: usize, const OUT: usize, W1: Fi
         for ((r, m), s) in self.input.iter_mut().zip(mult).zip(shift) {
             *r = checked_requant(m, s)?;
         }
-        W1::read(&mut blobs, header.number_format, self.l1.weight.as_flattened_mut())?;
-        // The accumulator bound behind `ROW_L1_MAX`; the quantiser never writes the type's most
-        // negative value.
-        for row in &self.l1.weight {
-            let l1: i32 = row.iter().map(|&w| w.into().abs()).sum();
-            if row.iter().any(|&w| w.into() < -W1::MAX) || l1 > infer::ROW_L1_MAX {
-                return Err(Error::BadWeights);
-            }
-        }
+        decode_first_weights(&mut blobs, header.number_format, &mut self.l1)?;
         decode_requant(&mut blobs, &mut self.l1)?;
         decode_i8_weights(&mut blobs, &mut self.l2)?;
         decode_requant(&mut blobs, &mut self.l2)?;
@@ -140,6 +132,23 @@ fn encode_requant<const I: usize, const O: usize, W: infer::Weight>(w: &mut mode
     w.blob_i32(&d.bias);
     w.blob_i32(&d.multiplier);
     w.blob_i8(&d.shift.map(|s| s as i8));
+}
+
+fn decode_first_weights<const I: usize, const O: usize, W: FirstLayer>(
+    b: &mut model::Blobs<'_>,
+    format: NumberFormat,
+    d: &mut QDense<I, O, W>,
+) -> Result<(), Error> {
+    W::read(b, format, d.weight.as_flattened_mut())?;
+    // The accumulator bound behind `ROW_L1_MAX`; the quantiser never writes the type's most
+    // negative value.
+    for row in &d.weight {
+        let l1: i32 = row.iter().map(|&w| w.into().abs()).sum();
+        if row.iter().any(|&w| w.into() < -W::MAX) || l1 > infer::ROW_L1_MAX {
+            return Err(Error::BadWeights);
+        }
+    }
+    Ok(())
 }
 
 fn decode_i8_weights<const I: usize, const O: usize>(

@@ -118,8 +118,11 @@ pub const MAX_WIDTH: usize = 258;
 pub const ROW_L1_MAX: i32 = 1 << 15;
 
 /// A quantised layer's weight type: `i8` (the hidden and output layers, whose products a
-/// target's kernel may compute) or `i16` (the first layer, always the portable loop).
+/// target's kernel may compute, and a first layer written in the `Q8` format) or `i16` (the first
+/// layer as the quantiser writes it by default). A first layer of either runs the portable loop.
 pub trait Weight: Copy + Into<i32> + PartialEq + core::fmt::Debug + sealed::Sealed {
+    /// The type's name in Rust source (`"i8"`, `"i16"`), for code generated around a policy.
+    const NAME: &'static str;
     /// Zero.
     const ZERO: Self;
     /// The largest magnitude a quantiser writes (the most negative value is never written).
@@ -135,6 +138,7 @@ mod sealed {
 }
 
 impl Weight for i8 {
+    const NAME: &'static str = "i8";
     const ZERO: i8 = 0;
     const MAX: i32 = i8::MAX as i32;
     fn from_checked(v: i32) -> i8 {
@@ -143,6 +147,7 @@ impl Weight for i8 {
 }
 
 impl Weight for i16 {
+    const NAME: &'static str = "i16";
     const ZERO: i16 = 0;
     const MAX: i32 = i16::MAX as i32;
     fn from_checked(v: i32) -> i16 {
@@ -241,22 +246,11 @@ impl<const I: usize, const O: usize, W: Weight> QDense<I, O, W> {
             *yo = T::from_saturated(rq.apply_layer(s.saturating_add(b)).max(lo).min(hi));
         }
     }
-}
 
-impl<const I: usize, const O: usize> QDense<I, O> {
-    /// `acc_o = bias_o + Σ_i w_oi x_i` in `i32`, then requantised into `[lo, hi]` (the
-    /// [`Reference`] kernel's products); `y` is `i16` (hidden activations) or `i32`.
-    #[inline]
-    pub fn forward<T: LayerOutput>(&self, x: &[i16; I], y: &mut [T; O], lo: i32, hi: i32) {
-        self.forward_with(&Reference, x, y, lo, hi);
-    }
-}
-
-impl<const I: usize, const O: usize, W: Weight> QDense<I, O, W> {
     /// The first layer: `acc_o = bias_o + Σ_i w_oi x_i` in `i32` (one multiply-accumulate at a
     /// time, in index order), requantised into `[lo, hi]`. No kernel choice: its `I·O` products
-    /// are a small share of a step's, and its `i16` rows are bounded by [`ROW_L1_MAX`], not by
-    /// their width.
+    /// are a small share of a step's, and its rows are bounded by [`ROW_L1_MAX`], not by their
+    /// width.
     #[inline]
     pub fn forward_first<T: LayerOutput>(&self, x: &[i16; I], y: &mut [T; O], lo: i32, hi: i32) {
         for (o, row) in self.weight.iter().enumerate() {
@@ -266,6 +260,15 @@ impl<const I: usize, const O: usize, W: Weight> QDense<I, O, W> {
             }
             self.output(o, s, y, lo, hi);
         }
+    }
+}
+
+impl<const I: usize, const O: usize> QDense<I, O> {
+    /// `acc_o = bias_o + Σ_i w_oi x_i` in `i32`, then requantised into `[lo, hi]` (the
+    /// [`Reference`] kernel's products); `y` is `i16` (hidden activations) or `i32`.
+    #[inline]
+    pub fn forward<T: LayerOutput>(&self, x: &[i16; I], y: &mut [T; O], lo: i32, hi: i32) {
+        self.forward_with(&Reference, x, y, lo, hi);
     }
 }
 

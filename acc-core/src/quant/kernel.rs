@@ -4,7 +4,8 @@
 //!
 //! Only the products of the `i8` layers (the hidden and output ones) are pluggable: the bias, the
 //! saturation and the requantisation stay in [`QDense::forward_with`], so a kernel cannot change
-//! how an accumulator becomes an output. The `i16` first layer always runs its own portable loop.
+//! how an accumulator becomes an output. The first layer, of either weight type, always runs its own
+//! portable loop.
 //! A kernel hands each row's sum to a sink as soon as it has it, so no `[i32; O]` buffer of
 //! accumulators exists: the layer writes its requantised outputs straight into the next
 //! layer's `i16` input.

@@ -103,6 +103,13 @@ fn quantize_dense<const I: usize, const O: usize, W: Weight>(
     Ok(())
 }
 
+/// The scale (units per LSB) of an `i16` activation whose calibrated largest magnitude is `m`:
+/// `[-m, m]` widened by [`HEADROOM`] onto `±32767` (a range never seen: one unit).
+pub fn activation_scale(m: f32) -> f64 {
+    let act = infer::ACT_MAX as f64;
+    if m > 0.0 { HEADROOM as f64 * m as f64 / act } else { 1.0 / act }
+}
+
 /// Post-training quantisation of `mlp` with the ranges in `cal` and the bias correction of the
 /// mean layer inputs in `means`, its first layer's weights `W1` (`i16` unless a smaller image is
 /// worth the precision: `i8`, the [`Q8`](crate::model::NumberFormat::Q8) format).
@@ -115,15 +122,13 @@ pub fn quantize<const IN: usize, const H1: usize, const H2: usize, const OUT: us
     if !mlp.is_finite() {
         return Err(Error::BadWeights);
     }
-    let act = infer::ACT_MAX as f64;
-    let scale = |m: f32| if m > 0.0 { HEADROOM as f64 * m as f64 / act } else { 1.0 / act };
     // Inputs: raw sensors are in mm (1e-3 SI units); the activation has scale s_x.
-    let s_x: [f64; IN] = core::array::from_fn(|i| scale(cal.input[i]));
+    let s_x: [f64; IN] = core::array::from_fn(|i| activation_scale(cal.input[i]));
     for (r, s) in q.input.iter_mut().zip(&s_x) {
         *r = requant_of(1e-3 / s)?;
     }
-    let s_h1 = scale(cal.hidden1);
-    let s_h2 = scale(cal.hidden2);
+    let s_h1 = activation_scale(cal.hidden1);
+    let s_h2 = activation_scale(cal.hidden2);
     let (m_x, m_h1, m_h2) = means.means();
     quantize_dense(&mlp.l1, &s_x, &m_x, s_h1, Some(infer::ROW_L1_MAX), &mut q.l1)?;
     quantize_dense(&mlp.l2, &[s_h1; H1], &m_h1, s_h2, None, &mut q.l2)?;

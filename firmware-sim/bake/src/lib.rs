@@ -29,12 +29,10 @@ fn dense<const I: usize, const O: usize, W: Weight + std::fmt::Display>(d: &QDen
     )
 }
 
-/// The source of `H1`, `H2`, `IN`, `W1` and `POLICY` for `q`, whose first layer's weights are
-/// `w1` (`"i8"` or `"i16"`, the type `W1`; the including module must have
-/// `acc_core::quant::{QActor, QDense, QMlp, Requant}` in scope).
+/// The source of `H1`, `H2`, `IN`, `W1` (the first layer's weight type) and `POLICY` for `q`
+/// (the including module must have `acc_core::quant::{QActor, QDense, QMlp, Requant}` in scope).
 pub fn policy_static<const H1: usize, const H2: usize, const IN: usize, W1: Weight + std::fmt::Display>(
     q: &QActor<H1, H2, IN, W1>,
-    w1: &str,
 ) -> String {
     let mut out = String::new();
     let _ = writeln!(out, "/// First hidden width of the baked policy.\npub const H1: usize = {H1};");
@@ -47,9 +45,10 @@ pub fn policy_static<const H1: usize, const H2: usize, const IN: usize, W1: Weig
     let l = q.observation;
     let _ = writeln!(
         out,
-        "/// The first layer's weight type of the baked policy (its file's number format's).\npub type W1 = {w1};\n\
+        "/// The first layer's weight type of the baked policy (its file's number format's).\npub type W1 = {};\n\
          /// The baked policy (flash).\npub static POLICY: QActor<H1, H2, IN, W1> = QMlp {{ input: {}, l1: {}, l2: {}, l3: {}, action_scale_mm: {}, \
          observation: acc_core::observation::Layout::expect_valid({}, {}, {}) }};",
+        W1::NAME,
         requants(&q.input),
         dense(&q.l1),
         dense(&q.l2),

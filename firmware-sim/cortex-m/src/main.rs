@@ -155,8 +155,8 @@ mod selftest {
 
     /// Runs the comparison; prints and returns whether every output agreed, every shape took the
     /// word kernel (a shape it refused would compare the reference with itself), and the
-    /// policy's hidden and output layers are served by it (its first layer, of `i16` weights,
-    /// runs acc-core's own loop).
+    /// policy's hidden and output layers are served by it (its first layer runs acc-core's own
+    /// loop).
     pub fn run() -> bool {
         let mut rng = Rng(0x2545_f491);
         let (mut word, mut outputs, mut differ) = (0usize, 0usize, 0usize);

@@ -29,9 +29,8 @@ pub type Deployed = acc_core::quant::Reference;
 
 /// Whether the word kernels run a layer of these weights (else the reference): whole words per
 /// row (`I` a multiple of 4, at least one), word-aligned weights (a `static` policy's and a
-/// decoded one's are), at most `MAX_WIDTH` inputs. The `i8` layers are a policy's hidden and
-/// output ones (`I` its hidden widths); its first layer has `i16` weights and runs acc-core's own
-/// loop.
+/// decoded one's are), at most `MAX_WIDTH` inputs. The layers they run are a policy's hidden and
+/// output ones (`I` its hidden widths); its first layer, `i16` or `i8`, runs acc-core's own loop.
 pub fn serves<const I: usize, const O: usize>(weight: &[[i8; I]; O]) -> bool {
     I >= 4
         && I.is_multiple_of(4)
