@@ -92,8 +92,9 @@ pub fn evaluate_runs(
     Ok((runs, fixed))
 }
 
-/// Evaluates one trained run: `eval/`, `eval-heldout/`, then the deployment: `policy.q8.accp`,
-/// `firmware/` and the check, unless the float policy collides on the test or the validation
+/// Evaluates one trained run: `eval/`, `eval-heldout/`, then the deployment: `policy.q8.accp`
+/// (calibrated on the run's own profile seed, as `firmware-sim quantize` does), `firmware/` and
+/// the check on the test sequence of `profiles`, unless the float policy collides on the test or the validation
 /// profiles and `deploy_colliding` is off (then neither file is left behind).
 pub fn evaluate_run(dir: &Path, profiles: &LevelProfiles, deploy_colliding: bool) -> Result<(RunResult, FixedResult)> {
     let run = RunDir::new(dir);
@@ -120,7 +121,10 @@ pub fn evaluate_run(dir: &Path, profiles: &LevelProfiles, deploy_colliding: bool
         files::remove_dir_if_present(&run.firmware())?;
         return Ok((result, FixedResult { dir: dir.display().to_string(), deployment: Deployment::Refused(why) }));
     }
-    let (q8, _) = firmware_sim::quantize_policy(&policy, profiles, &meta)?;
+    // Calibrated on the run's own profiles, as `firmware-sim quantize` calibrates the same file
+    // by default: the deployed bytes are the ones a user gets from the model file alone.
+    let own = LevelProfiles::generate(meta.profile_seed);
+    let (q8, _) = firmware_sim::quantize_policy(&policy, &own, &meta)?;
     let qpath = run.quantised_policy();
     files::write_atomic(&qpath, &q8)?;
     let q = QPolicy::decode(&qpath, &q8)?;

@@ -93,6 +93,44 @@ fn reproduce_end_to_end_on_tiny_runs() {
     }
 }
 
+/// A run on its own profile seed (`--profile-seed run`) is quantised on that seed's profiles, as
+/// `firmware-sim quantize` quantises its model file by default: the deployed bytes are the ones a
+/// user gets from the file alone (the test sequence it is checked on is profile seed 0's).
+#[test]
+fn reproduce_deploys_the_bytes_firmware_sim_quantize_writes() {
+    use acc_host::{policy::HostPolicy, profiles::LevelProfiles};
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("own");
+    let mut args = vec![
+        "--out",
+        out.to_str().unwrap(),
+        "--steps",
+        "200",
+        "--schedules",
+        "baseline",
+        "--seeds",
+        "3..4",
+        "--profile-seed",
+        "run",
+        "--deploy-colliding",
+        "--",
+    ];
+    args.extend_from_slice(TINY);
+    let o = run(ACC_REPRODUCE, &args);
+    assert!(o.status.success(), "{}", text(&o));
+    let run_dir = out.join("baseline-s3");
+    let path = run_dir.join("policy.accp");
+    let bytes = std::fs::read(&path).unwrap();
+    let (float, header) = HostPolicy::decode_with_header(&path, &bytes).unwrap();
+    assert_eq!(header.metadata.profile_seed, 3);
+    let own = LevelProfiles::generate(3);
+    let (expected, _) = firmware_sim::quantize_policy(&float, &own, &header.metadata).unwrap();
+    assert_eq!(std::fs::read(run_dir.join("policy.q8.accp")).unwrap(), expected);
+    // and the shared test profiles would have calibrated it otherwise
+    let (shared, _) = firmware_sim::quantize_policy(&float, &LevelProfiles::generate(0), &header.metadata).unwrap();
+    assert_ne!(shared, expected, "the test cannot tell the two calibrations apart");
+}
+
 #[test]
 fn reproduce_rejects_bad_training_arguments_before_training() {
     let dir = tempfile::tempdir().unwrap();

@@ -3,10 +3,7 @@
 
 use std::{path::PathBuf, process::ExitCode};
 
-use acc_core::{
-    envelope::Envelope,
-    model::{self, Metadata},
-};
+use acc_core::{envelope::Envelope, model};
 use acc_host::{cli::Switch, eval_files, files, policy::HostPolicy, profiles::LevelProfiles};
 use anyhow::{Context, Result};
 use clap::{Args, Parser, Subcommand};
@@ -151,11 +148,10 @@ fn read_header_seed(path: &std::path::Path) -> Result<(Vec<u8>, u64)> {
 fn run(cli: Cli) -> Result<u8> {
     match cli.command {
         Command::Quantize { model, out, profiles, first_layer } => {
-            let (bytes, seed) = read_header_seed(&model)?;
-            let header = model::read_header(&bytes).with_context(|| model.display().to_string())?;
-            let float = HostPolicy::decode(&model, &bytes)?;
-            let profiles = profiles.load(seed)?;
-            let meta = Metadata { ..header.metadata };
+            let bytes = files::read(&model)?;
+            let (float, header) = HostPolicy::decode_with_header(&model, &bytes)?;
+            let profiles = profiles.load(header.metadata.profile_seed)?;
+            let meta = header.metadata;
             let (q, n) = policy::quantize_policy_with(&float, &profiles, &meta, first_layer)?;
             files::write_atomic(&out, &q)?;
             let families = if policy::trained_on_families(meta.config) { " and the broad lead families" } else { "" };
