@@ -135,8 +135,8 @@ enum Command {
         #[arg(long)]
         out: PathBuf,
     },
-    /// Two run families compared seed by seed (the runs with the same run directory's name,
-    /// `mixed-s3`, paired) on every suite of the reports given: each family of a families.json,
+    /// Two run families compared seed by seed (the runs with the same seed, the run directory's
+    /// `-sN`: `mixed-s3` with `curriculum-s3`) on every suite of the reports given: each family of a families.json,
     /// the paper's held-out profiles behind the deployed envelope of an envelope.json, each
     /// scenario behind the envelope of a scenarios.json (PAIRED.md, paired.json).
     Paired {
@@ -353,9 +353,7 @@ fn run(cli: Cli) -> Result<()> {
             for (baseline, variant) in &pairs {
                 let c = paired::compare(&scores, baseline, variant);
                 if c.is_empty() {
-                    bail!(
-                        "--pair {baseline}={variant}: no run of the two families shares a run directory in the reports given"
-                    );
+                    bail!("--pair {baseline}={variant}: no run of the two families shares a seed in the reports given");
                 }
                 comparisons.extend(c);
             }

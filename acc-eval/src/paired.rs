@@ -1,6 +1,7 @@
 //! Paired comparisons of two run families across the suites of the generated reports (`acc-eval
-//! paired`, PAIRED.md, paired.json): the runs of the two families that share a run directory's
-//! name (`mixed-s3`, the same seed and profile seed) and a kind are paired, and per suite the
+//! paired`, PAIRED.md, paired.json): the runs of the two families that share a seed (the run
+//! directory's `-sN`: `mixed-s3` pairs with `curriculum-s3`, so schedules compare seed by seed)
+//! and a kind are paired, and per suite the
 //! differences of their mean reward per step are summarised as the sweep's are ([`crate::answer`]):
 //! the median difference with the sign test's interval, the Wilcoxon signed-rank test, Holm's
 //! correction over the suites of one pair.
@@ -103,7 +104,7 @@ pub struct Comparison {
     pub suite: String,
     /// The runs' kind, as their labels end (`float`, `int8`).
     pub kind: String,
-    /// Pairs of runs (the same run directory's name and kind in both families).
+    /// Pairs of runs (the same seed and kind in both families).
     pub pairs: usize,
     /// The baseline's mean reward per step over the pairs.
     pub baseline_mean: f64,
@@ -126,6 +127,14 @@ pub struct Comparison {
 /// The run of a label in `family`: `mixed-s3 (float)` for `family/mixed-s3 (float)`.
 fn run_of<'a>(label: &'a str, family: &str) -> Option<&'a str> {
     label.strip_prefix(family)?.strip_prefix('/')
+}
+
+/// What pairs a run of `family` with another family's: its seed and kind, `3 (float)` for
+/// `family/curriculum-s3 (float)` (a run directory's name is `SCHEDULE-sSEED`; one named otherwise
+/// pairs by its whole name).
+fn pairing_key<'a>(label: &'a str, family: &str) -> Option<&'a str> {
+    let run = run_of(label, family)?;
+    Some(run.rsplit_once("-s").map_or(run, |(_, seed)| seed))
 }
 
 /// The kind a label ends with: `float` for `family/mixed-s3 (float)`.
@@ -152,8 +161,8 @@ pub fn compare(scores: &[Score], baseline: &str, variant: &str) -> Vec<Compariso
             let pairs: Vec<(f64, f64)> = here
                 .iter()
                 .filter_map(|b| {
-                    let run = run_of(&b.controller, baseline)?;
-                    let v = here.iter().find(|v| run_of(&v.controller, variant) == Some(run))?;
+                    let key = pairing_key(&b.controller, baseline)?;
+                    let v = here.iter().find(|v| pairing_key(&v.controller, variant) == Some(key))?;
                     Some((b.avg_reward, v.avg_reward))
                 })
                 .collect();
@@ -192,8 +201,8 @@ pub fn report_md(comparisons: &[Comparison], command: &str) -> String {
     let mut md = String::from("# Paired comparisons of run families\n\n");
     let _ = writeln!(
         md,
-        "Written by `{command}`. Runs of the two families with the same run directory (the same seed and \
-         profile seed) are paired; per suite the variant's minus the baseline's mean reward per step: the \
+        "Written by `{command}`. Runs of the two families with the same seed (the run directory's `-sN`) \
+         and kind are paired; per suite the variant's minus the baseline's mean reward per step: the \
          median difference with the sign test's distribution-free interval (its exact coverage; at 5 pairs \
          the widest, 94 %), the pairs the variant wins, the two-sided Wilcoxon signed-rank p-value (at 5 \
          pairs never below 0.0625, at 10 never below 0.002) and Holm's correction over the pair's suites and kinds (float runs pair with float runs, int8 with int8).\n"
@@ -255,12 +264,13 @@ mod tests {
     }
 
     #[test]
-    fn runs_pair_by_directory_and_kind_and_only_within_a_suite() {
+    fn runs_pair_by_seed_and_kind_and_only_within_a_suite() {
         let mut scores = vec![score("a", "cth", -1.0)];
         for s in 0..5 {
             let run = format!("mixed-s{s}");
             scores.push(score("a", &format!("base/{run} (float)"), -1.0 - s as f64));
-            scores.push(score("a", &format!("var/{run} (float)"), -0.5 - s as f64));
+            // another schedule's run of the same seed pairs with it
+            scores.push(score("a", &format!("var/curriculum-s{s} (float)"), -0.5 - s as f64));
             // A quantised run of the variant and another family's run pair with nothing here.
             scores.push(score("a", &format!("var/{run} (int8)"), 100.0));
             scores.push(score("a", &format!("variant/{run} (float)"), 100.0));

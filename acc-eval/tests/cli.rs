@@ -391,7 +391,7 @@ fn paired_compares_two_run_families_seed_by_seed_and_refuses_a_pair_it_cannot_fi
     assert!(md.contains("| 5 of 5 | 0.0625 |"), "{md}");
     let none = dir.path().join("none");
     let o = run(ACC_EVAL, &["paired", "--report", r, "--pair", "a=c", "--out", none.to_str().unwrap()]);
-    assert_bad(&o, "--pair a=c: no run of the two families shares a run directory");
+    assert_bad(&o, "--pair a=c: no run of the two families shares a seed");
     assert!(!none.exists(), "no output directory left behind");
     let o = run(ACC_EVAL, &["paired", "--report", r, "--pair", "a", "--out", none.to_str().unwrap()]);
     assert_bad(&o, "expected BASELINE=VARIANT");
