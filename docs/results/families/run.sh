@@ -20,13 +20,18 @@ tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 models=()
 # train DIR SEEDS FLAG...: `acc-train train FLAG...` on the portable engine with validation behind
-# the deployed envelope, seeds 0 to SEEDS − 1, each on its own profile seed; a run already there
-# is retrained into $tmp and must give the same bytes. Appends each policy to $models.
+# the deployed envelope, seeds 0 to SEEDS − 1, each on its own profile seed, into DIR/SCHEDULE-sSEED
+# (the schedule a `--schedule` flag names, else the preset's `mixed`); a run already there is
+# retrained into $tmp and must give the same bytes. Appends each policy to $models.
 train() {
-  local run=$1 seeds=$2
+  local run=$1 seeds=$2 schedule=mixed previous=
   shift 2
+  for a in "$@"; do
+    [ "$previous" != --schedule ] || schedule=$a
+    previous=$a
+  done
   for s in $(seq 0 $((seeds - 1))); do
-    local dir=$out/$run/mixed-s$s
+    local dir=$out/$run/$schedule-s$s
     local args=(train --quiet --engine portable --validate-envelope true --seed "$s" --profile-seed "$s" "$@")
     if [ ! -f "$dir/policy.accp" ]; then
       ./target/release/acc-train "${args[@]}" --out "$dir" --force
@@ -62,6 +67,12 @@ train ablations/dagger-broad-no-filters-64x64 10 --preset deploy --leads broad -
 # spacing, 15 m + 0.1 s · v, behind the envelope.
 train ablations/dagger-broad-tuned-oracle-64x64 10 --preset deploy --leads broad --dagger-oracle-gap-gain 0.1 \
   --dagger-oracle-standstill-gap 15 --dagger-oracle-time-headway 0.1
+# The paper's question over the lead families: the chosen configuration under each schedule, the
+# levels' families ordered sines → drive → stop-and-go (the paper's easy → difficult beside them,
+# `paper+broad`): curriculum, anti-curriculum, the difficult level only, the adaptive teacher.
+for schedule in curriculum anti baseline adaptive; do
+  train ablations/dagger-paper-and-broad-no-jerk-weight-$schedule-64x64 10 "${chosen[@]}" --schedule $schedule
+done
 # SAC given the same distribution and inputs, five seeds: 300,000 steps on the fused engine (7.5
 # minutes a run here, two at once), whose bytes depend on the CPU's vector width, so these runs
 # are not verified.
@@ -153,4 +164,11 @@ done
   --pair dagger-paper-and-broad-64x64=dagger-paper-and-broad-relative-64x64 \
   --pair dagger-broad-64x64=dagger-broad-no-filters-64x64 \
   --pair dagger-broad-64x64=dagger-broad-tuned-oracle-64x64 \
-  --pair dagger-paper-and-broad-no-jerk-weight-64x64=sac-paper-and-broad-64x64 --out $out
+  --pair dagger-paper-and-broad-no-jerk-weight-64x64=sac-paper-and-broad-64x64 \
+  --pair dagger-paper-and-broad-no-jerk-weight-baseline-64x64=dagger-paper-and-broad-no-jerk-weight-curriculum-64x64 \
+  --pair dagger-paper-and-broad-no-jerk-weight-baseline-64x64=dagger-paper-and-broad-no-jerk-weight-anti-64x64 \
+  --pair dagger-paper-and-broad-no-jerk-weight-curriculum-64x64=dagger-paper-and-broad-no-jerk-weight-anti-64x64 \
+  --pair dagger-paper-and-broad-no-jerk-weight-64x64=dagger-paper-and-broad-no-jerk-weight-curriculum-64x64 \
+  --pair dagger-paper-and-broad-no-jerk-weight-64x64=dagger-paper-and-broad-no-jerk-weight-anti-64x64 \
+  --pair dagger-paper-and-broad-no-jerk-weight-64x64=dagger-paper-and-broad-no-jerk-weight-baseline-64x64 \
+  --pair dagger-paper-and-broad-no-jerk-weight-64x64=dagger-paper-and-broad-no-jerk-weight-adaptive-64x64 --out $out
