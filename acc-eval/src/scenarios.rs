@@ -496,6 +496,7 @@ impl SuiteResult {
             }
         }
         md.push('\n');
+        md.push_str(&self.against_cth_md());
         if !self.platoons.is_empty() {
             md.push_str(&self.platoon_md());
         }
@@ -552,6 +553,53 @@ impl SuiteResult {
             }
             md.push('\n');
         }
+        md
+    }
+
+    /// Per scenario behind the envelope, the runs of each run family together against tuned
+    /// CTH's, as the families report groups them: the mean reward, how many beat CTH, the smallest
+    /// margin, the largest jerk variance as a multiple of CTH's, the largest share trailing far
+    /// behind.
+    fn against_cth_md(&self) -> String {
+        let mut md = String::from("## Against tuned CTH\n\n");
+        let _ = writeln!(
+            md,
+            "Behind the envelope, per scenario, the runs of a run family together (its seeds): their mean \
+             reward per step, how many beat tuned CTH's reward there, the smallest margin, the largest \
+             jerk variance as a multiple of CTH's, and the largest share of moving steps (above 5 m/s) \
+             at a time gap of 3 s or more.\n"
+        );
+        let _ = writeln!(
+            md,
+            "| scenario | controllers | runs | mean reward | beat CTH | smallest margin | jerk var ÷ CTH | % at ≥ 3 s above 5 m/s |"
+        );
+        let _ = writeln!(md, "|---|---|---|---|---|---|---|---|");
+        for s in &self.scenarios {
+            let here: Vec<&Row> = self.rows_of(&s.name, true).collect();
+            let cth = here.iter().find(|r| r.controller == "cth");
+            let mut groups: Vec<String> = Vec::new();
+            for r in &here {
+                let g = run_family(&r.controller);
+                if !groups.contains(&g) {
+                    groups.push(g);
+                }
+            }
+            for g in &groups {
+                let rs: Vec<&&Row> = here.iter().filter(|r| run_family(&r.controller) == *g).collect();
+                let mean = rs.iter().map(|r| r.avg_reward).sum::<f64>() / rs.len() as f64;
+                let scores: Vec<(f64, f64)> = rs.iter().map(|r| (r.avg_reward, r.jerk_var)).collect();
+                let (beat, margin, jerk) =
+                    versus_cth(&scores, cth.filter(|_| g != "cth").map(|c| (c.avg_reward, c.jerk_var)));
+                let _ = writeln!(
+                    md,
+                    "| {} | {g} | {} | {mean:.4} | {beat} | {margin} | {jerk} | {:.1} |",
+                    s.name,
+                    rs.len(),
+                    rs.iter().map(|r| r.trailing_pct).fold(0.0, f64::max),
+                );
+            }
+        }
+        md.push('\n');
         md
     }
 

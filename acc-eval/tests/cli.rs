@@ -203,6 +203,13 @@ fn scenarios_report_rows_figures_and_platoons_and_a_rerun_rewrites_it_byte_for_b
             && md.contains("## Platoons of 2")
             && md.contains("| cth | classical | on |")
     );
+    // Each run family (here one model, one run) against tuned CTH per scenario, behind the envelope.
+    assert!(
+        md.contains("## Against tuned CTH") && md.contains("| brake-20-at-2 | golden-16x16 (float) | 1 | "),
+        "{md}"
+    );
+    let cth_row = md.lines().find(|l| l.starts_with("| brake-20-at-2 | cth | 1 | ")).unwrap();
+    assert!(cth_row.ends_with("| – | – | 1.00 | 0.0 |"), "{cth_row}");
     // The same command again: the same bytes in every file.
     let before: Vec<(std::path::PathBuf, Vec<u8>)> =
         files_under(&out).into_iter().map(|p| (p.clone(), std::fs::read(p).unwrap())).collect();
