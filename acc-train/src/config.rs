@@ -458,7 +458,8 @@ named_setting! {
         /// The broad distribution of lead families (`acc_host::families::BROAD`, the levels
         /// sines, drives and stop-and-go), each episode generated from the run's stream.
         Broad => "broad",
-        /// Both: each episode's source a fair coin between the level's profile and its family.
+        /// Both: each episode's source drawn between the level's profile and its family
+        /// (`paper_share`, a fair coin by default).
         PaperAndBroad => "paper+broad",
     }
 }
@@ -472,6 +473,14 @@ impl Default for Leads {
 
 fn is_paper_leads(l: &Leads) -> bool {
     *l == Leads::Paper
+}
+
+fn paper_share() -> f64 {
+    0.5
+}
+
+fn is_paper_share(p: &f64) -> bool {
+    *p == paper_share()
 }
 
 named_setting! {
@@ -515,9 +524,14 @@ settings! {
         /// Where the lead speeds come from: `paper` (the three profile levels), `broad` (the
         /// lead families of docs/SEMANTICS.md §14 as the levels: sines, drives, stop-and-go; the
         /// schedule orders them, and validation runs on the same families' validation seeds) or
-        /// `paper+broad` (each episode's source a fair coin between the two; validation on both).
+        /// `paper+broad` (each episode's source drawn between the two, `paper_share`; validation
+        /// on both).
         #[serde(default, skip_serializing_if = "is_paper_leads")]
         pub leads: Leads = Leads::Paper,
+        /// With `leads = paper+broad`, the probability that an episode is drawn from the paper's
+        /// profiles rather than the level's broad family, in (0, 1) (0.5: a fair coin).
+        #[serde(default = "paper_share", skip_serializing_if = "is_paper_share")]
+        pub paper_share: f64 = paper_share(),
         /// Environment steps between validations of the deterministic policy on the validation
         /// profiles (seeds 2001–2003; taken at the next episode boundary, and at the end); 0:
         /// never. A run that validates writes policy-final.accp, policy-best.accp and
@@ -976,6 +990,18 @@ impl TrainConfig {
                 "leads = broad generates its episodes: a profile directory is for leads = paper".into(),
             ));
         }
+        if !is_paper_share(&self.paper_share) && self.leads != Leads::PaperAndBroad {
+            return Err(Error::BadConfig(format!(
+                "paper_share = {} set, but only leads = paper+broad draws between two sources, and this run's leads are {}",
+                self.paper_share, self.leads
+            )));
+        }
+        if !(self.paper_share > 0.0 && self.paper_share < 1.0) {
+            return Err(Error::BadConfig(format!(
+                "paper_share must lie in (0, 1), not {} (leads = paper or broad draw from one source)",
+                self.paper_share
+            )));
+        }
         if self.select == Select::Best && self.validate_every == 0 {
             return Err(Error::BadConfig(
                 "select = best needs validate_every > 0 (the snapshots to choose from)".into(),
@@ -1135,6 +1161,7 @@ mod tests {
             "validate_envelope",
             "select",
             "linear_",
+            "paper_share",
         ] {
             assert!(!text.contains(key), "{key} in\n{text}");
         }
@@ -1162,7 +1189,7 @@ mod tests {
     fn every_setting_has_a_flag_with_its_doc_and_default() {
         let cmd = TrainConfig::flags(clap::Command::new("t").allow_negative_numbers(true));
         let keys = TrainConfig::keys();
-        assert_eq!(keys.len(), 31 + 8 + 12);
+        assert_eq!(keys.len(), 32 + 8 + 12);
         let m = cmd
             .clone()
             .try_get_matches_from(["t", "--tau", "0.01", "--seed", "7", "--target-entropy", "-2", "--profiles", "p"])
@@ -1205,6 +1232,21 @@ mod tests {
         fn config_reader_never_panics(text in ".{0,400}", key in "[a-z_]{1,12}", value in "[-0-9a-z.\"]{0,12}") {
             let _ = TrainConfig::from_toml(&text);
             let _ = TrainConfig::from_toml(&format!("{key} = {value}\n[sac]\n{key} = {value}\n"));
+        }
+    }
+
+    #[test]
+    fn the_paper_share_is_for_paper_and_broad_leads_and_lies_strictly_between_0_and_1() {
+        let both = TrainConfig { leads: Leads::PaperAndBroad, paper_share: 0.75, ..TrainConfig::default() };
+        both.validate().unwrap();
+        assert!(both.to_toml().contains("paper_share = 0.75\n"), "{}", both.to_toml());
+        assert_eq!(TrainConfig::from_toml(&both.to_toml()).unwrap(), both);
+        let bad = |c: TrainConfig| c.validate().unwrap_err().to_string();
+        let e = bad(TrainConfig { leads: Leads::Broad, ..both.clone() });
+        assert!(e.contains("paper_share = 0.75 set, but only leads = paper+broad"), "{e}");
+        for p in [0.0, 1.0, -0.5, f64::NAN] {
+            let e = bad(TrainConfig { paper_share: p, ..both.clone() });
+            assert!(e.contains("paper_share must lie in (0, 1)"), "{p}: {e}");
         }
     }
 

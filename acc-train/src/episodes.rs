@@ -37,6 +37,8 @@ struct Leads {
     profiles: Option<LevelProfiles>,
     /// Whether episodes are drawn from the broad families (`broad` and `paper+broad` leads).
     families: bool,
+    /// With both sources, the probability of the paper's profiles (`paper_share`).
+    paper_share: f64,
     /// The episode drawn last.
     current: Current,
     /// A family episode's noise-free speeds and the plant's.
@@ -71,6 +73,7 @@ impl EpisodeSource {
         let leads = Leads {
             profiles: if paper { Some(profiles_for(cfg)?) } else { None },
             families,
+            paper_share: cfg.paper_share,
             current: Current::Chunk { level: Level::Easy, chunk: 0 },
             clean: vec![0.0; profile::CHUNK],
             noisy: vec![0.0; profile::CHUNK],
@@ -85,8 +88,8 @@ impl EpisodeSource {
     }
 
     /// Draws the next episode at `step` of `total` from `rng`: the teacher's level or the
-    /// schedule's (a random schedule's uniform draw first); with `paper+broad` leads a fair coin
-    /// between the two sources; then a uniformly drawn chunk of the level's profile (paper
+    /// schedule's (a random schedule's uniform draw first); with `paper+broad` leads a draw
+    /// between the two sources (the paper's profiles with probability `paper_share`); then a uniformly drawn chunk of the level's profile (paper
     /// leads) or a fresh episode of the level's family, `CHUNK` steps from a seed drawn from
     /// `rng` (broad leads). Tells `obs` when a fixed schedule moves to another level. Returns the
     /// level.
@@ -107,7 +110,7 @@ impl EpisodeSource {
         self.last_level = Some(level);
         let l = &mut self.leads;
         let family = match (&l.profiles, l.families) {
-            (Some(_), true) => random::unit_f64(rng) < 0.5,
+            (Some(_), true) => random::unit_f64(rng) < 1.0 - l.paper_share,
             (_, families) => families,
         };
         match &l.profiles {
@@ -178,10 +181,14 @@ mod tests {
 
     #[test]
     fn paper_and_broad_leads_draw_from_both_sources_and_the_others_from_one() {
-        for (leads, families) in
-            [(Setting::Paper, 0..=0), (Setting::Broad, 200..=200), (Setting::PaperAndBroad, 70..=130)]
-        {
-            let cfg = TrainConfig { leads, schedule: Schedule::Mixed, ..TrainConfig::default() };
+        for (leads, paper_share, families) in [
+            (Setting::Paper, 0.5, 0..=0),
+            (Setting::Broad, 0.5, 200..=200),
+            (Setting::PaperAndBroad, 0.5, 70..=130),
+            // three in four from the paper's profiles: 50 family episodes expected, σ ≈ 6
+            (Setting::PaperAndBroad, 0.75, 30..=70),
+        ] {
+            let cfg = TrainConfig { leads, paper_share, schedule: Schedule::Mixed, ..TrainConfig::default() };
             let mut source = EpisodeSource::new(&cfg, &[]).unwrap();
             let mut rng = random::stream(1, 1);
             let n = (0..200)
