@@ -19,7 +19,7 @@ use acc_host::{
 };
 
 use crate::{
-    Result,
+    Error, Result,
     scenarios::{Contender, run_family, versus_cth},
 };
 
@@ -128,14 +128,23 @@ pub struct CostRow {
 ///
 /// A rollout that fails (a non-finite command).
 pub fn cost_rows(contenders: &[Contender]) -> Result<Vec<CostRow>> {
-    let profiles: Vec<LevelProfiles> = HELD_OUT_SEEDS.iter().map(|&s| LevelProfiles::generate(s)).collect();
+    // Each held-out seed's profiles and the noise-free lead speed of their test sequence (the
+    // oracle's).
+    let profiles: Vec<(LevelProfiles, Vec<f32>)> = HELD_OUT_SEEDS
+        .iter()
+        .map(|&s| {
+            let p = LevelProfiles::generate(s);
+            let clean = p.noise_free_test_sequence().ok_or(Error::NoNoiseFreeProfile)?;
+            Ok((p, clean))
+        })
+        .collect::<Result<_>>()?;
     let jobs: Vec<(usize, Setting)> = (0..contenders.len()).flat_map(|c| settings().map(|s| (c, s))).collect();
     parallel::map(&jobs, parallel::workers(), |&(c, setting)| -> Result<CostRow> {
         let contender = &contenders[c];
         let mut overall: Vec<Metrics> = Vec::new();
         let mut interventions = 0;
-        for p in &profiles {
-            let mut driver = contender.driver(setting.envelope);
+        for (p, clean) in &profiles {
+            let mut driver = contender.driver_knowing(setting.envelope, clean);
             let run = rollout::run_with_previous(&p.test_sequence(), p.lengths(), |o, a_prev| {
                 let (a, lowered) = driver(o, a_prev);
                 interventions += u64::from(lowered);

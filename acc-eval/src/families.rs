@@ -9,7 +9,7 @@
 
 use std::{fmt::Write as _, path::Path};
 
-use acc_core::{classical::OracleCth, envelope::Envelope, metrics::Metrics, safety::SafetyAccumulator};
+use acc_core::{envelope::Envelope, metrics::Metrics, safety::SafetyAccumulator};
 use acc_host::{
     families::{self, BROAD, HELD_OUT, NamedFamily},
     files, parallel,
@@ -19,7 +19,6 @@ use acc_host::{
 
 use crate::{
     Result,
-    anchors::Anchor,
     scenarios::{Contender, run_family, versus_cth},
 };
 
@@ -102,10 +101,7 @@ pub fn rows(contenders: &[Contender], envelope: Option<Envelope>) -> Result<Vec<
         let mut max_distance = 0.0f64;
         let (mut moving, mut long) = (0u64, 0u64);
         for (clean, lead) in &episodes[f] {
-            let mut driver = match contender {
-                Contender::Anchor(Anchor::Oracle) => Anchor::oracle_driver(OracleCth::default(), envelope, clean),
-                _ => contender.driver(envelope),
-            };
+            let mut driver = contender.driver_knowing(envelope, clean);
             let run = rollout::run_with_previous(lead, [EPISODE / 3; 3], |o, a_prev| driver(o, a_prev).0)?;
             max_distance = run.records.iter().map(|r| f64::from(r.d)).fold(max_distance, f64::max);
             let mut safety = SafetyAccumulator::new(acc_core::dynamics::INITIAL_GAP);

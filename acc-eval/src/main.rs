@@ -306,7 +306,10 @@ fn run(cli: Cli) -> Result<()> {
             );
         }
         Command::EnvelopeCost { models, out } => {
-            let mut contenders: Vec<Contender> = scenarios::ANCHORS.into_iter().map(Contender::Anchor).collect();
+            // The held-out profiles are generated, their noise-free lead speed known: the oracle
+            // runs beside the anchors.
+            let anchors = scenarios::ANCHORS.into_iter().chain([Anchor::Oracle]);
+            let mut contenders: Vec<Contender> = anchors.map(Contender::Anchor).collect();
             for m in &models {
                 contenders.push(Contender::load(m)?);
             }

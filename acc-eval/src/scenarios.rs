@@ -6,6 +6,7 @@
 use std::{fmt::Write as _, path::Path};
 
 use acc_core::{
+    classical::OracleCth,
     dynamics::StepRecord,
     envelope::Envelope,
     guard::frame_of,
@@ -98,11 +99,25 @@ impl Contender {
         }
     }
 
+    /// [`Contender::driver`] on an episode whose noise-free lead speed is `noise_free` (one
+    /// sample per step): the oracle drives on it ([`Anchor::oracle_driver`], the tuned law); every
+    /// other contender, causal, ignores it.
+    pub fn driver_knowing<'a>(&'a self, envelope: Option<Envelope>, noise_free: &'a [f32]) -> Driver<'a> {
+        match self {
+            Contender::Anchor(Anchor::Oracle) => Anchor::oracle_driver(OracleCth::default(), envelope, noise_free),
+            _ => self.driver(envelope),
+        }
+    }
+
     /// The contender as a fresh scenario driver behind `envelope` (or none). A quantised
     /// policy's envelope is the firmware controller's own, on the guard's values.
+    ///
+    /// # Panics
+    ///
+    /// For the oracle, which needs the noise-free lead speed ([`Contender::driver_knowing`]).
     pub fn driver(&self, envelope: Option<Envelope>) -> Driver<'_> {
         match self {
-            Contender::Anchor(a) => a.driver(envelope).expect("the suite's anchors are causal"),
+            Contender::Anchor(a) => a.driver(envelope).expect("the oracle drives through driver_knowing"),
             Contender::Float { policy, .. } => {
                 let mut c = policy.controller();
                 Box::new(move |o, a_prev| behind(envelope, c.act(o, a_prev, None), &o))
