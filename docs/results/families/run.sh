@@ -73,6 +73,13 @@ train ablations/dagger-broad-tuned-oracle-64x64 10 --preset deploy --leads broad
 for schedule in curriculum anti baseline adaptive; do
   train ablations/dagger-paper-and-broad-no-jerk-weight-$schedule-64x64 10 "${chosen[@]}" --schedule $schedule
 done
+# The paper's profiles drawn for three in four and for nine in ten of the chosen configuration's
+# episodes instead of one in two (`--paper-share`).
+for share in 75 90; do
+  train ablations/dagger-paper-and-broad-no-jerk-weight-paper-share-$share-64x64 10 "${chosen[@]}" --paper-share 0.$share
+done
+train ablations/dagger-paper-and-broad-no-jerk-weight-paper-share-90-256x256 10 "${chosen[@]}" --actor-hidden 256,256 \
+  --critic-hidden 256,256 --paper-share 0.9
 # SAC given the same distribution and inputs, five seeds: 300,000 steps on the fused engine (7.5
 # minutes a run here, two at once), whose bytes depend on the CPU's vector width, so these runs
 # are not verified.
@@ -80,7 +87,7 @@ VERIFY=0 train ablations/sac-paper-and-broad-64x64 5 --learner sac --leads paper
   --observation filters+prev --normalise-inputs true --actor-hidden 64,64 --critic-hidden 64,64 --steps 300000 \
   --validate-every 25000 --select best --engine fused
 ablations=("${models[@]}")
-# The chosen runs and the linear anchor quantised (calibrated on their lead families too,
+# The chosen runs, the paper-share 0.9 runs and the linear anchor quantised (calibrated on their lead families too,
 # docs/SEMANTICS.md §8), each checked against its float twin by `firmware-sim check` (behind the
 # envelope, its default tolerances) on four suites: the paper's test sequence; each held-out
 # family's 3,600-step episode at profile seed 1001 cut in three (one episode, so no jump of speed
@@ -119,7 +126,8 @@ quantised=()
   echo "|---|---|---|---|---|"
 } > "$tmp/QUANTISED.md"
 for run in dagger-paper-and-broad-no-jerk-weight-64x64 dagger-paper-and-broad-no-jerk-weight-256x256 linear-paper-and-broad \
-  ../deploy/dagger-64x64; do
+  ablations/dagger-paper-and-broad-no-jerk-weight-paper-share-90-64x64 \
+  ablations/dagger-paper-and-broad-no-jerk-weight-paper-share-90-256x256 ../deploy/dagger-64x64; do
   for suite in "${suites[@]}"; do
     passes=0 largest=0 failures=()
     for s in $(seq 0 9); do
@@ -171,4 +179,9 @@ done
   --pair dagger-paper-and-broad-no-jerk-weight-64x64=dagger-paper-and-broad-no-jerk-weight-curriculum-64x64 \
   --pair dagger-paper-and-broad-no-jerk-weight-64x64=dagger-paper-and-broad-no-jerk-weight-anti-64x64 \
   --pair dagger-paper-and-broad-no-jerk-weight-64x64=dagger-paper-and-broad-no-jerk-weight-baseline-64x64 \
-  --pair dagger-paper-and-broad-no-jerk-weight-64x64=dagger-paper-and-broad-no-jerk-weight-adaptive-64x64 --out $out
+  --pair dagger-paper-and-broad-no-jerk-weight-64x64=dagger-paper-and-broad-no-jerk-weight-adaptive-64x64 \
+  --pair dagger-paper-and-broad-no-jerk-weight-64x64=dagger-paper-and-broad-no-jerk-weight-paper-share-75-64x64 \
+  --pair dagger-paper-and-broad-no-jerk-weight-64x64=dagger-paper-and-broad-no-jerk-weight-paper-share-90-64x64 \
+  --pair dagger-paper-and-broad-no-jerk-weight-256x256=dagger-paper-and-broad-no-jerk-weight-paper-share-90-256x256 \
+  --pair linear-paper-and-broad=dagger-paper-and-broad-no-jerk-weight-paper-share-90-64x64 \
+  --pair linear-paper-and-broad=dagger-paper-and-broad-no-jerk-weight-paper-share-90-256x256 --out $out
