@@ -9,9 +9,9 @@
 # (FAMILIES.md), on the paper's held-out profiles (paper-held-out/ENVELOPE.md) and on the EPA
 # cycles and stop-and-go of the scenario suite (cycles/REPORT.md), beside the paper-trained DAgger
 # policies of docs/results/deploy, and the paired comparisons of every choice (PAIRED.md).
-# On 2 cores: about 2 hours 15 minutes to train from nothing (a 64x64 DAgger run 25-30 s, a
-# 256x256 one 5.5-7 minutes, a linear search 1 s, a SAC run 7.5 minutes), as long again to verify
-# but for the SAC runs (1 hour 40 minutes), then 5 minutes of reports.
+# On 2 cores: about 4 hours to train from nothing (a 64x64 DAgger run 25-30 s, a 256x256 one
+# 5.5-7.5 minutes, a linear search 1 s, a SAC run 7.5 minutes), as long again to verify but for the
+# SAC runs (3 hours 20 minutes), then 4 minutes of checks and reports.
 set -euo pipefail
 cd "$(dirname "$0")/../../.."
 cargo build --release -p acc-train -p acc-eval -p firmware-sim
