@@ -20,7 +20,7 @@ use acc_host::{
 
 use crate::{
     Error, Result,
-    scenarios::{Contender, run_family, versus_cth},
+    scenarios::{Contender, by_run_family, versus_cth},
 };
 
 /// The allowances (mm/s) the contract table reports.
@@ -222,17 +222,9 @@ pub fn report_md(contract: &[ContractRow], cost: &[CostRow], command: &str) -> S
         "| family | setting | seeds | mean reward | beat CTH | smallest margin | min safe zone | jerk var ÷ CTH | collision steps | interventions |\n\
          |---|---|---|---|---|---|---|---|---|---|\n",
     );
-    let mut families: Vec<String> = Vec::new();
-    for r in cost {
-        let f = run_family(&r.controller);
-        if !families.contains(&f) {
-            families.push(f);
-        }
-    }
-    for f in &families {
+    for (f, members) in &by_run_family(cost, |r| &r.controller) {
         for s in settings() {
-            let rows: Vec<&CostRow> =
-                cost.iter().filter(|r| run_family(&r.controller) == *f && r.setting == s.name).collect();
+            let rows: Vec<&CostRow> = members.iter().copied().filter(|r| r.setting == s.name).collect();
             let cth = cost.iter().find(|r| r.controller == "cth" && r.setting == s.name);
             if rows.is_empty() {
                 continue;

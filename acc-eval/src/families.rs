@@ -19,7 +19,7 @@ use acc_host::{
 
 use crate::{
     Result,
-    scenarios::{Contender, run_family, versus_cth},
+    scenarios::{Contender, by_run_family, versus_cth},
 };
 
 /// The steps of an evaluation episode (three equal segments in the metrics).
@@ -164,17 +164,9 @@ pub fn report_md(rows: &[FamilyRow], envelope: bool, command: &str) -> String {
             "| controllers | runs | mean reward | beat CTH | smallest margin | min safe zone | jerk var ÷ CTH | collisions | largest gap | time gap ≥ 3 s |\n\
              |---|---|---|---|---|---|---|---|---|---|\n",
         );
-        let here: Vec<&FamilyRow> = rows.iter().filter(|r| r.family == *name).collect();
-        let cth = here.iter().find(|r| r.controller == "cth");
-        let mut groups: Vec<String> = Vec::new();
-        for r in &here {
-            let g = run_family(&r.controller);
-            if !groups.contains(&g) {
-                groups.push(g);
-            }
-        }
-        for g in &groups {
-            let rs: Vec<&&FamilyRow> = here.iter().filter(|r| run_family(&r.controller) == *g).collect();
+        let here = || rows.iter().filter(|r| r.family == *name);
+        let cth = here().find(|r| r.controller == "cth");
+        for (g, rs) in &by_run_family(here(), |r| &r.controller) {
             let n = rs.len() as f64;
             let mean = rs.iter().map(|r| r.avg_reward).sum::<f64>() / n;
             let scores: Vec<(f64, f64)> = rs.iter().map(|r| (r.avg_reward, r.jerk_var)).collect();

@@ -142,6 +142,23 @@ pub(crate) fn run_family(label: &str) -> String {
     }
 }
 
+/// `rows` grouped by the run family of their controller's `label` ([`run_family`]), the groups
+/// in the order their first rows come.
+pub(crate) fn by_run_family<'a, T>(
+    rows: impl IntoIterator<Item = &'a T>,
+    label: impl Fn(&T) -> &str,
+) -> Vec<(String, Vec<&'a T>)> {
+    let mut groups: Vec<(String, Vec<&'a T>)> = Vec::new();
+    for r in rows {
+        let g = run_family(label(r));
+        match groups.iter_mut().find(|(name, _)| *name == g) {
+            Some((_, members)) => members.push(r),
+            None => groups.push((g, vec![r])),
+        }
+    }
+    groups
+}
+
 /// A group's `(reward, jerk variance)` pairs against tuned CTH's, as the reports print them:
 /// how many of them beat CTH's reward, the smallest margin, the largest jerk variance as a
 /// multiple of CTH's; dashes (and 1.00) without CTH to compare with.
@@ -590,17 +607,8 @@ impl SuiteResult {
         );
         let _ = writeln!(md, "|---|---|---|---|---|---|---|---|");
         for s in &self.scenarios {
-            let here: Vec<&Row> = self.rows_of(&s.name, true).collect();
-            let cth = here.iter().find(|r| r.controller == "cth");
-            let mut groups: Vec<String> = Vec::new();
-            for r in &here {
-                let g = run_family(&r.controller);
-                if !groups.contains(&g) {
-                    groups.push(g);
-                }
-            }
-            for g in &groups {
-                let rs: Vec<&&Row> = here.iter().filter(|r| run_family(&r.controller) == *g).collect();
+            let cth = self.rows_of(&s.name, true).find(|r| r.controller == "cth");
+            for (g, rs) in &by_run_family(self.rows_of(&s.name, true), |r| &r.controller) {
                 let mean = rs.iter().map(|r| r.avg_reward).sum::<f64>() / rs.len() as f64;
                 let scores: Vec<(f64, f64)> = rs.iter().map(|r| (r.avg_reward, r.jerk_var)).collect();
                 let (beat, margin, jerk) =
