@@ -136,9 +136,10 @@ enum Command {
         out: PathBuf,
     },
     /// Two run families compared seed by seed (the runs with the same seed, the run directory's
-    /// `-sN`: `mixed-s3` with `curriculum-s3`) on every suite of the reports given: each family of a families.json,
-    /// the paper's held-out profiles behind the deployed envelope of an envelope.json, each
-    /// scenario behind the envelope of a scenarios.json (PAIRED.md, paired.json).
+    /// `-sN`: `mixed-s3` with `curriculum-s3`) on every suite of the reports given: each family of
+    /// a families.json, the paper's held-out profiles behind the deployed envelope of an
+    /// envelope.json, each scenario behind the envelope of a scenarios.json (PAIRED.md,
+    /// paired.json).
     Paired {
         /// A report's JSON (families.json, envelope.json, scenarios.json); repeat the flag.
         #[arg(long = "report", required = true)]

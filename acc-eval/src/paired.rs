@@ -1,8 +1,8 @@
 //! Paired comparisons of two run families across the suites of the generated reports (`acc-eval
 //! paired`, PAIRED.md, paired.json): the runs of the two families that share a seed (the run
 //! directory's `-sN`: `mixed-s3` pairs with `curriculum-s3`, so schedules compare seed by seed)
-//! and a kind are paired, and per suite the
-//! differences of their mean reward per step are summarised as the sweep's are ([`crate::answer`]):
+//! and a kind are paired, and per suite the differences of their mean reward per step are
+//! summarised as the sweep's are ([`crate::answer`]):
 //! the median difference with the sign test's interval, the Wilcoxon signed-rank test, Holm's
 //! correction over the suites of one pair.
 //!

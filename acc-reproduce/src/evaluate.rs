@@ -94,8 +94,8 @@ pub fn evaluate_runs(
 
 /// Evaluates one trained run: `eval/`, `eval-heldout/`, then the deployment: `policy.q8.accp`
 /// (calibrated on the run's own profile seed, as `firmware-sim quantize` does), `firmware/` and
-/// the check on the test sequence of `profiles`, unless the float policy collides on the test or the validation
-/// profiles and `deploy_colliding` is off (then neither file is left behind).
+/// the check on the test sequence of `profiles`, unless the float policy collides on the test or
+/// the validation profiles and `deploy_colliding` is off (then neither file is left behind).
 pub fn evaluate_run(dir: &Path, profiles: &LevelProfiles, deploy_colliding: bool) -> Result<(RunResult, FixedResult)> {
     let run = RunDir::new(dir);
     let model = run.policy();

@@ -91,8 +91,8 @@ impl EpisodeSource {
     /// schedule's (a random schedule's uniform draw first); with `paper+broad` leads a draw
     /// between the two sources (the paper's profiles with probability `paper_share`); then a
     /// uniformly drawn chunk of the level's profile (paper leads) or a fresh episode of the
-    /// level's family, `CHUNK` steps from a seed drawn from `rng` (broad leads). Tells `obs` when a fixed schedule moves to another level. Returns the
-    /// level.
+    /// level's family, `CHUNK` steps from a seed drawn from `rng` (broad leads). Tells `obs` when
+    /// a fixed schedule moves to another level. Returns the level.
     pub(crate) fn draw(&mut self, rng: &mut ChaCha8Rng, step: u64, total: u64, obs: &mut dyn Observer) -> Level {
         let level = match &self.teacher {
             Some(t) => {
