@@ -9,6 +9,7 @@ use crate::{
     guard::{FaultCounts, frame_of},
     metrics::SegmentedAccumulator,
     quant::{DenseKernel, QActor, Reference, Weight},
+    scene::Scene,
     trace::TraceHash,
 };
 
@@ -26,8 +27,9 @@ pub struct LoopSummary {
 }
 
 /// Runs the firmware controller (with the safety envelope `envelope`, or none) in closed loop
-/// with the f32 plant over `lead` (segments of the given lengths). `sensor` may alter each observation before it is converted to a frame (fault
-/// injection; the identity for a clean run). `on_step` sees each step's record and action.
+/// with the f32 plant over `lead` (segments of the given lengths). `sensor` may alter each
+/// observation before it is converted to a frame (fault injection; the identity for a clean
+/// run). `on_step` sees each step's record and action.
 ///
 /// # Errors
 ///
@@ -41,11 +43,12 @@ pub fn closed_loop<const H1: usize, const H2: usize, const IN: usize, W1: Weight
     sensor: impl FnMut(usize, Observation) -> Observation,
     on_step: impl FnMut(&StepRecord, i32),
 ) -> Result<LoopSummary, Error> {
-    closed_loop_with(Reference, policy, envelope, lead, lengths, sensor, on_step)
+    closed_loop_with(Reference, policy, envelope, Scene::lead(lead), lengths, sensor, on_step)
 }
 
-/// [`closed_loop`] with the layers' products computed by `kernel` (a target's optimised kernel;
-/// the trace hash must come out the same).
+/// [`closed_loop`] through a whole `scene` (its cuts applied to the plant, its reading errors
+/// to what the controller reads, before `sensor`), with the layers' products computed by
+/// `kernel` (a target's optimised kernel; the trace hash must come out the same).
 ///
 /// # Errors
 ///
@@ -54,18 +57,21 @@ pub fn closed_loop_with<const H1: usize, const H2: usize, const IN: usize, K: De
     kernel: K,
     policy: &QActor<H1, H2, IN, W1>,
     envelope: Option<Envelope>,
-    lead: &[f32],
+    scene: Scene<'_>,
     lengths: [usize; 3],
     mut sensor: impl FnMut(usize, Observation) -> Observation,
     mut on_step: impl FnMut(&StepRecord, i32),
 ) -> Result<LoopSummary, Error> {
-    let (mut env, mut obs) = Env::reset(lead)?;
+    let (mut env, mut obs) = Env::reset(scene.lead)?;
     let mut ctl = Controller::with_kernel(policy, envelope, kernel);
     let mut metrics = SegmentedAccumulator::with_lengths(lengths);
     let mut hash = TraceHash::default();
     let mut k = 0;
     loop {
-        let (a_mm, _) = ctl.step(&frame_of(&sensor(k, obs)));
+        if let Some(cut) = scene.apply_cut(k, &mut env, obs) {
+            obs = cut;
+        }
+        let (a_mm, _) = ctl.step(&frame_of(&sensor(k, scene.reading(k, obs))));
         let step = env.step(a_mm as f32 / 1000.0)?;
         hash.step(a_mm, step.record.v, step.record.d);
         metrics.push(step.record);

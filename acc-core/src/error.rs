@@ -89,6 +89,24 @@ pub enum CsvErrorKind {
         /// The buffer's capacity.
         capacity: usize,
     },
+    /// A scene CSV's first line is neither `speed` nor the scene header
+    /// ([`scene::CSV_HEADER`](crate::scene::CSV_HEADER)).
+    MissingSceneHeader,
+    /// A line of a scene CSV has another number of fields than its header.
+    FieldCount {
+        /// Fields on the line.
+        found: usize,
+        /// Fields of the header.
+        expected: usize,
+    },
+    /// A scene's cut is neither a finite gap `> 0` (m) nor `+` and a finite distance `≥ 0` (m).
+    BadCut,
+    /// A scene's reading error is not a finite number, or only one of the two is given.
+    BadReadingError,
+    /// A scene gives reading errors on some steps but not on all.
+    ReadingErrorsOnSomeSteps,
+    /// A scene CSV has no samples.
+    NoSamples,
 }
 
 impl fmt::Display for Error {
@@ -142,6 +160,20 @@ impl fmt::Display for CsvErrorKind {
                 write!(f, "only {found} samples, at least {needed} needed (one chunk)")
             }
             CsvErrorKind::TooLong { capacity } => write!(f, "more than {capacity} samples"),
+            CsvErrorKind::MissingSceneHeader => {
+                write!(f, "expected the header `speed` or `{}`", crate::scene::CSV_HEADER)
+            }
+            CsvErrorKind::FieldCount { found, expected } => write!(f, "{found} fields, the header has {expected}"),
+            CsvErrorKind::BadCut => {
+                f.write_str("a cut is a gap > 0 (m, a vehicle cutting in) or + and a distance >= 0 (m, beyond the gap)")
+            }
+            CsvErrorKind::BadReadingError => {
+                f.write_str("reading errors are two finite numbers (lead speed m/s, gap m) or both empty")
+            }
+            CsvErrorKind::ReadingErrorsOnSomeSteps => {
+                f.write_str("reading errors on some steps only: give them on every step or on none")
+            }
+            CsvErrorKind::NoSamples => f.write_str("no samples"),
         }
     }
 }

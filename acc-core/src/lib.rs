@@ -19,8 +19,10 @@
 //! * [`guard`]: the sensor guard, which validates and rebuilds the readings;
 //! * [`controller`]: the deployed control step (guard → quantised policy → saturation →
 //!   [`envelope`], the safety envelope that bounds the command from the gap and the speeds);
-//! * [`closed_loop`] and [`trace`]: that step in closed loop with the plant, and the trace hash
-//!   that host and target must agree on;
+//! * [`scene`]: what a closed-loop run meets besides its controller: the lead, the [`cut`]s that
+//!   change the vehicle ahead, the errors of each reading ([`reading_noise`]), and the scene CSV;
+//! * [`closed_loop`] and [`trace`]: that step in closed loop with the plant through a scene, and
+//!   the trace hash that host and target must agree on;
 //! * [`classical`]: the IDM and constant-time-headway baselines;
 //! * [`model`]: the versioned, CRC-checked, postcard-encoded model file;
 //! * [`shapes`]: the actor shapes the project builds, listed once.
@@ -64,6 +66,7 @@ extern crate alloc;
 pub mod classical;
 pub mod closed_loop;
 pub mod controller;
+pub mod cut;
 pub mod dynamics;
 pub mod envelope;
 mod error;
@@ -77,8 +80,10 @@ pub mod policy;
 pub mod profile;
 pub mod quant;
 pub mod random;
+pub mod reading_noise;
 pub mod reward;
 pub mod safety;
+pub mod scene;
 pub mod shapes;
 pub mod trace;
 

@@ -6,87 +6,13 @@
 //! 30 m/s at 1, 2, 3 and 6 m/s², two cut-ins and two cut-outs; each once as it is and once with
 //! reading noise (`+noise`). Every scenario is a pure function of its name.
 
-use acc_core::{
-    dynamics::Observation,
-    profile,
-    random::{self, Gaussian},
+pub use acc_core::{
+    cut::{Cut, CutGap},
+    reading_noise::{NoiseSampler, ReadingError, ReadingNoise},
 };
-use rand_chacha::ChaCha8Rng;
+use acc_core::{profile, random, scene::Scene};
 
 use crate::{Error, Result};
-
-/// A change of the vehicle ahead between two steps.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Cut {
-    /// The 0-based step before whose command the change happens.
-    pub step: usize,
-    /// The new gap.
-    pub gap: CutGap,
-}
-
-/// Where the new vehicle ahead is.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum CutGap {
-    /// At this gap (m): a vehicle cutting in.
-    At(f32),
-    /// This much further than the vehicle that left (m): a cut-out revealing another.
-    Beyond(f32),
-}
-
-impl CutGap {
-    /// The gap after the change, from the gap `d` before it (m).
-    pub fn resolve(self, d: f32) -> f32 {
-        match self {
-            CutGap::At(g) => g,
-            CutGap::Beyond(extra) => d + extra,
-        }
-    }
-}
-
-/// Noise on what the radar reads: the lead's speed and the gap each get an independent
-/// Gaussian error per step; the plant moves with the true values. The lead-speed reading is
-/// clipped at 0 (a radar's absolute speed is the ego's plus its range rate, reported `≥ 0`).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct ReadingNoise {
-    /// Seed of the noise stream.
-    pub seed: u64,
-    /// Standard deviation of the lead-speed reading (m/s).
-    pub lead_speed_sd: f32,
-    /// Standard deviation of the gap reading (m).
-    pub gap_sd: f32,
-}
-
-impl ReadingNoise {
-    /// The suite's radar: 0.3 m/s on the lead speed, 0.2 m on the gap.
-    pub const fn radar(seed: u64) -> Self {
-        ReadingNoise { seed, lead_speed_sd: 0.3, gap_sd: 0.2 }
-    }
-
-    /// The per-step sampler of this noise.
-    pub fn sampler(&self) -> NoiseSampler {
-        NoiseSampler { noise: *self, gaussian: Gaussian::new(random::stream(self.seed, NOISE_STREAM)) }
-    }
-}
-
-/// The stream of a scenario seed that reading noise draws from (generators draw from stream 0).
-const NOISE_STREAM: u64 = 1;
-
-/// Draws a [`ReadingNoise`]'s errors, two per step (lead speed, then gap).
-#[derive(Debug, Clone)]
-pub struct NoiseSampler {
-    noise: ReadingNoise,
-    gaussian: Gaussian<ChaCha8Rng>,
-}
-
-impl NoiseSampler {
-    /// The reading of the observation `obs` (`[v, v_lead, d]`, true values).
-    pub fn read(&mut self, obs: Observation) -> Observation {
-        let [v, v_lead, d] = obs;
-        let dv = self.noise.lead_speed_sd * self.gaussian.sample_f32();
-        let dd = self.noise.gap_sd * self.gaussian.sample_f32();
-        [v, libm::fmaxf(0.0, v_lead + dv), d + dd]
-    }
-}
 
 /// One scenario: what the lead does, what changes ahead, what the radar adds.
 #[derive(Debug, Clone, PartialEq)]
@@ -128,6 +54,20 @@ impl Scenario {
     fn new(name: String, description: String, lead: Vec<f32>) -> Self {
         let threats = hard_braking_onsets(&lead);
         Scenario { name, description, lead, cuts: Vec::new(), noise: None, threats }
+    }
+
+    /// The errors of every step's reading, drawn from the scenario's noise (none without it).
+    pub fn reading_errors(&self) -> Vec<ReadingError> {
+        self.noise.map_or_else(Vec::new, |n| {
+            let mut sampler = n.sampler();
+            (0..self.lead.len()).map(|_| sampler.next_error()).collect()
+        })
+    }
+
+    /// The scenario as acc-core's closed loops run it, with `errors` its
+    /// [`reading_errors`](Self::reading_errors).
+    pub fn scene<'a>(&'a self, errors: &'a [ReadingError]) -> Scene<'a> {
+        Scene { lead: &self.lead, cuts: &self.cuts, errors }
     }
 
     /// A vendored drive cycle (`udds`, `hwfet`), as given.

@@ -78,8 +78,9 @@ impl ScenarioRun {
 }
 
 /// Runs `driver` through `s` from the reset state (the ego at the lead's first speed, 17.5 m
-/// behind). Before step `k`'s command a cut at `k` sets the gap and the reading shows the new
-/// vehicle's speed `lead[k]`; the driver sees each reading through the scenario's noise.
+/// behind), as acc-core's closed loop runs a [scene](acc_core::scene): before step `k`'s command
+/// a cut at `k` sets the gap and the reading shows the new vehicle's speed `lead[k]`; the driver
+/// sees each reading through the scenario's noise.
 ///
 /// # Errors
 ///
@@ -88,21 +89,19 @@ impl ScenarioRun {
 pub fn run(s: &Scenario, mut driver: impl FnMut(Observation, f32) -> (f32, bool)) -> Result<ScenarioRun> {
     let (mut env, mut obs) = Env::reset(&s.lead).map_err(|error| Error::Rollout { step: None, error })?;
     let n = s.lead.len();
-    let mut noise = s.noise.map(|n| n.sampler());
+    let errors = s.reading_errors();
+    let scene = s.scene(&errors);
     let (mut safety, mut metrics) = (SafetyAccumulator::new(INITIAL_GAP), Accumulator::new());
     let mut records = Vec::with_capacity(n);
     let mut before = Vec::with_capacity(n);
     let (mut interventions, mut events, mut a_prev) = (0, Vec::new(), 0.0);
     for k in 0..n {
-        if let Some(c) = s.cuts.iter().find(|c| c.step == k) {
-            let gap = c.gap.resolve(obs[2]);
-            env.set_gap(gap);
-            safety.gap_changed(gap);
-            obs = [obs[0], s.lead[k], gap];
+        if let Some(cut) = scene.apply_cut(k, &mut env, obs) {
+            safety.gap_changed(cut[2]);
+            obs = cut;
         }
         before.push((obs[0], obs[2]));
-        let reading = noise.as_mut().map_or(obs, |n| n.read(obs));
-        let (u, lowered) = driver(reading, a_prev);
+        let (u, lowered) = driver(scene.reading(k, obs), a_prev);
         let step = env.step(u).map_err(|error| Error::Rollout { step: Some(k), error })?;
         let r = step.record;
         interventions += u64::from(lowered);
