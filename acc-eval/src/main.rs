@@ -152,10 +152,11 @@ enum Command {
         #[arg(long)]
         out: PathBuf,
     },
-    /// Writes one scenario's lead speeds (m/s; the profile CSV format: a header, one per line):
-    /// what the Cortex-M harness image runs instead of the test sequence when built with
-    /// `ACC_LEAD=FILE` (firmware-sim/cortex-m/run-qemu.sh). Only scenarios without cuts and
-    /// without reading noise: a lead file holds the lead's speeds, nothing else.
+    /// Writes one scenario as a scene CSV: per step the lead's speed (m/s), the cut before the
+    /// step's command and the reading's errors (docs/SEMANTICS.md §13); a scenario without cuts or
+    /// reading noise as a profile CSV (the header `speed`, one speed per line). What the Cortex-M
+    /// harness image (firmware-sim/cortex-m/run-qemu.sh), the C library's test program
+    /// (firmware-sim/c-lib/run-c.sh) and `firmware-sim run --scene` run with `ACC_LEAD=FILE`.
     ScenarioLead {
         /// The scenario (a suite name: udds, hwfet, stop-and-go, brake-20-at-2, ...).
         #[arg(long)]
@@ -375,16 +376,18 @@ fn run(cli: Cli) -> Result<()> {
         }
         Command::ScenarioLead { scenario, out } => {
             let s = scenario::Scenario::from_name(&scenario)?;
-            if !s.cuts.is_empty() || s.noise.is_some() {
-                bail!(
-                    "{}: it has {}; a lead file holds the lead's speeds only (the scenarios without cuts \
-                     or reading noise: the cycles, stop-and-go, the braking leads, paper-seed-0)",
-                    s.name,
-                    if s.cuts.is_empty() { "reading noise" } else { "cuts" }
-                );
-            }
-            write_lead(&out, &s.lead)?;
-            println!("{}: {} lead speeds -> {}", s.name, s.lead.len(), out.display());
+            let errors = s.reading_errors();
+            let mut text = String::new();
+            acc_core::scene::write_csv(&mut text, &s.scene(&errors)).expect("writing to a String cannot fail");
+            files::write_atomic(&out, text.as_bytes())?;
+            println!(
+                "{}: {} lead speeds, {} cut(s), {} -> {}",
+                s.name,
+                s.lead.len(),
+                s.cuts.len(),
+                if errors.is_empty() { "exact readings" } else { "reading errors on every step" },
+                out.display()
+            );
         }
         Command::FamilyLead { family, seed, steps, out } => {
             if steps == 0 {

@@ -258,19 +258,31 @@ fn a_platoon_reports_each_follower_and_bad_platoon_or_scenario_input_exits_2() {
 }
 
 #[test]
-fn a_scenario_lead_file_reads_back_as_its_lead_and_scenarios_it_cannot_hold_are_refused() {
+fn a_scenario_lead_file_reads_back_as_its_scenario_and_unknown_scenarios_are_refused() {
+    use acc_core::scene::SceneBuf;
+    use acc_host::scenario::Scenario;
     let dir = tempfile::tempdir().unwrap();
+    // Without cuts or noise: a profile CSV, which the profile readers take.
     let file = dir.path().join("udds.csv");
     let o = run(ACC_EVAL, &["scenario-lead", "--scenario", "udds", "--out", file.to_str().unwrap()]);
     assert!(o.status.success(), "{}", text(&o));
     let text_in = std::fs::read_to_string(&file).unwrap();
     let mut lead = vec![0.0f32; text_in.lines().count()];
     let n = acc_core::profile::parse_csv(&text_in, &mut lead).unwrap();
-    assert_eq!(lead[..n], acc_host::scenario::Scenario::from_name("udds").unwrap().lead[..]);
+    assert_eq!(lead[..n], Scenario::from_name("udds").unwrap().lead[..]);
+    // With cuts and reading noise: a scene CSV holding them, bit for bit.
+    for name in ["cut-in+noise", "cut-out-stopped", "udds+noise"] {
+        let file = dir.path().join(format!("{name}.csv"));
+        let o = run(ACC_EVAL, &["scenario-lead", "--scenario", name, "--out", file.to_str().unwrap()]);
+        assert!(o.status.success(), "{name}: {}", text(&o));
+        let read = SceneBuf::parse_csv(&std::fs::read_to_string(&file).unwrap()).unwrap();
+        let s = Scenario::from_name(name).unwrap();
+        let errors = s.reading_errors();
+        assert_eq!(read.scene(), s.scene(&errors), "{name}");
+        assert_eq!((read.cuts.is_empty(), read.errors.is_empty()), (s.cuts.is_empty(), s.noise.is_none()), "{name}");
+    }
     let bad = dir.path().join("bad.csv");
     let b = bad.to_str().unwrap();
-    assert_bad(&run(ACC_EVAL, &["scenario-lead", "--scenario", "cut-in", "--out", b]), "cut-in: it has cuts");
-    assert_bad(&run(ACC_EVAL, &["scenario-lead", "--scenario", "udds+noise", "--out", b]), "reading noise");
     assert_bad(&run(ACC_EVAL, &["scenario-lead", "--scenario", "mars", "--out", b]), "unknown scenario \"mars\"");
     assert!(!bad.exists(), "no file left behind by a refused scenario");
 }

@@ -51,7 +51,7 @@ pub enum Error {
         /// What the OS said.
         error: std::io::Error,
     },
-    /// A profile CSV is malformed: the file, and acc-core's error with its line.
+    /// A profile or scene CSV is malformed: the file, and acc-core's error with its line.
     #[error("{path}: {error}")]
     Profile {
         /// The file.

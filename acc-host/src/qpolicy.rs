@@ -5,14 +5,15 @@
 use std::path::Path;
 
 use acc_core::{
-    closed_loop::{LoopSummary, closed_loop},
+    closed_loop::{LoopSummary, closed_loop_with},
     controller::Controller,
     dynamics::{Observation, StepRecord},
     envelope::Envelope,
     guard::{GuardReport, SensorFrame},
     model,
     observation::Layout,
-    quant::QActor,
+    quant::{QActor, Reference},
+    scene::Scene,
 };
 
 use crate::{Error, Result, files, policy::supported_list};
@@ -54,18 +55,18 @@ macro_rules! shapes {
                 Err(Error::UnsupportedShape { path: path.to_path_buf(), shape: header.shape, supported: supported_list() })
             }
 
-            /// The closed loop over `lead` with the safety envelope `envelope` or none (see
-            /// [`closed_loop`]).
+            /// The closed loop through `scene` with the safety envelope `envelope` or none (see
+            /// [`closed_loop_with`]; acc-core's portable kernel).
             pub fn closed_loop(
                 &self,
                 envelope: Option<Envelope>,
-                lead: &[f32],
+                scene: Scene<'_>,
                 lengths: [usize; 3],
                 sensor: impl FnMut(usize, Observation) -> Observation,
                 on_step: impl FnMut(&StepRecord, i32),
             ) -> Result<LoopSummary> {
                 let r = match self {
-                    $(QPolicy::$variant(q) => closed_loop(q, envelope, lead, lengths, sensor, on_step),)*
+                    $(QPolicy::$variant(q) => closed_loop_with(Reference, q, envelope, scene, lengths, sensor, on_step),)*
                 };
                 r.map_err(|error| Error::Rollout { step: None, error })
             }

@@ -99,6 +99,25 @@ pub fn table_title(s: Segment) -> &'static str {
     }
 }
 
+/// [`table_title`] for segments of the given lengths (steps): the paper's title when they are
+/// the paper's 1,200 steps each, else the level's table over the steps it has (a scene's run is
+/// one segment, the easy one).
+pub fn segment_title(s: Segment, lengths: [u64; 3]) -> String {
+    let paper = acc_core::profile::PROFILE_LEN as u64;
+    let Some(i) = [Segment::Easy, Segment::Medium, Segment::Difficult].iter().position(|&x| x == s) else {
+        return table_title(s).into();
+    };
+    if lengths == [paper; 3] {
+        return table_title(s).into();
+    }
+    let (start, n) = (lengths[..i].iter().sum::<u64>(), lengths[i]);
+    let (number, level) = (["I", "II", "III"][i], ["easy", "medium", "difficult"][i]);
+    match n {
+        0 => format!("Table {number}: {level} profile (no steps)"),
+        _ => format!("Table {number}: {level} profile (steps {start}–{})", start + n - 1),
+    }
+}
+
 /// Formats a value of a row with its unit (3 decimals; 2 for percentages; a count as an
 /// integer, or with 2 decimals when it is a mean over runs that is not one: 7 collisions in 9
 /// runs print 0.78, not 1).
@@ -135,8 +154,9 @@ pub fn best_indices(row: &Row, values: &[Option<f64>]) -> Vec<usize> {
 /// `metrics.md` of one policy: the four tables with one value column.
 pub fn metrics_md(title: &str, m: &EvalMetrics) -> String {
     let mut s = format!("# {title}\n");
+    let lengths = [Segment::Easy, Segment::Medium, Segment::Difficult].map(|seg| m.get(seg).steps);
     for seg in Segment::ALL {
-        let _ = writeln!(s, "\n## {}\n\n| metric | value |\n|---|---|", table_title(seg));
+        let _ = writeln!(s, "\n## {}\n\n| metric | value |\n|---|---|", segment_title(seg, lengths));
         for row in ROWS {
             let _ = writeln!(s, "| {} | {} |", row.label, format_value(row, (row.get)(m.get(seg))));
         }
@@ -147,6 +167,15 @@ pub fn metrics_md(title: &str, m: &EvalMetrics) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn tables_are_titled_by_the_steps_their_segments_hold() {
+        assert_eq!(segment_title(Segment::Medium, [1200; 3]), table_title(Segment::Medium));
+        assert_eq!(segment_title(Segment::Easy, [265, 0, 0]), "Table I: easy profile (steps 0–264)");
+        assert_eq!(segment_title(Segment::Difficult, [265, 0, 0]), "Table III: difficult profile (no steps)");
+        assert_eq!(segment_title(Segment::Medium, [10, 20, 30]), "Table II: medium profile (steps 10–29)");
+        assert_eq!(segment_title(Segment::Overall, [265, 0, 0]), table_title(Segment::Overall));
+    }
 
     #[test]
     fn best_marks_every_tie_at_printed_precision() {

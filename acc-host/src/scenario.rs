@@ -10,9 +10,24 @@ pub use acc_core::{
     cut::{Cut, CutGap},
     reading_noise::{NoiseSampler, ReadingError, ReadingNoise},
 };
-use acc_core::{profile, random, scene::Scene};
+use acc_core::{
+    profile, random,
+    scene::{Scene, SceneBuf},
+};
 
-use crate::{Error, Result};
+use crate::{Error, Result, files};
+
+/// Reads a scene CSV (`acc-eval scenario-lead` writes one; a profile CSV is the lead alone).
+///
+/// # Errors
+///
+/// [`Error::Io`] when the file cannot be read, [`Error::Profile`] naming the file and the line
+/// when it is not a scene CSV.
+pub fn read_scene(path: &std::path::Path) -> Result<SceneBuf> {
+    let bytes = files::read(path)?;
+    let text = String::from_utf8_lossy(&bytes);
+    SceneBuf::parse_csv(&text).map_err(|error| Error::Profile { path: path.to_path_buf(), error })
+}
 
 /// One scenario: what the lead does, what changes ahead, what the radar adds.
 #[derive(Debug, Clone, PartialEq)]

@@ -7,8 +7,13 @@
 # built in (ACC_MODEL at build time: weights in flash, a few hundred bytes of storage).
 #   ACC_MODEL=path/to/policy.q8.accp ACC_HIDDEN=64 firmware-sim/c-lib/run-c.sh   (default: the 16x16 golden fixture)
 # A model of a richer observation layout also needs its input width: ACC_INPUTS=7 (default 3).
-# ACC_LEAD=lead.csv runs a scenario's lead (`acc-eval scenario-lead`) instead of the test sequence.
+# ACC_LEAD=scene.csv runs a scenario's scene (`acc-eval scenario-lead`: lead, cuts, reading errors)
+# instead of the test sequence.
 set -euo pipefail
+# Paths given relative to the caller's directory, before the script moves to its own.
+for v in ACC_MODEL ACC_LEAD; do
+  [ -z "${!v:-}" ] || [[ ${!v} == /* ]] || export "$v=$PWD/${!v}"
+done
 cd "$(dirname "$0")"
 root=$(cd ../.. && pwd)
 model=${ACC_MODEL:-$root/tests/fixtures/golden-16x16-wide.q8.accp}
@@ -22,22 +27,13 @@ trap 'rm -rf "$work"' EXIT
 # The host reference, built with the workspace's default profile (what `cargo test` builds too).
 (cd "$root" && cargo build --quiet -p firmware-sim)
 sim="$root/target/debug/firmware-sim"
-# ACC_LEAD=lead.csv (from `acc-eval scenario-lead`): a scenario's lead instead of the test
-# sequence. The host reference reads it as a profiles directory of three consecutive parts, which
-# it runs as one continuous episode, as it does the test sequence.
-profiles=()
+# ACC_LEAD=scene.csv (from `acc-eval scenario-lead`): a scenario's scene (its lead, cuts and
+# reading errors) instead of the test sequence; the host reference runs it as one segment.
+source=() lead="$work/host/trajectory.csv"
 if [ -n "${ACC_LEAD:-}" ]; then
-  lead_dir="$work/lead"
-  mkdir -p "$lead_dir"
-  header=$(head -1 "$ACC_LEAD")
-  third=$((($(wc -l <"$ACC_LEAD") - 1) / 3))
-  # `sed -n`, not `tail | head`: head closing the pipe early would fail the pipeline (pipefail).
-  { echo "$header"; sed -n "2,$((1 + third))p" "$ACC_LEAD"; } >"$lead_dir/profile_easy.csv"
-  { echo "$header"; sed -n "$((2 + third)),$((1 + 2 * third))p" "$ACC_LEAD"; } >"$lead_dir/profile_medium.csv"
-  { echo "$header"; sed -n "$((2 + 2 * third)),\$p" "$ACC_LEAD"; } >"$lead_dir/profile_difficult.csv"
-  profiles=(--profiles "$lead_dir")
+  source=(--scene "$ACC_LEAD") lead=$ACC_LEAD
 fi
-host=$("$sim" run --model "$model" --out "$work/host" --envelope on "${profiles[@]}")
+host=$("$sim" run --model "$model" --out "$work/host" --envelope on "${source[@]}")
 hash=$(echo "$host" | sed -n 's/^trace hash (FNV-1a 64): //p')
 # Storage for the controller given its model at run time (the decoded policy and the guard):
 # about 1.25 H^2 + 60 H + 200 bytes, rounded up here; with the model built in, the guard only.
@@ -51,7 +47,7 @@ run() { # variant target kernel-feature machine cpu gcc-flags...
   if [ "$variant" = builtin ]; then
     words=$words_builtin defs=(-DACC_BUILTIN_MODEL) build_env=(ACC_MODEL="$model")
   fi
-  python3 c/gen_test_data.py "$model" "$work/host/trajectory.csv" "$hash" 1 "$words" "$work/acc_test_data.h"
+  python3 c/gen_test_data.py "$model" "$lead" "$hash" 1 "$words" "$work/acc_test_data.h"
   env "${build_env[@]}" cargo build --quiet --release --target "$target" --features "$kernel"
   local lib="target/$target/release/libacc_controller.a" elf="$work/acc-c-$cpu-$variant.elf"
   arm-none-eabi-gcc -std=c99 -Wall -Wextra -Werror -O2 -ffp-contract=off -ffreestanding -nostdlib \
@@ -75,7 +71,7 @@ panic_never() { # variant target kernel-feature cpu gcc-flags...
   local variant=$1 target=$2 kernel=$3 cpu=$4; shift 4
   local defs=() build_env=(-u ACC_MODEL ACC_HIDDEN="$hidden" ACC_INPUTS="$inputs")
   if [ "$variant" = builtin ]; then defs=(-DACC_BUILTIN_MODEL) build_env=(ACC_MODEL="$model"); fi
-  python3 c/gen_test_data.py "$model" "$work/host/trajectory.csv" "$hash" 1 "$words_copy" "$work/acc_test_data.h"
+  python3 c/gen_test_data.py "$model" "$lead" "$hash" 1 "$words_copy" "$work/acc_test_data.h"
   env "${build_env[@]}" cargo build --quiet --release --target "$target" --features "$kernel,panic-never"
   if arm-none-eabi-gcc -std=c99 -Wall -Wextra -Werror -O2 -ffp-contract=off -ffreestanding -nostdlib \
       -mthumb -mcpu="$cpu" "$@" "${defs[@]}" -Iinclude -Ic -I"$work" -T "c/link-${cpu#cortex-}.ld" \

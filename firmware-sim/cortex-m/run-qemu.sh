@@ -3,10 +3,14 @@
 # runs the test sequence on each, and fails unless each prints a trace hash equal to the host's
 # (computed at build time from the same model). Prints flash and static RAM of each image.
 #   ACC_MODEL=path/to/policy.q8.accp firmware-sim/cortex-m/run-qemu.sh   (default: the golden fixture)
-#   ACC_LEAD=lead.csv firmware-sim/cortex-m/run-qemu.sh   (a scenario's lead instead of the test
-#   sequence, from `acc-eval scenario-lead`; the minimal image and the panic-never proof, which do
-#   not depend on the lead, are skipped)
+#   ACC_LEAD=scene.csv firmware-sim/cortex-m/run-qemu.sh   (a scenario's scene instead of the test
+#   sequence, from `acc-eval scenario-lead`: its lead, cuts and reading errors; the minimal image
+#   and the panic-never proof, which do not depend on the scene, are skipped)
 set -euo pipefail
+# Paths given relative to the caller's directory, before the script moves to its own.
+for v in ACC_MODEL ACC_LEAD; do
+  [ -z "${!v:-}" ] || [[ ${!v} == /* ]] || export "$v=$PWD/${!v}"
+done
 cd "$(dirname "$0")"
 command -v qemu-system-arm >/dev/null || { echo "qemu-system-arm not installed (apt-get install -y qemu-system-arm)"; exit 2; }
 SIZE=$(command -v llvm-size || command -v size)

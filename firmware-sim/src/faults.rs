@@ -4,7 +4,7 @@
 
 use std::panic::{AssertUnwindSafe, catch_unwind};
 
-use acc_core::{dynamics::Observation, envelope::Envelope, metrics::Metrics, random};
+use acc_core::{dynamics::Observation, envelope::Envelope, metrics::Metrics, random, scene::Scene};
 use acc_host::profiles::LevelProfiles;
 use rand_chacha::ChaCha8Rng;
 
@@ -136,7 +136,7 @@ pub fn campaign(
     seed: u64,
 ) -> Result<CampaignReport> {
     let lead = profiles.test_sequence();
-    let clean_run = q.closed_loop(envelope, &lead, profiles.lengths(), |_, o| o, |_, _| {})?;
+    let clean_run = q.closed_loop(envelope, Scene::lead(&lead), profiles.lengths(), |_, o| o, |_, _| {})?;
     let clean = clean_run.metrics.overall().finish();
     // Stream 0 of the seed: what `ChaCha8Rng::seed_from_u64(seed)` gives.
     let mut rng = random::stream(seed, 0);
@@ -153,7 +153,13 @@ pub fn campaign(
         rep.faults += faults.len();
         let mut stuck = vec![None; faults.len()];
         let result = catch_unwind(AssertUnwindSafe(|| {
-            q.closed_loop(envelope, &lead, profiles.lengths(), |k, o| apply(&faults, &mut stuck, k, o), |_, _| {})
+            q.closed_loop(
+                envelope,
+                Scene::lead(&lead),
+                profiles.lengths(),
+                |k, o| apply(&faults, &mut stuck, k, o),
+                |_, _| {},
+            )
         }));
         match result {
             Err(_) => rep.panics += 1,
@@ -197,7 +203,7 @@ pub fn matrix(q: &QPolicy, profiles: &LevelProfiles, envelope: Option<Envelope>)
                 let mut stuck = [None];
                 let s = q.closed_loop(
                     envelope,
-                    &lead,
+                    Scene::lead(&lead),
                     profiles.lengths(),
                     |k, o| apply(&faults, &mut stuck, k, o),
                     |_, _| {},

@@ -5,7 +5,7 @@
 //!
 //! * [`policy`]: [`quantize_policy`], [`quantise_file`] and [`export_c`] for a [`QPolicy`] of
 //!   any supported shape (acc-host's);
-//! * [`firmware`]: [`run_firmware`], the loop with its records;
+//! * [`firmware`]: [`run_firmware`] and [`run_scene`], the loop with its records;
 //! * [`check`]: the float-vs-fixed check and its tolerances;
 //! * [`faults`]: the seeded fault campaign;
 //! * [`c_header`]: the weights as a C header.
@@ -16,7 +16,7 @@ pub mod faults;
 pub mod firmware;
 pub mod policy;
 
-pub use firmware::{FirmwareRun, run_firmware};
+pub use firmware::{FirmwareRun, run_firmware, run_scene};
 pub use policy::{
     FirstLayerWeights, QPolicy, calibrate, export_c, quantise_file, quantize_policy, quantize_policy_with,
 };

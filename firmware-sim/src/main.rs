@@ -10,7 +10,7 @@ use clap::{Args, Parser, Subcommand};
 use firmware_sim::{
     FirstLayerWeights, QPolicy,
     check::{self, Tolerances},
-    policy, run_firmware,
+    policy, run_firmware, run_scene,
 };
 
 #[derive(Parser)]
@@ -73,7 +73,8 @@ enum Command {
         #[arg(long, value_enum, default_value = "int16")]
         first_layer: FirstLayerWeights,
     },
-    /// Run the quantised controller in closed loop on the test sequence: trajectory.csv, metrics.json, metrics.md, trace hash.
+    /// Run the quantised controller in closed loop on the test sequence or through a scene:
+    /// trajectory.csv, metrics.json, metrics.md, trace hash.
     Run {
         /// The quantised model file.
         #[arg(long)]
@@ -83,6 +84,11 @@ enum Command {
         out: PathBuf,
         #[command(flatten)]
         profiles: ProfileArgs,
+        /// A scene CSV to run through instead of the test sequence (`acc-eval scenario-lead`: a
+        /// scenario's lead, cuts and reading errors; one segment): the trace hash a target image
+        /// built with `ACC_LEAD=FILE` must print.
+        #[arg(long, conflicts_with_all = ["profiles", "profile_seed"])]
+        scene: Option<PathBuf>,
         #[command(flatten)]
         envelope: EnvelopeArgs,
     },
@@ -162,14 +168,22 @@ fn run(cli: Cli) -> Result<u8> {
                 q.len()
             );
         }
-        Command::Run { model, out, profiles, envelope } => {
+        Command::Run { model, out, profiles, scene, envelope } => {
             let (bytes, seed) = read_header_seed(&model)?;
             let q = QPolicy::decode(&model, &bytes)?;
-            let profiles = profiles.load(seed)?;
-            let fw = run_firmware(&q, &profiles, envelope.get())?;
+            let (fw, source) = match scene {
+                Some(path) => {
+                    let scene = acc_host::scenario::read_scene(&path)?;
+                    (run_scene(&q, scene.scene(), envelope.get())?, format!("the scene {}", path.display()))
+                }
+                None => {
+                    let profiles = profiles.load(seed)?;
+                    (run_firmware(&q, &profiles, envelope.get())?, format!("profiles {}", profiles.source))
+                }
+            };
             eval_files::write_eval(
                 &out,
-                &format!("{} (integer firmware loop) on profiles {}", model.display(), profiles.source),
+                &format!("{} (integer firmware loop) on {source}", model.display()),
                 &fw.rollout,
             )?;
             let o = fw.summary.metrics.overall().finish();

@@ -27,6 +27,46 @@ fn firmware_run_files_agree_and_carry_the_golden_hash() {
 }
 
 #[test]
+fn firmware_run_through_a_scene_prints_the_hash_of_the_scenario_loop() {
+    use acc_core::{envelope::Envelope, scene};
+    use acc_host::{qpolicy::QPolicy, scenario::Scenario};
+    let dir = tempfile::tempdir().unwrap();
+    let s = Scenario::from_name("cut-out-stopped+noise").unwrap();
+    let errors = s.reading_errors();
+    let mut csv = String::new();
+    scene::write_csv(&mut csv, &s.scene(&errors)).unwrap();
+    let file = dir.path().join("scene.csv");
+    std::fs::write(&file, &csv).unwrap();
+    let q8 = fixture("golden-16x16-wide.q8.accp");
+    let expected = QPolicy::load(&q8)
+        .unwrap()
+        .closed_loop(Some(Envelope::DEFAULT), s.scene(&errors), [s.lead.len(), 0, 0], |_, o| o, |_, _| {})
+        .unwrap()
+        .hash;
+    let out = dir.path().join("fw");
+    let (q, f, o) = (q8.to_str().unwrap(), file.to_str().unwrap(), out.to_str().unwrap());
+    let run_out = run(FIRMWARE_SIM, &["run", "--model", q, "--scene", f, "--out", o]);
+    assert!(run_out.status.success(), "{}", text(&run_out));
+    assert!(text(&run_out).contains(&format!("trace hash (FNV-1a 64): {:016x}", expected.0)), "{}", text(&run_out));
+    let md = std::fs::read_to_string(out.join("metrics.md")).unwrap();
+    assert!(md.contains(&format!("easy profile (steps 0–{})", s.lead.len() - 1)), "{md}");
+    // A malformed scene names its file and line; a scene with profiles is refused; nothing is written.
+    let bad = dir.path().join("bad.csv");
+    std::fs::write(&bad, "speed,cut,lead_speed_error,gap_error\n20,,0.1,0.2\n20,-4,0.1,0.2\n").unwrap();
+    let none = dir.path().join("none");
+    let n = none.to_str().unwrap();
+    assert_bad(
+        &run(FIRMWARE_SIM, &["run", "--model", q, "--scene", bad.to_str().unwrap(), "--out", n]),
+        "bad.csv: line 3: a cut is",
+    );
+    assert_bad(
+        &run(FIRMWARE_SIM, &["run", "--model", q, "--scene", f, "--profile-seed", "3", "--out", n]),
+        "cannot be used with",
+    );
+    assert!(!none.exists(), "no output directory left behind");
+}
+
+#[test]
 fn firmware_rejects_bad_input_cleanly() {
     let dir = tempfile::tempdir().unwrap();
     let s = dir.path().join("out");

@@ -1,5 +1,6 @@
 //! The firmware image: the quantised controller in closed loop with the f32 plant over the
-//! whole test sequence (or the scenario lead baked with `ACC_LEAD`), on the target. It prints its trace hash and exits (semihosting) with
+//! whole test sequence (or through the scene baked with `ACC_LEAD`: a scenario's lead, cuts and
+//! reading errors), on the target. It prints its trace hash and exits (semihosting) with
 //! success exactly when the hash equals the host's, computed at build time, and the deployed
 //! kernel passed its self-test. The instruction-count build (`ACC_BENCH_STEPS`) checks neither
 //! and always exits with failure.
@@ -19,7 +20,7 @@ mod generated {
     #![allow(dead_code, clippy::all, missing_docs)]
     include!(concat!(env!("OUT_DIR"), "/generated.rs"));
 }
-use generated::{BENCH_STEPS, ENVELOPE, EXPECTED_HASH, H1, H2, IN, LEAD, LENGTHS, POLICY};
+use generated::{BENCH_STEPS, CUTS, ENVELOPE, ERRORS, EXPECTED_HASH, H1, H2, IN, LEAD, LENGTHS, POLICY};
 
 #[panic_handler]
 fn panic(_: &core::panic::PanicInfo) -> ! {
@@ -65,7 +66,7 @@ fn main() -> ! {
         Kernel::default(),
         &POLICY,
         ENVELOPE,
-        &LEAD,
+        acc_core::scene::Scene { lead: &LEAD, cuts: &CUTS, errors: &ERRORS },
         LENGTHS,
         |_, o| o,
         |_, _| {},
@@ -73,12 +74,14 @@ fn main() -> ! {
         Ok(s) => {
             let ok = s.hash.0 == EXPECTED_HASH && kernel_ok;
             hprintln!(
-                "acc-firmware {}-{}-{}-1 (envelope {}): {} steps, trace hash {:016x}, host {:016x}: {}; stack high-water {} bytes",
+                "acc-firmware {}-{}-{}-1 (envelope {}): {} steps, {} cut(s), {} reading errors, trace hash {:016x}, host {:016x}: {}; stack high-water {} bytes",
                 IN,
                 H1,
                 H2,
                 if ENVELOPE.is_some() { "on" } else { "off" },
                 s.steps,
+                CUTS.len(),
+                ERRORS.len(),
                 s.hash.0,
                 EXPECTED_HASH,
                 if s.hash.0 == EXPECTED_HASH { "MATCH" } else { "MISMATCH" },
