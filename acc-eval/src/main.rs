@@ -159,11 +159,14 @@ enum Command {
     /// (firmware-sim/c-lib/run-c.sh) and `firmware-sim run --scene` run with `ACC_LEAD=FILE`.
     ScenarioLead {
         /// The scenario (a suite name: udds, hwfet, stop-and-go, brake-20-at-2, ...).
-        #[arg(long)]
-        scenario: String,
+        #[arg(long, required_unless_present = "list")]
+        scenario: Option<String>,
         /// The file to write.
-        #[arg(long)]
-        out: PathBuf,
+        #[arg(long, required_unless_present = "list")]
+        out: Option<PathBuf>,
+        /// Prints the suite's scenario names, one per line, and writes nothing.
+        #[arg(long, conflicts_with_all = ["scenario", "out"])]
+        list: bool,
     },
     /// Writes one lead-family episode's lead speeds (m/s, the profile CSV format) as `families`
     /// runs it: for `firmware-sim check --profiles` on a family, or the Cortex-M harness image's
@@ -374,7 +377,13 @@ fn run(cli: Cli) -> Result<()> {
             paired::write(&out, &comparisons, &command)?;
             println!("{} comparisons -> {}", comparisons.len(), out.join("PAIRED.md").display());
         }
-        Command::ScenarioLead { scenario, out } => {
+        Command::ScenarioLead { list: true, .. } => {
+            scenario::suite().iter().for_each(|s| println!("{}", s.name));
+        }
+        Command::ScenarioLead { scenario, out, .. } => {
+            let (Some(scenario), Some(out)) = (scenario, out) else {
+                bail!("--scenario and --out are required (or --list)");
+            };
             let s = scenario::Scenario::from_name(&scenario)?;
             let errors = s.reading_errors();
             let mut text = String::new();

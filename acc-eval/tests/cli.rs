@@ -284,7 +284,13 @@ fn a_scenario_lead_file_reads_back_as_its_scenario_and_unknown_scenarios_are_ref
     let bad = dir.path().join("bad.csv");
     let b = bad.to_str().unwrap();
     assert_bad(&run(ACC_EVAL, &["scenario-lead", "--scenario", "mars", "--out", b]), "unknown scenario \"mars\"");
+    assert_bad(&run(ACC_EVAL, &["scenario-lead", "--scenario", "udds"]), "--out");
+    assert_bad(&run(ACC_EVAL, &["scenario-lead", "--list", "--out", b]), "cannot be used with");
     assert!(!bad.exists(), "no file left behind by a refused scenario");
+    let listed = run(ACC_EVAL, &["scenario-lead", "--list"]);
+    let names: Vec<String> = acc_host::scenario::suite().into_iter().map(|s| s.name).collect();
+    assert!(listed.status.success(), "{}", text(&listed));
+    assert_eq!(String::from_utf8_lossy(&listed.stdout).lines().collect::<Vec<_>>(), names, "one name per line");
 }
 
 #[test]
