@@ -73,13 +73,15 @@ train ablations/dagger-broad-tuned-oracle-64x64 10 --preset deploy --leads broad
 for schedule in curriculum anti baseline adaptive; do
   train ablations/dagger-paper-and-broad-no-jerk-weight-$schedule-64x64 10 "${chosen[@]}" --schedule $schedule
 done
-# The paper's profiles drawn for three in four and for nine in ten of the chosen configuration's
+# The paper's profiles drawn for three in four, four in five, 17 in 20 and nine in ten of the chosen configuration's
 # episodes instead of one in two (`--paper-share`).
-for share in 75 90; do
+for share in 75 80 85 90; do
   train ablations/dagger-paper-and-broad-no-jerk-weight-paper-share-$share-64x64 10 "${chosen[@]}" --paper-share 0.$share
 done
-train ablations/dagger-paper-and-broad-no-jerk-weight-paper-share-90-256x256 10 "${chosen[@]}" --actor-hidden 256,256 \
-  --critic-hidden 256,256 --paper-share 0.9
+for share in 80 90; do
+  train ablations/dagger-paper-and-broad-no-jerk-weight-paper-share-$share-256x256 10 "${chosen[@]}" --actor-hidden 256,256 \
+    --critic-hidden 256,256 --paper-share 0.$share
+done
 # SAC given the same distribution and inputs, five seeds: 300,000 steps on the fused engine (7.5
 # minutes a run here, two at once), whose bytes depend on the CPU's vector width, so these runs
 # are not verified.
@@ -126,6 +128,8 @@ quantised=()
   echo "|---|---|---|---|---|"
 } > "$tmp/QUANTISED.md"
 for run in dagger-paper-and-broad-no-jerk-weight-64x64 dagger-paper-and-broad-no-jerk-weight-256x256 linear-paper-and-broad \
+  ablations/dagger-paper-and-broad-no-jerk-weight-paper-share-80-64x64 \
+  ablations/dagger-paper-and-broad-no-jerk-weight-paper-share-80-256x256 \
   ablations/dagger-paper-and-broad-no-jerk-weight-paper-share-90-64x64 \
   ablations/dagger-paper-and-broad-no-jerk-weight-paper-share-90-256x256 ../deploy/dagger-64x64; do
   for suite in "${suites[@]}"; do
@@ -181,7 +185,12 @@ done
   --pair dagger-paper-and-broad-no-jerk-weight-64x64=dagger-paper-and-broad-no-jerk-weight-baseline-64x64 \
   --pair dagger-paper-and-broad-no-jerk-weight-64x64=dagger-paper-and-broad-no-jerk-weight-adaptive-64x64 \
   --pair dagger-paper-and-broad-no-jerk-weight-64x64=dagger-paper-and-broad-no-jerk-weight-paper-share-75-64x64 \
+  --pair dagger-paper-and-broad-no-jerk-weight-64x64=dagger-paper-and-broad-no-jerk-weight-paper-share-80-64x64 \
+  --pair dagger-paper-and-broad-no-jerk-weight-64x64=dagger-paper-and-broad-no-jerk-weight-paper-share-85-64x64 \
   --pair dagger-paper-and-broad-no-jerk-weight-64x64=dagger-paper-and-broad-no-jerk-weight-paper-share-90-64x64 \
+  --pair dagger-paper-and-broad-no-jerk-weight-256x256=dagger-paper-and-broad-no-jerk-weight-paper-share-80-256x256 \
   --pair dagger-paper-and-broad-no-jerk-weight-256x256=dagger-paper-and-broad-no-jerk-weight-paper-share-90-256x256 \
+  --pair linear-paper-and-broad=dagger-paper-and-broad-no-jerk-weight-paper-share-80-64x64 \
+  --pair linear-paper-and-broad=dagger-paper-and-broad-no-jerk-weight-paper-share-80-256x256 \
   --pair linear-paper-and-broad=dagger-paper-and-broad-no-jerk-weight-paper-share-90-64x64 \
   --pair linear-paper-and-broad=dagger-paper-and-broad-no-jerk-weight-paper-share-90-256x256 --out $out
