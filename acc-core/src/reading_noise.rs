@@ -67,11 +67,6 @@ impl NoiseSampler {
         let gap = self.noise.gap_sd * self.gaussian.sample_f32();
         ReadingError { lead_speed, gap }
     }
-
-    /// The reading of the true observation `obs`: the next step's errors applied.
-    pub fn read(&mut self, obs: Observation) -> Observation {
-        self.next_error().apply(obs)
-    }
 }
 
 #[cfg(test)]
@@ -92,5 +87,23 @@ mod tests {
         };
         assert_eq!(draw(7), draw(7));
         assert_ne!(draw(7), draw(8));
+    }
+
+    #[test]
+    fn the_radar_reads_the_lead_speed_at_its_deviation_and_leaves_the_ego_speed_alone() {
+        let mut a = ReadingNoise::radar(3).sampler();
+        let mut b = ReadingNoise::radar(3).sampler();
+        let (mut sum, mut sum2) = (0.0f64, 0.0f64);
+        for _ in 0..10_000 {
+            let r = a.next_error().apply([10.0, 10.0, 20.0]);
+            assert_eq!(r, b.next_error().apply([10.0, 10.0, 20.0]));
+            assert_eq!(r[0], 10.0);
+            let e = (r[1] - 10.0) as f64;
+            (sum, sum2) = (sum + e, sum2 + e * e);
+        }
+        let sd = (sum2 / 1e4 - (sum / 1e4).powi(2)).sqrt();
+        assert!((sd - 0.3).abs() < 0.01, "{sd}");
+        // A standing lead reads no negative speed.
+        assert!((0..100).all(|_| a.next_error().apply([0.0, 0.0, 5.0])[1] >= 0.0));
     }
 }

@@ -2,7 +2,7 @@
 
 use std::{fmt::Write as _, path::PathBuf, process::ExitCode};
 
-use acc_core::envelope::Envelope;
+use acc_core::{envelope::Envelope, scene::Scene};
 use acc_eval::{
     anchors::Anchor,
     answer, compare, envelope_cost, families, figures, paired,
@@ -211,10 +211,10 @@ enum Command {
     },
 }
 
-/// Writes lead speeds as a profile CSV (a header, one speed per line), atomically.
-fn write_lead(out: &std::path::Path, lead: &[f32]) -> Result<()> {
+/// Writes a scene CSV (a lead alone as a profile CSV: a header, one speed per line), atomically.
+fn write_scene(out: &std::path::Path, scene: &Scene<'_>) -> Result<()> {
     let mut text = String::new();
-    acc_core::profile::write_csv(&mut text, lead).expect("writing to a String cannot fail");
+    acc_core::scene::write_csv(&mut text, scene).expect("writing to a String cannot fail");
     Ok(files::write_atomic(out, text.as_bytes())?)
 }
 
@@ -386,9 +386,7 @@ fn run(cli: Cli) -> Result<()> {
             };
             let s = scenario::Scenario::from_name(&scenario)?;
             let errors = s.reading_errors();
-            let mut text = String::new();
-            acc_core::scene::write_csv(&mut text, &s.scene(&errors)).expect("writing to a String cannot fail");
-            files::write_atomic(&out, text.as_bytes())?;
+            write_scene(&out, &s.scene(&errors))?;
             println!(
                 "{}: {} lead speeds, {} cut(s), {} -> {}",
                 s.name,
@@ -405,7 +403,7 @@ fn run(cli: Cli) -> Result<()> {
             let Some(lead) = families::lead(&family, seed, steps) else {
                 bail!("unknown family {family:?}; the families are {}", families::names().join(", "));
             };
-            write_lead(&out, &lead)?;
+            write_scene(&out, &Scene::lead(&lead))?;
             println!("{family} at profile seed {seed}: {} lead speeds -> {}", lead.len(), out.display());
         }
         Command::Platoon { followers, head, model, controller, envelope, out } => {

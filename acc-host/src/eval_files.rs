@@ -81,7 +81,7 @@ pub fn write_eval(dir: &Path, title: &str, r: &Rollout) -> Result<EvalMetrics> {
 /// Reads a `trajectory.csv` back into a rollout (records and segments; observations rebuilt).
 pub fn read_trajectory(path: &Path) -> Result<Rollout> {
     let bad = |m: String| Error::Csv { path: path.into(), message: m };
-    let text = String::from_utf8(files::read(path)?).map_err(|_| bad("not UTF-8".into()))?;
+    let text = files::read_text(path)?;
     let mut lines = text.lines();
     if lines.next() != Some(TRAJECTORY_HEADER) {
         return Err(bad(format!("line 1: expected the header `{TRAJECTORY_HEADER}`")));

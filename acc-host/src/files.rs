@@ -41,6 +41,15 @@ pub fn read(path: &Path) -> Result<Vec<u8>> {
     fs::read(path).map_err(io_err(path))
 }
 
+/// Reads a whole file as UTF-8 text, naming the file (and the first byte that is not UTF-8) in
+/// the error.
+pub fn read_text(path: &Path) -> Result<String> {
+    String::from_utf8(read(path)?).map_err(|e| Error::Csv {
+        path: path.to_path_buf(),
+        message: format!("not UTF-8 text (byte {})", e.utf8_error().valid_up_to()),
+    })
+}
+
 /// Creates a directory and its parents, naming it in the error.
 pub fn create_dir(path: &Path) -> Result<()> {
     fs::create_dir_all(path).map_err(io_err(path))

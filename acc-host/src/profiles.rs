@@ -51,11 +51,7 @@ impl LevelProfiles {
         let mut levels: [Vec<f32>; 3] = Default::default();
         for level in Level::ALL {
             let path = dir.join(file_name(level));
-            let bytes = files::read(&path)?;
-            let text = String::from_utf8(bytes).map_err(|e| Error::Csv {
-                path: path.clone(),
-                message: format!("not UTF-8 text (byte {})", e.utf8_error().valid_up_to()),
-            })?;
+            let text = files::read_text(&path)?;
             let lines = text.lines().count();
             let mut buf = vec![0.0f32; lines];
             let n =

@@ -104,14 +104,14 @@ pub fn table_title(s: Segment) -> &'static str {
 /// one segment, the easy one).
 pub fn segment_title(s: Segment, lengths: [u64; 3]) -> String {
     let paper = acc_core::profile::PROFILE_LEN as u64;
-    let Some(i) = [Segment::Easy, Segment::Medium, Segment::Difficult].iter().position(|&x| x == s) else {
+    let Some(i) = Segment::ALL[..3].iter().position(|&x| x == s) else {
         return table_title(s).into();
     };
     if lengths == [paper; 3] {
         return table_title(s).into();
     }
     let (start, n) = (lengths[..i].iter().sum::<u64>(), lengths[i]);
-    let (number, level) = (["I", "II", "III"][i], ["easy", "medium", "difficult"][i]);
+    let (number, level) = (["I", "II", "III"][i], s.name());
     match n {
         0 => format!("Table {number}: {level} profile (no steps)"),
         _ => format!("Table {number}: {level} profile (steps {start}–{})", start + n - 1),

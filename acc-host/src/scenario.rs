@@ -8,7 +8,7 @@
 
 pub use acc_core::{
     cut::{Cut, CutGap},
-    reading_noise::{NoiseSampler, ReadingError, ReadingNoise},
+    reading_noise::{ReadingError, ReadingNoise},
 };
 use acc_core::{
     profile, random,
@@ -21,11 +21,10 @@ use crate::{Error, Result, files};
 ///
 /// # Errors
 ///
-/// [`Error::Io`] when the file cannot be read, [`Error::Profile`] naming the file and the line
-/// when it is not a scene CSV.
+/// [`Error::Io`] when the file cannot be read, [`Error::Csv`] when it is not UTF-8 text,
+/// [`Error::Profile`] naming the file and the line when it is not a scene CSV.
 pub fn read_scene(path: &std::path::Path) -> Result<SceneBuf> {
-    let bytes = files::read(path)?;
-    let text = String::from_utf8_lossy(&bytes);
+    let text = files::read_text(path)?;
     SceneBuf::parse_csv(&text).map_err(|error| Error::Profile { path: path.to_path_buf(), error })
 }
 
@@ -340,23 +339,5 @@ mod tests {
         }
         assert_eq!(Scenario::from_name("brake-30-at-6+noise").unwrap().noise, Some(ReadingNoise::radar(SUITE_SEED)));
         assert!(matches!(Scenario::from_name("nope"), Err(Error::UnknownScenario { .. })));
-    }
-
-    #[test]
-    fn reading_noise_is_seeded_and_leaves_the_ego_speed_alone() {
-        let mut a = ReadingNoise::radar(3).sampler();
-        let mut b = ReadingNoise::radar(3).sampler();
-        let (mut sum, mut sum2) = (0.0f64, 0.0f64);
-        for _ in 0..10_000 {
-            let r = a.read([10.0, 10.0, 20.0]);
-            assert_eq!(r, b.read([10.0, 10.0, 20.0]));
-            assert_eq!(r[0], 10.0);
-            let e = (r[1] - 10.0) as f64;
-            (sum, sum2) = (sum + e, sum2 + e * e);
-        }
-        let sd = (sum2 / 1e4 - (sum / 1e4).powi(2)).sqrt();
-        assert!((sd - 0.3).abs() < 0.01, "{sd}");
-        // A standing lead reads no negative speed.
-        assert!((0..100).all(|_| a.read([0.0, 0.0, 5.0])[1] >= 0.0));
     }
 }
