@@ -3,7 +3,7 @@
 
 use crate::{
     dynamics::A_MAX,
-    envelope::Envelope,
+    envelope::{Envelope, Watch},
     guard::{Guard, GuardReport, SensorFrame, Verdict},
     observation::Window,
     quant::{DenseKernel, QMlp, Reference, Weight},
@@ -17,7 +17,7 @@ type Policy<const IN: usize, const H1: usize, const H2: usize, W1> = QMlp<IN, H1
 #[derive(Debug, Clone)]
 pub struct Controller<'p, const H1: usize, const H2: usize, K: DenseKernel = Reference, const IN: usize = 3, W1 = i16> {
     policy: &'p Policy<IN, H1, H2, W1>,
-    envelope: Option<Envelope>,
+    envelope: Option<Watch>,
     kernel: K,
     /// The sensor guard and its fault counts.
     pub guard: Guard,
@@ -37,26 +37,32 @@ impl<'p, const H1: usize, const H2: usize, K: DenseKernel, const IN: usize, W1: 
 {
     /// [`Controller::new`] with the layers' products computed by `kernel`.
     pub fn with_kernel(policy: &'p Policy<IN, H1, H2, W1>, envelope: Option<Envelope>, kernel: K) -> Self {
-        Controller { policy, envelope, kernel, guard: Guard::new(), window: Window::new(policy.observation) }
+        Controller {
+            policy,
+            envelope: envelope.map(Watch::new),
+            kernel,
+            guard: Guard::new(),
+            window: Window::new(policy.observation),
+        }
     }
 
     /// One control step: the commanded acceleration (mm/s², within ±2000) and what the guard and
-    /// the envelope did (see [`Guard::check`], [`Envelope::apply`]). Never panics, for any frame.
+    /// the envelope did (see [`Guard::check`], [`Watch::apply`]). Never panics, for any frame.
     ///
     /// The envelope acts after the policy or the guard's fallback, on the guard's values with the
     /// lower of value and valid reading for the lead speed and the gap
     /// ([`Guard::cautious_values`]): it only ever lowers the command.
     pub fn step(&mut self, f: &SensorFrame) -> (i32, GuardReport) {
-        step_with(&self.kernel, self.policy, self.envelope.as_ref(), &mut self.guard, &mut self.window, f)
+        step_with(&self.kernel, self.policy, self.envelope.as_mut(), &mut self.guard, &mut self.window, f)
     }
 }
 
 /// [`Controller::step`] over parts the caller owns (the C API keeps them in caller-provided
-/// storage): the policy, the envelope (or none), the guard's state and the input window (made
-/// with `Window::new(policy.observation)`).
+/// storage): the policy, the envelope at work (or none), the guard's state and the input window
+/// (made with `Window::new(policy.observation)`).
 pub fn step<const IN: usize, const H1: usize, const H2: usize, W1: Weight>(
     policy: &Policy<IN, H1, H2, W1>,
-    envelope: Option<&Envelope>,
+    envelope: Option<&mut Watch>,
     guard: &mut Guard,
     window: &mut Window<i32>,
     f: &SensorFrame,
@@ -72,7 +78,7 @@ pub fn step<const IN: usize, const H1: usize, const H2: usize, W1: Weight>(
 pub fn step_with<const IN: usize, const H1: usize, const H2: usize, K: DenseKernel, W1: Weight>(
     kernel: &K,
     policy: &Policy<IN, H1, H2, W1>,
-    envelope: Option<&Envelope>,
+    envelope: Option<&mut Watch>,
     guard: &mut Guard,
     window: &mut Window<i32>,
     f: &SensorFrame,
@@ -142,8 +148,8 @@ mod tests {
     #[test]
     fn the_envelope_lowers_commands_and_counts_each_step() {
         let q = quantized(&toy_policy());
-        let e = Envelope::DEFAULT;
-        let mut ctl = Controller::new(&q, Some(e));
+        let mut ctl = Controller::new(&q, Some(Envelope::DEFAULT));
+        let mut e = Watch::new(Envelope::DEFAULT);
         let mut lowered = 0u32;
         // Closing at 10 m/s from 30 m: a_req = 10⁸ / 56_000 ≈ 1.79 m/s² at once.
         drive(&mut ctl, (20_000, 30_000, 20), |f, a, rep, g| {

@@ -39,6 +39,14 @@
 //! the last certified rollout, so the gap stays above `g₀` at every step after the first certified
 //! one, whatever the policy commands. For a lead that brakes at most `b_L` per step from its exact
 //! reading the certificate is also inductive: braking stays certified into the next step.
+//!
+//! Beyond the contract: when the lead speed read falls by more than `b_L` in a step (or, with
+//! [`Envelope::lead_brake_window`] 2, by more than `b_L` a step over two steps), the certificate
+//! takes that drop as the worst lead's braking ([`Watch`] keeps the readings before). The bound
+//! can only fall by it, so nothing above changes; and a lead braking harder than the contract is
+//! answered, from the reading that shows it, by full braking whenever nothing slower is certified
+//! against it, which makes the impact speed of a collision no command could avoid the least that
+//! braking from that reading on reaches.
 
 use crate::dynamics::A_MAX;
 
@@ -95,6 +103,13 @@ pub struct Envelope {
     /// slower than read before its braking counts (reading noise, a lead speed that jumps). Default
     /// 0.5 m/s. Taken in `[0, SPEED_LIMIT_MM]`.
     pub lead_speed_allowance_mm_s: i32,
+    /// Over how many steps [`Watch`] measures the lead's braking from its readings, to answer a
+    /// lead braking harder than the contract: 1 (default) takes one reading's drop, so a hard
+    /// brake is answered at first sight, and so is a lead whose speed jumps down by more than
+    /// `b_L` for one step; 2 takes the mean drop over two steps, which a single jump rarely
+    /// moves past `b_L`, one step later against a hard brake; 0 never (the contract's braking
+    /// only). Taken as at most 2.
+    pub lead_brake_window: u8,
 }
 
 impl Default for Envelope {
@@ -110,18 +125,26 @@ impl Envelope {
         lead_brake_mm_s2: 2_000,
         max_brake_mm_s2: A_MAX_MM,
         lead_speed_allowance_mm_s: 500,
+        lead_brake_window: 1,
     };
 
     /// The largest command (mm/s²) the envelope allows in this state, in `[−max_brake, 2000]`:
-    /// the largest certified one, or full braking when none is. Speeds are taken in
-    /// `[0, SPEED_LIMIT_MM]`, the gap in `±2^30 mm`. Never panics, for any input.
-    pub fn bound(&self, v: i32, v_lead: i32, d: i32) -> i32 {
+    /// the largest certified one, or full braking when none is. `lead_drop` is how far the lead
+    /// speed read fell since the step before (mm/s; 0 or less when it did not): when it fell by
+    /// more than the contract's `b_L`, the certificate's worst lead brakes at that rate instead,
+    /// so a lead seen braking harder than the contract is answered by full braking as soon as
+    /// nothing slower is certified (the ego's own braking in the certificate stays the
+    /// contract's). Speeds are taken in `[0, SPEED_LIMIT_MM]`, the gap in `±2^30 mm`. Never
+    /// panics, for any input.
+    pub fn bound(&self, v: i32, v_lead: i32, d: i32, lead_drop: i32) -> i32 {
         let g0 = self.standstill_gap_mm.clamp(0, STANDSTILL_LIMIT_MM);
-        let lead_brake = self.lead_brake_mm_s2.max(MIN_BRAKE_MM_S2);
+        let contract = self.lead_brake_mm_s2.max(MIN_BRAKE_MM_S2);
         let full = self.max_brake_mm_s2.clamp(MIN_BRAKE_MM_S2, A_MAX_MM);
-        // The ego's braking in the certificate: never harder than the lead's (see the type's docs).
-        let brake = full.min(lead_brake);
+        // The ego's braking in the certificate: never harder than the contract lead's (see the
+        // type's docs), and not raised by a harder lead, so a seen drop only ever lowers the bound.
+        let brake = full.min(contract);
         let allowance = self.lead_speed_allowance_mm_s.clamp(0, SPEED_LIMIT_MM);
+        let lead_brake = contract.max(lead_drop.min(SPEED_LIMIT_MM));
         let v = v.clamp(0, SPEED_LIMIT_MM);
         // The worst lead: speed `lead` now, `lead_next` (u₀) in the coming step, then braking.
         let lead = (v_lead.clamp(0, SPEED_LIMIT_MM) - allowance).max(0);
@@ -136,10 +159,43 @@ impl Envelope {
         }
         if x < 0 || x - v < -full { -full } else { x - v }
     }
+}
 
-    /// The command to send: `min(a, bound)`, within `[−2000, 2000]`; and whether the envelope
-    /// changed it.
-    pub fn apply(&self, a: i32, v: i32, v_lead: i32, d: i32) -> (i32, bool) {
+/// The envelope at work: its parameters and the one reading it keeps between steps, the lead
+/// speed it took the step before, from which it sees a lead braking harder than the contract
+/// ([`Envelope::bound`]'s `lead_drop`). The firmware controller holds one; so does every host
+/// path that runs a controller behind the envelope.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Watch {
+    /// The envelope's parameters.
+    pub envelope: Envelope,
+    /// The lead speeds (mm/s, saturated as the envelope takes it) of the step before and of the
+    /// one before that; `None` before the first.
+    lead_before: [Option<i32>; 2],
+}
+
+impl Watch {
+    /// The envelope `envelope`, before its first step.
+    pub const fn new(envelope: Envelope) -> Self {
+        Watch { envelope, lead_before: [None; 2] }
+    }
+
+    /// The bound ([`Envelope::bound`]) on the reading `[v, v_lead, d]`, with the lead's drop per
+    /// step over the envelope's [`Envelope::lead_brake_window`]; remembers `v_lead`.
+    pub fn bound(&mut self, v: i32, v_lead: i32, d: i32) -> i32 {
+        let v_lead = v_lead.clamp(0, SPEED_LIMIT_MM);
+        let drop = match (self.envelope.lead_brake_window, self.lead_before) {
+            (1, [Some(one), _]) => one - v_lead,
+            (2.., [_, Some(two)]) => (two - v_lead) / 2,
+            _ => 0,
+        };
+        self.lead_before = [Some(v_lead), self.lead_before[0]];
+        self.envelope.bound(v, v_lead, d, drop)
+    }
+
+    /// The command to send on the reading `[v, v_lead, d]`: `min(a, bound)`, within
+    /// `[−2000, 2000]`; and whether the envelope changed it.
+    pub fn apply(&mut self, a: i32, v: i32, v_lead: i32, d: i32) -> (i32, bool) {
         let a = a.clamp(-A_MAX_MM, A_MAX_MM);
         let b = self.bound(v, v_lead, d);
         if b < a { (b, true) } else { (a, false) }
@@ -148,8 +204,8 @@ impl Envelope {
     /// The same rule on a float command and a plant observation `[v, v_lead, d]` (SI units), for
     /// the host's float evaluation: the observation is converted to sensor units as the firmware
     /// does ([`crate::guard::to_milli`]) and the integer bound is applied. A non-finite reading
-    /// leaves the command to the plant's own limits.
-    pub fn apply_si(&self, a: f32, obs: &[f32; 3]) -> f32 {
+    /// leaves the command to the plant's own limits and the remembered lead speed as it was.
+    pub fn apply_si(&mut self, a: f32, obs: &[f32; 3]) -> f32 {
         let [v, v_lead, d] = obs.map(crate::guard::to_milli);
         match (v, v_lead, d) {
             (Some(v), Some(v_lead), Some(d)) => libm::fminf(a, self.bound(v, v_lead, d) as f32 / 1000.0),
@@ -200,54 +256,110 @@ mod tests {
 
     #[test]
     fn the_bound_by_hand() {
+        let bound = |v, v_lead, d| E.bound(v, v_lead, d, 0);
         // Following at 10 m/s behind a lead at 10 m/s: the worst lead covers 8 + 6 + 4 + 2 m from
         // here on, the ego holding 10 m/s then braking 10 + 8 + 6 + 4 + 2 m, so holding speed is
         // certified from a gap of 12 m + 1 mm (g₀ = 2 m) and one mm/s less below it.
-        assert_eq!(E.bound(10_000, 10_000, 12_001), 0);
-        assert_eq!(E.bound(10_000, 10_000, 12_000), -1);
+        assert_eq!(bound(10_000, 10_000, 12_001), 0);
+        assert_eq!(bound(10_000, 10_000, 12_000), -1);
         // Far behind: the plant's limit.
-        assert_eq!(E.bound(10_000, 10_000, 100_000), 2_000);
+        assert_eq!(bound(10_000, 10_000, 100_000), 2_000);
         // 10 m behind a stopped car at 10 m/s: braking covers 20 m, nothing is certified.
-        assert_eq!(E.bound(10_000, 0, 10_000), -2_000);
+        assert_eq!(bound(10_000, 0, 10_000), -2_000);
         // Standing behind a stopped car: moving off is certified only while the step leaves more
         // than g₀ (here 3 m: a step at 0.999 m/s).
-        assert_eq!(E.bound(0, 0, 3_000), 999);
-        assert_eq!(E.bound(0, 0, 2_000), -2_000);
+        assert_eq!(bound(0, 0, 3_000), 999);
+        assert_eq!(bound(0, 0, 2_000), -2_000);
         // A lead much faster than the ego: free, even inside g₀ (the gap opens at once).
-        assert_eq!(E.bound(5_000, 20_000, 1_000), 2_000);
-        // apply never raises a command, and says when it lowers one.
-        assert_eq!(E.apply(1_500, 10_000, 10_000, 12_000), (-1, true));
-        assert_eq!(E.apply(-2_000, 10_000, 0, 10_000), (-2_000, false));
-        assert_eq!(E.apply(5_000, 10_000, 10_000, 100_000), (2_000, false));
-        assert_eq!(E.apply_si(1.5, &[10.0, 10.0, 12.0]), -0.001);
-        assert_eq!(E.apply_si(1.5, &[f32::NAN, 10.0, 12.0]), 1.5);
+        assert_eq!(bound(5_000, 20_000, 1_000), 2_000);
         // The allowance: a lead that may be 1 m/s slower than read needs more room.
         let wary = Envelope { lead_speed_allowance_mm_s: 1_000, ..E };
-        assert!(wary.bound(10_000, 10_000, 12_001) < 0);
-        assert_eq!(wary.bound(10_000, 11_000, 12_001), 0);
+        assert!(wary.bound(10_000, 10_000, 12_001, 0) < 0);
+        assert_eq!(wary.bound(10_000, 11_000, 12_001, 0), 0);
         // The deployed envelope: 1.5 m and 0.5 m/s, so holding 10 m/s behind a lead read at
         // 10 m/s needs 1.5 m + 10 m + 0.5 m/s over the four steps the worst lead still moves.
-        assert_eq!(Envelope::DEFAULT.bound(10_000, 10_000, 13_501), 0);
-        assert_eq!(Envelope::DEFAULT.bound(10_000, 10_000, 13_500), -1);
+        assert_eq!(Envelope::DEFAULT.bound(10_000, 10_000, 13_501, 0), 0);
+        assert_eq!(Envelope::DEFAULT.bound(10_000, 10_000, 13_500, 0), -1);
+    }
+
+    #[test]
+    fn a_lead_seen_braking_harder_than_the_contract_is_the_certificates_worst_lead() {
+        // A drop up to b_L is the contract's own braking: the same bound.
+        for drop in [-5_000, 0, 1_999, 2_000] {
+            assert_eq!(E.bound(10_000, 10_000, 12_001, drop), 0);
+        }
+        // Seen braking at 3 m/s², the worst lead covers 7 + 4 + 1 m, not 8 + 6 + 4 + 2 m: holding
+        // 10 m/s needs 8 m more, and from 12 m the ego must shed 1.6 m/s (8.4 m/s, then braking,
+        // covers 8.4 + 6.4 + 4.4 + 2.4 + 0.4 m: 22 m, below the 22.001 m it has).
+        assert_eq!(E.bound(10_000, 10_000, 20_001, 3_000), 0);
+        assert_eq!(E.bound(10_000, 10_000, 12_001, 3_000), -1_600);
+        // A drop never raises the bound, and an absurd one is full braking where the lead may stop
+        // at once (5 m/s, 3 m: one step covers 5 m at least).
+        assert_eq!(E.bound(5_000, 5_000, 30_000, i32::MAX), 2_000);
+        assert_eq!(E.bound(5_000, 5_000, 3_000, i32::MAX), -2_000);
+    }
+
+    #[test]
+    fn the_watch_remembers_the_lead_speed_and_applies_the_bound() {
+        let mut w = Watch::new(E);
+        // apply never raises a command, and says when it lowers one.
+        assert_eq!(w.apply(1_500, 10_000, 10_000, 12_000), (-1, true));
+        assert_eq!(w.apply(-2_000, 10_000, 10_000, 10_000), (-2_000, false));
+        assert_eq!(w.apply(5_000, 10_000, 10_000, 100_000), (2_000, false));
+        // The lead read 3 m/s slower than the step before: braking at 3 m/s² is its worst.
+        assert_eq!(w.apply(2_000, 10_000, 7_000, 20_000), (E.bound(10_000, 7_000, 20_000, 3_000), true));
+        // A steady lead again: the contract's bound.
+        assert_eq!(w.apply(2_000, 10_000, 7_000, 20_000), (E.bound(10_000, 7_000, 20_000, 0).min(2_000), true));
+        // The float path: the same bound on the observation in sensor units; a non-finite reading
+        // passes the command and leaves the memory (7 m/s) as it was.
+        let mut w = Watch::new(E);
+        assert_eq!(w.apply_si(1.5, &[10.0, 10.0, 12.0]), -0.001);
+        assert_eq!(w.apply_si(1.5, &[f32::NAN, 10.0, 12.0]), 1.5);
+        assert_eq!(w.apply_si(1.5, &[10.0, f32::INFINITY, 12.0]), 1.5);
+        assert_eq!(w.apply_si(1.5, &[10.0, 7.0, 20.0]), E.bound(10_000, 7_000, 20_000, 3_000) as f32 / 1000.0);
+    }
+
+    #[test]
+    fn the_window_sets_over_how_many_steps_the_lead_s_braking_is_measured() {
+        let bound = |window, readings: &[i32]| {
+            let mut w = Watch::new(Envelope { lead_brake_window: window, ..E });
+            readings.iter().map(|&u| w.bound(10_000, u, 20_000)).last().unwrap()
+        };
+        let (contract, seen) = (E.bound(10_000, 7_000, 20_000, 0), E.bound(10_000, 7_000, 20_000, 3_000));
+        assert!(seen < contract);
+        // One reading 3 m/s down: window 1 answers it, window 2 sees 1.5 m/s² a step, 0 never.
+        assert_eq!(bound(1, &[10_000, 10_000, 7_000]), seen);
+        assert_eq!(bound(2, &[10_000, 10_000, 7_000]), contract);
+        assert_eq!(bound(0, &[10_000, 10_000, 7_000]), contract);
+        // Two steps at 3 m/s²: window 2 answers them too; beyond 2 is taken as 2.
+        assert_eq!(bound(2, &[13_000, 10_000, 7_000]), seen);
+        assert_eq!(bound(9, &[13_000, 10_000, 7_000]), seen);
+        // Before two readings, window 2 takes the contract.
+        assert_eq!(bound(2, &[10_000, 7_000]), contract);
     }
 
     #[test]
     fn the_bound_is_the_largest_certified_command() {
-        // The certificate written as its two conditions, checked beside the bound over a grid.
-        let certified = |a: i32, v: i32, v_lead: i32, d: i32| {
+        // The certificate written as its two conditions, checked beside the bound over a grid,
+        // against the contract lead (2 m/s²) and one seen braking at 3 m/s².
+        let certified = |a: i32, v: i32, v_lead: i32, d: i32, lead_brake: i32| {
             let x = (v + a).max(0);
-            let lead_next = (v_lead - 2_000).max(0);
-            d + lead_next - x > 2_000 && d + braking_distance(v_lead, 2_000) - x - braking_distance(x, 2_000) > 2_000
+            let lead_next = (v_lead - lead_brake).max(0);
+            d + lead_next - x > 2_000
+                && d + braking_distance(v_lead, lead_brake) - x - braking_distance(x, 2_000) > 2_000
         };
-        for v in (0..=36_000).step_by(500) {
-            for v_lead in (0..=36_000).step_by(500) {
-                for d in (-1_000..=160_000).step_by(250) {
-                    let b = E.bound(v, v_lead, d);
-                    assert!((-2_000..=2_000).contains(&b));
-                    if certified(b, v, v_lead, d) {
-                        assert!(b == 2_000 || !certified(b + 1, v, v_lead, d), "not the largest at {v} {v_lead} {d}");
-                    } else {
-                        assert!(b == -2_000 && !certified(-2_000, v, v_lead, d), "{b} uncertified at {v} {v_lead} {d}");
+        for (drop, lead_brake) in [(0, 2_000), (3_000, 3_000)] {
+            for v in (0..=36_000).step_by(500) {
+                for v_lead in (0..=36_000).step_by(500) {
+                    for d in (-1_000..=160_000).step_by(250) {
+                        let b = E.bound(v, v_lead, d, drop);
+                        let at = |a| certified(a, v, v_lead, d, lead_brake);
+                        assert!((-2_000..=2_000).contains(&b));
+                        if at(b) {
+                            assert!(b == 2_000 || !at(b + 1), "not the largest at {v} {v_lead} {d} {drop}");
+                        } else {
+                            assert!(b == -2_000 && !at(-2_000), "{b} uncertified at {v} {v_lead} {d} {drop}");
+                        }
                     }
                 }
             }
@@ -256,12 +368,17 @@ mod tests {
 
     proptest::proptest! {
         #[test]
-        fn bounds_hold_for_every_input(v: i32, v_lead: i32, d: i32, a: i32, g0: i32, bl: i32, be: i32, j: i32) {
-            for e in [E, Envelope { standstill_gap_mm: g0, lead_brake_mm_s2: bl, max_brake_mm_s2: be, lead_speed_allowance_mm_s: j }] {
-                let (out, changed) = e.apply(a, v, v_lead, d);
+        fn bounds_hold_for_every_input(v: i32, v_lead: i32, d: i32, a: i32, drop: i32, before: i32, g0: i32, bl: i32, be: i32, j: i32, window: u8) {
+            for e in [E, Envelope { standstill_gap_mm: g0, lead_brake_mm_s2: bl, max_brake_mm_s2: be, lead_speed_allowance_mm_s: j, lead_brake_window: window }] {
+                let mut w = Watch::new(e);
+                w.apply(0, v, before, d);
+                w.apply(0, v, before, d);
+                let (out, changed) = w.apply(a, v, v_lead, d);
                 let brake = e.max_brake_mm_s2.clamp(MIN_BRAKE_MM_S2, 2_000);
                 proptest::prop_assert!((-2_000..=2_000).contains(&out));
-                proptest::prop_assert!(e.bound(v, v_lead, d) >= -brake);
+                proptest::prop_assert!(e.bound(v, v_lead, d, drop) >= -brake);
+                // A seen drop only ever lowers the bound.
+                proptest::prop_assert!(e.bound(v, v_lead, d, drop) <= e.bound(v, v_lead, d, 0));
                 proptest::prop_assert!(out <= a.clamp(-2_000, 2_000));
                 proptest::prop_assert_eq!(changed, out != a.clamp(-2_000, 2_000));
             }

@@ -17,7 +17,7 @@
 //! 1 cm/s grid to 36 m/s, the lead at ten offsets from it, every gap on a 10 cm grid through the
 //! same band. Sampled: 4,096 proptest cases over random readings and random envelope parameters.
 
-use acc_core::envelope::Envelope;
+use acc_core::envelope::{Envelope, Watch};
 use proptest::prelude::*;
 
 /// The plant's acceleration limit (mm/s²).
@@ -50,11 +50,13 @@ fn params(e: &Envelope) -> Params {
     }
 }
 
-/// Whether command `a` is certified at ego speed `v`, lead reading `v_lead`, gap `d`: the ego
-/// at `max(0, v + a)` and then braking at the fallback rate, the lead from `max(0, v_lead − J)`
-/// braking at `b_L` every step, every gap stays above `g₀` until both stand.
-fn certified(e: &Envelope, a: i128, v: i32, v_lead: i32, d: i32) -> bool {
+/// Whether command `a` is certified at ego speed `v`, lead reading `v_lead`, gap `d`, the lead
+/// read `drop` mm/s slower than the step before: the ego at `max(0, v + a)` and then braking at
+/// the fallback rate, the lead from `max(0, v_lead − J)` braking every step at `b_L` or at the
+/// drop, if that is harder, every gap stays above `g₀` until both stand.
+fn certified(e: &Envelope, a: i128, v: i32, v_lead: i32, d: i32, drop: i32) -> bool {
     let Params { g0, lead_brake, fallback: brake, allowance, .. } = params(e);
+    let lead_brake = lead_brake.max(i128::from(drop).min(1 << 17));
     let mut x = (i128::from(v).clamp(0, 1 << 17) + a).max(0);
     let mut u = (i128::from(v_lead).clamp(0, 1 << 17) - allowance).max(0);
     let mut gap = i128::from(d).clamp(-(1 << 30), 1 << 30);
@@ -72,10 +74,10 @@ fn certified(e: &Envelope, a: i128, v: i32, v_lead: i32, d: i32) -> bool {
 }
 
 /// Checks that the envelope's bound is the largest certified command, in one state.
-fn check_bound(e: &Envelope, v: i32, v_lead: i32, d: i32) -> i32 {
+fn check_bound(e: &Envelope, v: i32, v_lead: i32, d: i32, drop: i32) -> i32 {
     let Params { fallback, full, .. } = params(e);
-    let b = e.bound(v, v_lead, d);
-    let at = |a: i128| certified(e, a, v, v_lead, d);
+    let b = e.bound(v, v_lead, d, drop);
+    let at = |a: i128| certified(e, a, v, v_lead, d, drop);
     if at(i128::from(b)) {
         assert!(b == PLANT as i32 || !at(i128::from(b) + 1), "a larger command is certified at {v} {v_lead} {d}: {b}");
         assert!(b == PLANT as i32 || !at(PLANT), "full acceleration is certified at {v} {v_lead} {d}: {b}");
@@ -91,16 +93,16 @@ fn check_bound(e: &Envelope, v: i32, v_lead: i32, d: i32) -> i32 {
 /// leaves it certified after every admissible lead step.
 fn check_step(e: &Envelope, v: i32, v_lead: i32, d: i32) {
     let Params { lead_brake, fallback: brake, .. } = params(e);
-    if !certified(e, -brake, v, v_lead, d) {
+    if !certified(e, -brake, v, v_lead, d, 0) {
         return;
     }
-    let a = e.bound(v, v_lead, d);
+    let a = e.bound(v, v_lead, d, 0);
     let x = (v + a).max(0);
     let lowest = (i128::from(v_lead) - lead_brake).max(0) as i32;
     for u in [lowest, lowest + 1, v_lead, v_lead + 2_000] {
         let d_next = d + u - x;
         assert!(
-            certified(e, -brake, x, u, d_next),
+            certified(e, -brake, x, u, d_next, v_lead - u),
             "the step {a} from {v} {v_lead} {d} leaves no certificate after lead speed {u}"
         );
     }
@@ -108,12 +110,12 @@ fn check_step(e: &Envelope, v: i32, v_lead: i32, d: i32) {
 
 /// The gaps of one (ego, lead) pair where the bound moves: from 1 m below the smallest gap at
 /// which full braking is certified to 1 m past the smallest at which full acceleration is.
-fn band(e: &Envelope, v: i32, v_lead: i32) -> (i32, i32) {
+fn band(e: &Envelope, v: i32, v_lead: i32, drop: i32) -> (i32, i32) {
     let first = |a: i128| {
         let (mut lo, mut hi) = (-1_000_000i32, 2_000_000i32);
         while lo < hi {
             let mid = lo + (hi - lo) / 2;
-            if certified(e, a, v, v_lead, mid) { hi = mid } else { lo = mid + 1 }
+            if certified(e, a, v, v_lead, mid, drop) { hi = mid } else { lo = mid + 1 }
         }
         lo
     };
@@ -126,9 +128,9 @@ fn every_speed_on_a_half_metre_grid_and_every_centimetre_of_gap() {
     let mut checked = 0u64;
     for v in (0..=40_000).step_by(500) {
         for v_lead in (0..=40_000).step_by(500) {
-            let (from, to) = band(&e, v, v_lead);
+            let (from, to) = band(&e, v, v_lead, 0);
             for d in (from..=to).step_by(10) {
-                check_bound(&e, v, v_lead, d);
+                check_bound(&e, v, v_lead, d, 0);
                 check_step(&e, v, v_lead, d);
                 checked += 1;
             }
@@ -144,15 +146,33 @@ fn every_centimetre_per_second_of_ego_speed() {
     for v in (0..=36_000).step_by(10) {
         for offset in [-20_000, -8_000, -3_000, -1_000, -10, 0, 10, 1_000, 3_000, 8_000] {
             let v_lead = (v + offset).max(0);
-            let (from, to) = band(&e, v, v_lead);
+            let (from, to) = band(&e, v, v_lead, 0);
             for d in (from..=to).step_by(100) {
-                check_bound(&e, v, v_lead, d);
+                check_bound(&e, v, v_lead, d, 0);
                 check_step(&e, v, v_lead, d);
                 checked += 1;
             }
         }
     }
     assert!(checked > 5_000_000, "{checked}");
+}
+
+#[test]
+fn every_metre_per_second_behind_a_lead_seen_braking_harder_than_the_contract() {
+    let e = Envelope::DEFAULT;
+    let mut checked = 0u64;
+    for drop in [2_001, 2_500, 3_000, 4_000, 6_000, 12_000] {
+        for v in (0..=36_000).step_by(1_000) {
+            for v_lead in (0..=36_000).step_by(1_000) {
+                let (from, to) = band(&e, v, v_lead, drop);
+                for d in (from..=to).step_by(100) {
+                    check_bound(&e, v, v_lead, d, drop);
+                    checked += 1;
+                }
+            }
+        }
+    }
+    assert!(checked > 1_000_000, "{checked}");
 }
 
 /// A small deterministic generator for the rollouts (xorshift).
@@ -175,15 +195,16 @@ fn contract_leads_never_bring_the_gap_to_the_standstill_gap() {
     while episodes < 20_000 {
         let (mut v, mut u) = (draw.below(36_001), draw.below(36_001));
         let mut d = draw.below(150_000);
-        if !certified(&e, -2_000, v, u, d) {
+        if !certified(&e, -2_000, v, u, d, 0) {
             continue;
         }
         episodes += 1;
+        let mut watch = Watch::new(e);
         for step in 0..300 {
             // The policy: anything, often full acceleration. The lead: any speed the contract
             // admits, often its hardest braking.
             let policy = if draw.below(3) == 0 { 2_000 } else { draw.below(4_001) - 2_000 };
-            let (a, _) = e.apply(policy, v, u, d);
+            let (a, _) = watch.apply(policy, v, u, d);
             v = (v + a).max(0);
             u = match draw.below(4) {
                 0 | 1 => (u - 2_000).max(0),
@@ -195,13 +216,79 @@ fn contract_leads_never_bring_the_gap_to_the_standstill_gap() {
     }
 }
 
+/// The first contact of the ego braking at 2 m/s² from speed `v` and gap `d` against the lead
+/// speeds `lead`: the step and the closing speed, or `None`.
+fn full_braking_contact(mut v: i32, mut d: i32, lead: &[i32]) -> Option<(usize, i32)> {
+    for (k, &u) in lead.iter().enumerate() {
+        v = (v - 2_000).max(0);
+        d += u - v;
+        if d <= 0 {
+            return Some((k, v - u));
+        }
+    }
+    None
+}
+
+#[test]
+fn beyond_the_contract_the_impact_is_the_least_that_braking_from_the_first_seen_step_reaches() {
+    // A lead braking at 2.5 to 8 m/s² to a stop from a state certified under the contract, the
+    // policy commanding anything: the envelope sees the harder braking one step after it begins
+    // (its command for that step was chosen before), and from there the ego touches the lead
+    // exactly when full braking from there would, at the same step and the same closing speed.
+    let e = Envelope::DEFAULT;
+    let mut draw = Draw(0x9e37_79b9_7f4a_7c15);
+    let (mut episodes, mut contacts) = (0, 0);
+    while episodes < 20_000 {
+        let (mut v, u0) = (draw.below(36_001), draw.below(36_001));
+        let mut d = draw.below(120_000);
+        if !certified(&e, -2_000, v, u0, d, 0) {
+            continue;
+        }
+        let brake = 2_500 + draw.below(5_501);
+        let lead: Vec<i32> = (1..).map(|k| (u0 - k * brake).max(0)).take_while(|&u| u > 0).chain([0; 40]).collect();
+        let mut watch = Watch::new(e);
+        // The step before the threat read the lead at its speed then.
+        watch.bound(v, u0, d);
+        let mut seen = None;
+        let mut contact = None;
+        let mut u_read = u0;
+        for (k, &u) in lead.iter().enumerate() {
+            if k == 1 {
+                seen = Some((v, d));
+            }
+            let policy = if draw.below(3) == 0 { 2_000 } else { draw.below(4_001) - 2_000 };
+            let (a, _) = watch.apply(policy, v, u_read, d);
+            v = (v + a).max(0);
+            d += u - v;
+            u_read = u;
+            if d <= 0 {
+                contact = Some((k, v - u));
+                break;
+            }
+        }
+        // A contact in the threat step itself came before any reading of it.
+        let Some((v1, d1)) = seen else {
+            assert_eq!(contact.map(|(k, _)| k), Some(0));
+            continue;
+        };
+        episodes += 1;
+        let least = full_braking_contact(v1, d1, &lead[1..]).map(|(k, s)| (k + 1, s));
+        assert_eq!(contact, least, "episode {episodes}: lead at {u0} braking at {brake}");
+        contacts += usize::from(contact.is_some());
+    }
+    assert!(contacts > 1_000, "{contacts} contacts");
+}
+
 /// Envelope parameters around the deployed ones, including degenerate ones.
 fn envelopes() -> impl Strategy<Value = Envelope> {
-    (-1_000..=20_000i32, -500..=8_000i32, -500..=3_000i32, -500..=5_000i32).prop_map(|(g0, bl, be, j)| Envelope {
-        standstill_gap_mm: g0,
-        lead_brake_mm_s2: bl,
-        max_brake_mm_s2: be,
-        lead_speed_allowance_mm_s: j,
+    (-1_000..=20_000i32, -500..=8_000i32, -500..=3_000i32, -500..=5_000i32, 0..=3u8).prop_map(|(g0, bl, be, j, w)| {
+        Envelope {
+            standstill_gap_mm: g0,
+            lead_brake_mm_s2: bl,
+            max_brake_mm_s2: be,
+            lead_speed_allowance_mm_s: j,
+            lead_brake_window: w,
+        }
     })
 }
 
@@ -215,10 +302,12 @@ proptest! {
         v in 0..=120_000i32,
         v_lead in 0..=120_000i32,
         d in -5_000..=400_000i32,
+        drop in -10_000..=40_000i32,
         custom in envelopes(),
     ) {
         for e in [Envelope::DEFAULT, custom] {
-            check_bound(&e, v, v_lead, d);
+            check_bound(&e, v, v_lead, d, 0);
+            check_bound(&e, v, v_lead, d, drop);
             check_step(&Envelope { lead_speed_allowance_mm_s: 0, ..e }, v, v_lead, d);
         }
     }

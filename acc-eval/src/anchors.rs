@@ -4,7 +4,7 @@
 
 use acc_core::{
     classical::{Cth, FilteredCth, Idm, OracleCth, PredictedCth, Predictor},
-    envelope::Envelope,
+    envelope::{Envelope, Watch},
 };
 use acc_host::{
     profiles::LevelProfiles,
@@ -72,7 +72,8 @@ impl Anchor {
     pub fn rollout(self, profiles: &LevelProfiles, envelope: Option<Envelope>) -> Result<Rollout> {
         let lead = profiles.test_sequence();
         let lengths = profiles.lengths();
-        let limit = |o, a| envelope.map_or(a, |e: Envelope| e.apply_si(a, &o));
+        let mut watch = envelope.map(Watch::new);
+        let mut limit = |o, a| watch.as_mut().map_or(a, |e| e.apply_si(a, &o));
         let r = match self {
             Anchor::Idm => rollout::run(&lead, lengths, |o| limit(o, Idm::default().accel(o))),
             Anchor::Cth => rollout::run(&lead, lengths, |o| limit(o, Cth::default().accel(o))),
@@ -98,7 +99,8 @@ impl Anchor {
     /// The anchor as a scenario driver behind `envelope` (or none), fresh; `None` for the oracle,
     /// which needs the noise-free lead speed that a scenario does not give.
     pub fn driver(self, envelope: Option<Envelope>) -> Option<Driver<'static>> {
-        let limit = move |o: acc_core::dynamics::Observation, a| behind(envelope, a, &o);
+        let mut watch = envelope.map(Watch::new);
+        let mut limit = move |o: acc_core::dynamics::Observation, a| behind(watch.as_mut(), a, &o);
         Some(match self {
             Anchor::Idm => Box::new(move |o, _| limit(o, Idm::default().accel(o))),
             Anchor::Cth => Box::new(move |o, _| limit(o, Cth::default().accel(o))),
@@ -118,11 +120,11 @@ impl Anchor {
     /// noise-free lead speed is `mean`: the `k`-th command is for the step against `mean[k]`
     /// (the last one past the end).
     pub fn oracle_driver(c: OracleCth, envelope: Option<Envelope>, mean: &[f32]) -> Driver<'_> {
-        let mut k = 0;
+        let (mut k, mut watch) = (0, envelope.map(Watch::new));
         Box::new(move |o, _| {
             let m = mean.get(k).or(mean.last()).copied().unwrap_or(o[1]);
             k += 1;
-            behind(envelope, c.accel(o, m), &o)
+            behind(watch.as_mut(), c.accel(o, m), &o)
         })
     }
 }

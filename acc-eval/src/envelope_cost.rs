@@ -89,11 +89,14 @@ pub struct Setting {
     pub envelope: Option<Envelope>,
 }
 
-/// The cost table's settings: no envelope, the contract with no allowance, and the deployed one.
-pub fn settings() -> [Setting; 3] {
+/// The cost table's settings: no envelope, the contract with no allowance, the lead's braking
+/// measured never or over two steps, and the deployed envelope.
+pub fn settings() -> [Setting; 5] {
     [
         Setting { name: "off", envelope: None },
         Setting { name: "J = 0", envelope: Some(Envelope { lead_speed_allowance_mm_s: 0, ..Envelope::DEFAULT }) },
+        Setting { name: "window 0", envelope: Some(Envelope { lead_brake_window: 0, ..Envelope::DEFAULT }) },
+        Setting { name: "window 2", envelope: Some(Envelope { lead_brake_window: 2, ..Envelope::DEFAULT }) },
         Setting { name: "deployed", envelope: Some(Envelope::DEFAULT) },
     ]
 }
@@ -211,7 +214,10 @@ pub fn report_md(contract: &[ContractRow], cost: &[CostRow], command: &str) -> S
     let _ = writeln!(
         md,
         "Every controller on the test sequences of the held-out profile seeds {} (3,600 steps each), with \
-         no envelope, behind the contract with no allowance (J = 0) and behind the deployed envelope. Per \
+         no envelope, behind the contract with no allowance (J = 0), with the lead's braking never measured \
+         from its readings (window 0: the contract's braking only) or measured as the mean drop over two steps \
+         (window 2), and behind the deployed envelope (window 1: a drop of one reading past the contract's \
+         braking is answered at once; docs/SEMANTICS.md §8). Per \
          family: the mean reward per step of its seeds (each the mean over the five sequences), how many seeds \
          beat tuned CTH under the same setting (by the same mean), the smallest margin over CTH, the lowest \
          safe-zone share of any sequence, the largest jerk variance as a multiple of CTH's, collision steps \

@@ -326,7 +326,12 @@ fn run(cli: Cli) -> Result<()> {
             let cost = envelope_cost::cost_rows(&contenders)?;
             files::create_dir(&out)?;
             envelope_cost::write(&out, &contract, &cost, &command)?;
-            println!("{} controllers x 3 settings -> {}", contenders.len(), out.join("ENVELOPE.md").display());
+            println!(
+                "{} controllers x {} settings -> {}",
+                contenders.len(),
+                acc_eval::envelope_cost::settings().len(),
+                out.join("ENVELOPE.md").display()
+            );
         }
         Command::Families { models, envelope, out } => {
             // The families know their noise-free lead speed: the oracle runs beside the anchors.

@@ -8,7 +8,7 @@ use std::{fmt::Write as _, path::Path};
 use acc_core::{
     classical::OracleCth,
     dynamics::StepRecord,
-    envelope::Envelope,
+    envelope::{Envelope, Watch},
     guard::frame_of,
     model::{self, NumberFormat},
     safety::ISO_MIN_TIME_GAP,
@@ -119,8 +119,8 @@ impl Contender {
         match self {
             Contender::Anchor(a) => a.driver(envelope).expect("the oracle drives through driver_knowing"),
             Contender::Float { policy, .. } => {
-                let mut c = policy.controller();
-                Box::new(move |o, a_prev| behind(envelope, c.act(o, a_prev, None), &o))
+                let (mut c, mut watch) = (policy.controller(None), envelope.map(Watch::new));
+                Box::new(move |o, a_prev| behind(watch.as_mut(), c.act(o, a_prev), &o))
             }
             Contender::Quant { policy, .. } => {
                 let mut c = policy.controller(envelope);
@@ -444,15 +444,24 @@ impl SuiteResult {
              controller was in: {}.\n",
             if unavoidable.is_empty() { "none".to_string() } else { unavoidable.join(", ") }
         );
-        if let Some((gap, r)) = excess.filter(|(gap, _)| *gap > 0.05) {
-            let _ = writeln!(
-                md,
-                "- The impact speeds of unavoidable collisions behind the envelope exceed the least that \
-                 full braking from the threat allowed by up to {gap:.1} m/s ({} behind {}: {:.1} against {:.1} m/s): beyond the \
-                 contract the certificate still assumes the contract's braking for the steps after the \
-                 lead's harder drop.\n",
-                r.controller, r.scenario, r.max_impact_speed, r.least_impact_speed
-            );
+        match excess {
+            Some((gap, r)) if gap > 0.05 => {
+                let _ = writeln!(
+                    md,
+                    "- The impact speeds of unavoidable collisions behind the envelope exceed the least that \
+                     full braking from the threat allowed by up to {gap:.1} m/s ({} behind {}: {:.1} against {:.1} m/s).\n",
+                    r.controller, r.scenario, r.max_impact_speed, r.least_impact_speed
+                );
+            }
+            Some(_) => {
+                let _ = writeln!(
+                    md,
+                    "- Every unavoidable collision behind the envelope comes at the least impact speed full braking \
+                     from the threat reaches (to 0.05 m/s): the envelope answers a lead it reads braking harder than \
+                     the contract by full braking from that reading on (docs/SEMANTICS.md §8).\n"
+                );
+            }
+            None => {}
         }
         md
     }

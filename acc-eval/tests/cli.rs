@@ -325,15 +325,21 @@ fn the_envelope_cost_report_names_every_setting_and_a_rerun_rewrites_it_byte_for
     let o = run(ACC_EVAL, &["envelope-cost", "--out", s]);
     assert!(o.status.success(), "{}", text(&o));
     let md = std::fs::read_to_string(out.join("ENVELOPE.md")).unwrap();
-    for setting in
-        ["| cth | off |", "| cth | J = 0 |", "| cth | deployed |", "| oracle | deployed |", "| difficult | 0.5 |"]
-    {
+    for setting in [
+        "| cth | off |",
+        "| cth | J = 0 |",
+        "| cth | window 0 |",
+        "| cth | window 2 |",
+        "| cth | deployed |",
+        "| oracle | deployed |",
+        "| difficult | 0.5 |",
+    ] {
         assert!(md.contains(setting), "{setting} missing from\n{md}");
     }
     let json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("envelope.json")).unwrap()).unwrap();
     let cost = json["cost"].as_array().unwrap();
-    assert_eq!(cost.len(), 4 * 3, "three anchors and the oracle, three settings");
+    assert_eq!(cost.len(), 4 * 5, "three anchors and the oracle, five settings");
     // The oracle drives on the noise-free lead speed, which no causal controller reads: it is
     // ahead of tuned CTH behind the deployed envelope.
     let deployed = |c: &str| {

@@ -8,7 +8,7 @@ use std::path::Path;
 
 use acc_core::{
     dynamics::Observation,
-    envelope::Envelope,
+    envelope::{Envelope, Watch},
     model,
     observation::{Layout, Window},
     policy::Actor,
@@ -101,33 +101,37 @@ impl HostPolicy {
         Self::decode(path, &files::read(path)?)
     }
 
-    /// The policy as a controller that keeps its layout's window between steps.
-    pub fn controller(&self) -> FloatController<'_> {
-        FloatController { policy: self, window: Window::new(self.observation()) }
+    /// The policy as a controller that keeps its layout's window between steps, behind the
+    /// safety envelope `envelope` (or none).
+    pub fn controller(&self, envelope: Option<Envelope>) -> FloatController<'_> {
+        FloatController { policy: self, window: Window::new(self.observation()), envelope: envelope.map(Watch::new) }
     }
 
     /// The policy in closed loop over `lead` (segments of the given lengths), behind the safety
     /// envelope `envelope` (or none): the float evaluation of a deployment.
     pub fn rollout(&self, lead: &[f32], lengths: [usize; 3], envelope: Option<Envelope>) -> Result<Rollout> {
-        let mut c = self.controller();
-        rollout::run_with_previous(lead, lengths, |o, a_prev| c.act(o, a_prev, envelope))
+        let mut c = self.controller(envelope);
+        rollout::run_with_previous(lead, lengths, |o, a_prev| c.act(o, a_prev))
     }
 }
 
-/// A [`HostPolicy`] with its input window: the float twin of the firmware's controller.
+/// A [`HostPolicy`] with its input window and envelope: the float twin of the firmware's
+/// controller.
 #[derive(Debug, Clone)]
 pub struct FloatController<'p> {
     policy: &'p HostPolicy,
     /// The readings and the command the layout keeps (m/s, m, m/s²).
     pub window: Window<f32>,
+    /// The safety envelope at work, or none.
+    envelope: Option<Watch>,
 }
 
 impl FloatController<'_> {
     /// The action (m/s²) for the reading `obs`, given the acceleration the plant applied in the
-    /// step before (0 before the first), behind `envelope` (or none).
-    pub fn act(&mut self, obs: Observation, a_prev: f32, envelope: Option<Envelope>) -> f32 {
+    /// step before (0 before the first), behind the controller's envelope (or none).
+    pub fn act(&mut self, obs: Observation, a_prev: f32) -> f32 {
         self.window.push(obs, a_prev);
         let a = self.policy.act_on(&self.window.input());
-        envelope.map_or(a, |e| e.apply_si(a, &obs))
+        self.envelope.as_mut().map_or(a, |e| e.apply_si(a, &obs))
     }
 }

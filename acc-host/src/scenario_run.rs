@@ -9,7 +9,7 @@
 
 use acc_core::{
     dynamics::{A_MAX, Env, INITIAL_GAP, Observation, StepRecord},
-    envelope::Envelope,
+    envelope::Watch,
     metrics::{Accumulator, Metrics},
     safety::{SafetyAccumulator, SafetyMetrics},
 };
@@ -22,9 +22,10 @@ use crate::{
 /// A controller: `(reading, previous applied acceleration) → (command, envelope intervened)`.
 pub type Driver<'a> = Box<dyn FnMut(Observation, f32) -> (f32, bool) + 'a>;
 
-/// `a` behind `envelope` (or none) on the reading `obs`: the command and whether the envelope
-/// lowered it below `a` within the plant's limits (as the firmware controller reports it).
-pub fn behind(envelope: Option<Envelope>, a: f32, obs: &Observation) -> (f32, bool) {
+/// `a` behind the envelope at work `envelope` (or none) on the reading `obs`: the command and
+/// whether the envelope lowered it below `a` within the plant's limits (as the firmware
+/// controller reports it).
+pub fn behind(envelope: Option<&mut Watch>, a: f32, obs: &Observation) -> (f32, bool) {
     match envelope {
         None => (a, false),
         Some(e) => {
@@ -190,6 +191,7 @@ fn spread(x: &[f32]) -> Option<f64> {
 mod tests {
     use super::*;
     use crate::scenario::CutGap;
+    use acc_core::envelope::Envelope;
 
     fn constant(a: f32) -> impl FnMut(Observation, f32) -> (f32, bool) {
         move |_, _| (a, false)
@@ -206,6 +208,22 @@ mod tests {
         assert_eq!(c.step, crate::scenario::SETTLE);
         assert_eq!((c.impact_speed, c.least_impact_speed), (6.0, 6.0));
         assert_eq!(r.avoidable_collisions(), 0);
+    }
+
+    #[test]
+    fn behind_the_envelope_a_lead_braking_harder_than_the_contract_is_met_at_the_least_impact() {
+        // Full throttle behind the envelope: it follows at the contract's safe distance, which a
+        // lead braking at 3 or 6 m/s² defeats; from the step the reading shows the harder braking,
+        // the envelope brakes fully, so the contact comes at the least closing speed full braking
+        // from there reaches (exactly: the same commands on the same plant).
+        for (v0, rate) in [(20, 3), (30, 6)] {
+            let s = Scenario::braking(v0, rate);
+            let mut e = Watch::new(Envelope::DEFAULT);
+            let r = run(&s, |o, _| behind(Some(&mut e), 2.0, &o)).unwrap();
+            let c = r.collisions.first().copied().expect("a collision");
+            assert!(c.unavoidable, "{c:?}");
+            assert!(c.impact_speed > 0.0 && c.impact_speed == c.least_impact_speed, "{c:?}");
+        }
     }
 
     #[test]
@@ -241,10 +259,10 @@ mod tests {
 
     #[test]
     fn behind_reports_only_a_lowered_command() {
-        let e = Some(Envelope::DEFAULT);
-        assert_eq!(behind(e, 1.5, &[16.0, 10.0, 12.0]), (-2.0, true));
-        assert_eq!(behind(e, 3.0, &[10.0, 10.0, 20.0]), (1.083, true));
-        assert_eq!(behind(e, 3.0, &[10.0, 10.0, 30.0]), (2.0, false));
+        let mut e = Watch::new(Envelope::DEFAULT);
+        assert_eq!(behind(Some(&mut e), 1.5, &[16.0, 10.0, 12.0]), (-2.0, true));
+        assert_eq!(behind(Some(&mut e), 3.0, &[10.0, 10.0, 20.0]), (1.083, true));
+        assert_eq!(behind(Some(&mut e), 3.0, &[10.0, 10.0, 30.0]), (2.0, false));
         assert_eq!(behind(None, 3.0, &[16.0, 10.0, 1.0]), (3.0, false));
     }
 

@@ -544,6 +544,12 @@ settings! {
         /// far behind then never collides, and `select = best` ranks that first).
         #[serde(default, skip_serializing_if = "is_false")]
         pub validate_envelope: bool = false,
+        /// With `validate_envelope`: over how many steps validation's envelope measures the lead's
+        /// braking (`Envelope::lead_brake_window`, docs/SEMANTICS.md §8): 0, its certificate
+        /// alone; 1, as deployed; 2. The run's own setting, not the deployed default, so that a
+        /// configuration selects the same snapshot whatever the default.
+        #[serde(default, skip_serializing_if = "is_zero")]
+        pub validate_lead_brake_window: u64 = 0,
         /// Which snapshot policy.accp holds: `final` (the last) or `best` (the best validated:
         /// no collision, then the highest reward; needs validate_every > 0).
         #[serde(default, skip_serializing_if = "is_final")]
@@ -1002,6 +1008,18 @@ impl TrainConfig {
                 self.paper_share
             )));
         }
+        if self.validate_lead_brake_window != 0 && !self.validate_envelope {
+            return Err(Error::BadConfig(format!(
+                "validate_lead_brake_window = {} set, but validate_envelope is false (validation drives bare)",
+                self.validate_lead_brake_window
+            )));
+        }
+        if self.validate_lead_brake_window > 2 {
+            return Err(Error::BadConfig(format!(
+                "validate_lead_brake_window must be 0, 1 or 2 steps, not {}",
+                self.validate_lead_brake_window
+            )));
+        }
         if self.select == Select::Best && self.validate_every == 0 {
             return Err(Error::BadConfig(
                 "select = best needs validate_every > 0 (the snapshots to choose from)".into(),
@@ -1159,6 +1177,7 @@ mod tests {
             "relative_inputs",
             "validate_every",
             "validate_envelope",
+            "validate_lead_brake_window",
             "select",
             "linear_",
             "paper_share",
@@ -1189,7 +1208,7 @@ mod tests {
     fn every_setting_has_a_flag_with_its_doc_and_default() {
         let cmd = TrainConfig::flags(clap::Command::new("t").allow_negative_numbers(true));
         let keys = TrainConfig::keys();
-        assert_eq!(keys.len(), 32 + 8 + 12);
+        assert_eq!(keys.len(), 33 + 8 + 12);
         let m = cmd
             .clone()
             .try_get_matches_from(["t", "--tau", "0.01", "--seed", "7", "--target-entropy", "-2", "--profiles", "p"])
@@ -1233,6 +1252,20 @@ mod tests {
             let _ = TrainConfig::from_toml(&text);
             let _ = TrainConfig::from_toml(&format!("{key} = {value}\n[sac]\n{key} = {value}\n"));
         }
+    }
+
+    #[test]
+    fn the_validation_lead_brake_window_is_for_validation_behind_the_envelope_and_at_most_2() {
+        let on = TrainConfig { validate_every: 1_000, validate_envelope: true, ..TrainConfig::default() };
+        let two = TrainConfig { validate_lead_brake_window: 2, ..on.clone() };
+        two.validate().unwrap();
+        assert!(two.to_toml().contains("validate_lead_brake_window = 2\n"), "{}", two.to_toml());
+        assert_eq!(TrainConfig::from_toml(&two.to_toml()).unwrap(), two);
+        let bad = |c: TrainConfig| c.validate().unwrap_err().to_string();
+        let e = bad(TrainConfig { validate_envelope: false, ..two.clone() });
+        assert!(e.contains("validate_lead_brake_window = 2 set, but validate_envelope is false"), "{e}");
+        let e = bad(TrainConfig { validate_lead_brake_window: 3, ..two });
+        assert!(e.contains("validate_lead_brake_window must be 0, 1 or 2 steps, not 3"), "{e}");
     }
 
     #[test]

@@ -8,7 +8,8 @@
 //! one.
 //!
 //! With `validate_envelope` the snapshot drives behind the deployed envelope (docs/SEMANTICS.md
-//! §8), as the deployed controller runs; without it, bare.
+//! §8), as the deployed controller runs, but for how it measures the lead's braking, which is the
+//! run's `validate_lead_brake_window` (0 unless set: the certificate alone); without it, bare.
 //!
 //! "Best" ranks a snapshot that never collides above one that does, then by the mean overall
 //! reward per step over the validation seeds. So a run whose last updates collapsed it still has
@@ -110,9 +111,11 @@ impl ValidationProfiles {
     }
 
     /// The validation of the run `cfg`: its leads' ([`Self::of`]), behind the deployed envelope
-    /// when `validate_envelope`.
+    /// with the run's `validate_lead_brake_window` when `validate_envelope`.
     pub fn of_run(cfg: &TrainConfig) -> Self {
-        ValidationProfiles { envelope: cfg.validate_envelope.then_some(Envelope::DEFAULT), ..Self::of(cfg.leads) }
+        let window = cfg.validate_lead_brake_window.min(2) as u8;
+        let envelope = Envelope { lead_brake_window: window, ..Envelope::DEFAULT };
+        ValidationProfiles { envelope: cfg.validate_envelope.then_some(envelope), ..Self::of(cfg.leads) }
     }
 }
 
@@ -174,6 +177,18 @@ mod tests {
         assert!(bare.collisions > 1000, "{bare:?}");
         assert_eq!(guarded.collisions, 0, "{guarded:?}");
         assert!(guarded.reward > bare.reward);
+    }
+
+    #[test]
+    fn validation_measures_the_lead_s_braking_as_the_run_says_not_as_deployed() {
+        use acc_core::envelope::Envelope;
+        let on = TrainConfig { validate_envelope: true, ..TrainConfig::default() };
+        let window = |c: &TrainConfig| ValidationProfiles::of_run(c).envelope.map(|e| e.lead_brake_window);
+        assert_eq!(window(&on), Some(0));
+        assert_eq!(window(&TrainConfig { validate_lead_brake_window: 1, ..on.clone() }), Some(1));
+        let envelope = ValidationProfiles::of_run(&on).envelope.unwrap();
+        assert_eq!(Envelope { lead_brake_window: Envelope::DEFAULT.lead_brake_window, ..envelope }, Envelope::DEFAULT);
+        assert_eq!(window(&TrainConfig::default()), None);
     }
 
     #[test]

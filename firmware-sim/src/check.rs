@@ -5,7 +5,11 @@
 
 use std::fmt::Write as _;
 
-use acc_core::{dynamics::Observation, envelope::Envelope, metrics::Segment};
+use acc_core::{
+    dynamics::Observation,
+    envelope::{Envelope, Watch},
+    metrics::Segment,
+};
 use acc_host::{eval_files::EvalMetrics, policy::HostPolicy, profiles::LevelProfiles, rollout::Rollout, rows::ROWS};
 
 use crate::{FirmwareRun, QPolicy, Result, policy::IntegerInputs, run_firmware};
@@ -86,14 +90,15 @@ pub fn action_differences<'a>(
     envelope: Option<Envelope>,
     run: &'a Rollout,
 ) -> impl Iterator<Item = f64> + 'a {
-    let mut fc = float.controller();
+    let mut fc = float.controller(envelope);
+    let mut watch = envelope.map(Watch::new);
     let mut qi = IntegerInputs::new(q.observation());
     let previous = std::iter::once(0.0).chain(run.records.iter().map(|r| r.a));
     run.observations.iter().zip(previous).map(move |(&o, a_prev)| {
-        let a_float = fc.act(o, a_prev, envelope);
+        let a_float = fc.act(o, a_prev);
         let [v, v_lead, d] = qi.push(o, a_prev);
         let a = q.act_on(&qi.window.input());
-        let a_fixed = envelope.map_or(a, |e| e.apply(a, v, v_lead, d).0);
+        let a_fixed = watch.as_mut().map_or(a, |e| e.apply(a, v, v_lead, d).0);
         (a_float as f64 - a_fixed as f64 / 1000.0).abs()
     })
 }

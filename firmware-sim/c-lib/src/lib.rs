@@ -21,7 +21,7 @@ use core::{mem, ptr};
 use acc_core::quant::QActor;
 use acc_core::{
     controller,
-    envelope::Envelope,
+    envelope::{Envelope, Watch},
     guard::{Guard, SensorFrame, to_milli},
     observation::Window,
 };
@@ -54,7 +54,7 @@ const MAGIC: u32 = 0x3143_4341;
 #[repr(C)]
 struct State {
     magic: u32,
-    envelope: Option<Envelope>,
+    envelope: Option<Watch>,
     guard: Guard,
     /// The readings and the command the policy's observation layout keeps between steps.
     window: Window<i32>,
@@ -131,11 +131,11 @@ pub unsafe extern "C" fn acc_controller_init(
     let state = storage.cast::<State>();
     // SAFETY: `state` is non-null, aligned and points to at least size_of::<State>() writable
     // bytes (checked above). All-zero bytes are a valid `QMlp` (integers and bools only); the
-    // `Option<Envelope>`, the guard and the window are written before any reference to the state
+    // `Option<Watch>`, the guard and the window are written before any reference to the state
     // exists (the window again once the model's layout is known).
     unsafe {
         ptr::write_bytes(storage, 0, mem::size_of::<State>());
-        ptr::addr_of_mut!((*state).envelope).write((envelope != 0).then_some(Envelope::DEFAULT));
+        ptr::addr_of_mut!((*state).envelope).write((envelope != 0).then_some(Watch::new(Envelope::DEFAULT)));
         ptr::addr_of_mut!((*state).guard).write(Guard::new());
         ptr::addr_of_mut!((*state).window).write(Window::new(acc_core::observation::Layout::PAPER));
     }
@@ -207,7 +207,7 @@ pub unsafe extern "C" fn acc_controller_step(
     let policy = &shape::POLICY;
     #[cfg(not(acc_builtin_model))]
     let policy = &s.policy;
-    let (a, rep) = controller::step_with(&kernel, policy, s.envelope.as_ref(), &mut s.guard, &mut s.window, &frame);
+    let (a, rep) = controller::step_with(&kernel, policy, s.envelope.as_mut(), &mut s.guard, &mut s.window, &frame);
     // SAFETY: non-null (checked), valid for a write per the contract.
     unsafe { accel_mm_s2.write(a) };
     if !report.is_null() {
