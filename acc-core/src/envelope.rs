@@ -144,7 +144,7 @@ impl Envelope {
         // type's docs), and not raised by a harder lead, so a seen drop only ever lowers the bound.
         let brake = full.min(contract);
         let allowance = self.lead_speed_allowance_mm_s.clamp(0, SPEED_LIMIT_MM);
-        let lead_brake = contract.max(lead_drop.min(SPEED_LIMIT_MM));
+        let lead_brake = contract.max(lead_drop);
         let v = v.clamp(0, SPEED_LIMIT_MM);
         // The worst lead: speed `lead` now, `lead_next` (u₀) in the coming step, then braking.
         let lead = (v_lead.clamp(0, SPEED_LIMIT_MM) - allowance).max(0);
@@ -170,26 +170,28 @@ pub struct Watch {
     /// The envelope's parameters.
     pub envelope: Envelope,
     /// The lead speeds (mm/s, saturated as the envelope takes it) of the step before and of the
-    /// one before that; `None` before the first.
-    lead_before: [Option<i32>; 2],
+    /// one before that; 0 before there were any (a standing lead: no drop).
+    lead_before: [i32; 2],
 }
 
 impl Watch {
     /// The envelope `envelope`, before its first step.
     pub const fn new(envelope: Envelope) -> Self {
-        Watch { envelope, lead_before: [None; 2] }
+        Watch { envelope, lead_before: [0; 2] }
     }
 
     /// The bound ([`Envelope::bound`]) on the reading `[v, v_lead, d]`, with the lead's drop per
     /// step over the envelope's [`Envelope::lead_brake_window`]; remembers `v_lead`.
     pub fn bound(&mut self, v: i32, v_lead: i32, d: i32) -> i32 {
         let v_lead = v_lead.clamp(0, SPEED_LIMIT_MM);
-        let drop = match (self.envelope.lead_brake_window, self.lead_before) {
-            (1, [Some(one), _]) => one - v_lead,
-            (2.., [_, Some(two)]) => (two - v_lead) / 2,
-            _ => 0,
+        let [one, two] = self.lead_before;
+        // The mean over two steps rounded down (a shift): only a drop over `b_L` counts.
+        let drop = match self.envelope.lead_brake_window {
+            0 => 0,
+            1 => one - v_lead,
+            _ => (two - v_lead) >> 1,
         };
-        self.lead_before = [Some(v_lead), self.lead_before[0]];
+        self.lead_before = [v_lead, one];
         self.envelope.bound(v, v_lead, d, drop)
     }
 
