@@ -333,9 +333,10 @@ mod tests {
         assert_eq!(bound(1, &[10_000, 10_000, 7_000]), seen);
         assert_eq!(bound(2, &[10_000, 10_000, 7_000]), contract);
         assert_eq!(bound(0, &[10_000, 10_000, 7_000]), contract);
-        // Two steps at 3 m/s²: window 2 answers them too; beyond 2 is taken as 2.
+        // Two steps at 3 m/s²: window 2 answers them too (beyond 2 is taken as 2), 0 still never.
         assert_eq!(bound(2, &[13_000, 10_000, 7_000]), seen);
         assert_eq!(bound(9, &[13_000, 10_000, 7_000]), seen);
+        assert_eq!(bound(0, &[13_000, 10_000, 7_000]), contract);
         // Before two readings, window 2 takes the contract.
         assert_eq!(bound(2, &[10_000, 7_000]), contract);
     }
