@@ -130,10 +130,10 @@ impl Envelope {
 
     /// The largest command (mm/s²) the envelope allows in this state, in `[−max_brake, 2000]`:
     /// the largest certified one, or full braking when none is. `lead_drop` is how far the lead
-    /// speed read fell since the step before (mm/s; 0 or less when it did not): when it fell by
-    /// more than the contract's `b_L`, the certificate's worst lead brakes at that rate instead,
-    /// so a lead seen braking harder than the contract is answered by full braking as soon as
-    /// nothing slower is certified (the ego's own braking in the certificate stays the
+    /// speed read fell per step (mm/s a step; 0 or less when it did not; [`Watch`] measures it):
+    /// when it fell by more than the contract's `b_L`, the certificate's worst lead brakes at that
+    /// rate instead, so a lead seen braking harder than the contract is answered by full braking
+    /// as soon as nothing slower is certified (the ego's own braking in the certificate stays the
     /// contract's). Speeds are taken in `[0, SPEED_LIMIT_MM]`, the gap in `±2^30 mm`. Never
     /// panics, for any input.
     pub fn bound(&self, v: i32, v_lead: i32, d: i32, lead_drop: i32) -> i32 {
@@ -161,8 +161,8 @@ impl Envelope {
     }
 }
 
-/// The envelope at work: its parameters and the one reading it keeps between steps, the lead
-/// speed it took the step before, from which it sees a lead braking harder than the contract
+/// The envelope at work: its parameters and the readings it keeps between steps, the lead speeds
+/// it took in the last two, from which it sees a lead braking harder than the contract
 /// ([`Envelope::bound`]'s `lead_drop`). The firmware controller holds one; so does every host
 /// path that runs a controller behind the envelope.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
