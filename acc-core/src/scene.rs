@@ -55,7 +55,8 @@ pub const CSV_HEADER: &str = "speed,cut,lead_speed_error,gap_error";
 
 /// Writes `scene` as a scene CSV. A scene of the lead alone is written as a profile CSV (the
 /// header `speed`), which every profile reader takes. `f32`'s `Display` is the shortest text
-/// that parses back to the same bits, so `SceneBuf::parse_csv` (feature `alloc`) reads exactly what was written.
+/// that parses back to the same bits, so `SceneBuf::parse_csv` (feature `alloc`) reads exactly
+/// what was written.
 pub fn write_csv<W: fmt::Write>(w: &mut W, scene: &Scene<'_>) -> fmt::Result {
     if scene.cuts.is_empty() && scene.errors.is_empty() {
         return crate::profile::write_csv(w, scene.lead);
