@@ -56,7 +56,7 @@ fn params(e: &Envelope) -> Params {
 /// drop, if that is harder, every gap stays above `g₀` until both stand.
 fn certified(e: &Envelope, a: i128, v: i32, v_lead: i32, d: i32, drop: i32) -> bool {
     let Params { g0, lead_brake, fallback: brake, allowance, .. } = params(e);
-    let lead_brake = lead_brake.max(i128::from(drop).min(1 << 17));
+    let lead_brake = lead_brake.max(i128::from(drop));
     let mut x = (i128::from(v).clamp(0, 1 << 17) + a).max(0);
     let mut u = (i128::from(v_lead).clamp(0, 1 << 17) - allowance).max(0);
     let mut gap = i128::from(d).clamp(-(1 << 30), 1 << 30);

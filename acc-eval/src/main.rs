@@ -329,7 +329,7 @@ fn run(cli: Cli) -> Result<()> {
             println!(
                 "{} controllers x {} settings -> {}",
                 contenders.len(),
-                acc_eval::envelope_cost::settings().len(),
+                envelope_cost::settings().len(),
                 out.join("ENVELOPE.md").display()
             );
         }
