@@ -46,7 +46,9 @@
 //! can only fall by it, so nothing above changes; and a lead braking harder than the contract is
 //! answered, from the reading that shows it, by full braking whenever nothing slower is certified
 //! against it, which makes the impact speed of a collision no command could avoid the least that
-//! braking from that reading on reaches.
+//! braking from that reading on reaches. Readings that rose faster than a vehicle does
+//! ([`Envelope::jumpy_rise_mm_s`]) carry noise: for a while after one, window 1 measures over two
+//! steps, so that a lead speed jumping down for one step is not answered as a hard brake.
 
 use crate::dynamics::A_MAX;
 
@@ -108,8 +110,19 @@ pub struct Envelope {
     /// brake is answered at first sight, and so is a lead whose speed jumps down by more than
     /// `b_L` for one step; 2 takes the mean drop over two steps, which a single jump rarely
     /// moves past `b_L`, one step later against a hard brake; 0 never (the contract's braking
-    /// only). Taken as at most 2.
+    /// only). Taken as at most 2. Window 1 measures over 2 while the readings are jumpy
+    /// ([`Envelope::jumpy_rise_mm_s`]).
     pub lead_brake_window: u8,
+    /// A lead speed read rising by more than this in one step (mm/s a step) marks the readings as
+    /// jumpy: a lead that gains speed that fast in 1 s (the ego's own authority is 2 m/s²) is
+    /// more likely a reading with noise in it, as the paper's lead speed carries (σ = 1 m/s a
+    /// step on its difficult level), than a vehicle. For the next [`Envelope::jumpy_steps`]
+    /// readings a [`Envelope::lead_brake_window`] of 1 measures over 2 steps, so that a single
+    /// jump down is not answered as a hard brake. Default 2.5 m/s. 0 or less: never.
+    pub jumpy_rise_mm_s: i32,
+    /// For how many readings after a jumpy one ([`Envelope::jumpy_rise_mm_s`]) window 1 measures
+    /// over 2 steps. Default 120 (2 minutes). 0: never.
+    pub jumpy_steps: u8,
 }
 
 impl Default for Envelope {
@@ -126,6 +139,8 @@ impl Envelope {
         max_brake_mm_s2: A_MAX_MM,
         lead_speed_allowance_mm_s: 500,
         lead_brake_window: 1,
+        jumpy_rise_mm_s: 2_500,
+        jumpy_steps: 120,
     };
 
     /// The largest command (mm/s²) the envelope allows in this state, in `[−max_brake, 2000]`:
@@ -161,38 +176,45 @@ impl Envelope {
     }
 }
 
-/// The envelope at work: its parameters and the readings it keeps between steps, the lead speeds
-/// it took in the last two, from which it sees a lead braking harder than the contract
-/// ([`Envelope::bound`]'s `lead_drop`). The firmware controller holds one; so does every host
-/// path that runs a controller behind the envelope.
+/// The envelope at work: its parameters and what it keeps between steps: the lead speeds it took
+/// in the last two, from which it sees a lead braking harder than the contract
+/// ([`Envelope::bound`]'s `lead_drop`), and how many more readings count as jumpy
+/// ([`Envelope::jumpy_rise_mm_s`]). The firmware controller holds one; so does every host path
+/// that runs a controller behind the envelope.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Watch {
     /// The envelope's parameters.
     pub envelope: Envelope,
     /// The lead speeds (mm/s, saturated as the envelope takes it) of the step before and of the
-    /// one before that; 0 before there were any (a standing lead: no drop).
+    /// one before that; −1 before there were any (no drop, and no rise, from a missing reading).
     lead_before: [i32; 2],
+    /// How many more readings window 1 measures over 2 steps.
+    jumpy: u8,
 }
 
 impl Watch {
     /// The envelope `envelope`, before its first step.
     pub const fn new(envelope: Envelope) -> Self {
-        Watch { envelope, lead_before: [0; 2] }
+        Watch { envelope, lead_before: [-1; 2], jumpy: 0 }
     }
 
     /// The bound ([`Envelope::bound`]) on the reading `[v, v_lead, d]`, with the lead's drop per
-    /// step over the envelope's [`Envelope::lead_brake_window`]; remembers `v_lead`.
+    /// step over the envelope's [`Envelope::lead_brake_window`] (2 for window 1 while the
+    /// readings are jumpy); remembers `v_lead`.
     pub fn bound(&mut self, v: i32, v_lead: i32, d: i32) -> i32 {
+        let e = &self.envelope;
         let v_lead = v_lead.clamp(0, SPEED_LIMIT_MM);
         let [one, two] = self.lead_before;
         // The mean over two steps rounded down (a shift): only a drop over `b_L` counts.
-        let drop = match self.envelope.lead_brake_window {
-            0 => 0,
-            1 => one - v_lead,
+        let drop = match (e.lead_brake_window, self.jumpy) {
+            (0, _) => 0,
+            (1, 0) => one - v_lead,
             _ => (two - v_lead) >> 1,
         };
+        let jumpy = one >= 0 && e.jumpy_rise_mm_s > 0 && v_lead - one > e.jumpy_rise_mm_s;
+        self.jumpy = if jumpy { e.jumpy_steps } else { self.jumpy.saturating_sub(1) };
         self.lead_before = [v_lead, one];
-        self.envelope.bound(v, v_lead, d, drop)
+        e.bound(v, v_lead, d, drop)
     }
 
     /// The command to send on the reading `[v, v_lead, d]`: `min(a, bound)`, within
@@ -342,6 +364,34 @@ mod tests {
     }
 
     #[test]
+    fn after_a_jumpy_reading_window_1_measures_over_two_steps() {
+        let (contract, seen) = (E.bound(10_000, 7_000, 20_000, 0), E.bound(10_000, 7_000, 20_000, 3_000));
+        let bound = |e: Envelope, readings: &[i32]| {
+            let mut w = Watch::new(e);
+            readings.iter().map(|&u| w.bound(10_000, u, 20_000)).last().unwrap()
+        };
+        // The first reading is no rise; 2.5 m/s up in a step is not yet jumpy, 2.501 m/s is.
+        assert_eq!(bound(E, &[10_000, 10_000, 7_000]), seen);
+        assert_eq!(bound(E, &[7_500, 10_000, 10_000, 7_000]), seen);
+        assert_eq!(bound(E, &[7_499, 10_000, 10_000, 7_000]), contract);
+        // A jumpy reading: the next 120 readings measure over two steps (a single jump down is
+        // the contract's), the 121st over one again.
+        let jumpy = |quiet: usize| [&[7_000, 10_000][..], &[10_000; 1000][..quiet], &[7_000]].concat();
+        assert_eq!(bound(E, &jumpy(119)), contract);
+        assert_eq!(bound(E, &jumpy(120)), seen);
+        // Each jumpy reading starts the count again.
+        let again = [&jumpy(100)[..], &[10_000, 7_000, 10_000], &[10_000; 100], &[7_000]].concat();
+        assert_eq!(bound(E, &again), contract);
+        // Two steps at 3 m/s² are answered while jumpy too.
+        assert_eq!(bound(E, &[7_000, 13_000, 10_000, 7_000]), seen);
+        // A rise of 0 or less, or 0 steps, never makes the readings jumpy; window 0 stays 0.
+        for e in [Envelope { jumpy_rise_mm_s: 0, ..E }, Envelope { jumpy_steps: 0, ..E }] {
+            assert_eq!(bound(e, &jumpy(1)), seen);
+        }
+        assert_eq!(bound(Envelope { lead_brake_window: 0, ..E }, &[7_000, 13_000, 10_000, 7_000]), contract);
+    }
+
+    #[test]
     fn the_bound_is_the_largest_certified_command() {
         // The certificate written as its two conditions, checked beside the bound over a grid,
         // against the contract lead (2 m/s²) and one seen braking at 3 m/s².
@@ -371,8 +421,9 @@ mod tests {
 
     proptest::proptest! {
         #[test]
-        fn bounds_hold_for_every_input(v: i32, v_lead: i32, d: i32, a: i32, drop: i32, before: i32, g0: i32, bl: i32, be: i32, j: i32, window: u8) {
-            for e in [E, Envelope { standstill_gap_mm: g0, lead_brake_mm_s2: bl, max_brake_mm_s2: be, lead_speed_allowance_mm_s: j, lead_brake_window: window }] {
+        fn bounds_hold_for_every_input(v: i32, v_lead: i32, d: i32, a: i32, drop: i32, before: i32, g0: i32, bl: i32, be: i32, j: i32, window: u8, rise: i32, steps: u8) {
+            let any = Envelope { standstill_gap_mm: g0, lead_brake_mm_s2: bl, max_brake_mm_s2: be, lead_speed_allowance_mm_s: j, lead_brake_window: window, jumpy_rise_mm_s: rise, jumpy_steps: steps };
+            for e in [E, any] {
                 let mut w = Watch::new(e);
                 w.apply(0, v, before, d);
                 w.apply(0, v, before, d);

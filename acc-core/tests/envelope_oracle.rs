@@ -202,12 +202,13 @@ fn contract_leads_never_bring_the_gap_to_the_standstill_gap() {
         let mut watch = Watch::new(e);
         for step in 0..300 {
             // The policy: anything, often full acceleration. The lead: any speed the contract
-            // admits, often its hardest braking.
+            // admits, often its hardest braking, sometimes a rise that makes the readings jumpy.
             let policy = if draw.below(3) == 0 { 2_000 } else { draw.below(4_001) - 2_000 };
             let (a, _) = watch.apply(policy, v, u, d);
             v = (v + a).max(0);
-            u = match draw.below(4) {
-                0 | 1 => (u - 2_000).max(0),
+            u = match draw.below(8) {
+                0..=3 => (u - 2_000).max(0),
+                4 => (u + 2_501 + draw.below(2_000)).min(40_000),
                 _ => (u - 2_000 + draw.below(4_001)).clamp(0, 40_000),
             };
             d += u - v;
@@ -232,7 +233,8 @@ fn full_braking_contact(mut v: i32, mut d: i32, lead: &[i32]) -> Option<(usize, 
 #[test]
 fn beyond_the_contract_the_impact_is_the_least_that_braking_from_the_first_seen_step_reaches() {
     // A lead braking at 2.5 to 8 m/s² to a stop from a state certified under the contract, the
-    // policy commanding anything: the envelope sees the harder braking one step after it begins
+    // policy commanding anything, readings that were never jumpy (`Envelope::jumpy_rise_mm_s`;
+    // the first is no rise): the envelope sees the harder braking one step after it begins
     // (its command for that step was chosen before), and from there the ego touches the lead
     // exactly when full braking from there would, at the same step and the same closing speed.
     let e = Envelope::DEFAULT;
@@ -281,15 +283,18 @@ fn beyond_the_contract_the_impact_is_the_least_that_braking_from_the_first_seen_
 
 /// Envelope parameters around the deployed ones, including degenerate ones.
 fn envelopes() -> impl Strategy<Value = Envelope> {
-    (-1_000..=20_000i32, -500..=8_000i32, -500..=3_000i32, -500..=5_000i32, 0..=3u8).prop_map(|(g0, bl, be, j, w)| {
-        Envelope {
+    let jumpy = (-500..=5_000i32, 0..=255u8);
+    (-1_000..=20_000i32, -500..=8_000i32, -500..=3_000i32, -500..=5_000i32, 0..=3u8, jumpy).prop_map(
+        |(g0, bl, be, j, w, (rise, steps))| Envelope {
             standstill_gap_mm: g0,
             lead_brake_mm_s2: bl,
             max_brake_mm_s2: be,
             lead_speed_allowance_mm_s: j,
             lead_brake_window: w,
-        }
-    })
+            jumpy_rise_mm_s: rise,
+            jumpy_steps: steps,
+        },
+    )
 }
 
 proptest! {

@@ -90,13 +90,15 @@ pub struct Setting {
 }
 
 /// The cost table's settings: no envelope, the contract with no allowance, the lead's braking
-/// measured never or over two steps, and the deployed envelope.
-pub fn settings() -> [Setting; 5] {
+/// measured never, over two steps, or over one whether or not the readings are jumpy, and the
+/// deployed envelope.
+pub fn settings() -> [Setting; 6] {
     [
         Setting { name: "off", envelope: None },
         Setting { name: "J = 0", envelope: Some(Envelope { lead_speed_allowance_mm_s: 0, ..Envelope::DEFAULT }) },
         Setting { name: "window 0", envelope: Some(Envelope { lead_brake_window: 0, ..Envelope::DEFAULT }) },
         Setting { name: "window 2", envelope: Some(Envelope { lead_brake_window: 2, ..Envelope::DEFAULT }) },
+        Setting { name: "window 1", envelope: Some(Envelope { jumpy_steps: 0, ..Envelope::DEFAULT }) },
         Setting { name: "deployed", envelope: Some(Envelope::DEFAULT) },
     ]
 }
@@ -215,14 +217,17 @@ pub fn report_md(contract: &[ContractRow], cost: &[CostRow], command: &str) -> S
         md,
         "Every controller on the test sequences of the held-out profile seeds {} (3,600 steps each), with \
          no envelope, behind the contract with no allowance (J = 0), with the lead's braking never measured \
-         from its readings (window 0: the contract's braking only) or measured as the mean drop over two steps \
-         (window 2), and behind the deployed envelope (window 1: a drop of one reading past the contract's \
-         braking is answered at once; docs/SEMANTICS.md §8). Per \
+         from its readings (window 0: the contract's braking only), measured as the mean drop over two steps \
+         (window 2) or over one step always (window 1: a drop of one reading past the contract's braking is \
+         answered at once), and behind the deployed envelope (window 1, but over two steps for {} readings \
+         after the lead speed read rose by more than {} m/s in one step; docs/SEMANTICS.md §8). Per \
          family: the mean reward per step of its seeds (each the mean over the five sequences), how many seeds \
          beat tuned CTH under the same setting (by the same mean), the smallest margin over CTH, the lowest \
          safe-zone share of any sequence, the largest jerk variance as a multiple of CTH's, collision steps \
          and the envelope's interventions (steps it lowered the command, all sequences).\n",
-        HELD_OUT_SEEDS.map(|s| s.to_string()).join(", ")
+        HELD_OUT_SEEDS.map(|s| s.to_string()).join(", "),
+        Envelope::DEFAULT.jumpy_steps,
+        Envelope::DEFAULT.jumpy_rise_mm_s as f64 / 1000.0,
     );
     md.push_str(
         "| family | setting | seeds | mean reward | beat CTH | smallest margin | min safe zone | jerk var ÷ CTH | collision steps | interventions |\n\

@@ -330,6 +330,7 @@ fn the_envelope_cost_report_names_every_setting_and_a_rerun_rewrites_it_byte_for
         "| cth | J = 0 |",
         "| cth | window 0 |",
         "| cth | window 2 |",
+        "| cth | window 1 |",
         "| cth | deployed |",
         "| oracle | deployed |",
         "| difficult | 0.5 |",
@@ -339,7 +340,7 @@ fn the_envelope_cost_report_names_every_setting_and_a_rerun_rewrites_it_byte_for
     let json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("envelope.json")).unwrap()).unwrap();
     let cost = json["cost"].as_array().unwrap();
-    assert_eq!(cost.len(), 4 * 5, "three anchors and the oracle, five settings");
+    assert_eq!(cost.len(), 4 * 6, "three anchors and the oracle, six settings");
     // The oracle drives on the noise-free lead speed, which no causal controller reads: it is
     // ahead of tuned CTH behind the deployed envelope.
     let deployed = |c: &str| {
