@@ -46,9 +46,12 @@
 //! can only fall by it, so nothing above changes; and a lead braking harder than the contract is
 //! answered, from the reading that shows it, by full braking whenever nothing slower is certified
 //! against it, which makes the impact speed of a collision no command could avoid the least that
-//! braking from that reading on reaches. Readings that rose faster than a vehicle does
-//! ([`Envelope::jumpy_rise_mm_s`]) carry noise: for a while after one, window 1 measures over two
-//! steps, so that a lead speed jumping down for one step is not answered as a hard brake.
+//! braking from that reading on reaches. A reading that spikes (moves by more than the contract's
+//! braking and back in consecutive steps: [`Envelope::jumpy_spike_mm_s`]) carries noise: for a
+//! while after one, window 1 measures over two steps, so that a lead speed jumping down for one
+//! step is not answered as a hard brake. Two readings into a steady brake both windows see the
+//! same drop, so this only delays the answer to the first reading of a hard brake that comes
+//! while the readings count as jumpy.
 
 use crate::dynamics::A_MAX;
 
@@ -111,16 +114,17 @@ pub struct Envelope {
     /// `b_L` for one step; 2 takes the mean drop over two steps, which a single jump rarely
     /// moves past `b_L`, one step later against a hard brake; 0 never (the contract's braking
     /// only). Taken as at most 2. Window 1 measures over 2 while the readings are jumpy
-    /// ([`Envelope::jumpy_rise_mm_s`]).
+    /// ([`Envelope::jumpy_spike_mm_s`]).
     pub lead_brake_window: u8,
-    /// A lead speed read rising by more than this in one step (mm/s a step) marks the readings as
-    /// jumpy: a lead that gains speed that fast in 1 s (the ego's own authority is 2 m/s²) is
-    /// more likely a reading with noise in it, as the paper's lead speed carries (σ = 1 m/s a
-    /// step on its difficult level), than a vehicle. For the next [`Envelope::jumpy_steps`]
-    /// readings a [`Envelope::lead_brake_window`] of 1 measures over 2 steps, so that a single
-    /// jump down is not answered as a hard brake. Default 2.5 m/s. 0 or less: never.
-    pub jumpy_rise_mm_s: i32,
-    /// For how many readings after a jumpy one ([`Envelope::jumpy_rise_mm_s`]) window 1 measures
+    /// A lead speed read that moved by more than this in one step (mm/s) and back by more than
+    /// this in the next, a spike up or down, marks the readings as jumpy: a vehicle does not brake
+    /// and speed up (or the reverse) that hard in consecutive seconds, a reading with noise in it
+    /// does, as the paper's lead speed (σ = 1 m/s a step on its difficult level) does often. For
+    /// the next [`Envelope::jumpy_steps`] readings a [`Envelope::lead_brake_window`] of 1 measures
+    /// over 2 steps, so that a single jump down is not answered as a hard brake. Default 2 m/s,
+    /// the contract's braking. 0 or less: never.
+    pub jumpy_spike_mm_s: i32,
+    /// For how many readings after a spike ([`Envelope::jumpy_spike_mm_s`]) window 1 measures
     /// over 2 steps. Default 120 (2 minutes). 0: never.
     pub jumpy_steps: u8,
 }
@@ -139,7 +143,7 @@ impl Envelope {
         max_brake_mm_s2: A_MAX_MM,
         lead_speed_allowance_mm_s: 500,
         lead_brake_window: 1,
-        jumpy_rise_mm_s: 2_500,
+        jumpy_spike_mm_s: 2_000,
         jumpy_steps: 120,
     };
 
@@ -179,14 +183,14 @@ impl Envelope {
 /// The envelope at work: its parameters and what it keeps between steps: the lead speeds it took
 /// in the last two, from which it sees a lead braking harder than the contract
 /// ([`Envelope::bound`]'s `lead_drop`), and how many more readings count as jumpy
-/// ([`Envelope::jumpy_rise_mm_s`]). The firmware controller holds one; so does every host path
+/// ([`Envelope::jumpy_spike_mm_s`]). The firmware controller holds one; so does every host path
 /// that runs a controller behind the envelope.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Watch {
     /// The envelope's parameters.
     pub envelope: Envelope,
     /// The lead speeds (mm/s, saturated as the envelope takes it) of the step before and of the
-    /// one before that; −1 before there were any (no drop, and no rise, from a missing reading).
+    /// one before that; −1 before there were any (no drop, and no spike, from a missing reading).
     lead_before: [i32; 2],
     /// How many more readings window 1 measures over 2 steps.
     jumpy: u8,
@@ -211,8 +215,10 @@ impl Watch {
             (1, 0) => one - v_lead,
             _ => (two - v_lead) >> 1,
         };
-        let jumpy = one >= 0 && e.jumpy_rise_mm_s > 0 && v_lead - one > e.jumpy_rise_mm_s;
-        self.jumpy = if jumpy { e.jumpy_steps } else { self.jumpy.saturating_sub(1) };
+        // A spike: the last two steps moved the reading by more than `r` each, opposite ways.
+        let (r, before, now) = (e.jumpy_spike_mm_s, one - two, v_lead - one);
+        let spike = two >= 0 && r > 0 && ((before > r && now < -r) || (before < -r && now > r));
+        self.jumpy = if spike { e.jumpy_steps } else { self.jumpy.saturating_sub(1) };
         self.lead_before = [v_lead, one];
         e.bound(v, v_lead, d, drop)
     }
@@ -364,31 +370,35 @@ mod tests {
     }
 
     #[test]
-    fn after_a_jumpy_reading_window_1_measures_over_two_steps() {
+    fn after_a_spike_window_1_measures_over_two_steps() {
         let (contract, seen) = (E.bound(10_000, 7_000, 20_000, 0), E.bound(10_000, 7_000, 20_000, 3_000));
         let bound = |e: Envelope, readings: &[i32]| {
             let mut w = Watch::new(e);
             readings.iter().map(|&u| w.bound(10_000, u, 20_000)).last().unwrap()
         };
-        // The first reading is no rise; 2.5 m/s up in a step is not yet jumpy, 2.501 m/s is.
+        // No spike: a steady lead, a hard start (3 m/s² twice), a move of exactly 2 m/s and back,
+        // and none before two readings.
         assert_eq!(bound(E, &[10_000, 10_000, 7_000]), seen);
-        assert_eq!(bound(E, &[7_500, 10_000, 10_000, 7_000]), seen);
-        assert_eq!(bound(E, &[7_499, 10_000, 10_000, 7_000]), contract);
-        // A jumpy reading: the next 120 readings measure over two steps (a single jump down is
-        // the contract's), the 121st over one again.
-        let jumpy = |quiet: usize| [&[7_000, 10_000][..], &[10_000; 1000][..quiet], &[7_000]].concat();
+        assert_eq!(bound(E, &[4_000, 7_000, 10_000, 10_000, 7_000]), seen);
+        assert_eq!(bound(E, &[10_000, 8_000, 10_000, 10_000, 7_000]), seen);
+        assert_eq!(bound(E, &[13_000, 10_000, 7_000]), seen);
+        // A spike, down and back or up and back, by more than 2 m/s: the next 120 readings measure
+        // over two steps (a single jump down is the contract's), the 121st over one again.
+        assert_eq!(bound(E, &[10_000, 7_999, 10_000, 10_000, 7_000]), contract);
+        assert_eq!(bound(E, &[10_000, 13_000, 10_000, 10_000, 7_000]), contract);
+        let jumpy = |quiet: usize| [&[10_000, 7_000, 10_000][..], &[10_000; 1000][..quiet], &[7_000]].concat();
         assert_eq!(bound(E, &jumpy(119)), contract);
         assert_eq!(bound(E, &jumpy(120)), seen);
-        // Each jumpy reading starts the count again.
-        let again = [&jumpy(100)[..], &[10_000, 7_000, 10_000], &[10_000; 100], &[7_000]].concat();
-        assert_eq!(bound(E, &again), contract);
+        // Each spike starts the count again (here the last reading of `jumpy(100)` and the next).
+        assert_eq!(bound(E, &[&jumpy(100)[..], &[10_000; 101], &[7_000]].concat()), contract);
         // Two steps at 3 m/s² are answered while jumpy too.
-        assert_eq!(bound(E, &[7_000, 13_000, 10_000, 7_000]), seen);
-        // A rise of 0 or less, or 0 steps, never makes the readings jumpy; window 0 stays 0.
-        for e in [Envelope { jumpy_rise_mm_s: 0, ..E }, Envelope { jumpy_steps: 0, ..E }] {
+        let twice = [10_000, 7_000, 10_000, 13_000, 10_000, 7_000];
+        assert_eq!(bound(E, &twice), seen);
+        // A spike of 0 or less, or 0 steps, never makes the readings jumpy; window 0 stays 0.
+        for e in [Envelope { jumpy_spike_mm_s: 0, ..E }, Envelope { jumpy_steps: 0, ..E }] {
             assert_eq!(bound(e, &jumpy(1)), seen);
         }
-        assert_eq!(bound(Envelope { lead_brake_window: 0, ..E }, &[7_000, 13_000, 10_000, 7_000]), contract);
+        assert_eq!(bound(Envelope { lead_brake_window: 0, ..E }, &twice), contract);
     }
 
     #[test]
@@ -421,8 +431,8 @@ mod tests {
 
     proptest::proptest! {
         #[test]
-        fn bounds_hold_for_every_input(v: i32, v_lead: i32, d: i32, a: i32, drop: i32, before: i32, g0: i32, bl: i32, be: i32, j: i32, window: u8, rise: i32, steps: u8) {
-            let any = Envelope { standstill_gap_mm: g0, lead_brake_mm_s2: bl, max_brake_mm_s2: be, lead_speed_allowance_mm_s: j, lead_brake_window: window, jumpy_rise_mm_s: rise, jumpy_steps: steps };
+        fn bounds_hold_for_every_input(v: i32, v_lead: i32, d: i32, a: i32, drop: i32, before: i32, g0: i32, bl: i32, be: i32, j: i32, window: u8, spike: i32, steps: u8) {
+            let any = Envelope { standstill_gap_mm: g0, lead_brake_mm_s2: bl, max_brake_mm_s2: be, lead_speed_allowance_mm_s: j, lead_brake_window: window, jumpy_spike_mm_s: spike, jumpy_steps: steps };
             for e in [E, any] {
                 let mut w = Watch::new(e);
                 w.apply(0, v, before, d);

@@ -202,7 +202,8 @@ fn contract_leads_never_bring_the_gap_to_the_standstill_gap() {
         let mut watch = Watch::new(e);
         for step in 0..300 {
             // The policy: anything, often full acceleration. The lead: any speed the contract
-            // admits, often its hardest braking, sometimes a rise that makes the readings jumpy.
+            // admits, often its hardest braking, sometimes a hard rise (never a spike: the
+            // contract's lead falls by at most 2 m/s a step).
             let policy = if draw.below(3) == 0 { 2_000 } else { draw.below(4_001) - 2_000 };
             let (a, _) = watch.apply(policy, v, u, d);
             v = (v + a).max(0);
@@ -233,8 +234,8 @@ fn full_braking_contact(mut v: i32, mut d: i32, lead: &[i32]) -> Option<(usize, 
 #[test]
 fn beyond_the_contract_the_impact_is_the_least_that_braking_from_the_first_seen_step_reaches() {
     // A lead braking at 2.5 to 8 m/s² to a stop from a state certified under the contract, the
-    // policy commanding anything, readings that were never jumpy (`Envelope::jumpy_rise_mm_s`;
-    // the first is no rise): the envelope sees the harder braking one step after it begins
+    // policy commanding anything, readings that were never jumpy (`Envelope::jumpy_spike_mm_s`;
+    // no spike before the brake): the envelope sees the harder braking one step after it begins
     // (its command for that step was chosen before), and from there the ego touches the lead
     // exactly when full braking from there would, at the same step and the same closing speed.
     let e = Envelope::DEFAULT;
@@ -285,13 +286,13 @@ fn beyond_the_contract_the_impact_is_the_least_that_braking_from_the_first_seen_
 fn envelopes() -> impl Strategy<Value = Envelope> {
     let jumpy = (-500..=5_000i32, 0..=255u8);
     (-1_000..=20_000i32, -500..=8_000i32, -500..=3_000i32, -500..=5_000i32, 0..=3u8, jumpy).prop_map(
-        |(g0, bl, be, j, w, (rise, steps))| Envelope {
+        |(g0, bl, be, j, w, (spike, steps))| Envelope {
             standstill_gap_mm: g0,
             lead_brake_mm_s2: bl,
             max_brake_mm_s2: be,
             lead_speed_allowance_mm_s: j,
             lead_brake_window: w,
-            jumpy_rise_mm_s: rise,
+            jumpy_spike_mm_s: spike,
             jumpy_steps: steps,
         },
     )

@@ -220,14 +220,15 @@ pub fn report_md(contract: &[ContractRow], cost: &[CostRow], command: &str) -> S
          from its readings (window 0: the contract's braking only), measured as the mean drop over two steps \
          (window 2) or over one step always (window 1: a drop of one reading past the contract's braking is \
          answered at once), and behind the deployed envelope (window 1, but over two steps for {} readings \
-         after the lead speed read rose by more than {} m/s in one step; docs/SEMANTICS.md §8). Per \
+         after the lead speed read spiked, moving by more than {} m/s in one step and back in the next; \
+         docs/SEMANTICS.md §8). Per \
          family: the mean reward per step of its seeds (each the mean over the five sequences), how many seeds \
          beat tuned CTH under the same setting (by the same mean), the smallest margin over CTH, the lowest \
          safe-zone share of any sequence, the largest jerk variance as a multiple of CTH's, collision steps \
          and the envelope's interventions (steps it lowered the command, all sequences).\n",
         HELD_OUT_SEEDS.map(|s| s.to_string()).join(", "),
         Envelope::DEFAULT.jumpy_steps,
-        Envelope::DEFAULT.jumpy_rise_mm_s as f64 / 1000.0,
+        Envelope::DEFAULT.jumpy_spike_mm_s as f64 / 1000.0,
     );
     md.push_str(
         "| family | setting | seeds | mean reward | beat CTH | smallest margin | min safe zone | jerk var ÷ CTH | collision steps | interventions |\n\

@@ -15,7 +15,7 @@ fn firmware_run_files_agree_and_carry_the_golden_hash() {
         &["run", "--model", fixture("golden-16x16.q8.accp").to_str().unwrap(), "--out", fw.to_str().unwrap()],
     );
     // Behind the envelope (the default): its golden hash; without it, the fixture's own (golden.rs).
-    assert!(o.status.success() && text(&o).contains("1674dafdffc20083"), "{}", text(&o));
+    assert!(o.status.success() && text(&o).contains("fde1b287ee4874fb"), "{}", text(&o));
     assert_eq!(EvalMetrics::read(&fw.join("metrics.json")).unwrap(), recompute(&fw.join("trajectory.csv")));
     let bare = dir.path().join("bare");
     let q8 = fixture("golden-16x16.q8.accp");

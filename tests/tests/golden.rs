@@ -91,7 +91,7 @@ fn the_check_names_the_worst_step_and_counts_the_steps_over() {
 /// --critic-hidden 16,16 --observation lead4+prev`, then `firmware-sim quantize`): the trace
 /// hashes of its two twins behind the envelope (`Q8Wide`, `Q8`), which the Cortex-M images and
 /// the C library must also print (`.ci/run`).
-const LEAD4_PREV_TRACE_HASHES: [u64; 2] = [0x07f0_8653_1a94_b28f, 0x1114_62b9_c42b_bbde];
+const LEAD4_PREV_TRACE_HASHES: [u64; 2] = [0x7489_4e1c_feab_fffe, 0x1114_62b9_c42b_bbde];
 
 /// Checks a 16 × 16 fixture of a 7-input layout, `golden-16x16-{stem}.accp` and its quantised
 /// twins: the file's format version and layout, that quantising it gives the committed
@@ -146,7 +146,7 @@ fn the_richer_layout_fixture_is_golden_and_its_first_input_is_the_window_at_rese
 /// acc-train retrains it bit for bit, then `firmware-sim quantize`): the trace hashes of its two
 /// twins behind the envelope (`Q8Wide`, `Q8`), which the Cortex-M images and the C library must
 /// also print (`.ci/run`).
-const FILTERS_PREV_TRACE_HASHES: [u64; 2] = [0xfb11_8024_ed92_1a6e, 0xe30d_b11b_ac9e_31a3];
+const FILTERS_PREV_TRACE_HASHES: [u64; 2] = [0x8e60_ed26_0490_9011, 0xa609_fb53_28b5_0482];
 
 #[test]
 fn the_filters_fixture_is_golden_and_its_filters_start_at_the_first_reading() {
