@@ -74,7 +74,9 @@ pub fn step<const IN: usize, const H1: usize, const H2: usize, W1: Weight>(
 ///
 /// The window records every step's values, the guard's fallback steps included (their rebuilt
 /// readings), and the command applied in the step before, so the history a policy sees after a
-/// fault is the one the guard believes.
+/// fault is the one the guard believes. The policy's layout picks the inputs from it
+/// ([`Window::input_array_in`]; the window's own for a window made for the policy), so that
+/// for a policy baked into flash the compiler sees the layout.
 pub fn step_with<const IN: usize, const H1: usize, const H2: usize, K: DenseKernel, W1: Weight>(
     kernel: &K,
     policy: &Policy<IN, H1, H2, W1>,
@@ -88,7 +90,7 @@ pub fn step_with<const IN: usize, const H1: usize, const H2: usize, K: DenseKern
     // falls back), so one push serves both verdicts.
     window.push(guard.values(), guard.last_command());
     let a = match verdict {
-        Verdict::Trust(_) => policy.forward_with(kernel, &window.input_array())[0],
+        Verdict::Trust(_) => policy.forward_with(kernel, &window.input_array_in(policy.observation))[0],
         Verdict::Fallback(a) => a,
     };
     let a_max = (A_MAX as i32) * 1000;

@@ -267,7 +267,7 @@ impl<T: Copy + Default + Smooth> Window<T> {
     pub fn input(&self) -> Input<T> {
         let mut x = Input::new();
         // The width is at most MAX_INPUT, so no push can fail.
-        self.each(|v| {
+        self.each(self.layout, |v| {
             let _ = x.push(v);
         });
         x
@@ -278,10 +278,17 @@ impl<T: Copy + Default + Smooth> Window<T> {
     /// for any other `IN` (a programmer error, caught by a debug assertion) the input is cut or
     /// padded with zeros: the control path never panics.
     pub fn input_array<const IN: usize>(&self) -> [T; IN] {
-        debug_assert_eq!(self.layout.width(), IN, "a {IN}-input policy fed the layout {}", self.layout);
+        self.input_array_in(self.layout)
+    }
+
+    /// [`Window::input_array`] in the layout `layout` instead of the window's own (the window
+    /// keeps what every layout reads): for a caller that knows the layout at compile time, as the
+    /// firmware knows its baked policy's, so that the other layouts' branches fold away.
+    pub fn input_array_in<const IN: usize>(&self, layout: Layout) -> [T; IN] {
+        debug_assert_eq!(layout.width(), IN, "a {IN}-input policy fed the layout {}", layout);
         let mut x = [T::default(); IN];
         let mut slots = x.iter_mut();
-        self.each(|v| {
+        self.each(layout, |v| {
             if let Some(slot) = slots.next() {
                 *slot = v;
             }
@@ -291,15 +298,15 @@ impl<T: Copy + Default + Smooth> Window<T> {
 
     /// Hands `f` the layout's inputs in order: the reading's three values, the older lead speeds
     /// newest first, the filters, the previous command.
-    fn each(&self, mut f: impl FnMut(T)) {
+    fn each(&self, layout: Layout, mut f: impl FnMut(T)) {
         self.reading.into_iter().for_each(&mut f);
-        for back in 1..self.layout.lead_history() {
+        for back in 1..layout.lead_history() {
             f(self.lead[(self.newest + MAX_HISTORY - back) % MAX_HISTORY]);
         }
-        if self.layout.filters() {
+        if layout.filters() {
             self.filters.values().into_iter().for_each(&mut f);
         }
-        if self.layout.previous_command() {
+        if layout.previous_command() {
             f(self.previous);
         }
     }

@@ -70,6 +70,10 @@ render() { # rows -> the whole of MEASUREMENTS.md on stdout
   echo "  \`.data\` + \`.bss\` (the frame and the command). Stack: the painted stack's high-water mark after"
   echo "  one step (everything the image ever used: the controller and guard state live in \`main\`'s frame)."
   echo "  Instructions: one control step from integer readings (mm/s, mm), the controller's interface."
+  echo "  The image keeps the controller's parts (envelope, guard, input window) as locals of their own"
+  echo "  and steps them with \`controller::step_with\`, as the C library does, so that the compiler sees"
+  echo "  the baked policy's layout; held in one \`Controller\` (feature \`one-controller\`), the 7-input"
+  echo "  64×64 int8 image takes $one_controller B of flash on the Cortex-M4."
   echo "- **Harness image** (\`src/main.rs\`, what \`run-qemu.sh\` runs): the same controller plus the baked"
   echo "  3,600-sample test sequence (14,400 bytes), the f32 plant, the metrics in soft float, the kernel"
   echo "  self-test and semihosting output. Its stack figure is the high-water of the whole closed-loop run;"
@@ -133,6 +137,10 @@ for m in $models; do
     rows+="$row"$'\n'
   done
 done
+
+# The deployable int8 policy's minimal image holding one `Controller` instead of its parts.
+build minimal thumbv7em-none-eabihf m4,one-controller "$work/deploy-s0-i7-64x64-int8.q8.accp" 0
+one_controller=$(sizes target/thumbv7em-none-eabihf/release/minimal | cut -d' ' -f1)
 
 render "$rows" > MEASUREMENTS.md.new
 mv MEASUREMENTS.md.new MEASUREMENTS.md

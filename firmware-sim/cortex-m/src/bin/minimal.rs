@@ -4,6 +4,13 @@
 //! put it), steps, and writes the command back, forever. `measure.sh` takes its flash and
 //! static RAM from this build.
 //!
+//! It keeps the controller's parts (envelope, guard, input window) as locals of their own and
+//! steps them with [`controller::step_with`], as the C library keeps them in its caller's
+//! storage, rather than in one [`Controller`](acc_core::controller::Controller): the compiler
+//! then sees the baked policy's constants (its input layout) on every step and leaves out the
+//! code of the layouts it does not have. With the `one-controller` feature it holds one
+//! `Controller` instead, for MEASUREMENTS.md to say what that costs.
+//!
 //! With the `measure` feature it instead runs `ACC_BENCH_STEPS` steps (at least one) on integer
 //! frames from the test sequence (its lead speeds in mm/s as both speeds, a 17.5 m gap: the
 //! harness image's bench frames, without their f32 decode), then reports through semihosting the painted
@@ -13,9 +20,12 @@
 #![no_std]
 #![no_main]
 
+#[cfg_attr(feature = "one-controller", allow(unused_imports))]
 use acc_core::{
-    controller::Controller,
-    guard::{GuardReport, SensorFrame},
+    controller,
+    envelope::Watch,
+    guard::{Guard, GuardReport, SensorFrame},
+    observation::Window,
 };
 
 #[path = "../kernel.rs"]
@@ -60,39 +70,46 @@ fn panic(_: &core::panic::PanicInfo) -> ! {
 
 #[cortex_m_rt::entry]
 fn main() -> ! {
-    let mut ctl = Controller::with_kernel(&generated::POLICY, generated::ENVELOPE, kernel::Kernel::default());
+    let kernel = kernel::Kernel::default();
+    #[cfg(not(feature = "one-controller"))]
+    let mut watch = generated::ENVELOPE.map(Watch::new);
+    #[cfg(not(feature = "one-controller"))]
+    let mut guard = Guard::new();
+    #[cfg(not(feature = "one-controller"))]
+    let mut window = Window::new(generated::POLICY.observation);
+    // A closure over references: the parts stay apart (a `move` closure would gather them).
+    #[cfg(not(feature = "one-controller"))]
+    let mut step = |f: &SensorFrame| {
+        controller::step_with(&kernel, &generated::POLICY, watch.as_mut(), &mut guard, &mut window, f)
+    };
+    #[cfg(feature = "one-controller")]
+    let mut ctl = controller::Controller::with_kernel(&generated::POLICY, generated::ENVELOPE, kernel);
+    #[cfg(feature = "one-controller")]
+    let mut step = |f: &SensorFrame| ctl.step(f);
     #[cfg(feature = "measure")]
-    measure::run(&mut ctl);
+    measure::run(&mut step);
     #[allow(unreachable_code, reason = "the measurement build exits in measure::run")]
     loop {
         // SAFETY: as in `publish`.
         let f = unsafe { core::ptr::read_volatile(&raw const SENSORS) };
-        publish(ctl.step(&f));
+        publish(step(&f));
     }
 }
 
 #[cfg(feature = "measure")]
 mod measure {
-    use acc_core::guard::SensorFrame;
+    use acc_core::guard::{GuardReport, SensorFrame};
     use cortex_m_semihosting::{debug, hio};
 
     use super::{generated, publish};
 
     /// Runs the steps, writes `stack N` and exits.
-    pub fn run<
-        const H1: usize,
-        const H2: usize,
-        K: acc_core::quant::DenseKernel,
-        const IN: usize,
-        W1: acc_core::quant::Weight,
-    >(
-        ctl: &mut acc_core::controller::Controller<'_, H1, H2, K, IN, W1>,
-    ) -> ! {
+    pub fn run(step: &mut impl FnMut(&SensorFrame) -> (i32, GuardReport)) -> ! {
         #[allow(clippy::unnecessary_min_or_max, reason = "BENCH_STEPS is a build-time constant")]
         for k in 0..generated::BENCH_STEPS.max(1) {
             let v = generated::LEAD_MM[k % generated::LEAD_MM.len()];
             let f = core::hint::black_box(SensorFrame { v, v_lead: v, d: 17_500, valid: [true; 3] });
-            publish(ctl.step(&f));
+            publish(step(&f));
         }
         let mut line = *b"stack 0000000000\n";
         let mut n = crate::stack::high_water();
