@@ -42,7 +42,9 @@
 //!
 //! Beyond the contract: when the lead speed read falls by more than `b_L` in a step (or, with
 //! [`Envelope::lead_brake_window`] 2, by more than `b_L` a step over two steps), the certificate
-//! takes that drop as the worst lead's braking ([`Watch`] keeps the readings before). The bound
+//! takes that drop as the worst lead's braking, and the hardest such drop for as long as the
+//! readings keep falling faster than `b_L`, so that reading noise does not ease the answer
+//! halfway through a hard brake ([`Watch`] keeps the readings before and the drop it holds). The bound
 //! can only fall by it, so nothing above changes; and a lead braking harder than the contract is
 //! answered, from the reading that shows it, by full braking whenever nothing slower is certified
 //! against it, which makes the impact speed of a collision no command could avoid the least that
@@ -182,8 +184,8 @@ impl Envelope {
 
 /// The envelope at work: its parameters and what it keeps between steps: the lead speeds it took
 /// in the last two, from which it sees a lead braking harder than the contract
-/// ([`Envelope::bound`]'s `lead_drop`), and how many more readings count as jumpy
-/// ([`Envelope::jumpy_spike_mm_s`]). The firmware controller holds one; so does every host path
+/// ([`Envelope::bound`]'s `lead_drop`), the hardest such drop while the lead keeps braking that
+/// hard, and how many more readings count as jumpy ([`Envelope::jumpy_spike_mm_s`]). The firmware controller holds one; so does every host path
 /// that runs a controller behind the envelope.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Watch {
@@ -194,17 +196,21 @@ pub struct Watch {
     lead_before: [i32; 2],
     /// How many more readings window 1 measures over 2 steps.
     jumpy: u8,
+    /// The hardest drop per step (mm/s) measured since the lead's readings began to fall faster
+    /// than the contract, while they still do; 0 when they do not.
+    hold: i32,
 }
 
 impl Watch {
     /// The envelope `envelope`, before its first step.
     pub const fn new(envelope: Envelope) -> Self {
-        Watch { envelope, lead_before: [-1; 2], jumpy: 0 }
+        Watch { envelope, lead_before: [-1; 2], jumpy: 0, hold: 0 }
     }
 
     /// The bound ([`Envelope::bound`]) on the reading `[v, v_lead, d]`, with the lead's drop per
     /// step over the envelope's [`Envelope::lead_brake_window`] (2 for window 1 while the
-    /// readings are jumpy); remembers `v_lead`.
+    /// readings are jumpy), or the hardest since the drops passed the contract's `b_L` while they
+    /// still do; remembers `v_lead`.
     pub fn bound(&mut self, v: i32, v_lead: i32, d: i32) -> i32 {
         let e = &self.envelope;
         let v_lead = v_lead.clamp(0, SPEED_LIMIT_MM);
@@ -220,7 +226,11 @@ impl Watch {
         let spike = two >= 0 && r > 0 && ((before > r && now < -r) || (before < -r && now > r));
         self.jumpy = if spike { e.jumpy_steps } else { self.jumpy.saturating_sub(1) };
         self.lead_before = [v_lead, one];
-        e.bound(v, v_lead, d, drop)
+        // While the lead keeps braking harder than the contract, its hardest braking measured
+        // since it began: reading noise that makes one step's drop look smaller does not ease
+        // the answer.
+        self.hold = if drop > e.lead_brake_mm_s2.max(MIN_BRAKE_MM_S2) { self.hold.max(drop) } else { 0 };
+        e.bound(v, v_lead, d, self.hold)
     }
 
     /// The command to send on the reading `[v, v_lead, d]`: `min(a, bound)`, within
@@ -399,6 +409,21 @@ mod tests {
             assert_eq!(bound(e, &jumpy(1)), seen);
         }
         assert_eq!(bound(Envelope { lead_brake_window: 0, ..E }, &twice), contract);
+    }
+
+    #[test]
+    fn a_hard_brake_is_held_while_the_readings_keep_falling_faster_than_the_contract() {
+        let bound = |readings: &[i32]| {
+            let mut w = Watch::new(E);
+            readings.iter().map(|&u| w.bound(10_000, u, 20_000)).last().unwrap()
+        };
+        // Drops of 3.4, then 2.6 m/s: the second step's certificate still brakes at 3.4 m/s².
+        assert_eq!(bound(&[16_000, 12_600, 10_000]), E.bound(10_000, 10_000, 20_000, 3_400));
+        // A harder drop raises it.
+        assert_eq!(bound(&[16_000, 13_400, 9_400]), E.bound(10_000, 9_400, 20_000, 4_000));
+        // A drop within the contract (here 2 m/s) releases it: the next hard drop counts alone.
+        assert_eq!(bound(&[16_000, 12_600, 10_600, 8_000]), E.bound(10_000, 8_000, 20_000, 2_600));
+        assert_eq!(bound(&[16_000, 12_600, 10_600]), E.bound(10_000, 10_600, 20_000, 0));
     }
 
     #[test]
