@@ -20,7 +20,7 @@ use acc_host::{
 
 use crate::{
     Error, Result,
-    scenarios::{Contender, by_run_family, versus_cth},
+    scenarios::{Contender, VersusCth, by_run_family},
 };
 
 /// The allowances (mm/s) the contract table reports.
@@ -241,11 +241,9 @@ pub fn report_md(contract: &[ContractRow], cost: &[CostRow], command: &str) -> S
             if rows.is_empty() {
                 continue;
             }
-            let n = rows.len() as f64;
-            let mean = rows.iter().map(|r| r.avg_reward).sum::<f64>() / n;
             let scores: Vec<(f64, f64)> = rows.iter().map(|r| (r.avg_reward, r.jerk_var)).collect();
-            let (beat, margin, jerk) =
-                versus_cth(&scores, cth.filter(|_| *f != "cth").map(|c| (c.avg_reward, c.jerk_var)));
+            let VersusCth { mean, beat, margin, jerk } =
+                VersusCth::of(f, &scores, cth.map(|c| (c.avg_reward, c.jerk_var)));
             let _ = writeln!(
                 md,
                 "| {f} | {} | {} | {mean:.4} | {beat} | {margin} | {:.2} % | {jerk} | {} | {} |",

@@ -19,7 +19,7 @@ use acc_host::{
 
 use crate::{
     Result,
-    scenarios::{Contender, by_run_family, versus_cth},
+    scenarios::{Contender, VersusCth, by_run_family},
 };
 
 /// The steps of an evaluation episode (three equal segments in the metrics).
@@ -167,11 +167,9 @@ pub fn report_md(rows: &[FamilyRow], envelope: bool, command: &str) -> String {
         let here = || rows.iter().filter(|r| r.family == *name);
         let cth = here().find(|r| r.controller == "cth");
         for (g, rs) in &by_run_family(here(), |r| &r.controller) {
-            let n = rs.len() as f64;
-            let mean = rs.iter().map(|r| r.avg_reward).sum::<f64>() / n;
             let scores: Vec<(f64, f64)> = rs.iter().map(|r| (r.avg_reward, r.jerk_var)).collect();
-            let (beat, margin, jerk) =
-                versus_cth(&scores, cth.filter(|_| g != "cth").map(|c| (c.avg_reward, c.jerk_var)));
+            let VersusCth { mean, beat, margin, jerk } =
+                VersusCth::of(g, &scores, cth.map(|c| (c.avg_reward, c.jerk_var)));
             let _ = writeln!(
                 md,
                 "| {g} | {} | {mean:.4} | {beat} | {margin} | {:.2} % | {jerk} | {} ({}) | {:.1} m | {:.1} % |",

@@ -159,17 +159,33 @@ pub(crate) fn by_run_family<'a, T>(
     groups
 }
 
-/// A group's `(reward, jerk variance)` pairs against tuned CTH's, as the reports print them:
-/// how many of them beat CTH's reward, the smallest margin, the largest jerk variance as a
-/// multiple of CTH's; dashes (and 1.00) without CTH to compare with.
-pub(crate) fn versus_cth(scores: &[(f64, f64)], cth: Option<(f64, f64)>) -> (String, String, String) {
-    match cth {
-        Some((reward, jerk)) => (
-            format!("{} of {}", scores.iter().filter(|s| s.0 > reward).count(), scores.len()),
-            format!("{:+.4}", scores.iter().map(|s| s.0 - reward).fold(f64::INFINITY, f64::min)),
-            format!("{:.2}", scores.iter().map(|s| s.1 / jerk).fold(0.0, f64::max)),
-        ),
-        None => ("–".into(), "–".into(), "1.00".into()),
+/// A run family's `(reward, jerk variance)` pairs against tuned CTH's, as the reports print
+/// them.
+pub(crate) struct VersusCth {
+    /// The mean reward.
+    pub mean: f64,
+    /// How many beat CTH's reward (`k of n`).
+    pub beat: String,
+    /// The smallest margin over CTH's reward.
+    pub margin: String,
+    /// The largest jerk variance as a multiple of CTH's.
+    pub jerk: String,
+}
+
+impl VersusCth {
+    /// The group `group`'s `scores` against CTH's `(reward, jerk variance)`: dashes (and 1.00)
+    /// for CTH itself and without CTH to compare with.
+    pub(crate) fn of(group: &str, scores: &[(f64, f64)], cth: Option<(f64, f64)>) -> Self {
+        let mean = scores.iter().map(|s| s.0).sum::<f64>() / scores.len() as f64;
+        match cth.filter(|_| group != "cth") {
+            Some((reward, jerk)) => VersusCth {
+                mean,
+                beat: format!("{} of {}", scores.iter().filter(|s| s.0 > reward).count(), scores.len()),
+                margin: format!("{:+.4}", scores.iter().map(|s| s.0 - reward).fold(f64::INFINITY, f64::min)),
+                jerk: format!("{:.2}", scores.iter().map(|s| s.1 / jerk).fold(0.0, f64::max)),
+            },
+            None => VersusCth { mean, beat: "–".into(), margin: "–".into(), jerk: "1.00".into() },
+        }
     }
 }
 
@@ -618,10 +634,9 @@ impl SuiteResult {
         for s in &self.scenarios {
             let cth = self.rows_of(&s.name, true).find(|r| r.controller == "cth");
             for (g, rs) in &by_run_family(self.rows_of(&s.name, true), |r| &r.controller) {
-                let mean = rs.iter().map(|r| r.avg_reward).sum::<f64>() / rs.len() as f64;
                 let scores: Vec<(f64, f64)> = rs.iter().map(|r| (r.avg_reward, r.jerk_var)).collect();
-                let (beat, margin, jerk) =
-                    versus_cth(&scores, cth.filter(|_| g != "cth").map(|c| (c.avg_reward, c.jerk_var)));
+                let VersusCth { mean, beat, margin, jerk } =
+                    VersusCth::of(g, &scores, cth.map(|c| (c.avg_reward, c.jerk_var)));
                 let _ = writeln!(
                     md,
                     "| {} | {g} | {} | {mean:.4} | {beat} | {margin} | {jerk} | {:.1} |",
@@ -912,8 +927,12 @@ mod tests {
     #[test]
     fn a_group_against_cth_by_hand() {
         let scores = [(-0.50, 2.0), (-0.60, 1.0), (-0.45, 3.0)];
-        let got = versus_cth(&scores, Some((-0.52, 2.0)));
-        assert_eq!(got, ("2 of 3".into(), "-0.0800".into(), "1.50".into()));
-        assert_eq!(versus_cth(&scores, None), ("–".into(), "–".into(), "1.00".into()));
+        let show = |v: VersusCth| (format!("{:.4}", v.mean), v.beat, v.margin, v.jerk);
+        let got = show(VersusCth::of("dagger", &scores, Some((-0.52, 2.0))));
+        assert_eq!(got, ("-0.5167".into(), "2 of 3".into(), "-0.0800".into(), "1.50".into()));
+        // Without CTH, and for CTH itself: dashes.
+        let dashes = ("-0.5167".into(), "–".into(), "–".into(), "1.00".into());
+        assert_eq!(show(VersusCth::of("dagger", &scores, None)), dashes);
+        assert_eq!(show(VersusCth::of("cth", &scores, Some((-0.52, 2.0)))), dashes);
     }
 }

@@ -25,11 +25,18 @@ impl Rollout {
     /// of step `k` is [`Env::reset`]'s for `k = 0` and [`StepRecord::observation`] of step
     /// `k − 1` after.
     pub fn from_records(lead: &[f32], lengths: [usize; 3], records: Vec<StepRecord>) -> Self {
-        let mut metrics = SegmentedAccumulator::with_lengths(lengths);
-        let segments = records.iter().map(|r| metrics.push(*r)).collect();
         let first = Env::reset(lead).ok().map(|(_, obs)| obs);
         let observations =
             first.into_iter().chain(records.iter().map(StepRecord::observation)).take(records.len()).collect();
+        Rollout::from_parts(lengths, records, observations)
+    }
+
+    /// A rollout from its step records and what each step's command was computed from (a
+    /// scene's readings, with its cuts and reading errors in them), one observation per record.
+    pub fn from_parts(lengths: [usize; 3], records: Vec<StepRecord>, observations: Vec<Observation>) -> Self {
+        debug_assert_eq!(records.len(), observations.len(), "one observation per record");
+        let mut metrics = SegmentedAccumulator::with_lengths(lengths);
+        let segments = records.iter().map(|r| metrics.push(*r)).collect();
         Rollout { records, observations, segments, metrics }
     }
 

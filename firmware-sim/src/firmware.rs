@@ -48,6 +48,6 @@ fn run_through(q: &QPolicy, scene: Scene<'_>, lengths: [usize; 3], envelope: Opt
         },
     )?;
     // What each action was computed from: the reading, a cut's gap and the reading errors in it.
-    let rollout = Rollout { observations: readings, ..Rollout::from_records(scene.lead, lengths, records) };
+    let rollout = Rollout::from_parts(lengths, records, readings);
     Ok(FirmwareRun { rollout, actions_mm, summary })
 }
