@@ -386,11 +386,13 @@ mod tests {
             let mut w = Watch::new(e);
             readings.iter().map(|&u| w.bound(10_000, u, 20_000)).last().unwrap()
         };
-        // No spike: a steady lead, a hard start (3 m/s² twice), a move of exactly 2 m/s and back,
-        // and none before two readings.
+        // No spike: a steady lead, a hard start from standing (3 m/s² twice), a move of exactly
+        // 2 m/s either way before or after a larger one back, and none before two readings.
         assert_eq!(bound(E, &[10_000, 10_000, 7_000]), seen);
-        assert_eq!(bound(E, &[4_000, 7_000, 10_000, 10_000, 7_000]), seen);
-        assert_eq!(bound(E, &[10_000, 8_000, 10_000, 10_000, 7_000]), seen);
+        assert_eq!(bound(E, &[4_000, 4_000, 7_000, 10_000, 10_000, 7_000]), seen);
+        for moves in [[12_000, 9_999], [12_001, 10_001], [8_000, 10_001], [7_999, 9_999]] {
+            assert_eq!(bound(E, &[&[10_000][..], &moves, &[10_000, 7_000]].concat()), seen, "{moves:?}");
+        }
         assert_eq!(bound(E, &[13_000, 10_000, 7_000]), seen);
         // A spike, down and back or up and back, by more than 2 m/s: the next 120 readings measure
         // over two steps (a single jump down is the contract's), the 121st over one again.
