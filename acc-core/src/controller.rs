@@ -5,7 +5,7 @@ use crate::{
     dynamics::A_MAX,
     envelope::{Envelope, Watch},
     guard::{Guard, GuardReport, SensorFrame, Verdict},
-    observation::Window,
+    observation::{Layout, Window},
     quant::{DenseKernel, QMlp, Reference, Weight},
 };
 
@@ -75,8 +75,7 @@ pub fn step<const IN: usize, const H1: usize, const H2: usize, W1: Weight>(
 /// The window records every step's values, the guard's fallback steps included (their rebuilt
 /// readings), and the command applied in the step before, so the history a policy sees after a
 /// fault is the one the guard believes. The policy's layout picks the inputs from it
-/// ([`Window::input_array_in`]; the window's own for a window made for the policy), so that
-/// for a policy baked into flash the compiler sees the layout.
+/// ([`Window::input_array_in`]; the window's own for a window made for the policy).
 pub fn step_with<const IN: usize, const H1: usize, const H2: usize, K: DenseKernel, W1: Weight>(
     kernel: &K,
     policy: &Policy<IN, H1, H2, W1>,
@@ -85,12 +84,29 @@ pub fn step_with<const IN: usize, const H1: usize, const H2: usize, K: DenseKern
     window: &mut Window<i32>,
     f: &SensorFrame,
 ) -> (i32, GuardReport) {
+    step_with_layout(policy.observation, kernel, policy, envelope, guard, window, f)
+}
+
+/// [`step_with`] with the policy's input layout given apart: it must be `policy.observation`.
+/// For a caller that knows the layout at compile time but keeps the policy behind a reference
+/// the compiler does not see through, as the minimal firmware image does (the other layouts'
+/// code then folds away, and the policy's arrays are reached from one base address).
+pub fn step_with_layout<const IN: usize, const H1: usize, const H2: usize, K: DenseKernel, W1: Weight>(
+    layout: Layout,
+    kernel: &K,
+    policy: &Policy<IN, H1, H2, W1>,
+    envelope: Option<&mut Watch>,
+    guard: &mut Guard,
+    window: &mut Window<i32>,
+    f: &SensorFrame,
+) -> (i32, GuardReport) {
+    debug_assert_eq!(layout, policy.observation, "the layout given is not the policy's");
     let (verdict, mut rep) = guard.check(f);
     // The window takes the guard's values every step (the trusted ones, or those it holds while it
     // falls back), so one push serves both verdicts.
     window.push(guard.values(), guard.last_command());
     let a = match verdict {
-        Verdict::Trust(_) => policy.forward_with(kernel, &window.input_array_in(policy.observation))[0],
+        Verdict::Trust(_) => policy.forward_with(kernel, &window.input_array_in(layout))[0],
         Verdict::Fallback(a) => a,
     };
     let a_max = (A_MAX as i32) * 1000;

@@ -4,12 +4,16 @@
 //! put it), steps, and writes the command back, forever. `measure.sh` takes its flash and
 //! static RAM from this build.
 //!
-//! It keeps the controller's parts (envelope, guard, input window) as locals of their own and
-//! steps them with [`controller::step_with`], as the C library keeps them in its caller's
-//! storage, rather than in one [`Controller`](acc_core::controller::Controller): the compiler
-//! then sees the baked policy's constants (its input layout) on every step and leaves out the
-//! code of the layouts it does not have. With the `one-controller` feature it holds one
-//! `Controller` instead, for MEASUREMENTS.md to say what that costs.
+//! It keeps the controller's parts (envelope, guard, input window) as locals of their own, as
+//! the C library keeps them in its caller's storage, rather than in one
+//! [`Controller`](acc_core::controller::Controller), and steps them with
+//! [`controller::step_with_layout`], the baked policy's input layout given as the constant it is
+//! and the policy reached through a reference the compiler does not see through
+//! ([`core::hint::black_box`]). The layout folds, so the code of the layouts the policy does not
+//! have is left out; the policy's address does not, so its arrays are reached from one base
+//! register instead of constant addresses rebuilt at every use (which costs more instructions
+//! per step than it saves flash). With the `one-controller` feature it holds one `Controller`
+//! instead, for MEASUREMENTS.md to say what that costs.
 //!
 //! With the `measure` feature it instead runs `ACC_BENCH_STEPS` steps (at least one) on integer
 //! frames from the test sequence (its lead speeds in mm/s as both speeds, a 17.5 m gap: the
@@ -77,10 +81,14 @@ fn main() -> ! {
     let mut guard = Guard::new();
     #[cfg(not(feature = "one-controller"))]
     let mut window = Window::new(generated::POLICY.observation);
-    // A closure over references: the parts stay apart (a `move` closure would gather them).
+    // A closure over references: the parts stay apart (a `move` closure would gather them). The
+    // policy's layout is a constant; its address the compiler is not let see (see the module
+    // docs).
     #[cfg(not(feature = "one-controller"))]
     let mut step = |f: &SensorFrame| {
-        controller::step_with(&kernel, &generated::POLICY, watch.as_mut(), &mut guard, &mut window, f)
+        let policy = core::hint::black_box(&generated::POLICY);
+        let layout = generated::POLICY.observation;
+        controller::step_with_layout(layout, &kernel, policy, watch.as_mut(), &mut guard, &mut window, f)
     };
     #[cfg(feature = "one-controller")]
     let mut ctl = controller::Controller::with_kernel(&generated::POLICY, generated::ENVELOPE, kernel);
