@@ -91,6 +91,11 @@ pub fn step_with<const IN: usize, const H1: usize, const H2: usize, K: DenseKern
 /// For a caller that knows the layout at compile time but keeps the policy behind a reference
 /// the compiler does not see through, as the minimal firmware image does (the other layouts'
 /// code then folds away, and the policy's arrays are reached from one base address).
+///
+/// # Panics
+///
+/// With debug assertions on, if `layout` is not the policy's (a programmer error; without them
+/// the inputs are picked by `layout` as given).
 pub fn step_with_layout<const IN: usize, const H1: usize, const H2: usize, K: DenseKernel, W1: Weight>(
     layout: Layout,
     kernel: &K,
