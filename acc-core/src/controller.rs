@@ -151,6 +151,18 @@ mod tests {
     }
 
     #[test]
+    #[cfg(debug_assertions)]
+    #[should_panic(expected = "the layout given is not the policy's")]
+    fn a_layout_other_than_the_policys_is_a_programmer_error() {
+        let q = quantized(&toy_policy());
+        let (mut guard, mut window) = (Guard::new(), Window::new(q.observation));
+        let other = Layout::new(4, false, true).unwrap();
+        assert_ne!(other, q.observation);
+        let f = SensorFrame { v: 10_000, v_lead: 10_000, d: 20_000, valid: [true; 3] };
+        step_with_layout(other, &Reference, &q, None, &mut guard, &mut window, &f);
+    }
+
+    #[test]
     fn a_trusted_step_is_the_policy_clamped_and_the_free_step_is_the_same() {
         let q = quantized(&toy_policy());
         let mut ctl = Controller::new(&q, None);
