@@ -44,11 +44,11 @@
 //! [`Envelope::lead_brake_window`] 2, by more than `b_L` a step over two steps), the certificate
 //! takes that drop as the worst lead's braking, and the hardest such drop for as long as the
 //! readings keep falling faster than `b_L`, so that reading noise does not ease the answer
-//! halfway through a hard brake ([`Watch`] keeps the readings before and the drop it holds). The bound
-//! can only fall by it, so nothing above changes; and a lead braking harder than the contract is
-//! answered, from the reading that shows it, by full braking whenever nothing slower is certified
-//! against it, which makes the impact speed of a collision no command could avoid the least that
-//! braking from that reading on reaches. A reading that spikes (moves by more than the contract's
+//! halfway through a hard brake ([`Watch`] keeps the readings before and the drop it holds). The
+//! bound can only fall by it, so nothing above changes; and a lead braking harder than the
+//! contract is answered, from the reading that shows it, by full braking whenever nothing slower
+//! is certified against it, which makes the impact speed of a collision no command could avoid
+//! the least that braking from that reading on reaches. A reading that spikes (moves by more than the contract's
 //! braking and back in consecutive steps: [`Envelope::jumpy_spike_mm_s`]) carries noise: for a
 //! while after one, window 1 measures over two steps, so that a lead speed jumping down for one
 //! step is not answered as a hard brake. Two readings into a steady brake both windows see the
@@ -159,7 +159,7 @@ impl Envelope {
     /// panics, for any input.
     pub fn bound(&self, v: i32, v_lead: i32, d: i32, lead_drop: i32) -> i32 {
         let g0 = self.standstill_gap_mm.clamp(0, STANDSTILL_LIMIT_MM);
-        let contract = self.lead_brake_mm_s2.max(MIN_BRAKE_MM_S2);
+        let contract = self.contract_brake();
         let full = self.max_brake_mm_s2.clamp(MIN_BRAKE_MM_S2, A_MAX_MM);
         // The ego's braking in the certificate: never harder than the contract lead's (see the
         // type's docs), and not raised by a harder lead, so a seen drop only ever lowers the bound.
@@ -180,13 +180,20 @@ impl Envelope {
         }
         if x < 0 || x - v < -full { -full } else { x - v }
     }
+
+    /// The contract's braking `b_L` as the envelope computes with it (mm/s², at least
+    /// [`MIN_BRAKE_MM_S2`]).
+    fn contract_brake(&self) -> i32 {
+        self.lead_brake_mm_s2.max(MIN_BRAKE_MM_S2)
+    }
 }
 
 /// The envelope at work: its parameters and what it keeps between steps: the lead speeds it took
 /// in the last two, from which it sees a lead braking harder than the contract
 /// ([`Envelope::bound`]'s `lead_drop`), the hardest such drop while the lead keeps braking that
-/// hard, and how many more readings count as jumpy ([`Envelope::jumpy_spike_mm_s`]). The firmware controller holds one; so does every host path
-/// that runs a controller behind the envelope.
+/// hard, and how many more readings count as jumpy ([`Envelope::jumpy_spike_mm_s`]). The
+/// firmware controller holds one; so does every host path that runs a controller behind the
+/// envelope.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Watch {
     /// The envelope's parameters.
@@ -229,7 +236,7 @@ impl Watch {
         // While the lead keeps braking harder than the contract, its hardest braking measured
         // since it began: reading noise that makes one step's drop look smaller does not ease
         // the answer.
-        self.hold = if drop > e.lead_brake_mm_s2.max(MIN_BRAKE_MM_S2) { self.hold.max(drop) } else { 0 };
+        self.hold = if drop > e.contract_brake() { self.hold.max(drop) } else { 0 };
         e.bound(v, v_lead, d, self.hold)
     }
 
