@@ -13,12 +13,14 @@
 pub mod c_header;
 pub mod check;
 pub mod faults;
+pub mod feedback;
 pub mod firmware;
 pub mod policy;
 
 pub use firmware::{FirmwareRun, run_firmware, run_scene};
 pub use policy::{
-    FirstLayerWeights, QPolicy, calibrate, export_c, quantise_file, quantize_policy, quantize_policy_with,
+    FirstLayerWeights, Options, QPolicy, Rounding, calibrate, export_c, quantise_file, quantize_policy,
+    quantize_policy_with,
 };
 
 /// Errors of the firmware side.

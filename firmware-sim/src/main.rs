@@ -8,7 +8,7 @@ use acc_host::{cli::Switch, eval_files, files, policy::HostPolicy, profiles::Lev
 use anyhow::{Context, Result};
 use clap::{Args, Parser, Subcommand};
 use firmware_sim::{
-    FirstLayerWeights, QPolicy,
+    FirstLayerWeights, Options, QPolicy, Rounding,
     check::{self, Tolerances},
     policy, run_firmware, run_scene,
 };
@@ -72,6 +72,11 @@ enum Command {
         /// IN·H1 bytes less flash in the images, coarser; check it with `check`).
         #[arg(long, value_enum, default_value = "int16")]
         first_layer: FirstLayerWeights,
+        /// How each row's weights are rounded: to the nearest integer each, or one input at a
+        /// time with each error carried onto the inputs not yet rounded (error feedback, GPTQ,
+        /// on the calibration data's covariance; docs/SEMANTICS.md, "Quantised policy").
+        #[arg(long, value_enum, default_value = "nearest")]
+        rounding: Rounding,
     },
     /// Run the quantised controller in closed loop on the test sequence or through a scene:
     /// trajectory.csv, metrics.json, metrics.md, trace hash.
@@ -153,12 +158,12 @@ fn read_header_seed(path: &std::path::Path) -> Result<(Vec<u8>, u64)> {
 
 fn run(cli: Cli) -> Result<u8> {
     match cli.command {
-        Command::Quantize { model, out, profiles, first_layer } => {
+        Command::Quantize { model, out, profiles, first_layer, rounding } => {
             let bytes = files::read(&model)?;
             let (float, header) = HostPolicy::decode_with_header(&model, &bytes)?;
             let profiles = profiles.load(header.metadata.profile_seed)?;
             let meta = header.metadata;
-            let (q, n) = policy::quantize_policy_with(&float, &profiles, &meta, first_layer)?;
+            let (q, n) = policy::quantize_policy_with(&float, &profiles, &meta, Options { first_layer, rounding })?;
             files::write_atomic(&out, &q)?;
             let families = if policy::trained_on_families(meta.config) { " and the broad lead families" } else { "" };
             eprintln!(

@@ -11,8 +11,10 @@ use acc_core::{
     observation::{Layout, Window},
     policy::Actor,
     profile,
-    quant::{self, Calibration, FirstLayer, Means, QActor},
+    quant::{self, Calibration, Feedback, FirstLayer, Means, QActor},
 };
+
+use crate::feedback::Moments;
 pub use acc_host::qpolicy::QPolicy;
 use acc_host::{families, files, policy::HostPolicy, profiles::LevelProfiles, rollout};
 
@@ -23,18 +25,18 @@ macro_rules! shapes {
         /// Quantises a float policy of a supported shape (calibrated on `profiles`), its first
         /// layer's weights int16 (the `Q8Wide` format).
         pub fn quantize_policy(float: &HostPolicy, profiles: &LevelProfiles, meta: &Metadata<'_>) -> Result<(Vec<u8>, u64)> {
-            quantize_policy_with(float, profiles, meta, FirstLayerWeights::Int16)
+            quantize_policy_with(float, profiles, meta, Options::default())
         }
 
-        /// [`quantize_policy`] with the first layer's weights `first`.
+        /// [`quantize_policy`] with the choices in `options`.
         pub fn quantize_policy_with(
             float: &HostPolicy,
             profiles: &LevelProfiles,
             meta: &Metadata<'_>,
-            first: FirstLayerWeights,
+            options: Options,
         ) -> Result<(Vec<u8>, u64)> {
             match float {
-                $(HostPolicy::$variant(m) => quantize_mlp(m, profiles, meta, first),)*
+                $(HostPolicy::$variant(m) => quantize_mlp(m, profiles, meta, options),)*
             }
         }
 
@@ -95,6 +97,17 @@ pub fn calibrate<const H1: usize, const H2: usize, const IN: usize>(
     profiles: &LevelProfiles,
     families: bool,
 ) -> Result<(Calibration<IN>, Box<Means<IN, H1, H2>>)> {
+    calibrate_into(m, profiles, families, None)
+}
+
+/// [`calibrate`], the layer inputs' covariances gathered into `moments` too (for error-feedback
+/// rounding).
+pub fn calibrate_into<const H1: usize, const H2: usize, const IN: usize>(
+    m: &Actor<H1, H2, IN>,
+    profiles: &LevelProfiles,
+    families: bool,
+    mut moments: Option<&mut Moments>,
+) -> Result<(Calibration<IN>, Box<Means<IN, H1, H2>>)> {
     let (mut cal, mut means) = (Calibration::default(), Box::<Means<IN, H1, H2>>::default());
     let test = profiles.test_sequence();
     let mut episodes: Vec<&[f32]> = vec![&test];
@@ -118,6 +131,9 @@ pub fn calibrate<const H1: usize, const H2: usize, const IN: usize>(
             let x = window.next(o, a_prev);
             cal.observe(m, &x);
             means.observe(m, &x);
+            if let Some(moments) = moments.as_deref_mut() {
+                moments.observe(m, &x);
+            }
             m.forward(&x)[0]
         })?;
     }
@@ -154,16 +170,39 @@ pub enum FirstLayerWeights {
     Int8,
 }
 
+/// How the quantiser rounds each row's weights (docs/SEMANTICS.md, "Quantised policy").
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
+pub enum Rounding {
+    /// Each weight to its nearest integer.
+    #[default]
+    Nearest,
+    /// One input at a time, each error carried onto the inputs not yet rounded as the
+    /// calibration data's covariance says (error feedback, GPTQ).
+    Feedback,
+}
+
+/// The quantiser's choices.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Options {
+    /// The first layer's weight type.
+    pub first_layer: FirstLayerWeights,
+    /// How each row's weights are rounded.
+    pub rounding: Rounding,
+}
+
 fn quantize_mlp<const H1: usize, const H2: usize, const IN: usize>(
     m: &Actor<H1, H2, IN>,
     profiles: &LevelProfiles,
     meta: &Metadata<'_>,
-    first: FirstLayerWeights,
+    options: Options,
 ) -> Result<(Vec<u8>, u64)> {
-    let (cal, means) = calibrate(m, profiles, trained_on_families(meta.config))?;
-    let bytes = match first {
-        FirstLayerWeights::Int16 => encode::<H1, H2, IN, i16>(m, &cal, &means, meta)?,
-        FirstLayerWeights::Int8 => encode::<H1, H2, IN, i8>(m, &cal, &means, meta)?,
+    let mut moments = (options.rounding == Rounding::Feedback).then(Moments::new::<H1, H2, IN>);
+    let (cal, means) = calibrate_into(m, profiles, trained_on_families(meta.config), moments.as_mut())?;
+    let factors = moments.map(|mo| mo.factors());
+    let feedback = factors.as_ref().map(|[input, hidden1, hidden2]| Feedback { input, hidden1, hidden2 });
+    let bytes = match options.first_layer {
+        FirstLayerWeights::Int16 => encode::<H1, H2, IN, i16>(m, &cal, &means, feedback.as_ref(), meta)?,
+        FirstLayerWeights::Int8 => encode::<H1, H2, IN, i8>(m, &cal, &means, feedback.as_ref(), meta)?,
     };
     Ok((bytes, cal.count))
 }
@@ -172,10 +211,15 @@ fn encode<const H1: usize, const H2: usize, const IN: usize, W1: FirstLayer>(
     m: &Actor<H1, H2, IN>,
     cal: &Calibration<IN>,
     means: &Means<IN, H1, H2>,
+    feedback: Option<&Feedback<'_>>,
     meta: &Metadata<'_>,
 ) -> Result<Vec<u8>> {
     let mut q = Box::new(QActor::<H1, H2, IN, W1>::zeroed());
-    quant::quantize(m, cal, means, &mut q).map_err(Error::Quantise)?;
+    match feedback {
+        None => quant::quantize(m, cal, means, &mut q),
+        Some(f) => quant::quantize_with_feedback(m, cal, means, f, &mut q),
+    }
+    .map_err(Error::Quantise)?;
     q.to_model_bytes(meta).map_err(Error::Quantise)
 }
 

@@ -8,7 +8,7 @@
 
 use acc_core::{model::NumberFormat, quant::QActor};
 use acc_host::{policy::HostPolicy, profiles::LevelProfiles};
-use firmware_sim::{FirstLayerWeights, QPolicy, run_firmware};
+use firmware_sim::{FirstLayerWeights, Options, QPolicy, run_firmware};
 
 /// FNV-1a over (action i32, v f32, d f32) of all 3600 steps of the seed-0 test sequence, the
 /// `Q8` twin.
@@ -30,9 +30,13 @@ fn quantising_the_float_fixture_gives_the_committed_bytes() {
     assert_eq!(q, std::fs::read(acc_tests::fixture("golden-16x16-wide.q8.accp")).unwrap());
     assert_eq!(acc_core::model::read_header(&q).unwrap().number_format, NumberFormat::Q8Wide);
     // With an int8 first layer the quantiser writes the earlier quantiser's file, byte for byte.
-    let (q8, _) =
-        firmware_sim::quantize_policy_with(&float, &LevelProfiles::generate(0), &meta, FirstLayerWeights::Int8)
-            .unwrap();
+    let (q8, _) = firmware_sim::quantize_policy_with(
+        &float,
+        &LevelProfiles::generate(0),
+        &meta,
+        Options { first_layer: FirstLayerWeights::Int8, ..Options::default() },
+    )
+    .unwrap();
     assert_eq!(q8, std::fs::read(acc_tests::fixture("golden-16x16.q8.accp")).unwrap());
 }
 
@@ -113,7 +117,7 @@ fn check_seven_input_fixture(
     let float = HostPolicy::decode(&fpath, &bytes).unwrap();
     let (q8, _) = firmware_sim::quantize_policy(&float, &LevelProfiles::generate(0), &header.metadata).unwrap();
     assert_eq!(q8, std::fs::read(acc_tests::fixture(&format!("golden-16x16-{stem}-wide.q8.accp"))).unwrap());
-    let int8 = FirstLayerWeights::Int8;
+    let int8 = Options { first_layer: FirstLayerWeights::Int8, ..Options::default() };
     let (old, _) =
         firmware_sim::quantize_policy_with(&float, &LevelProfiles::generate(0), &header.metadata, int8).unwrap();
     assert_eq!(old, std::fs::read(acc_tests::fixture(&format!("golden-16x16-{stem}.q8.accp"))).unwrap());
@@ -157,4 +161,31 @@ fn the_filters_fixture_is_golden_and_its_filters_start_at_the_first_reading() {
     assert!(
         model::read_header(&model::seal_version(2, &bytes[model::PREFIX_LEN..bytes.len() - model::CRC_LEN])).is_err()
     );
+}
+
+/// `firmware-sim quantize --rounding feedback` of the filters fixture: the committed bytes (its
+/// arithmetic is IEEE-754 `f64` in a fixed order, so every machine writes them), and on the
+/// fixture's own float trajectory behind the envelope a smaller action error than rounding to
+/// nearest, the largest and the mean square alike.
+#[test]
+fn error_feedback_rounding_is_golden_and_errs_less_than_rounding_to_nearest() {
+    use acc_core::envelope::Envelope;
+    use firmware_sim::{Rounding, check::action_differences};
+    let fpath = acc_tests::fixture("golden-16x16-filters-prev.accp");
+    let bytes = std::fs::read(&fpath).unwrap();
+    let meta = acc_core::model::read_header(&bytes).unwrap().metadata;
+    let float = HostPolicy::decode(&fpath, &bytes).unwrap();
+    let profiles = LevelProfiles::generate(0);
+    let options = Options { rounding: Rounding::Feedback, ..Options::default() };
+    let (fb, _) = firmware_sim::quantize_policy_with(&float, &profiles, &meta, options).unwrap();
+    assert_eq!(fb, std::fs::read(acc_tests::fixture("golden-16x16-filters-prev-feedback.q8.accp")).unwrap());
+    let (nearest, _) = firmware_sim::quantize_policy(&float, &profiles, &meta).unwrap();
+    let run = float.rollout(&profiles.test_sequence(), profiles.lengths(), Some(Envelope::DEFAULT)).unwrap();
+    let errors = |q: &[u8]| -> (f64, f64) {
+        let q = QPolicy::decode(&fpath, q).unwrap();
+        let d: Vec<f64> = action_differences(&float, &q, Some(Envelope::DEFAULT), &run).collect();
+        (d.iter().copied().fold(0.0, f64::max), d.iter().map(|e| e * e).sum::<f64>() / d.len() as f64)
+    };
+    let ((fb_max, fb_ms), (near_max, near_ms)) = (errors(&fb), errors(&nearest));
+    assert!(fb_max < near_max && fb_ms < near_ms, "feedback {fb_max} / {fb_ms}, nearest {near_max} / {near_ms}");
 }

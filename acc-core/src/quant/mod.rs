@@ -21,7 +21,7 @@ pub use calibrate::{Calibration, HEADROOM, Means};
 pub use codec::FirstLayer;
 pub use infer::{QActor, QDense, QMlp, Requant, Weight, tanh_q15};
 pub use kernel::{DenseKernel, LayerOutput, Reference};
-pub use quantise::{activation_scale, quantize, requant_of};
+pub use quantise::{Feedback, activation_scale, quantize, quantize_with_feedback, requant_of};
 
 #[cfg(test)]
 pub(crate) mod tests;

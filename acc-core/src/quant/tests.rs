@@ -366,3 +366,40 @@ fn a_dense_layers_forward_is_its_reference_kernel_forward() {
     assert_eq!(a, b);
     assert!(a.iter().any(|&v| v != 0), "{a:?}");
 }
+
+#[test]
+fn error_feedback_over_uncorrelated_inputs_rounds_to_nearest() {
+    // A diagonal factor carries nothing from one input to the next: the same integers as `quantize`.
+    let m = toy_policy();
+    let (cal, means) = calibrated(&m);
+    let diagonal =
+        |n: usize| -> [f64; 256] { core::array::from_fn(|ij| if ij < n * n && ij % (n + 1) == 0 { 0.7 } else { 0.0 }) };
+    let (u1, u2) = (diagonal(OBS_DIM), diagonal(16));
+    let feedback = Feedback { input: &u1[..OBS_DIM * OBS_DIM], hidden1: &u2, hidden2: &u2 };
+    let mut q = QActor::<16, 16>::zeroed();
+    quantize_with_feedback(&m, &cal, &means, &feedback, &mut q).unwrap();
+    assert_eq!(q, quantized(&m));
+    // A factor of the wrong size is refused.
+    let short = Feedback { input: &u1[..OBS_DIM], ..feedback };
+    assert_eq!(quantize_with_feedback(&m, &cal, &means, &short, &mut q), Err(Error::BadWeights));
+}
+
+#[test]
+fn error_feedback_carries_a_rounding_error_onto_an_input_that_moves_with_it() {
+    // Two inputs that move together (x0 ≈ x1, covariance [[1, 0.99], [0.99, 1]]) and a row of
+    // 0.4 steps each: rounding each to nearest gives 0 and 0, off by 0.8 steps of their common
+    // value; feedback rounds the first down and carries its error onto the second, which rounds up.
+    let c = [[1.0, 0.99], [0.99, 1.0]];
+    let det = c[0][0] * c[1][1] - c[0][1] * c[1][0];
+    let inv = [[c[1][1] / det, -c[0][1] / det], [-c[1][0] / det, c[0][0] / det]];
+    // Uᵀ U = C⁻¹ with U upper: u00² = inv00, u00·u01 = inv01, u01² + u11² = inv11.
+    let u00 = libm::sqrt(inv[0][0]);
+    let u01 = inv[0][1] / u00;
+    let u = [u00, u01, 0.0, libm::sqrt(inv[1][1] - u01 * u01)];
+    let mut q = [0i8; 2];
+    assert!(quantise::round_with_feedback(&[0.4, 0.4], 1.0, &[1.0, 1.0], &u, &mut q));
+    assert_eq!(q, [0, 1]);
+    // The output's mean-square error over the covariance: 0.045 against nearest's 0.64.
+    let mse = |d: [f64; 2]| d[0] * d[0] * c[0][0] + 2.0 * d[0] * d[1] * c[0][1] + d[1] * d[1] * c[1][1];
+    assert!(mse([-0.4, 0.6]) < mse([-0.4, -0.4]) / 10.0);
+}
