@@ -89,8 +89,9 @@ VERIFY=0 train ablations/sac-paper-and-broad-64x64 5 --learner sac --leads paper
   --observation filters+prev --normalise-inputs true --actor-hidden 64,64 --critic-hidden 64,64 --steps 300000 \
   --validate-every 25000 --select best --engine fused
 ablations=("${models[@]}")
-# The chosen runs, the paper-share 0.9 runs and the linear anchor quantised (calibrated on their lead families too,
-# docs/SEMANTICS.md §8), each checked against its float twin by `firmware-sim check` (behind the
+# The chosen runs, the paper-share 0.8 and 0.9 runs and the linear anchor quantised (calibrated on
+# their lead families too, each row's weights rounded with error feedback; docs/SEMANTICS.md,
+# "Quantised policy"), each checked against its float twin by `firmware-sim check` (behind the
 # envelope, its default tolerances) on four suites: the paper's test sequence; each held-out
 # family's 3,600-step episode at profile seed 1001 cut in three (one episode, so no jump of speed
 # between segments); the EPA UDDS, HWFET and stop-and-go one after another. QUANTISED.md counts
@@ -118,11 +119,12 @@ quantised=()
   echo
   echo "Written by \`docs/results/families/run.sh\`: \`firmware-sim check\` (behind the envelope; tolerances: safe zone"
   echo "0.5 points, MAE 0.05 m/s and new collisions per segment, 0.1 m/s² per step on the float trajectory) of each"
-  echo "\`firmware-sim quantize\`d policy on: \`paper\`, the paper's test sequence of the run's profile seed;"
+  echo "policy quantised by \`firmware-sim quantize --rounding feedback\` (each row's weights rounded with error"
+  echo "feedback) on: \`paper\`, the paper's test sequence of the run's profile seed;"
   echo "\`fast-sines\`, \`highway\`, \`long-stops\`, each held-out family's 3,600-step episode at profile seed 1001"
   echo "cut in three segments; \`cycles\`, EPA UDDS ‖ HWFET ‖ stop-and-go. Beside them, for the calibration's"
   echo "range: the paper-trained \`deploy/dagger-64x64\` policies, quantised by docs/results/deploy/run.sh on the"
-  echo "paper's profiles alone."
+  echo "paper's profiles alone (each weight rounded to nearest)."
   echo
   echo "| run | suite | passes | largest action difference (m/s²) | failing seeds (what exceeds its tolerance) |"
   echo "|---|---|---|---|---|"
@@ -137,7 +139,8 @@ for run in dagger-paper-and-broad-no-jerk-weight-64x64 dagger-paper-and-broad-no
     for s in $(seq 0 9); do
       dir=$out/$run/mixed-s$s
       [ "$suite" != paper ] || [[ $run == ../* ]] ||
-        ./target/release/firmware-sim quantize --model "$dir/policy.accp" --out "$dir/policy.q8.accp" > /dev/null
+        ./target/release/firmware-sim quantize --model "$dir/policy.accp" --out "$dir/policy.q8.accp" \
+          --rounding feedback > /dev/null
       profiles=()
       [ "$suite" = paper ] || profiles=(--profiles "$tmp/$suite")
       if ./target/release/firmware-sim check --float "$dir/policy.accp" --quant "$dir/policy.q8.accp" "${profiles[@]}" \
