@@ -618,6 +618,13 @@ settings! {
         #[key = "dagger_barrier_margin"]
         #[serde(default = "dagger_barrier_margin", skip_serializing_if = "is_dagger_barrier_margin")]
         pub barrier_margin: f64 = dagger_barrier_margin(),
+        /// Whether DAgger's collection drives behind the deployed envelope (docs/SEMANTICS.md
+        /// §8, `Envelope::DEFAULT`): each driven command, the oracle's or the actor's, passes
+        /// the envelope before the plant, so the states after its interventions are visited and
+        /// labelled; the labels stay the oracle's commands.
+        #[key = "dagger_envelope"]
+        #[serde(default, skip_serializing_if = "is_false")]
+        pub envelope: bool = false,
         /// DAgger's minibatch size of the refit, states.
         #[key = "dagger_batch_size"]
         #[serde(default = "dagger_batch_size", skip_serializing_if = "is_dagger_batch_size")]
@@ -1181,6 +1188,7 @@ mod tests {
             "select",
             "linear_",
             "paper_share",
+            "dagger_envelope",
         ] {
             assert!(!text.contains(key), "{key} in\n{text}");
         }
@@ -1208,7 +1216,7 @@ mod tests {
     fn every_setting_has_a_flag_with_its_doc_and_default() {
         let cmd = TrainConfig::flags(clap::Command::new("t").allow_negative_numbers(true));
         let keys = TrainConfig::keys();
-        assert_eq!(keys.len(), 33 + 8 + 12);
+        assert_eq!(keys.len(), 33 + 8 + 13);
         let m = cmd
             .clone()
             .try_get_matches_from(["t", "--tau", "0.01", "--seed", "7", "--target-entropy", "-2", "--profiles", "p"])

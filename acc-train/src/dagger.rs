@@ -31,6 +31,7 @@ use std::path::Path;
 
 use acc_core::{
     dynamics::INITIAL_GAP,
+    envelope::{Envelope, Watch},
     random,
     reward::{SAFE_MAX, SAFE_MIN},
 };
@@ -188,6 +189,7 @@ impl<'a> Collection<'a> {
         let (mut env, mut window) = self.source.reset(cfg, gap)?;
         let (oracle, mu) = (cfg.dagger.oracle(), cfg.dagger.jerk_weight as f32);
         let barrier = Barrier::of(cfg);
+        let mut watch = cfg.dagger.envelope.then(|| Watch::new(Envelope::DEFAULT));
         let (mut ret, mut n, mut a_prev) = (0.0f64, 0u64, 0.0f32);
         loop {
             let x = self.source.inputs(&window);
@@ -205,6 +207,7 @@ impl<'a> Collection<'a> {
                 Driver::Oracle => label,
                 Driver::Actor(fit, actor) => fit.command(actor, &x),
             };
+            let a = watch.as_mut().map_or(a, |w| w.apply_si(a, &reading));
             let st = env.step(a)?;
             window.push(st.observation, st.record.a);
             a_prev = st.record.a;
@@ -538,6 +541,27 @@ mod tests {
         assert_eq!(b.pull(0.25, 4.0), 0.25 - 0.5 * 4.0);
         let off = Barrier::of(&small(300));
         assert_eq!(off.pull(-0.0, 40.0).to_bits(), (-0.0f32).to_bits(), "no gain: the oracle's command, bit for bit");
+    }
+
+    #[test]
+    fn collection_behind_the_envelope_visits_the_states_after_its_interventions() {
+        // Episodes starting as close as 0.5 m: behind the envelope the oracle's commands are
+        // lowered where it would close in too fast, so the same draws visit other states, each
+        // labelled with the oracle's own command; without it they are as they always were.
+        let collect = |envelope: bool| {
+            let cfg = with(&small(300), |d| (d.gap_spread, d.envelope) = (17.0, envelope));
+            let mut c = Collection::new(&cfg).unwrap();
+            let (mut data, mut step) = (Dataset::default(), 0);
+            while step < 300 {
+                c.episode(&mut step, 300, Driver::Oracle, &mut data, &mut Silent).unwrap();
+            }
+            data
+        };
+        let (bare, behind) = (collect(false), collect(true));
+        assert_eq!(bare.labels.len(), behind.labels.len());
+        assert_eq!(bare.inputs[..7], behind.inputs[..7], "the same first state");
+        assert_ne!(bare.inputs, behind.inputs, "the envelope intervened");
+        assert_eq!(collect(false).inputs, bare.inputs);
     }
 
     #[test]
