@@ -44,10 +44,16 @@ train() {
   done
 }
 # The chosen configuration: the deploy preset on the paper's profiles and the broad families
-# together, the change of command not weighted in the fit; at 64x64 and 256x256.
-chosen=(--preset deploy --leads paper+broad --dagger-jerk-weight 0)
-train dagger-paper-and-broad-no-jerk-weight-64x64 10 "${chosen[@]}"
-train dagger-paper-and-broad-no-jerk-weight-256x256 10 "${chosen[@]}" --actor-hidden 256,256 --critic-hidden 256,256
+# together, the paper's profiles drawn for four episodes in five, the change of command not
+# weighted in the fit; at 64x64 and 256x256. The share was chosen on the development profile
+# seeds (README.md, "Choosing the paper's share"); the even share, one in two, is the base of the
+# schedule ablations below.
+even=(--preset deploy --leads paper+broad --dagger-jerk-weight 0)
+train dagger-paper-and-broad-no-jerk-weight-paper-share-80-64x64 10 "${even[@]}" --paper-share 0.80
+train dagger-paper-and-broad-no-jerk-weight-paper-share-80-256x256 10 "${even[@]}" --actor-hidden 256,256 \
+  --critic-hidden 256,256 --paper-share 0.80
+train dagger-paper-and-broad-no-jerk-weight-64x64 10 "${even[@]}"
+train dagger-paper-and-broad-no-jerk-weight-256x256 10 "${even[@]}" --actor-hidden 256,256 --critic-hidden 256,256
 # The deploy preset itself (the change of command weighted 1) on each distribution.
 train dagger-broad-64x64 10 --preset deploy --leads broad
 train dagger-paper-and-broad-64x64 10 --preset deploy --leads paper+broad
@@ -67,21 +73,18 @@ train ablations/dagger-broad-no-filters-64x64 10 --preset deploy --leads broad -
 # spacing, 15 m + 0.1 s · v, behind the envelope.
 train ablations/dagger-broad-tuned-oracle-64x64 10 --preset deploy --leads broad --dagger-oracle-gap-gain 0.1 \
   --dagger-oracle-standstill-gap 15 --dagger-oracle-time-headway 0.1
-# The paper's question over the lead families: the chosen configuration under each schedule, the
-# levels' families ordered sines → drive → stop-and-go (the paper's easy → difficult beside them,
-# `paper+broad`): curriculum, anti-curriculum, the difficult level only, the adaptive teacher.
+# The paper's question over the lead families: the even-share configuration under each schedule,
+# the levels' families ordered sines → drive → stop-and-go (the paper's easy → difficult beside
+# them, `paper+broad`): curriculum, anti-curriculum, the difficult level only, the adaptive teacher.
 for schedule in curriculum anti baseline adaptive; do
-  train ablations/dagger-paper-and-broad-no-jerk-weight-$schedule-64x64 10 "${chosen[@]}" --schedule $schedule
+  train ablations/dagger-paper-and-broad-no-jerk-weight-$schedule-64x64 10 "${even[@]}" --schedule $schedule
 done
-# The paper's profiles drawn for three in four, four in five, 17 in 20 and nine in ten of the chosen configuration's
-# episodes instead of one in two (`--paper-share`).
-for share in 75 80 85 90; do
-  train ablations/dagger-paper-and-broad-no-jerk-weight-paper-share-$share-64x64 10 "${chosen[@]}" --paper-share 0.$share
+# The paper's profiles drawn for three in four, 17 in 20 and nine in ten of the episodes (`--paper-share`).
+for share in 75 85 90; do
+  train ablations/dagger-paper-and-broad-no-jerk-weight-paper-share-$share-64x64 10 "${even[@]}" --paper-share 0.$share
 done
-for share in 80 90; do
-  train ablations/dagger-paper-and-broad-no-jerk-weight-paper-share-$share-256x256 10 "${chosen[@]}" --actor-hidden 256,256 \
-    --critic-hidden 256,256 --paper-share 0.$share
-done
+train ablations/dagger-paper-and-broad-no-jerk-weight-paper-share-90-256x256 10 "${even[@]}" --actor-hidden 256,256 \
+  --critic-hidden 256,256 --paper-share 0.90
 # SAC given the same distribution and inputs, five seeds: 300,000 steps on the fused engine (7.5
 # minutes a run here, two at once), whose bytes depend on the CPU's vector width, so these runs
 # are not verified.
@@ -89,7 +92,7 @@ VERIFY=0 train ablations/sac-paper-and-broad-64x64 5 --learner sac --leads paper
   --observation filters+prev --normalise-inputs true --actor-hidden 64,64 --critic-hidden 64,64 --steps 300000 \
   --validate-every 25000 --select best --engine fused
 ablations=("${models[@]}")
-# The chosen runs, the paper-share 0.8 and 0.9 runs and the linear anchor quantised (calibrated on
+# The chosen runs, the even-share and paper-share 0.9 runs and the linear anchor quantised (calibrated on
 # their lead families too, each row's weights rounded with error feedback; docs/SEMANTICS.md,
 # "Quantised policy"), each checked against its float twin by `firmware-sim check` (behind the
 # envelope, its default tolerances) on four suites: the paper's test sequence; each held-out
@@ -129,9 +132,9 @@ quantised=()
   echo "| run | suite | passes | largest action difference (m/s²) | failing seeds (what exceeds its tolerance) |"
   echo "|---|---|---|---|---|"
 } > "$tmp/QUANTISED.md"
-for run in dagger-paper-and-broad-no-jerk-weight-64x64 dagger-paper-and-broad-no-jerk-weight-256x256 linear-paper-and-broad \
-  ablations/dagger-paper-and-broad-no-jerk-weight-paper-share-80-64x64 \
-  ablations/dagger-paper-and-broad-no-jerk-weight-paper-share-80-256x256 \
+for run in dagger-paper-and-broad-no-jerk-weight-paper-share-80-64x64 \
+  dagger-paper-and-broad-no-jerk-weight-paper-share-80-256x256 linear-paper-and-broad \
+  dagger-paper-and-broad-no-jerk-weight-64x64 dagger-paper-and-broad-no-jerk-weight-256x256 \
   ablations/dagger-paper-and-broad-no-jerk-weight-paper-share-90-64x64 \
   ablations/dagger-paper-and-broad-no-jerk-weight-paper-share-90-256x256 ../deploy/dagger-64x64; do
   for suite in "${suites[@]}"; do
@@ -161,6 +164,27 @@ models=("${main[@]}" "${quantised[@]}" "${ablations[@]}")
 for size in 64x64 256x256; do
   for s in $(seq 0 9); do models+=(--model "docs/results/deploy/dagger-$size/mixed-s$s/policy.accp"); done
 done
+# The paper's share of the episodes, chosen on the development profile seeds (3001–3050, which no
+# run trains, validates or is tested on): every share's runs and the paper-trained ones behind the
+# envelope against tuned CTH on the same seeds.
+cargo build --release -p acc-reproduce --example development
+{
+  echo "# The paper's share, on the development profile seeds"
+  echo
+  echo "Written by \`docs/results/families/run.sh\`: \`cargo run --release -p acc-reproduce --example development -- --envelope DIR...\`."
+  echo "The paper's profiles drawn for one episode in two (\`dagger-paper-and-broad-no-jerk-weight-SIZE\`), three in"
+  echo "four, four in five, 17 in 20 and nine in ten (\`…-paper-share-NN-SIZE\`), beside the paper-trained runs of"
+  echo "docs/results/deploy, whose margin over CTH sets the bar (README.md, \"Choosing the paper's share\")."
+  echo
+  ./target/release/examples/development --envelope docs/results/deploy/dagger-64x64 docs/results/deploy/dagger-256x256 \
+    $out/dagger-paper-and-broad-no-jerk-weight-64x64 $out/ablations/dagger-paper-and-broad-no-jerk-weight-paper-share-75-64x64 \
+    $out/dagger-paper-and-broad-no-jerk-weight-paper-share-80-64x64 \
+    $out/ablations/dagger-paper-and-broad-no-jerk-weight-paper-share-85-64x64 \
+    $out/ablations/dagger-paper-and-broad-no-jerk-weight-paper-share-90-64x64 $out/dagger-paper-and-broad-no-jerk-weight-256x256 \
+    $out/dagger-paper-and-broad-no-jerk-weight-paper-share-80-256x256 \
+    $out/ablations/dagger-paper-and-broad-no-jerk-weight-paper-share-90-256x256
+} > "$tmp/DEVELOPMENT.md"
+mv "$tmp/DEVELOPMENT.md" $out/DEVELOPMENT.md
 ./target/release/acc-eval families "${models[@]}" --out $out
 ./target/release/acc-eval envelope-cost "${models[@]}" --out $out/paper-held-out
 ./target/release/acc-eval scenarios "${models[@]}" --scenario udds --scenario hwfet --scenario stop-and-go \
@@ -171,6 +195,7 @@ done
   --pair linear-paper-and-broad=dagger-paper-and-broad-no-jerk-weight-64x64 \
   --pair linear-paper-and-broad=dagger-paper-and-broad-no-jerk-weight-256x256 \
   --pair dagger-paper-and-broad-no-jerk-weight-64x64=dagger-paper-and-broad-no-jerk-weight-256x256 \
+  --pair dagger-paper-and-broad-no-jerk-weight-paper-share-80-64x64=dagger-paper-and-broad-no-jerk-weight-paper-share-80-256x256 \
   --pair dagger-paper-and-broad-64x64=dagger-paper-and-broad-no-jerk-weight-64x64 \
   --pair linear-broad=dagger-broad-no-jerk-weight-64x64 \
   --pair dagger-broad-64x64=dagger-broad-no-jerk-weight-64x64 \
