@@ -99,7 +99,8 @@ fn summarise(metrics: &[Metrics]) -> anyhow::Result<Development> {
 
 fn main() -> anyhow::Result<()> {
     let mut args: Vec<PathBuf> = std::env::args_os().skip(1).map(PathBuf::from).collect();
-    let envelope = args.first().is_some_and(|a| a.as_os_str() == "--envelope").then(|| args.remove(0)).map(|_| Envelope::DEFAULT);
+    let envelope =
+        args.first().is_some_and(|a| a.as_os_str() == "--envelope").then(|| args.remove(0)).map(|_| Envelope::DEFAULT);
     if args.is_empty() {
         bail!("usage: development [--envelope] DIR... (each a directory of run directories, or one run directory)");
     }
