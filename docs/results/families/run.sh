@@ -5,10 +5,11 @@
 # ablations; ten seeds each (SAC five), every DAgger and linear run on the portable engine, so its
 # bytes are the same on every machine: a run already here is trained again into a temporary
 # directory and must match byte for byte (VERIFY=0 skips that). Then the quantised checks
-# (QUANTISED.md) and every controller behind the envelope on the held-out families
-# (FAMILIES.md), on the paper's held-out profiles (paper-held-out/ENVELOPE.md) and on the EPA
-# cycles and stop-and-go of the scenario suite (cycles/REPORT.md), beside the paper-trained DAgger
-# policies of docs/results/deploy, and the paired comparisons of every choice (PAIRED.md).
+# (QUANTISED.md), the paper's share on the development seeds (DEVELOPMENT.md), and every
+# controller behind the envelope on the held-out families (FAMILIES.md), on the paper's held-out
+# profiles (paper-held-out/ENVELOPE.md) and on the EPA cycles and stop-and-go of the scenario
+# suite (cycles/REPORT.md), beside the paper-trained DAgger policies of docs/results/deploy, and
+# the paired comparisons of every choice (PAIRED.md).
 # On 2 cores: about 4 hours to train from nothing (a 64x64 DAgger run 25-30 s, a 256x256 one
 # 5.5-7.5 minutes, a linear search 1 s, a SAC run 7.5 minutes), as long again to verify but for the
 # SAC runs (3 hours 20 minutes), then 4 minutes of checks and reports.
