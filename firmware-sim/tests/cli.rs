@@ -153,3 +153,21 @@ fn a_closed_stdout_ends_the_program_quietly() {
     assert_eq!(o.status.code(), Some(i32::from(acc_host::cli::EXIT_STDOUT_CLOSED)), "{}", text(&o));
     assert!(o.stderr.is_empty(), "no panic message: {}", String::from_utf8_lossy(&o.stderr));
 }
+
+#[test]
+fn quantize_with_error_feedback_writes_the_golden_bytes_and_refuses_an_unknown_rounding() {
+    let dir = tempfile::tempdir().unwrap();
+    let (model, out) = (fixture("golden-16x16-filters-prev.accp"), dir.path().join("q.accp"));
+    let (m, o) = (model.to_str().unwrap(), out.to_str().unwrap());
+    let ok = run(FIRMWARE_SIM, &["quantize", "--model", m, "--out", o, "--rounding", "feedback"]);
+    assert!(ok.status.success(), "{}", text(&ok));
+    assert_eq!(
+        std::fs::read(&out).unwrap(),
+        std::fs::read(fixture("golden-16x16-filters-prev-feedback.q8.accp")).unwrap()
+    );
+    let other = dir.path().join("other.accp");
+    let bad =
+        run(FIRMWARE_SIM, &["quantize", "--model", m, "--out", other.to_str().unwrap(), "--rounding", "stochastic"]);
+    assert_bad(&bad, "stochastic");
+    assert!(!other.exists());
+}
