@@ -23,6 +23,7 @@ use acc_host::{
     files,
     policy::HostPolicy,
     profiles::{DEVELOPMENT_SEEDS, LevelProfiles},
+    rollout::Rollout,
     run_dir::RunDir,
 };
 use anyhow::{Context, bail};
@@ -67,23 +68,21 @@ fn runs_of(dir: &Path) -> anyhow::Result<Vec<PathBuf>> {
 fn develop(run: &Path, profiles: &[LevelProfiles], envelope: Option<Envelope>) -> anyhow::Result<Development> {
     let path = RunDir::new(run).policy();
     let policy = HostPolicy::decode(&path, &files::read(&path)?)?;
-    let metrics = profiles
-        .iter()
-        .map(|p| Ok(policy.rollout(&p.test_sequence(), p.lengths(), envelope)?.metrics.overall().finish()))
-        .collect::<anyhow::Result<Vec<_>>>()?;
-    summarise(&metrics)
+    over(profiles, |p| Ok(policy.rollout(&p.test_sequence(), p.lengths(), envelope)?))
 }
 
 /// Tuned CTH on every development seed's test sequence, behind `envelope` (or none).
 fn cth(profiles: &[LevelProfiles], envelope: Option<Envelope>) -> anyhow::Result<Development> {
-    let metrics = profiles
-        .iter()
-        .map(|p| Ok(Anchor::Cth.rollout(p, envelope)?.metrics.overall().finish()))
-        .collect::<anyhow::Result<Vec<_>>>()?;
-    summarise(&metrics)
+    over(profiles, |p| Ok(Anchor::Cth.rollout(p, envelope)?))
 }
 
-fn summarise(metrics: &[Metrics]) -> anyhow::Result<Development> {
+/// The overall metrics of `rollout` on each of `profiles`, summarised.
+fn over(
+    profiles: &[LevelProfiles],
+    rollout: impl Fn(&LevelProfiles) -> anyhow::Result<Rollout>,
+) -> anyhow::Result<Development> {
+    let metrics =
+        profiles.iter().map(|p| Ok(rollout(p)?.metrics.overall().finish())).collect::<anyhow::Result<Vec<_>>>()?;
     let mean = |f: fn(&Metrics) -> f64| stats::mean(&metrics.iter().map(f).collect::<Vec<_>>());
     Ok(Development {
         reward: mean(|m| m.avg_reward),
@@ -99,8 +98,12 @@ fn summarise(metrics: &[Metrics]) -> anyhow::Result<Development> {
 
 fn main() -> anyhow::Result<()> {
     let mut args: Vec<PathBuf> = std::env::args_os().skip(1).map(PathBuf::from).collect();
-    let envelope =
-        args.first().is_some_and(|a| a.as_os_str() == "--envelope").then(|| args.remove(0)).map(|_| Envelope::DEFAULT);
+    let envelope = if args.first().is_some_and(|a| a.as_os_str() == "--envelope") {
+        args.remove(0);
+        Some(Envelope::DEFAULT)
+    } else {
+        None
+    };
     if args.is_empty() {
         bail!("usage: development [--envelope] DIR... (each a directory of run directories, or one run directory)");
     }

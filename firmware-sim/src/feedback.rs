@@ -2,7 +2,7 @@
 //! each layer's input covariance over the calibration observations, and from it the upper
 //! Cholesky factor of its damped inverse.
 
-use acc_core::policy::Actor;
+use acc_core::{policy::Actor, quant::calibrate::hidden};
 
 /// A layer input's sums over the calibration observations: of the values and of their outer
 /// products (row-major).
@@ -55,12 +55,7 @@ impl Moments {
 
     /// Adds the layer inputs of `m` at the input `x`.
     pub fn observe<const H1: usize, const H2: usize, const IN: usize>(&mut self, m: &Actor<H1, H2, IN>, x: &[f32; IN]) {
-        let mut h1 = [0.0; H1];
-        m.l1.forward(x, &mut h1);
-        let h1 = h1.map(|v| v.max(0.0));
-        let mut h2 = [0.0; H2];
-        m.l2.forward(&h1, &mut h2);
-        let h2 = h2.map(|v| v.max(0.0));
+        let (h1, h2) = hidden(m, x);
         self.layers[0].add(x);
         self.layers[1].add(&h1);
         self.layers[2].add(&h2);

@@ -44,8 +44,9 @@ impl<const IN: usize> Calibration<IN> {
     }
 }
 
-/// The two hidden layers' activations (after ReLU) for the input `x`.
-fn hidden<const IN: usize, const H1: usize, const H2: usize, const OUT: usize>(
+/// The two hidden layers' activations (after ReLU) for the input `x`: the second and third
+/// layers' inputs, as the calibration sees them.
+pub fn hidden<const IN: usize, const H1: usize, const H2: usize, const OUT: usize>(
     mlp: &Mlp<IN, H1, H2, OUT>,
     x: &[f32; IN],
 ) -> ([f32; H1], [f32; H2]) {
