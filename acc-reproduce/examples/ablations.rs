@@ -40,8 +40,9 @@ const STUDIES: [Study; 2] = [
             (
                 "dagger-ablation-no-barrier",
                 "mixed",
-                "no safe-zone barrier in the targets instead of 0.5 m/s² per m within 5 m of the edges",
+                "no safe-zone barrier in the targets instead of 0.5 m/s² per m within 8 m of the edges",
             ),
+            ("dagger-margin-5-64x64", "mixed", "the barrier within 5 m of the edges instead of 8 m"),
             ("dagger-ablation-lead4-prev", "mixed", "the last four lead speeds (`lead4+prev`) instead of the filters"),
             (
                 "dagger-ablation-paper-observation",
@@ -106,13 +107,23 @@ fn held_out(dir: &Path) -> anyhow::Result<HeldOut> {
 
 /// The ten-seed configurations compared pairwise, seed by seed: `(a, b, what)`, each as
 /// `(directory, its runs' schedule)`.
-const PAIRS: [(Runs, Runs, &str); 2] = [
+const PAIRS: [(Runs, Runs, &str); 4] = [
     (
         ("dagger-64x64", "mixed"),
         ("64x64", "baseline"),
         "DAgger over `filters+prev` against SAC over `lead4+prev`, 64×64",
     ),
     (("dagger-256x256", "mixed"), ("dagger-64x64", "mixed"), "DAgger at 256×256 against DAgger at 64×64"),
+    (
+        ("dagger-64x64", "mixed"),
+        ("dagger-margin-5-64x64", "mixed"),
+        "the barrier within 8 m of the edges against 5 m, 64×64",
+    ),
+    (
+        ("dagger-256x256", "mixed"),
+        ("dagger-margin-5-256x256", "mixed"),
+        "the barrier within 8 m of the edges against 5 m, 256×256",
+    ),
 ];
 
 /// The held-out means of seeds `seeds` of the runs in `dir` of `schedule`.

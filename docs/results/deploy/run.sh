@@ -10,13 +10,37 @@ out=docs/results/deploy
 # The answer: the `deploy` preset (acc-train/presets/deploy.toml: DAgger on the oracle,
 # docs/SEMANTICS.md §7b, over the `filters+prev` inputs, scaled, the change of command weighted 1
 # in the fit, collection episodes started at gaps of 17.5 ± 15 m, a safe-zone barrier of
-# 0.5 m/s² per m in the targets within 5 m of either edge, all three levels drawn uniformly,
-# 36,000 steps in 10 rounds, the best validated round deployed); ten seeds at 64x64 (the
-# preset's) and at 256x256.
+# 0.5 m/s² per m in the targets within 8 m of either edge, all three levels drawn uniformly,
+# 36,000 steps in 10 rounds, the best round validated behind the envelope deployed, the portable
+# engine); ten seeds at 64x64 (the preset's) and at 256x256.
 dagger() { ./target/release/acc-reproduce --profile-seed run --steps 36000 "$@"; }
+# Every DAgger run trains on the portable engine, whose arithmetic is the same on every IEEE-754
+# machine: each one already here is trained again from its own config.toml into a temporary
+# directory and must give the same policy bytes (VERIFY=0 skips that; about 40 minutes on 2 cores).
+if [ "${VERIFY:-1}" != 0 ]; then
+  tmp=$(mktemp -d)
+  trap 'rm -rf "$tmp"' EXIT
+  verify() { # run directory
+    local again=$tmp/${1//\//_}
+    ./target/release/acc-train train --quiet --config "$1/config.toml" --out "$again" > "$again.log" 2>&1 ||
+      { cat "$again.log" >&2; return 1; }
+    cmp "$1/policy.accp" "$again/policy.accp" || { echo "$1/policy.accp: retrained bytes differ" >&2; return 1; }
+    rm -rf "$again"
+  }
+  export -f verify
+  export tmp
+  find $out -mindepth 2 -maxdepth 2 -type d -path "$out/dagger-*" -name '*-s[0-9]*' | sort |
+    xargs -P "$(nproc)" -I{} bash -c 'verify {}'
+fi
 dagger --out $out/dagger-64x64 --seeds 0..10 --schedules mixed -- --preset deploy
 dagger --out $out/dagger-256x256 --seeds 0..10 --schedules mixed -- --preset deploy \
   --actor-hidden 256,256 --critic-hidden 256,256
+# The same with the barrier within 5 m of the zone's edges, ten seeds at each size: the margin's
+# ablation, and the runs whose margin over CTH on the development seeds sets the bar of the
+# lead-family runs (docs/results/families/README.md, "Choosing the paper's share").
+dagger --out $out/dagger-margin-5-64x64 --seeds 0..10 --schedules mixed -- --preset deploy --dagger-barrier-margin 5
+dagger --out $out/dagger-margin-5-256x256 --seeds 0..10 --schedules mixed -- --preset deploy \
+  --dagger-barrier-margin 5 --actor-hidden 256,256 --critic-hidden 256,256
 # Its ablations at 64x64, seeds 0-4 (paired with the same seeds above): one change each, a flag
 # over the preset.
 ablate() { dagger --out $out/dagger-ablation-$1 --seeds 0..5 --schedules "$2" -- --preset deploy "${@:3}"; }
