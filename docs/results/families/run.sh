@@ -49,15 +49,19 @@ train() {
 # weighted in the fit; at 64x64 and 256x256. The share was chosen on the development profile
 # seeds (README.md, "Choosing the paper's share"); the even share, one in two, is the base of the
 # schedule ablations below.
-even=(--preset deploy --leads paper+broad --dagger-jerk-weight 0)
+# Every DAgger run here is the deploy preset with its safe-zone barrier within 5 m of the zone's
+# edges: the preset's 8 m is what the paper-trained runs of docs/results/deploy need behind the
+# envelope; these keep every development step inside at 5 m (DEVELOPMENT.md).
+deploy=(--preset deploy --dagger-barrier-margin 5)
+even=("${deploy[@]}" --leads paper+broad --dagger-jerk-weight 0)
 train dagger-paper-and-broad-no-jerk-weight-paper-share-80-64x64 10 "${even[@]}" --paper-share 0.80
 train dagger-paper-and-broad-no-jerk-weight-paper-share-80-256x256 10 "${even[@]}" --actor-hidden 256,256 \
   --critic-hidden 256,256 --paper-share 0.80
 train dagger-paper-and-broad-no-jerk-weight-64x64 10 "${even[@]}"
 train dagger-paper-and-broad-no-jerk-weight-256x256 10 "${even[@]}" --actor-hidden 256,256 --critic-hidden 256,256
 # The deploy preset itself (the change of command weighted 1) on each distribution.
-train dagger-broad-64x64 10 --preset deploy --leads broad
-train dagger-paper-and-broad-64x64 10 --preset deploy --leads paper+broad
+train dagger-broad-64x64 10 "${deploy[@]}" --leads broad
+train dagger-paper-and-broad-64x64 10 "${deploy[@]}" --leads paper+broad
 # The linear anchor: the best linear law over the same inputs, searched on the same episodes.
 linear=(--learner linear --schedule mixed --observation filters+prev --normalise-inputs true --relative-inputs true
   --actor-hidden 64,64 --critic-hidden 64,64 --steps 4000000 --validate-every 400000 --select best)
@@ -66,13 +70,13 @@ train linear-paper-and-broad 10 "${linear[@]}" --leads paper+broad
 main=("${models[@]}")
 # The ablations, one change each against a run family above, the same seeds.
 models=()
-train ablations/dagger-broad-no-jerk-weight-64x64 10 --preset deploy --leads broad --dagger-jerk-weight 0
-train ablations/dagger-broad-relative-64x64 10 --preset deploy --leads broad --relative-inputs true
-train ablations/dagger-paper-and-broad-relative-64x64 10 --preset deploy --leads paper+broad --relative-inputs true
-train ablations/dagger-broad-no-filters-64x64 10 --preset deploy --leads broad --observation prev
+train ablations/dagger-broad-no-jerk-weight-64x64 10 "${deploy[@]}" --leads broad --dagger-jerk-weight 0
+train ablations/dagger-broad-relative-64x64 10 "${deploy[@]}" --leads broad --relative-inputs true
+train ablations/dagger-paper-and-broad-relative-64x64 10 "${deploy[@]}" --leads paper+broad --relative-inputs true
+train ablations/dagger-broad-no-filters-64x64 10 "${deploy[@]}" --leads broad --observation prev
 # The oracle retuned on the broad families (acc-eval/examples/tune_oracle.rs): a nearly constant
 # spacing, 15 m + 0.1 s · v, behind the envelope.
-train ablations/dagger-broad-tuned-oracle-64x64 10 --preset deploy --leads broad --dagger-oracle-gap-gain 0.1 \
+train ablations/dagger-broad-tuned-oracle-64x64 10 "${deploy[@]}" --leads broad --dagger-oracle-gap-gain 0.1 \
   --dagger-oracle-standstill-gap 15 --dagger-oracle-time-headway 0.1
 # The paper's question over the lead families: the even-share configuration under each schedule,
 # the levels' families ordered sines → drive → stop-and-go (the paper's easy → difficult beside
@@ -175,9 +179,12 @@ cargo build --release -p acc-reproduce --example development
   echo "Written by \`docs/results/families/run.sh\`: \`cargo run --release -p acc-reproduce --example development -- --envelope DIR...\`."
   echo "The paper's profiles drawn for one episode in two (\`dagger-paper-and-broad-no-jerk-weight-SIZE\`), three in"
   echo "four, four in five, 17 in 20 and nine in ten (\`…-paper-share-NN-SIZE\`), beside the paper-trained runs of"
-  echo "docs/results/deploy, whose margin over CTH sets the bar (README.md, \"Choosing the paper's share\")."
+  echo "docs/results/deploy: the deploy preset's (\`dagger-SIZE\`, the barrier within 8 m of the zone's edges) and those with"
+  echo "the barrier within 5 m (\`dagger-margin-5-SIZE\`), whose margin over CTH sets the bar (README.md, \"Choosing the"
+  echo "paper's share\")."
   echo
   ./target/release/examples/development --envelope docs/results/deploy/dagger-64x64 docs/results/deploy/dagger-256x256 \
+    docs/results/deploy/dagger-margin-5-64x64 docs/results/deploy/dagger-margin-5-256x256 \
     $out/dagger-paper-and-broad-no-jerk-weight-64x64 $out/ablations/dagger-paper-and-broad-no-jerk-weight-paper-share-75-64x64 \
     $out/dagger-paper-and-broad-no-jerk-weight-paper-share-80-64x64 \
     $out/ablations/dagger-paper-and-broad-no-jerk-weight-paper-share-85-64x64 \
