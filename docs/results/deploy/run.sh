@@ -15,8 +15,9 @@ out=docs/results/deploy
 # engine); ten seeds at 64x64 (the preset's) and at 256x256.
 dagger() { ./target/release/acc-reproduce --profile-seed run --steps 36000 "$@"; }
 # Every DAgger run trains on the portable engine, whose arithmetic is the same on every IEEE-754
-# machine: each one already here is trained again from its own config.toml into a temporary
-# directory and must give the same policy bytes (VERIFY=0 skips that; about 40 minutes on 2 cores).
+# machine: each one already here (its policy.accp written) is trained again from its own
+# config.toml into a temporary directory and must give the same policy bytes (VERIFY=0 skips that;
+# about 40 minutes on 2 cores). A run stopped before its policy was written is left to resume.
 if [ "${VERIFY:-1}" != 0 ]; then
   tmp=$(mktemp -d)
   trap 'rm -rf "$tmp"' EXIT
@@ -25,11 +26,11 @@ if [ "${VERIFY:-1}" != 0 ]; then
     ./target/release/acc-train train --quiet --config "$1/config.toml" --out "$again" > "$again.log" 2>&1 ||
       { cat "$again.log" >&2; return 1; }
     cmp "$1/policy.accp" "$again/policy.accp" || { echo "$1/policy.accp: retrained bytes differ" >&2; return 1; }
-    rm -rf "$again"
+    rm -rf "$again" "$again.log"
   }
   export -f verify
   export tmp
-  find $out -mindepth 2 -maxdepth 2 -type d -path "$out/dagger-*" -name '*-s[0-9]*' | sort |
+  find $out -mindepth 3 -maxdepth 3 -path "$out/dagger-*/*-s[0-9]*/policy.accp" -printf '%h\n' | sort |
     xargs -P "$(nproc)" -I{} bash -c 'verify {}'
 fi
 dagger --out $out/dagger-64x64 --seeds 0..10 --schedules mixed -- --preset deploy
