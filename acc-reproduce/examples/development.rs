@@ -2,13 +2,17 @@
 //! ([`acc_host::profiles::DEVELOPMENT_SEEDS`], 3001–3050), where a configuration's settings are
 //! chosen before its answer is measured on the held-out seeds (docs/results/deploy/README.md):
 //!
-//! `cargo run --release -p acc-reproduce --example development -- [--envelope] DIR...`
+//! `cargo run --release -p acc-reproduce --example development -- [--envelope] [--families] DIR...`
 //!
 //! Each `DIR` is a configuration: a directory of run directories (each holding `policy.accp`, as
 //! `acc-train train --out` or `acc-reproduce --out` leave them), or one run directory. Every
 //! run's float policy (no envelope, as the held-out evaluation runs it; with `--envelope`, behind
 //! the deployed one, as the deploy and family reports judge a controller) drives the test sequence
-//! of every development seed; one Markdown row per configuration goes to stdout: the mean reward
+//! of every development seed, or with `--families` one 1,200-step episode per development seed
+//! of each broad *training* family (`sines`, `drive`, `stop-and-go`, on the streams the family
+//! report draws them from; docs/SEMANTICS.md §14), one table per family: never a held-out
+//! family, whose ranges a choice made here must not see. One Markdown row per configuration goes
+//! to stdout: the mean reward
 //! per step (overall, over runs and seeds), the lowest run's mean, the runs that keep ≥ 99.9 % of
 //! steps in the safe zone on every development sequence, the steps outside it and the colliding
 //! steps over all of them, the smallest and the largest gap, and the mean jerk variance; and,
@@ -18,12 +22,12 @@
 use std::path::{Path, PathBuf};
 
 use acc_core::{envelope::Envelope, metrics::Metrics};
-use acc_eval::{anchors::Anchor, stats};
+use acc_eval::{anchors::Anchor, families::EPISODE, stats};
 use acc_host::{
-    files,
+    families, files,
     policy::HostPolicy,
     profiles::{DEVELOPMENT_SEEDS, LevelProfiles},
-    rollout::Rollout,
+    rollout::{self, Rollout},
     run_dir::RunDir,
 };
 use anyhow::{Context, bail};
@@ -64,25 +68,31 @@ fn runs_of(dir: &Path) -> anyhow::Result<Vec<PathBuf>> {
     Ok(runs)
 }
 
-/// One run's policy on every development seed's test sequence, behind `envelope` (or none).
-fn develop(run: &Path, profiles: &[LevelProfiles], envelope: Option<Envelope>) -> anyhow::Result<Development> {
+/// A development sequence: the lead speeds the plant is given (m/s) and its three segments.
+struct Sequence {
+    lead: Vec<f32>,
+    lengths: [usize; 3],
+}
+
+/// One run's policy on every sequence, behind `envelope` (or none).
+fn develop(run: &Path, sequences: &[Sequence], envelope: Option<Envelope>) -> anyhow::Result<Development> {
     let path = RunDir::new(run).policy();
     let policy = HostPolicy::decode(&path, &files::read(&path)?)?;
-    over(profiles, |p| Ok(policy.rollout(&p.test_sequence(), p.lengths(), envelope)?))
+    over(sequences, |s| Ok(policy.rollout(&s.lead, s.lengths, envelope)?))
 }
 
-/// Tuned CTH on every development seed's test sequence, behind `envelope` (or none).
-fn cth(profiles: &[LevelProfiles], envelope: Option<Envelope>) -> anyhow::Result<Development> {
-    over(profiles, |p| Ok(Anchor::Cth.rollout(p, envelope)?))
+/// Tuned CTH on every sequence, behind `envelope` (or none).
+fn cth(sequences: &[Sequence], envelope: Option<Envelope>) -> anyhow::Result<Development> {
+    over(sequences, |s| {
+        let mut drive = Anchor::Cth.driver(envelope).context("tuned CTH drives without the noise-free lead")?;
+        Ok(rollout::run_with_previous(&s.lead, s.lengths, |o, a_prev| drive(o, a_prev).0)?)
+    })
 }
 
-/// The overall metrics of `rollout` on each of `profiles`, summarised.
-fn over(
-    profiles: &[LevelProfiles],
-    rollout: impl Fn(&LevelProfiles) -> anyhow::Result<Rollout>,
-) -> anyhow::Result<Development> {
+/// The overall metrics of `rollout` on each of `sequences`, summarised.
+fn over(sequences: &[Sequence], rollout: impl Fn(&Sequence) -> anyhow::Result<Rollout>) -> anyhow::Result<Development> {
     let metrics =
-        profiles.iter().map(|p| Ok(rollout(p)?.metrics.overall().finish())).collect::<anyhow::Result<Vec<_>>>()?;
+        sequences.iter().map(|s| Ok(rollout(s)?.metrics.overall().finish())).collect::<anyhow::Result<Vec<_>>>()?;
     let mean = |f: fn(&Metrics) -> f64| stats::mean(&metrics.iter().map(f).collect::<Vec<_>>());
     Ok(Development {
         reward: mean(|m| m.avg_reward),
@@ -98,33 +108,61 @@ fn over(
 
 fn main() -> anyhow::Result<()> {
     let mut args: Vec<PathBuf> = std::env::args_os().skip(1).map(PathBuf::from).collect();
-    let envelope = if args.first().is_some_and(|a| a.as_os_str() == "--envelope") {
-        args.remove(0);
-        Some(Envelope::DEFAULT)
-    } else {
-        None
+    let mut flag = |name: &str| {
+        let at = args.iter().position(|a| a.as_os_str() == name);
+        at.map(|i| args.remove(i)).is_some()
     };
+    let envelope = flag("--envelope").then_some(Envelope::DEFAULT);
+    let on_families = flag("--families");
     if args.is_empty() {
-        bail!("usage: development [--envelope] DIR... (each a directory of run directories, or one run directory)");
+        bail!(
+            "usage: development [--envelope] [--families] DIR... (each a directory of run directories, or one run directory)"
+        );
     }
-    let profiles: Vec<LevelProfiles> = DEVELOPMENT_SEEDS.map(LevelProfiles::generate).collect();
-    let workers = acc_host::parallel::workers();
+    let behind = if envelope.is_some() { "behind the deployed envelope" } else { "without the envelope" };
+    let (first, last) = (DEVELOPMENT_SEEDS.start(), DEVELOPMENT_SEEDS.end());
+    if !on_families {
+        let sequences: Vec<Sequence> = DEVELOPMENT_SEEDS
+            .map(|seed| {
+                let p = LevelProfiles::generate(seed);
+                Sequence { lead: p.test_sequence(), lengths: p.lengths() }
+            })
+            .collect();
+        println!("Development seeds {first}–{last}, overall segment, float policy {behind}.\n");
+        return table(&sequences, envelope, &args);
+    }
     println!(
-        "Development seeds {}–{}, overall segment, float policy {}.\n",
-        DEVELOPMENT_SEEDS.start(),
-        DEVELOPMENT_SEEDS.end(),
-        if envelope.is_some() { "behind the deployed envelope" } else { "without the envelope" }
+        "The broad training families, one {EPISODE}-step episode per development seed {first}–{last}, overall, float policy {behind}."
     );
+    for (family, held_out, stream) in acc_eval::families::all() {
+        if held_out {
+            continue;
+        }
+        let sequences: Vec<Sequence> = DEVELOPMENT_SEEDS
+            .map(|seed| Sequence {
+                lead: families::episode(&family.family, seed, stream, EPISODE).1,
+                lengths: [EPISODE / 3; 3],
+            })
+            .collect();
+        println!("\n## {}\n", family.name);
+        table(&sequences, envelope, &args)?;
+    }
+    Ok(())
+}
+
+/// One table: tuned CTH's row, then one row per configuration of `dirs`, on `sequences`.
+fn table(sequences: &[Sequence], envelope: Option<Envelope>, dirs: &[PathBuf]) -> anyhow::Result<()> {
+    let workers = acc_host::parallel::workers();
     println!(
         "| configuration | runs | mean reward | lowest run | runs ≥ 99.9 % on every seed | steps outside the safe zone | colliding steps | gaps, m | jerk variance | beat CTH | mean margin | smallest margin |"
     );
     println!("|---|---|---|---|---|---|---|---|---|---|---|---|");
-    let steps_per_run: u64 = profiles.iter().map(|p| p.lengths().iter().sum::<usize>() as u64).sum();
-    let anchor = cth(&profiles, envelope)?;
+    let steps_per_run: u64 = sequences.iter().map(|s| s.lead.len() as u64).sum();
+    let anchor = cth(sequences, envelope)?;
     print_row("tuned CTH", std::slice::from_ref(&anchor), steps_per_run, None);
-    for dir in &args {
+    for dir in dirs {
         let runs = runs_of(dir)?;
-        let results = acc_host::parallel::map(&runs, workers, |r| develop(r, &profiles, envelope))
+        let results = acc_host::parallel::map(&runs, workers, |r| develop(r, sequences, envelope))
             .into_iter()
             .zip(&runs)
             .map(|(r, run)| r.with_context(|| format!("evaluating {}", run.display())))
