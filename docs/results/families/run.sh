@@ -45,15 +45,19 @@ train() {
   done
 }
 # The chosen configuration: the deploy preset on the paper's profiles and the broad families
-# together, the paper's profiles drawn for four episodes in five, the change of command not
-# weighted in the fit; at 64x64 and 256x256. The share was chosen on the development profile
-# seeds (README.md, "Choosing the paper's share"); the even share, one in two, is the base of the
-# schedule ablations below.
+# together, the paper's profiles drawn for three episodes in four, the change of command not
+# weighted in the fit, twice the preset's budget (72,000 steps); at 64x64 and 256x256. The budget
+# and the share were chosen on the development seeds (README.md, "Choosing the budget and the
+# paper's share"). At the preset's 36,000 steps the same rule chose four episodes in five; the
+# even share, one in two, is the base of the schedule ablations below.
 # Every DAgger run here is the deploy preset with its safe-zone barrier within 5 m of the zone's
 # edges: the preset's 8 m is what the paper-trained runs of docs/results/deploy need behind the
 # envelope; these keep every development step inside at 5 m (DEVELOPMENT.md).
 deploy=(--preset deploy --dagger-barrier-margin 5)
 even=("${deploy[@]}" --leads paper+broad --dagger-jerk-weight 0)
+train dagger-paper-and-broad-no-jerk-weight-paper-share-75-72k-64x64 10 "${even[@]}" --paper-share 0.75 --steps 72000
+train dagger-paper-and-broad-no-jerk-weight-paper-share-75-72k-256x256 10 "${even[@]}" --actor-hidden 256,256 \
+  --critic-hidden 256,256 --paper-share 0.75 --steps 72000
 train dagger-paper-and-broad-no-jerk-weight-paper-share-80-64x64 10 "${even[@]}" --paper-share 0.80
 train dagger-paper-and-broad-no-jerk-weight-paper-share-80-256x256 10 "${even[@]}" --actor-hidden 256,256 \
   --critic-hidden 256,256 --paper-share 0.80
@@ -90,6 +94,11 @@ for share in 75 85 90; do
 done
 train ablations/dagger-paper-and-broad-no-jerk-weight-paper-share-90-256x256 10 "${even[@]}" --actor-hidden 256,256 \
   --critic-hidden 256,256 --paper-share 0.90
+# The budget: the even share and four in five at 72,000 steps (the share's choice there), and
+# three in four at 144,000 (four times the preset's).
+train ablations/dagger-paper-and-broad-no-jerk-weight-72k-64x64 10 "${even[@]}" --steps 72000
+train ablations/dagger-paper-and-broad-no-jerk-weight-paper-share-80-72k-64x64 10 "${even[@]}" --paper-share 0.80 --steps 72000
+train ablations/dagger-paper-and-broad-no-jerk-weight-paper-share-75-144k-64x64 10 "${even[@]}" --paper-share 0.75 --steps 144000
 # SAC given the same distribution and inputs, five seeds: 300,000 steps on the fused engine (7.5
 # minutes a run here, two at once), whose bytes depend on the CPU's vector width, so these runs
 # are not verified.
@@ -137,7 +146,9 @@ quantised=()
   echo "| run | suite | passes | largest action difference (m/s²) | failing seeds (what exceeds its tolerance) |"
   echo "|---|---|---|---|---|"
 } > "$tmp/QUANTISED.md"
-for run in dagger-paper-and-broad-no-jerk-weight-paper-share-80-64x64 \
+for run in dagger-paper-and-broad-no-jerk-weight-paper-share-75-72k-64x64 \
+  dagger-paper-and-broad-no-jerk-weight-paper-share-75-72k-256x256 \
+  dagger-paper-and-broad-no-jerk-weight-paper-share-80-64x64 \
   dagger-paper-and-broad-no-jerk-weight-paper-share-80-256x256 linear-paper-and-broad \
   dagger-paper-and-broad-no-jerk-weight-64x64 dagger-paper-and-broad-no-jerk-weight-256x256 \
   ablations/dagger-paper-and-broad-no-jerk-weight-paper-share-90-64x64 \
@@ -169,19 +180,24 @@ models=("${main[@]}" "${quantised[@]}" "${ablations[@]}")
 for size in 64x64 256x256; do
   for s in $(seq 0 9); do models+=(--model "docs/results/deploy/dagger-$size/mixed-s$s/policy.accp"); done
 done
-# The paper's share of the episodes, chosen on the development profile seeds (3001–3050, which no
-# run trains, validates or is tested on): every share's runs and the paper-trained ones behind the
-# envelope against tuned CTH on the same seeds.
+# The budget and the paper's share of the episodes, chosen on the development seeds (3001–3050,
+# which no run trains, validates or is tested on): every share's and budget's runs and the
+# paper-trained ones behind the envelope against tuned CTH on the paper's profiles at those seeds,
+# then the budgets and the linear anchor on the broad training families' episodes at them (never a
+# held-out family).
 cargo build --release -p acc-reproduce --example development
 {
-  echo "# The paper's share, on the development profile seeds"
+  echo "# The budget and the paper's share, on the development seeds"
   echo
-  echo "Written by \`docs/results/families/run.sh\`: \`cargo run --release -p acc-reproduce --example development -- --envelope DIR...\`."
+  echo "Written by \`docs/results/families/run.sh\`: \`cargo run --release -p acc-reproduce --example development -- --envelope [--families] DIR...\`."
   echo "The paper's profiles drawn for one episode in two (\`dagger-paper-and-broad-no-jerk-weight-SIZE\`), three in"
-  echo "four, four in five, 17 in 20 and nine in ten (\`…-paper-share-NN-SIZE\`), beside the paper-trained runs of"
-  echo "docs/results/deploy: the deploy preset's (\`dagger-SIZE\`, the barrier within 8 m of the zone's edges) and those with"
-  echo "the barrier within 5 m (\`dagger-margin-5-SIZE\`), whose margin over CTH sets the bar (README.md, \"Choosing the"
-  echo "paper's share\")."
+  echo "four, four in five, 17 in 20 and nine in ten (\`…-paper-share-NN-SIZE\`) at the deploy preset's 36,000 steps,"
+  echo "and one in two, three in four and four in five at 72,000 (\`…-72k-SIZE\`) and three in four at 144,000"
+  echo "(\`…-144k-SIZE\`), beside the paper-trained runs of docs/results/deploy: the deploy preset's (\`dagger-SIZE\`,"
+  echo "the barrier within 8 m of the zone's edges) and those with the barrier within 5 m (\`dagger-margin-5-SIZE\`),"
+  echo "whose margin over CTH sets the bar (README.md, \"Choosing the budget and the paper's share\")."
+  echo
+  echo "## The paper's profiles"
   echo
   ./target/release/examples/development --envelope docs/results/deploy/dagger-64x64 docs/results/deploy/dagger-256x256 \
     docs/results/deploy/dagger-margin-5-64x64 docs/results/deploy/dagger-margin-5-256x256 \
@@ -190,7 +206,23 @@ cargo build --release -p acc-reproduce --example development
     $out/ablations/dagger-paper-and-broad-no-jerk-weight-paper-share-85-64x64 \
     $out/ablations/dagger-paper-and-broad-no-jerk-weight-paper-share-90-64x64 $out/dagger-paper-and-broad-no-jerk-weight-256x256 \
     $out/dagger-paper-and-broad-no-jerk-weight-paper-share-80-256x256 \
-    $out/ablations/dagger-paper-and-broad-no-jerk-weight-paper-share-90-256x256
+    $out/ablations/dagger-paper-and-broad-no-jerk-weight-paper-share-90-256x256 \
+    $out/ablations/dagger-paper-and-broad-no-jerk-weight-72k-64x64 \
+    $out/dagger-paper-and-broad-no-jerk-weight-paper-share-75-72k-64x64 \
+    $out/ablations/dagger-paper-and-broad-no-jerk-weight-paper-share-80-72k-64x64 \
+    $out/ablations/dagger-paper-and-broad-no-jerk-weight-paper-share-75-144k-64x64 \
+    $out/dagger-paper-and-broad-no-jerk-weight-paper-share-75-72k-256x256
+  echo
+  ./target/release/examples/development --envelope --families \
+    $out/dagger-paper-and-broad-no-jerk-weight-paper-share-80-64x64 \
+    $out/ablations/dagger-paper-and-broad-no-jerk-weight-paper-share-75-64x64 \
+    $out/ablations/dagger-paper-and-broad-no-jerk-weight-72k-64x64 \
+    $out/dagger-paper-and-broad-no-jerk-weight-paper-share-75-72k-64x64 \
+    $out/ablations/dagger-paper-and-broad-no-jerk-weight-paper-share-80-72k-64x64 \
+    $out/ablations/dagger-paper-and-broad-no-jerk-weight-paper-share-75-144k-64x64 \
+    $out/dagger-paper-and-broad-no-jerk-weight-paper-share-80-256x256 \
+    $out/dagger-paper-and-broad-no-jerk-weight-paper-share-75-72k-256x256 \
+    $out/linear-paper-and-broad $out/linear-broad
 } > "$tmp/DEVELOPMENT.md"
 mv "$tmp/DEVELOPMENT.md" $out/DEVELOPMENT.md
 ./target/release/acc-eval families "${models[@]}" --out $out
@@ -229,4 +261,12 @@ mv "$tmp/DEVELOPMENT.md" $out/DEVELOPMENT.md
   --pair linear-paper-and-broad=dagger-paper-and-broad-no-jerk-weight-paper-share-80-64x64 \
   --pair linear-paper-and-broad=dagger-paper-and-broad-no-jerk-weight-paper-share-80-256x256 \
   --pair linear-paper-and-broad=dagger-paper-and-broad-no-jerk-weight-paper-share-90-64x64 \
-  --pair linear-paper-and-broad=dagger-paper-and-broad-no-jerk-weight-paper-share-90-256x256 --out $out
+  --pair linear-paper-and-broad=dagger-paper-and-broad-no-jerk-weight-paper-share-90-256x256 \
+  --pair linear-paper-and-broad=dagger-paper-and-broad-no-jerk-weight-paper-share-75-72k-64x64 \
+  --pair linear-paper-and-broad=dagger-paper-and-broad-no-jerk-weight-paper-share-75-72k-256x256 \
+  --pair dagger-paper-and-broad-no-jerk-weight-paper-share-75-72k-64x64=dagger-paper-and-broad-no-jerk-weight-paper-share-75-72k-256x256 \
+  --pair dagger-paper-and-broad-no-jerk-weight-paper-share-75-64x64=dagger-paper-and-broad-no-jerk-weight-paper-share-75-72k-64x64 \
+  --pair dagger-paper-and-broad-no-jerk-weight-paper-share-80-64x64=dagger-paper-and-broad-no-jerk-weight-paper-share-75-72k-64x64 \
+  --pair dagger-paper-and-broad-no-jerk-weight-paper-share-80-256x256=dagger-paper-and-broad-no-jerk-weight-paper-share-75-72k-256x256 \
+  --pair dagger-paper-and-broad-no-jerk-weight-paper-share-75-72k-64x64=dagger-paper-and-broad-no-jerk-weight-paper-share-75-144k-64x64 \
+  --out $out
