@@ -10,9 +10,10 @@
 # profiles (paper-held-out/ENVELOPE.md) and on the EPA cycles and stop-and-go of the scenario
 # suite (cycles/REPORT.md), beside the paper-trained DAgger policies of docs/results/deploy, and
 # the paired comparisons of every choice (PAIRED.md).
-# On 2 cores: about 4 hours to train from nothing (a 64x64 DAgger run 25-30 s, a 256x256 one
-# 5.5-7.5 minutes, a linear search 1 s, a SAC run 7.5 minutes), as long again to verify but for the
-# SAC runs (3 hours 20 minutes), then 4 minutes of checks and reports.
+# On 2 cores: about 5 hours to train from nothing (a 64x64 DAgger run 25-30 s at 36,000 steps, a
+# 256x256 one 5.5-7.5 minutes, twice that at 72,000 steps; a linear search 1 s, a SAC run 7.5
+# minutes), as long again to verify but for the SAC runs (about 4 hours), then 8 minutes of checks
+# and reports.
 set -euo pipefail
 cd "$(dirname "$0")/../../.."
 cargo build --release -p acc-train -p acc-eval -p firmware-sim
@@ -186,6 +187,10 @@ done
 # then the budgets and the linear anchor on the broad training families' episodes at them (never a
 # held-out family).
 cargo build --release -p acc-reproduce --example development
+budgets=($out/ablations/dagger-paper-and-broad-no-jerk-weight-72k-64x64
+  $out/dagger-paper-and-broad-no-jerk-weight-paper-share-75-72k-64x64
+  $out/ablations/dagger-paper-and-broad-no-jerk-weight-paper-share-80-72k-64x64
+  $out/ablations/dagger-paper-and-broad-no-jerk-weight-paper-share-75-144k-64x64)
 {
   echo "# The budget and the paper's share, on the development seeds"
   echo
@@ -207,19 +212,13 @@ cargo build --release -p acc-reproduce --example development
     $out/ablations/dagger-paper-and-broad-no-jerk-weight-paper-share-90-64x64 $out/dagger-paper-and-broad-no-jerk-weight-256x256 \
     $out/dagger-paper-and-broad-no-jerk-weight-paper-share-80-256x256 \
     $out/ablations/dagger-paper-and-broad-no-jerk-weight-paper-share-90-256x256 \
-    $out/ablations/dagger-paper-and-broad-no-jerk-weight-72k-64x64 \
-    $out/dagger-paper-and-broad-no-jerk-weight-paper-share-75-72k-64x64 \
-    $out/ablations/dagger-paper-and-broad-no-jerk-weight-paper-share-80-72k-64x64 \
-    $out/ablations/dagger-paper-and-broad-no-jerk-weight-paper-share-75-144k-64x64 \
+    "${budgets[@]}" \
     $out/dagger-paper-and-broad-no-jerk-weight-paper-share-75-72k-256x256
   echo
   ./target/release/examples/development --envelope --families \
     $out/dagger-paper-and-broad-no-jerk-weight-paper-share-80-64x64 \
     $out/ablations/dagger-paper-and-broad-no-jerk-weight-paper-share-75-64x64 \
-    $out/ablations/dagger-paper-and-broad-no-jerk-weight-72k-64x64 \
-    $out/dagger-paper-and-broad-no-jerk-weight-paper-share-75-72k-64x64 \
-    $out/ablations/dagger-paper-and-broad-no-jerk-weight-paper-share-80-72k-64x64 \
-    $out/ablations/dagger-paper-and-broad-no-jerk-weight-paper-share-75-144k-64x64 \
+    "${budgets[@]}" \
     $out/dagger-paper-and-broad-no-jerk-weight-paper-share-80-256x256 \
     $out/dagger-paper-and-broad-no-jerk-weight-paper-share-75-72k-256x256 \
     $out/linear-paper-and-broad $out/linear-broad
