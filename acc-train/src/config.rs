@@ -618,6 +618,12 @@ settings! {
         #[key = "dagger_barrier_margin"]
         #[serde(default = "dagger_barrier_margin", skip_serializing_if = "is_dagger_barrier_margin")]
         pub barrier_margin: f64 = dagger_barrier_margin(),
+        /// How much further inside the safe zone the barrier's lower band reaches than its upper
+        /// one, m: the pull below starts at `5 + margin + this` (0: the same margin at both
+        /// edges); the two bands may not meet.
+        #[key = "dagger_barrier_low_extra"]
+        #[serde(default, skip_serializing_if = "is_zero_f64")]
+        pub barrier_low_extra: f64 = 0.0,
         /// Whether DAgger's collection drives behind the deployed envelope (docs/SEMANTICS.md
         /// §8, `Envelope::DEFAULT`): each driven command, the oracle's or the actor's, passes
         /// the envelope before the plant, so the states after its interventions are visited and
@@ -940,6 +946,13 @@ impl TrainConfig {
             if !(0.0..12.5).contains(&self.dagger.barrier_margin) {
                 return bad(
                     "dagger_barrier_margin must lie in [0, 12.5) m (the band inside the safe zone cannot be empty)",
+                );
+            }
+            let (margin, extra) = (self.dagger.barrier_margin, self.dagger.barrier_low_extra);
+            if !(extra >= 0.0 && 2.0 * margin + extra < 25.0) {
+                return bad(
+                    "dagger_barrier_low_extra must be at least 0 and leave the lower band below the upper one \
+                     (2·dagger_barrier_margin + dagger_barrier_low_extra < 25 m)",
                 );
             }
             if !(0.0..17.5).contains(&self.dagger.gap_spread) {

@@ -226,7 +226,8 @@ impl<'a> Collection<'a> {
 
 /// The safe-zone barrier of the fit's targets: beside the oracle's command, a pull of
 /// `dagger_barrier_gain` (m/s² per m) towards the safe zone's inside once the gap is within
-/// `dagger_barrier_margin` of either edge (5 m, 30 m). The oracle's linear law weighs the gap
+/// `dagger_barrier_margin` of either edge (5 m, 30 m), the lower band reaching
+/// `dagger_barrier_low_extra` further. The oracle's linear law weighs the gap
 /// the same everywhere; the reward charges a steep price past either edge, and the actor, which
 /// does not know the noise-free lead speed, lags the oracle there.
 #[derive(Debug, Clone, Copy)]
@@ -243,7 +244,8 @@ impl Barrier {
     /// The barrier of the run `cfg`.
     fn of(cfg: &TrainConfig) -> Self {
         let margin = cfg.dagger.barrier_margin as f32;
-        Barrier { gain: cfg.dagger.barrier_gain as f32, low: SAFE_MIN + margin, high: SAFE_MAX - margin }
+        let low = SAFE_MIN + margin + cfg.dagger.barrier_low_extra as f32;
+        Barrier { gain: cfg.dagger.barrier_gain as f32, low, high: SAFE_MAX - margin }
     }
 
     /// `command` (m/s²) with the pull at gap `d` (m) added: `gain·(d − high)` above the band,
@@ -505,6 +507,9 @@ mod tests {
         assert!(bad(with(&c, |d| d.rounds = 0)).contains("at least 1"));
         assert!(bad(with(&c, |d| d.barrier_gain = -0.1)).contains("dagger_barrier_gain"));
         assert!(bad(with(&c, |d| d.barrier_margin = 12.5)).contains("dagger_barrier_margin"));
+        for extra in [-1.0, 19.0, f64::NAN] {
+            assert!(bad(with(&c, |d| d.barrier_low_extra = extra)).contains("dagger_barrier_low_extra"));
+        }
         for spread in [17.5, -1.0, f64::NAN] {
             assert!(bad(with(&c, |d| d.gap_spread = spread)).contains("dagger_gap_spread"));
         }
@@ -539,6 +544,10 @@ mod tests {
         }
         assert_eq!(b.pull(0.25, 29.0), 0.25 + 0.5 * 2.0);
         assert_eq!(b.pull(0.25, 4.0), 0.25 - 0.5 * 4.0);
+        // The lower band reaching further: its pull starts 5 m higher, the upper one unmoved.
+        let low = Barrier::of(&with(&cfg, |d| d.barrier_low_extra = 5.0));
+        assert_eq!((low.low, low.high), (13.0, 27.0));
+        assert_eq!(low.pull(0.25, 12.0), 0.25 - 0.5 * 1.0);
         let off = Barrier::of(&small(300));
         assert_eq!(off.pull(-0.0, 40.0).to_bits(), (-0.0f32).to_bits(), "no gain: the oracle's command, bit for bit");
     }
