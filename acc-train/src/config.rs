@@ -1229,7 +1229,7 @@ mod tests {
     fn every_setting_has_a_flag_with_its_doc_and_default() {
         let cmd = TrainConfig::flags(clap::Command::new("t").allow_negative_numbers(true));
         let keys = TrainConfig::keys();
-        assert_eq!(keys.len(), 33 + 8 + 13);
+        assert_eq!(keys.len(), 33 + 8 + 14);
         let m = cmd
             .clone()
             .try_get_matches_from(["t", "--tau", "0.01", "--seed", "7", "--target-entropy", "-2", "--profiles", "p"])
